@@ -1,0 +1,62 @@
+//! `slipguard analyze`: read the grasp and trajectory, predict, report.
+
+use slipguard::io::InputError;
+use slipguard::io::grasp_file::read_grasp;
+use slipguard::io::report::AnalysisReport;
+use slipguard::io::trajectory_csv::{ReadOptions, read_trajectory, write_text};
+use slipguard::predict::Predictor;
+
+use crate::cli::AnalyzeArgs;
+
+/// Runs the analysis; bad input becomes an [`InputError`] (exit code 2).
+pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
+    let grasp = read_grasp(&args.grasp)?;
+    let chain = grasp.chain(&args.grasp)?;
+    let opts = ReadOptions {
+        enforce_limits: !args.allow_limit_violations,
+    };
+    let loaded = read_trajectory(&args.trajectory, &chain, opts)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let traj = &loaded.trajectory;
+    let mut predictor = Predictor::new(chain, grasp.object());
+    let series = predictor
+        .predict_trajectory(traj)
+        .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
+
+    let (mut f_peak, mut f_t, mut n_peak, mut n_t) = (0.0f64, 0.0, 0.0f64, 0.0);
+    for (t, p) in series.t.iter().zip(&series.samples) {
+        let (f, n) = (p.wrench.linear.norm(), p.wrench.angular.norm());
+        if f > f_peak {
+            (f_peak, f_t) = (f, *t);
+        }
+        if n > n_peak {
+            (n_peak, n_t) = (n, *t);
+        }
+    }
+    let weight = grasp.mass * 9.81;
+    println!("trajectory  {}", args.trajectory.display());
+    println!(
+        "samples     {} at dt = {} s, duration {} s",
+        traj.len(),
+        traj.dt(),
+        traj.duration()
+    );
+    println!("object      {} kg (weight {:.4} N)", grasp.mass, weight);
+    println!(
+        "peak force  {f_peak:.4} N ({:.2}× the weight) at t = {f_t} s",
+        f_peak / weight
+    );
+    println!("peak moment {n_peak:.6} N·m at t = {n_t} s");
+    println!(
+        "(slip margins need the grasp spatial force space, which `analyze` does not evaluate yet)"
+    );
+
+    if let Some(out) = &args.json {
+        let report = AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone());
+        write_text(out, &report.to_json())?;
+        println!("report      {}", out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,68 @@
+//! Command-line parsing and dispatch. Exit codes (INTERFACES.md): 0 success, 1 the guard
+//! could not make the trajectory safe, 2 bad input.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// slipguard: predicts the inertial wrench on a grasped object along a robot trajectory and
+/// keeps it inside what the grasp can resist.
+#[derive(Parser, Debug)]
+#[command(name = "slipguard", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Predict the object's motion and required wrench along a trajectory.
+    Analyze(AnalyzeArgs),
+    /// Run the guard end to end on a built-in scenario.
+    Demo {
+        /// Scenario: task1 or task2.
+        #[arg(default_value = "task1")]
+        task: String,
+    },
+}
+
+/// Arguments of `slipguard analyze`.
+#[derive(clap::Args, Debug)]
+pub struct AnalyzeArgs {
+    /// Grasp file (TOML, INTERFACES.md).
+    #[arg(long)]
+    pub grasp: PathBuf,
+    /// Joint (`t,q1..q7[,dq..,ddq..]`) or Cartesian (`t,x,y,z,qw,qx,qy,qz`) trajectory CSV.
+    #[arg(long)]
+    pub trajectory: PathBuf,
+    /// Write the machine-readable report (JSON) here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Report joint position, velocity and acceleration limit violations as warnings
+    /// instead of rejecting the trajectory.
+    #[arg(long)]
+    pub allow_limit_violations: bool,
+}
+
+/// Parses the command line, runs the command and maps its outcome to an exit code.
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analyze(a) => crate::analyze::run(&a),
+        Command::Demo { task } => {
+            println!(
+                "slipguard demo {task}: the end-to-end sidecar + simulated-robot demo arrives with the online guard.\n\
+                 Available now: `slipguard analyze --grasp GRASP.toml --trajectory TRAJ.csv --json REPORT.json`."
+            );
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! The `slipguard` command line.
+
+mod analyze;
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::run()
+}

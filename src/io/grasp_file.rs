@@ -1,0 +1,394 @@
+//! The grasp file (TOML) of INTERFACES.md: robot, object, mount, GSFS options, contacts.
+//!
+//! Every key is checked: an unknown key is an error that names it, and every value is
+//! validated with the file's line in the message.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::InputError;
+use super::error::line_of;
+use crate::dynamics::GraspedObject;
+use crate::grasp::Contact;
+use crate::robot::{Chain, panda};
+use crate::spatial::{Inertia, Pose};
+
+/// Which robot holds the object.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RobotSpec {
+    /// The built-in Franka Panda, flange `panda_link8`.
+    Panda,
+    /// A chain from a URDF file, from link `base` (default: the root link) to link `tip`.
+    Urdf {
+        /// The URDF file (relative paths in the grasp file are relative to its folder).
+        path: PathBuf,
+        /// Base link, or the root link when `None`.
+        base: Option<String>,
+        /// Tip (flange) link.
+        tip: String,
+    },
+}
+
+/// Options of the grasp spatial force space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GsfsOptions {
+    /// Sides of the pyramid that approximates each friction cone (≥ 3, default 8).
+    pub edges: usize,
+    /// Characteristic length (m) torques are divided by before any distance is taken.
+    /// Default: half the largest box extent, or else the largest distance of a contact
+    /// from the centre of mass.
+    pub torque_scale: f64,
+}
+
+/// A parsed and validated grasp file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspSpec {
+    /// The robot.
+    pub robot: RobotSpec,
+    /// Object mass (kg).
+    pub mass: f64,
+    /// Object spatial inertia about its centre of mass, in `B`.
+    pub inertia: Inertia,
+    /// `F_T_B`: the object frame's pose in the flange frame.
+    pub mount: Pose,
+    /// GSFS options.
+    pub gsfs: GsfsOptions,
+    /// Contacts in `B`.
+    pub contacts: Vec<Contact>,
+}
+
+impl GraspSpec {
+    /// The object as the dynamics sees it.
+    pub fn object(&self) -> GraspedObject {
+        GraspedObject::new(self.inertia, self.mount)
+    }
+
+    /// The robot's chain: the built-in Panda, or the URDF chain (with its file's limits).
+    pub fn chain(&self, grasp_file: &Path) -> Result<Chain, InputError> {
+        match &self.robot {
+            RobotSpec::Panda => Ok(panda::chain()),
+            RobotSpec::Urdf { path, base, tip } => {
+                Chain::from_urdf_file(path, base.as_deref(), tip)
+                    .map_err(|e| InputError::field(grasp_file, None, "urdf", e.to_string()))
+            }
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GraspToml {
+    robot: Option<Spanned<String>>,
+    urdf: Option<Spanned<String>>,
+    base: Option<Spanned<String>>,
+    tip: Option<Spanned<String>>,
+    object: Spanned<ObjectToml>,
+    mount: Option<Spanned<MountToml>>,
+    gsfs: Option<Spanned<GsfsToml>>,
+    #[serde(default)]
+    contact: Vec<Spanned<ContactToml>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectToml {
+    mass: Spanned<f64>,
+    #[serde(rename = "box")]
+    box_: Option<Spanned<[f64; 3]>>,
+    inertia: Option<Spanned<[[f64; 3]; 3]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MountToml {
+    translation: Option<Spanned<[f64; 3]>>,
+    rotation: Option<Spanned<[f64; 4]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GsfsToml {
+    edges: Option<Spanned<i64>>,
+    torque_scale: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ContactToml {
+    position: Spanned<[f64; 3]>,
+    normal: Spanned<[f64; 3]>,
+    mu: Spanned<f64>,
+    #[serde(default)]
+    torsion: Option<Spanned<f64>>,
+    normal_force: Spanned<f64>,
+}
+
+/// Tolerance on the norm of a unit normal or quaternion before it is normalised.
+const UNIT_TOLERANCE: f64 = 1e-3;
+
+struct Ctx<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Range<usize>, field: &str, msg: impl Into<String>) -> InputError {
+        InputError::field(self.path, Some(line_of(self.text, span.start)), field, msg)
+    }
+}
+
+/// Reads and validates a grasp file.
+pub fn read_grasp(path: &Path) -> Result<GraspSpec, InputError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::file(path, format!("cannot read grasp file: {e}")))?;
+    parse_grasp(&text, path)
+}
+
+/// Parses and validates grasp-file text; `path` names the file in errors and anchors a
+/// relative `urdf` path.
+pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
+    let raw: GraspToml = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        InputError {
+            file: path.to_path_buf(),
+            line,
+            field: None,
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    let cx = Ctx { path, text };
+
+    let robot =
+        match (&raw.robot, &raw.urdf) {
+            (Some(_), Some(u)) => {
+                return Err(cx.err(u.span(), "urdf", "give either `robot` or `urdf`, not both"));
+            }
+            (Some(r), None) => {
+                if r.get_ref() != "panda" {
+                    return Err(cx.err(r.span(), "robot", format!(
+                    "expected \"panda\" (the built-in robot) or a `urdf` path, found \"{}\"",
+                    r.get_ref()
+                )));
+                }
+                if let Some(t) = raw.tip.as_ref().or(raw.base.as_ref()) {
+                    return Err(cx.err(
+                        t.span(),
+                        "tip",
+                        "`base`/`tip` go with `urdf`, not with the built-in robot",
+                    ));
+                }
+                RobotSpec::Panda
+            }
+            (None, Some(u)) => {
+                let tip = raw.tip.as_ref().ok_or_else(|| {
+                    cx.err(
+                        u.span(),
+                        "tip",
+                        "a `urdf` robot needs `tip = \"<flange link name>\"`",
+                    )
+                })?;
+                let p = PathBuf::from(u.get_ref());
+                let p = if p.is_relative() {
+                    path.parent().map(|d| d.join(&p)).unwrap_or(p)
+                } else {
+                    p
+                };
+                RobotSpec::Urdf {
+                    path: p,
+                    base: raw.base.as_ref().map(|b| b.get_ref().clone()),
+                    tip: tip.get_ref().clone(),
+                }
+            }
+            (None, None) => RobotSpec::Panda,
+        };
+
+    // Object.
+    let obj = raw.object.get_ref();
+    let mass = *obj.mass.get_ref();
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(cx.err(
+            obj.mass.span(),
+            "object.mass",
+            format!("expected a positive mass in kg, found {mass}"),
+        ));
+    }
+    let inertia = match (&obj.box_, &obj.inertia) {
+        (Some(_), Some(i)) => {
+            return Err(cx.err(
+                i.span(),
+                "object.inertia",
+                "give either `box` or `inertia`, not both",
+            ));
+        }
+        (None, None) => {
+            return Err(cx.err(
+                raw.object.span(),
+                "object",
+                "expected `box = [x, y, z]` (m) or `inertia = [[...], [...], [...]]` (kg·m²)",
+            ));
+        }
+        (Some(b), None) => {
+            let e = *b.get_ref();
+            if !e.iter().all(|x| x.is_finite() && *x > 0.0) {
+                return Err(cx.err(
+                    b.span(),
+                    "object.box",
+                    format!("expected three positive extents in m, found {e:?}"),
+                ));
+            }
+            Inertia::solid_box(mass, Vector3::from(e))
+        }
+        (None, Some(i)) => {
+            let m = i.get_ref();
+            let rot = Matrix3::from_fn(|r, c| m[r][c]);
+            let inertia = Inertia::new(mass, Vector3::zeros(), rot);
+            inertia
+                .validate()
+                .map_err(|msg| cx.err(i.span(), "object.inertia", msg))?;
+            inertia
+        }
+    };
+
+    // Mount.
+    let mut mount = Pose::identity();
+    if let Some(m) = &raw.mount {
+        let m = m.get_ref();
+        if let Some(t) = &m.translation {
+            let v = *t.get_ref();
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(cx.err(
+                    t.span(),
+                    "mount.translation",
+                    format!("expected finite metres, found {v:?}"),
+                ));
+            }
+            mount.translation = Translation3::new(v[0], v[1], v[2]);
+        }
+        if let Some(r) = &m.rotation {
+            let q = *r.get_ref();
+            let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if !(n.is_finite() && (n - 1.0).abs() <= UNIT_TOLERANCE) {
+                return Err(cx.err(
+                    r.span(),
+                    "mount.rotation",
+                    format!("expected a unit quaternion [w, x, y, z], found {q:?} with norm {n}"),
+                ));
+            }
+            let uq = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+            mount.rotation = uq.to_rotation_matrix();
+        }
+    }
+
+    // Contacts.
+    let mut contacts = Vec::with_capacity(raw.contact.len());
+    let mut max_dist: f64 = 0.0;
+    for (k, c) in raw.contact.iter().enumerate() {
+        let name = |f: &str| format!("contact[{k}].{f}");
+        let c = c.get_ref();
+        let p = *c.position.get_ref();
+        if !p.iter().all(|x| x.is_finite()) {
+            return Err(cx.err(
+                c.position.span(),
+                &name("position"),
+                format!("expected finite metres, found {p:?}"),
+            ));
+        }
+        let nv = Vector3::from(*c.normal.get_ref());
+        let nn = nv.norm();
+        if !(nn.is_finite() && (nn - 1.0).abs() <= UNIT_TOLERANCE) {
+            return Err(cx.err(
+                c.normal.span(),
+                &name("normal"),
+                format!(
+                    "expected a unit vector pointing into the object, found {:?} with norm {nn}",
+                    c.normal.get_ref()
+                ),
+            ));
+        }
+        let mu = *c.mu.get_ref();
+        if !(mu.is_finite() && mu >= 0.0) {
+            return Err(cx.err(
+                c.mu.span(),
+                &name("mu"),
+                format!("expected a friction coefficient ≥ 0, found {mu}"),
+            ));
+        }
+        let torsion = match &c.torsion {
+            Some(t) => {
+                let v = *t.get_ref();
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(cx.err(
+                        t.span(),
+                        &name("torsion"),
+                        format!("expected a torsional coefficient ≥ 0 (m), found {v}"),
+                    ));
+                }
+                v
+            }
+            None => 0.0,
+        };
+        let fn_max = *c.normal_force.get_ref();
+        if !(fn_max > 0.0) || fn_max.is_nan() || fn_max == f64::NEG_INFINITY {
+            return Err(cx.err(c.normal_force.span(), &name("normal_force"), format!(
+                "expected a positive normal force in N (or inf for a resting contact), found {fn_max}"
+            )));
+        }
+        max_dist = max_dist.max(Vector3::from(p).norm());
+        contacts.push(Contact {
+            position: Vector3::from(p),
+            normal: Unit::new_normalize(nv),
+            mu,
+            torsion,
+            normal_force: fn_max,
+        });
+    }
+
+    // GSFS options.
+    let default_scale = match &obj.box_ {
+        Some(b) => b.get_ref().iter().fold(0.0f64, |a, &x| a.max(x)) / 2.0,
+        None if max_dist > 0.0 => max_dist,
+        None => 1.0,
+    };
+    let mut gsfs = GsfsOptions {
+        edges: 8,
+        torque_scale: default_scale,
+    };
+    if let Some(g) = &raw.gsfs {
+        let g = g.get_ref();
+        if let Some(e) = &g.edges {
+            let v = *e.get_ref();
+            if !(3..=64).contains(&v) {
+                return Err(cx.err(
+                    e.span(),
+                    "gsfs.edges",
+                    format!("expected an integer from 3 to 64, found {v}"),
+                ));
+            }
+            gsfs.edges = v as usize;
+        }
+        if let Some(s) = &g.torque_scale {
+            let v = *s.get_ref();
+            if !(v.is_finite() && v > 0.0) {
+                return Err(cx.err(
+                    s.span(),
+                    "gsfs.torque_scale",
+                    format!("expected a positive length in m, found {v}"),
+                ));
+            }
+            gsfs.torque_scale = v;
+        }
+    }
+
+    Ok(GraspSpec {
+        robot,
+        mass,
+        inertia,
+        mount,
+        gsfs,
+        contacts,
+    })
+}

@@ -1,0 +1,9 @@
+//! File formats of INTERFACES.md: the grasp file (TOML), trajectory files (CSV) and the
+//! analysis report (JSON), with errors that name the file, line and field.
+
+mod error;
+pub mod grasp_file;
+pub mod report;
+pub mod trajectory_csv;
+
+pub use error::InputError;

@@ -1,0 +1,82 @@
+//! The analysis report (JSON) of INTERFACES.md.
+
+use serde::Serialize;
+
+use crate::io::trajectory_csv::quaternion_wxyz;
+use crate::predict::PredictedSeries;
+
+/// Version of the report layout.
+pub const REPORT_VERSION: u32 = 1;
+
+/// Per-sample series of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Series {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Object pose in the base, `[qw, qx, qy, qz, x, y, z]` (paper eq. 1; m).
+    pub pose: Vec<[f64; 7]>,
+    /// Object spatial velocity in `B`, `[wx, wy, wz, vx, vy, vz]` (rad/s, m/s).
+    pub velocity: Vec<[f64; 6]>,
+    /// Required wrench in `B`, `[nx, ny, nz, fx, fy, fz]` (N·m about the centre of mass, N).
+    pub wrench: Vec<[f64; 6]>,
+    /// Margin per sample on the scaled wrench (≤ 0 inside the GSFS); present once a GSFS
+    /// is evaluated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub margin: Option<Vec<f64>>,
+}
+
+/// The `analyze` report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AnalysisReport {
+    /// Layout version ([`REPORT_VERSION`]).
+    pub version: u32,
+    /// Number of samples.
+    pub samples: usize,
+    /// Time step (s).
+    pub dt: f64,
+    /// Duration (s).
+    pub duration: f64,
+    /// Warnings raised reading the inputs.
+    pub warnings: Vec<String>,
+    /// The series.
+    pub series: Series,
+}
+
+impl AnalysisReport {
+    /// A report of predicted series with time step `dt` (s).
+    pub fn from_prediction(pred: &PredictedSeries, dt: f64, warnings: Vec<String>) -> Self {
+        let n = pred.t.len();
+        let series = Series {
+            t: pred.t.clone(),
+            pose: pred
+                .samples
+                .iter()
+                .map(|p| {
+                    let [qw, qx, qy, qz] = quaternion_wxyz(&p.state.pose.rotation);
+                    let c = p.state.pose.translation.vector;
+                    [qw, qx, qy, qz, c.x, c.y, c.z]
+                })
+                .collect(),
+            velocity: pred
+                .samples
+                .iter()
+                .map(|p| p.state.velocity.to_array())
+                .collect(),
+            wrench: pred.samples.iter().map(|p| p.wrench.to_array()).collect(),
+            margin: None,
+        };
+        Self {
+            version: REPORT_VERSION,
+            samples: n,
+            dt,
+            duration: dt * n.saturating_sub(1) as f64,
+            warnings,
+            series,
+        }
+    }
+
+    /// Pretty JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}

@@ -1,0 +1,494 @@
+//! Trajectory files (CSV, header required, uniform time step) of INTERFACES.md.
+//!
+//! - Joint: `t,q1..qN`, optionally followed by `dq1..dqN` and then `ddq1..ddqN` (`N` is the
+//!   robot's number of joints, 7 for the Panda). Missing derivatives are computed with the
+//!   finite-difference scheme of [`crate::trajectory`]; given ones are used as given, and a
+//!   warning names the first sample where they disagree with finite differences of the
+//!   positions by more than the scheme's own error bound on a jerk-limited trajectory
+//!   (`dt²·dddq_max` for velocities, `dt·dddq_max` for accelerations).
+//! - Cartesian: `t,x,y,z,qw,qx,qy,qz`, the flange pose `W_T_F` (m; Hamilton quaternion,
+//!   normalised when within 1e-3 of unit norm).
+//!
+//! Reading validates the header, the field count of every row, that every value is a finite
+//! number, that time advances by one uniform step (within `1e-4·dt`), and, for joint files,
+//! the robot's position, velocity and acceleration limits (errors unless
+//! [`ReadOptions::enforce_limits`] is off, then warnings) and jerk limits (warnings; jerks
+//! are finite differences of the accelerations). Floats are written with Rust's shortest
+//! round-trip representation, so a written file reads back to the same `f64`s.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion};
+
+use super::InputError;
+use crate::robot::{Chain, LimitViolation};
+use crate::spatial::Pose;
+use crate::trajectory::{
+    CartesianTrajectory, DerivativeSource, JointTrajectory, MIN_SAMPLES, Trajectory,
+    first_derivative,
+};
+
+/// How strictly to read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Position, velocity and acceleration limit violations are errors (default) rather
+    /// than warnings.
+    pub enforce_limits: bool,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self {
+            enforce_limits: true,
+        }
+    }
+}
+
+/// A trajectory read from a file, with the warnings reading it raised.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedTrajectory {
+    /// The trajectory.
+    pub trajectory: Trajectory,
+    /// Human-readable warnings naming file, line and column.
+    pub warnings: Vec<String>,
+}
+
+/// Time-step uniformity tolerance, as a fraction of the step.
+const TIME_TOLERANCE: f64 = 1e-4;
+/// Quaternion norm tolerance before normalising.
+const UNIT_TOLERANCE: f64 = 1e-3;
+
+/// Reads a joint or Cartesian trajectory file for `chain`.
+pub fn read_trajectory(
+    path: &Path,
+    chain: &Chain,
+    opts: ReadOptions,
+) -> Result<LoadedTrajectory, InputError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::file(path, format!("cannot read trajectory file: {e}")))?;
+    parse_trajectory(&text, path, chain, opts)
+}
+
+enum Kind {
+    Joint { derivs: usize },
+    Cartesian,
+}
+
+fn header_kind(path: &Path, names: &[String], dof: usize) -> Result<Kind, InputError> {
+    let joint_hint = format!("t,q1..q{dof}[,dq1..dq{dof}[,ddq1..ddq{dof}]]");
+    let hint =
+        format!("expected a joint header {joint_hint} or a Cartesian header t,x,y,z,qw,qx,qy,qz");
+    let col = |i: usize| names.get(i).map(String::as_str);
+    match col(0) {
+        Some("t") => {}
+        Some(other) => {
+            return Err(InputError::field(
+                path,
+                Some(1),
+                other,
+                format!("first column must be `t`; {hint}"),
+            ));
+        }
+        None => return Err(InputError::at(path, 1, format!("empty header; {hint}"))),
+    }
+    if col(1) == Some("x") {
+        let want = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+        for (i, w) in want.iter().enumerate() {
+            match col(i) {
+                Some(c) if c == *w => {}
+                Some(c) => {
+                    return Err(InputError::field(
+                        path,
+                        Some(1),
+                        c,
+                        format!(
+                            "expected column `{w}` here (Cartesian header t,x,y,z,qw,qx,qy,qz)"
+                        ),
+                    ));
+                }
+                None => {
+                    return Err(InputError::field(
+                        path,
+                        Some(1),
+                        *w,
+                        "missing column (Cartesian header t,x,y,z,qw,qx,qy,qz)",
+                    ));
+                }
+            }
+        }
+        if let Some(extra) = col(want.len()) {
+            return Err(InputError::field(
+                path,
+                Some(1),
+                extra,
+                "unexpected column after qz",
+            ));
+        }
+        return Ok(Kind::Cartesian);
+    }
+    let mut i = 1;
+    let mut derivs = 0;
+    for (g, prefix) in ["q", "dq", "ddq"].iter().enumerate() {
+        if g > 0 && col(i).is_none() {
+            break;
+        }
+        for j in 1..=dof {
+            let w = format!("{prefix}{j}");
+            match col(i) {
+                Some(c) if c == w => {}
+                Some(c) => {
+                    return Err(InputError::field(
+                        path,
+                        Some(1),
+                        c,
+                        format!("expected column `{w}` here; {hint}"),
+                    ));
+                }
+                None => {
+                    return Err(InputError::field(
+                        path,
+                        Some(1),
+                        w,
+                        format!("missing column; {hint}"),
+                    ));
+                }
+            }
+            i += 1;
+        }
+        derivs = g;
+    }
+    if let Some(extra) = col(i) {
+        return Err(InputError::field(
+            path,
+            Some(1),
+            extra,
+            format!("unexpected column; {hint}"),
+        ));
+    }
+    Ok(Kind::Joint { derivs })
+}
+
+/// Parses trajectory text; `path` names the file in messages.
+pub fn parse_trajectory(
+    text: &str,
+    path: &Path,
+    chain: &Chain,
+    opts: ReadOptions,
+) -> Result<LoadedTrajectory, InputError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let names: Vec<String> = rdr
+        .headers()
+        .map_err(|e| InputError::at(path, 1, format!("cannot read the header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let dof = chain.dof();
+    let kind = header_kind(path, &names, dof)?;
+
+    let width = names.len();
+    let mut times = Vec::new();
+    let mut lines = Vec::new();
+    let mut values: Vec<f64> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            InputError {
+                file: path.to_path_buf(),
+                line,
+                field: None,
+                message: format!("malformed CSV: {e}"),
+            }
+        })?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        if rec.len() != width {
+            return Err(InputError::at(
+                path,
+                line,
+                format!(
+                    "expected {width} fields as in the header, found {}",
+                    rec.len()
+                ),
+            ));
+        }
+        for (field, name) in rec.iter().zip(&names) {
+            let v: f64 = field.parse().map_err(|_| {
+                InputError::field(
+                    path,
+                    Some(line),
+                    name.clone(),
+                    format!("expected a number, found `{field}`"),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(InputError::field(
+                    path,
+                    Some(line),
+                    name.clone(),
+                    format!("expected a finite number, found {v}"),
+                ));
+            }
+            if name == "t" {
+                times.push(v);
+            } else {
+                values.push(v);
+            }
+        }
+        lines.push(line);
+    }
+    let n = times.len();
+    if n < MIN_SAMPLES {
+        return Err(InputError::file(
+            path,
+            format!("expected at least {MIN_SAMPLES} samples, found {n}"),
+        ));
+    }
+    // Uniform time.
+    let (t0, step) = (times[0], times[1] - times[0]);
+    if !(step > 0.0) {
+        return Err(InputError::field(
+            path,
+            Some(lines[1]),
+            "t",
+            format!("time must increase: t = {} s after t = {t0} s", times[1]),
+        ));
+    }
+    for (i, (&t, &line)) in times.iter().zip(&lines).enumerate() {
+        let expect = t0 + step * i as f64;
+        if (t - expect).abs() > TIME_TOLERANCE * step {
+            return Err(InputError::field(
+                path,
+                Some(line),
+                "t",
+                format!(
+                    "non-uniform time step: expected t = {expect} s (t0 = {t0} s, dt = {step} s from the first two samples), found {t} s"
+                ),
+            ));
+        }
+    }
+    let dt = (times[n - 1] - t0) / (n - 1) as f64;
+
+    let mut warnings = Vec::new();
+    let trajectory = match kind {
+        Kind::Cartesian => {
+            let mut poses = Vec::with_capacity(n);
+            for (row, &line) in values.chunks_exact(7).zip(&lines) {
+                let q = Quaternion::new(row[3], row[4], row[5], row[6]);
+                let norm = q.norm();
+                if (norm - 1.0).abs() > UNIT_TOLERANCE {
+                    return Err(InputError::field(
+                        path,
+                        Some(line),
+                        "qw",
+                        format!("expected a unit quaternion qw,qx,qy,qz, found norm {norm}"),
+                    ));
+                }
+                let r = UnitQuaternion::from_quaternion(q).to_rotation_matrix();
+                poses.push(Pose::from_parts(
+                    Translation3::new(row[0], row[1], row[2]),
+                    r,
+                ));
+            }
+            let c = CartesianTrajectory::new(t0, dt, poses)
+                .map_err(|e| InputError::file(path, e.to_string()))?;
+            Trajectory::Cartesian(c)
+        }
+        Kind::Joint { derivs } => {
+            let w = dof * (derivs + 1);
+            let take = |g: usize| -> Vec<f64> {
+                values
+                    .chunks_exact(w)
+                    .flat_map(|r| r[g * dof..(g + 1) * dof].iter().copied())
+                    .collect()
+            };
+            let q = take(0);
+            let dq = (derivs >= 1).then(|| take(1));
+            let ddq = (derivs >= 2).then(|| take(2));
+            let limits = chain.limits();
+            // Consistency of given derivatives with finite differences.
+            if let Some(dq) = &dq {
+                let fd = first_derivative(&q, dof, dt);
+                let tol: Vec<f64> = limits
+                    .dddq_max
+                    .iter()
+                    .map(|&j| if j.is_finite() { dt * dt * j } else { 1e-2 })
+                    .collect();
+                if let Some(wmsg) = first_disagreement(dq, &fd, &tol, dof, &lines, "dq", "rad/s") {
+                    warnings.push(format!("{}: {wmsg}", path.display()));
+                }
+                if let Some(ddq) = &ddq {
+                    let fd2 = first_derivative(dq, dof, dt);
+                    let tol: Vec<f64> = limits
+                        .dddq_max
+                        .iter()
+                        .map(|&j| if j.is_finite() { dt * j } else { 1.0 })
+                        .collect();
+                    if let Some(wmsg) =
+                        first_disagreement(ddq, &fd2, &tol, dof, &lines, "ddq", "rad/s²")
+                    {
+                        warnings.push(format!("{}: {wmsg}", path.display()));
+                    }
+                }
+            }
+            let traj = JointTrajectory::new(t0, dt, dof, q, dq, ddq)
+                .map_err(|e| InputError::file(path, e.to_string()))?;
+            check_limits(&traj, chain, path, &lines, opts, &mut warnings)?;
+            Trajectory::Joint(traj)
+        }
+    };
+    Ok(LoadedTrajectory {
+        trajectory,
+        warnings,
+    })
+}
+
+fn first_disagreement(
+    given: &[f64],
+    fd: &[f64],
+    tol: &[f64],
+    dof: usize,
+    lines: &[usize],
+    prefix: &str,
+    unit: &str,
+) -> Option<String> {
+    given.iter().zip(fd).enumerate().find_map(|(k, (&g, &f))| {
+        let (i, j) = (k / dof, k % dof);
+        let t = tol.get(j).copied().unwrap_or(0.0);
+        ((g - f).abs() > t).then(|| {
+            format!(
+                "line {}, `{prefix}{}`: given {g} {unit} disagrees with the finite difference of the positions ({f} {unit}) by more than {t} {unit}; the given values are used",
+                lines.get(i).copied().unwrap_or(0),
+                j + 1
+            )
+        })
+    })
+}
+
+fn check_limits(
+    traj: &JointTrajectory,
+    chain: &Chain,
+    path: &Path,
+    lines: &[usize],
+    opts: ReadOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(), InputError> {
+    let limits = chain.limits();
+    let report = |i: usize, v: LimitViolation, origin: &str| -> InputError {
+        let line = lines.get(i).copied();
+        InputError::field(
+            path,
+            line,
+            format!("{}{}", v.kind.quantity(), v.joint + 1),
+            format!("{v}{origin} (joint limit of {})", chain.name()),
+        )
+    };
+    let mut seen = [false; 3];
+    for (i, s) in traj.samples().enumerate() {
+        let checks = [
+            (limits.check_position(s.q), ""),
+            (
+                limits.check_velocity(s.dq),
+                if traj.dq_source() == DerivativeSource::Given {
+                    ""
+                } else {
+                    " (finite-difference velocity)"
+                },
+            ),
+            (
+                limits.check_acceleration(s.ddq),
+                if traj.ddq_source() == DerivativeSource::Given {
+                    ""
+                } else {
+                    " (finite-difference acceleration)"
+                },
+            ),
+        ];
+        for (k, (v, origin)) in checks.into_iter().enumerate() {
+            if let Some(v) = v {
+                let e = report(i, v, origin);
+                if opts.enforce_limits {
+                    return Err(e);
+                }
+                if !seen[k] {
+                    seen[k] = true;
+                    warnings.push(e.to_string());
+                }
+            }
+        }
+    }
+    let jerks = traj.jerks();
+    if let Some((i, v)) = jerks
+        .chunks_exact(traj.dof())
+        .enumerate()
+        .find_map(|(i, j)| limits.check_jerk(j).map(|v| (i, v)))
+    {
+        warnings.push(format!(
+            "{} (finite-difference jerk; a warning only)",
+            report(i, v, "")
+        ));
+    }
+    Ok(())
+}
+
+/// The joint CSV text of `traj`, with `dq` and `ddq` columns when `derivatives` is true.
+pub fn joint_csv(traj: &JointTrajectory, derivatives: bool) -> String {
+    let dof = traj.dof();
+    let mut s = String::from("t");
+    let groups: &[&str] = if derivatives {
+        &["q", "dq", "ddq"]
+    } else {
+        &["q"]
+    };
+    for g in groups {
+        for j in 1..=dof {
+            let _ = write!(s, ",{g}{j}");
+        }
+    }
+    s.push('\n');
+    for smp in traj.samples() {
+        let _ = write!(s, "{}", smp.t);
+        let cols: [&[f64]; 3] = [smp.q, smp.dq, smp.ddq];
+        for c in cols.iter().take(groups.len()) {
+            for v in c.iter() {
+                let _ = write!(s, ",{v}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The Cartesian CSV text of `traj` (`t,x,y,z,qw,qx,qy,qz`, quaternion with `qw ≥ 0`).
+pub fn cartesian_csv(traj: &CartesianTrajectory) -> String {
+    let mut s = String::from("t,x,y,z,qw,qx,qy,qz\n");
+    for (i, p) in traj.poses().iter().enumerate() {
+        let [qw, qx, qy, qz] = quaternion_wxyz(&p.rotation);
+        let t = p.translation.vector;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{qw},{qx},{qy},{qz}",
+            traj.time(i),
+            t.x,
+            t.y,
+            t.z
+        );
+    }
+    s
+}
+
+/// The Hamilton quaternion `[w, x, y, z]` of a rotation, with `w ≥ 0`.
+pub fn quaternion_wxyz(r: &Rotation3<f64>) -> [f64; 4] {
+    let q = UnitQuaternion::from_rotation_matrix(r);
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.w, s * q.i, s * q.j, s * q.k]
+}
+
+/// Writes `text` to `path`, naming the file in the error.
+pub fn write_text(path: &Path, text: &str) -> Result<(), InputError> {
+    std::fs::write(path, text).map_err(|e| InputError::file(path, format!("cannot write: {e}")))
+}

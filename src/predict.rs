@@ -1,0 +1,104 @@
+//! Prediction: joint samples (or flange poses) → object motion → required wrench.
+
+use crate::dynamics::{GraspedObject, ObjectState};
+use crate::robot::{Chain, ChainData, ChainError};
+use crate::spatial::Force;
+use crate::trajectory::Trajectory;
+
+/// The chain, the object and the per-sample buffers: everything one prediction needs,
+/// allocated once. [`Predictor::predict`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Predictor {
+    chain: Chain,
+    object: GraspedObject,
+    data: ChainData,
+}
+
+/// What is predicted for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    /// The object's pose, velocity and acceleration.
+    pub state: ObjectState,
+    /// The required wrench in `B` (N·m about the centre of mass, N).
+    pub wrench: Force,
+}
+
+/// Predictions for every sample of a trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PredictedSeries {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Per-sample predictions.
+    pub samples: Vec<Prediction>,
+}
+
+impl Predictor {
+    /// A predictor for `object` held by `chain`.
+    pub fn new(chain: Chain, object: GraspedObject) -> Self {
+        let data = ChainData::new(&chain);
+        Self {
+            chain,
+            object,
+            data,
+        }
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The object.
+    pub fn object(&self) -> &GraspedObject {
+        &self.object
+    }
+
+    /// The object's state and required wrench for joint positions `q` (rad), velocities
+    /// `dq` (rad/s) and accelerations `ddq` (rad/s²): one forward recursion, no allocation.
+    #[inline]
+    pub fn predict(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+    ) -> Result<Prediction, ChainError> {
+        self.chain.forward_motion(&mut self.data, q, dq, ddq)?;
+        let state = self.object.state(&self.data);
+        Ok(Prediction {
+            state,
+            wrench: self.object.required_wrench(&state),
+        })
+    }
+
+    /// Predictions for every sample of a joint or Cartesian trajectory.
+    pub fn predict_trajectory(&mut self, traj: &Trajectory) -> Result<PredictedSeries, ChainError> {
+        let n = traj.len();
+        let mut t = Vec::with_capacity(n);
+        let mut samples = Vec::with_capacity(n);
+        match traj {
+            Trajectory::Joint(j) => {
+                for s in j.samples() {
+                    t.push(s.t);
+                    samples.push(self.predict(s.q, s.dq, s.ddq)?);
+                }
+            }
+            Trajectory::Cartesian(c) => {
+                for (i, ((pose, v), a)) in c
+                    .poses()
+                    .iter()
+                    .zip(c.velocities())
+                    .zip(c.accelerations())
+                    .enumerate()
+                {
+                    t.push(c.time(i));
+                    let state = self.object.state_from_flange(pose, v, a);
+                    samples.push(Prediction {
+                        state,
+                        wrench: self.object.required_wrench(&state),
+                    });
+                }
+            }
+        }
+        Ok(PredictedSeries { t, samples })
+    }
+}

@@ -1,0 +1,18 @@
+//! Robot kinematics: a serial chain of revolute joints, the built-in Franka Panda, URDF
+//! loading, and per-sample forward kinematics, spatial velocity and acceleration (one
+//! Featherstone forward recursion) and the geometric Jacobian.
+//!
+//! Frames: `W` is the robot base (world), joint frame `i` moves with link `i`, and the
+//! chain's tip frame is the flange `F` (`panda_link8` on the Panda). Link velocities and
+//! accelerations are spatial, in each link's own coordinates, and exclude gravity.
+
+mod chain;
+mod kinematics;
+mod limits;
+pub mod panda;
+mod urdf;
+
+pub use chain::{Chain, ChainError, ModifiedDh, RevoluteJoint};
+pub use kinematics::{ChainData, classical_acceleration};
+pub use limits::{JointLimits, LimitKind, LimitViolation};
+pub use urdf::UrdfError;

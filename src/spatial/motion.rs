@@ -1,0 +1,129 @@
+use nalgebra::{Vector3, Vector6};
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+use super::Force;
+
+/// A spatial motion vector `[ω; v_O]`: angular velocity (rad/s) and the linear velocity
+/// (m/s) of the body-fixed point at the coordinate frame's origin `O`, both expressed in
+/// that frame. Also used for spatial accelerations (`[ω̇; v̇_O]`, rad/s², m/s²), which are
+/// *spatial*, not classical: the classical acceleration of the origin is `v̇_O + ω × v_O`
+/// in body coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Angular part `ω` (rad/s, or rad/s² for an acceleration).
+    pub angular: Vector3<f64>,
+    /// Linear part `v_O` (m/s, or m/s² for an acceleration).
+    pub linear: Vector3<f64>,
+}
+
+impl Motion {
+    /// The zero motion.
+    pub const ZERO: Motion = Motion {
+        angular: Vector3::new(0.0, 0.0, 0.0),
+        linear: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Builds a motion from its angular and linear parts.
+    #[inline]
+    pub fn new(angular: Vector3<f64>, linear: Vector3<f64>) -> Self {
+        Self { angular, linear }
+    }
+
+    /// Builds a motion from `[ωx, ωy, ωz, vx, vy, vz]`.
+    #[inline]
+    pub fn from_vector(v: &Vector6<f64>) -> Self {
+        Self::new(v.fixed_rows::<3>(0).into(), v.fixed_rows::<3>(3).into())
+    }
+
+    /// The 6-vector `[ω; v_O]`.
+    #[inline]
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.angular.x,
+            self.angular.y,
+            self.angular.z,
+            self.linear.x,
+            self.linear.y,
+            self.linear.z,
+        )
+    }
+
+    /// The 6 components `[ωx, ωy, ωz, vx, vy, vz]` as an array.
+    #[inline]
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.angular.x,
+            self.angular.y,
+            self.angular.z,
+            self.linear.x,
+            self.linear.y,
+            self.linear.z,
+        ]
+    }
+
+    /// Spatial cross product for motions, `self × m` (Featherstone `crm(self) m`):
+    /// `[ω × ω_m; ω × v_m + v × ω_m]`.
+    #[inline]
+    pub fn cross(&self, m: &Motion) -> Motion {
+        Motion::new(
+            self.angular.cross(&m.angular),
+            self.angular.cross(&m.linear) + self.linear.cross(&m.angular),
+        )
+    }
+
+    /// Spatial cross product for forces, `self ×* f` (Featherstone `crf(self) f`):
+    /// `[ω × n + v × f; ω × f]`.
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force::new(
+            self.angular.cross(&f.angular) + self.linear.cross(&f.linear),
+            self.angular.cross(&f.linear),
+        )
+    }
+
+    /// The power `m · f` (W) of a force acting along this motion (both in the same frame).
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.angular.dot(&f.angular) + self.linear.dot(&f.linear)
+    }
+}
+
+impl Add for Motion {
+    type Output = Motion;
+    #[inline]
+    fn add(self, o: Motion) -> Motion {
+        Motion::new(self.angular + o.angular, self.linear + o.linear)
+    }
+}
+
+impl AddAssign for Motion {
+    #[inline]
+    fn add_assign(&mut self, o: Motion) {
+        self.angular += o.angular;
+        self.linear += o.linear;
+    }
+}
+
+impl Sub for Motion {
+    type Output = Motion;
+    #[inline]
+    fn sub(self, o: Motion) -> Motion {
+        Motion::new(self.angular - o.angular, self.linear - o.linear)
+    }
+}
+
+impl Neg for Motion {
+    type Output = Motion;
+    #[inline]
+    fn neg(self) -> Motion {
+        Motion::new(-self.angular, -self.linear)
+    }
+}
+
+impl Mul<f64> for Motion {
+    type Output = Motion;
+    #[inline]
+    fn mul(self, s: f64) -> Motion {
+        Motion::new(self.angular * s, self.linear * s)
+    }
+}
