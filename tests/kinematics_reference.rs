@@ -9,6 +9,8 @@
 //! `ω = R ω_F`, `ṗ = R v_F`, `ω̇ = R ω̇_F` (the `Ṙ ω_F` term is `R (ω_F × ω_F) = 0`), and
 //! `p̈ = R (v̇_F + ω_F × v_F)` (`slipguard::robot::classical_acceleration`).
 
+#![allow(clippy::needless_range_loop)] // parallel per-joint arrays read clearer by index
+
 mod common;
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};

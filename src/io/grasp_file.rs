@@ -332,7 +332,7 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
             None => 0.0,
         };
         let fn_max = *c.normal_force.get_ref();
-        if !(fn_max > 0.0) || fn_max.is_nan() || fn_max == f64::NEG_INFINITY {
+        if fn_max.is_nan() || fn_max <= 0.0 {
             return Err(cx.err(c.normal_force.span(), &name("normal_force"), format!(
                 "expected a positive normal force in N (or inf for a resting contact), found {fn_max}"
             )));

@@ -103,7 +103,7 @@ fn header_kind(path: &Path, names: &[String], dof: usize) -> Result<Kind, InputE
                         Some(1),
                         c,
                         format!(
-                            "expected column `{w}` here (Cartesian header t,x,y,z,qw,qx,qy,qz)"
+                            "unexpected column, expected `{w}` here (Cartesian header t,x,y,z,qw,qx,qy,qz)"
                         ),
                     ));
                 }
@@ -142,7 +142,7 @@ fn header_kind(path: &Path, names: &[String], dof: usize) -> Result<Kind, InputE
                         path,
                         Some(1),
                         c,
-                        format!("expected column `{w}` here; {hint}"),
+                        format!("unexpected column, expected `{w}` here; {hint}"),
                     ));
                 }
                 None => {
@@ -250,7 +250,7 @@ pub fn parse_trajectory(
     }
     // Uniform time.
     let (t0, step) = (times[0], times[1] - times[0]);
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         return Err(InputError::field(
             path,
             Some(lines[1]),
@@ -387,37 +387,28 @@ fn check_limits(
             format!("{v}{origin} (joint limit of {})", chain.name()),
         )
     };
-    let mut seen = [false; 3];
-    for (i, s) in traj.samples().enumerate() {
-        let checks = [
-            (limits.check_position(s.q), ""),
-            (
-                limits.check_velocity(s.dq),
-                if traj.dq_source() == DerivativeSource::Given {
-                    ""
-                } else {
-                    " (finite-difference velocity)"
-                },
-            ),
-            (
-                limits.check_acceleration(s.ddq),
-                if traj.ddq_source() == DerivativeSource::Given {
-                    ""
-                } else {
-                    " (finite-difference acceleration)"
-                },
-            ),
-        ];
-        for (k, (v, origin)) in checks.into_iter().enumerate() {
+    // Positions first (the most basic limit), then velocities, then accelerations; the
+    // first violation of each kind is reported.
+    for kind in 0..3 {
+        for (i, s) in traj.samples().enumerate() {
+            let (v, origin) = match kind {
+                0 => (limits.check_position(s.q), ""),
+                1 => (
+                    limits.check_velocity(s.dq),
+                    fd_note(traj.dq_source(), "velocity"),
+                ),
+                _ => (
+                    limits.check_acceleration(s.ddq),
+                    fd_note(traj.ddq_source(), "acceleration"),
+                ),
+            };
             if let Some(v) = v {
                 let e = report(i, v, origin);
                 if opts.enforce_limits {
                     return Err(e);
                 }
-                if !seen[k] {
-                    seen[k] = true;
-                    warnings.push(e.to_string());
-                }
+                warnings.push(e.to_string());
+                break;
             }
         }
     }
@@ -433,6 +424,14 @@ fn check_limits(
         ));
     }
     Ok(())
+}
+
+fn fd_note(source: DerivativeSource, what: &str) -> &'static str {
+    match (source, what) {
+        (DerivativeSource::Given, _) => "",
+        (_, "velocity") => " (finite-difference velocity)",
+        _ => " (finite-difference acceleration)",
+    }
 }
 
 /// The joint CSV text of `traj`, with `dq` and `ddq` columns when `derivatives` is true.

@@ -1,4 +1,4 @@
-use nalgebra::{Rotation3, Translation3, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, Translation3, Unit, Vector3};
 
 use super::JointLimits;
 use crate::spatial::Pose;
@@ -29,11 +29,16 @@ impl RevoluteJoint {
     }
 }
 
-/// Rotation by `q` (rad) about the unit axis `k` (Rodrigues), with the common `±x/±y/±z`
-/// axes taking nalgebra's direct path.
+/// Rotation by `q` (rad) about the unit axis `k` (Rodrigues); the `z` axis of DH chains
+/// (and of most URDFs) takes a direct path.
 #[inline]
 fn rotation_about(k: &Unit<Vector3<f64>>, q: f64) -> Rotation3<f64> {
-    Rotation3::from_axis_angle(k, q)
+    if k.x == 0.0 && k.y == 0.0 && k.z == 1.0 {
+        let (s, c) = q.sin_cos();
+        Rotation3::from_matrix_unchecked(Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0))
+    } else {
+        Rotation3::from_axis_angle(k, q)
+    }
 }
 
 /// Errors building or using a [`Chain`].

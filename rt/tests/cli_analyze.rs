@@ -1,0 +1,203 @@
+//! `slipguard analyze` end to end: the binary on real files, good and bad.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_slipguard"))
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/data")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("slipguard-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+const READY: [f64; 7] = [
+    0.0,
+    -std::f64::consts::FRAC_PI_4,
+    0.0,
+    -3.0 * std::f64::consts::FRAC_PI_4,
+    0.0,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_4,
+];
+
+/// A joint CSV: the ready pose with joint 1 turning by `amp` rad over one second along a
+/// quintic (zero velocity and acceleration at both ends).
+fn swing_csv(n: usize, amp: f64) -> String {
+    let mut s = String::from("t,q1,q2,q3,q4,q5,q6,q7\n");
+    for i in 0..n {
+        let t = i as f64 * 0.001;
+        let mut q = READY;
+        q[0] += amp * t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let q: Vec<String> = q.iter().map(|v| v.to_string()).collect();
+        s += &format!("{t},{}\n", q.join(","));
+    }
+    s
+}
+
+fn analyze(traj_text: &str, name: &str) -> Output {
+    let traj = tmp(name);
+    std::fs::write(&traj, traj_text).unwrap();
+    bin()
+        .args(["analyze", "--grasp"])
+        .arg(data("task1_cube.toml"))
+        .arg("--trajectory")
+        .arg(&traj)
+        .output()
+        .unwrap()
+}
+
+fn expect_bad_input(out: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn analyze_writes_the_report_series() {
+    let traj = tmp("swing.csv");
+    std::fs::write(&traj, swing_csv(1001, 0.5)).unwrap();
+    let json = tmp("swing.json");
+    let out = bin()
+        .args(["analyze", "--grasp"])
+        .arg(data("task1_cube.toml"))
+        .arg("--trajectory")
+        .arg(&traj)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(r["version"], 1);
+    assert_eq!(r["samples"], 1001);
+    assert_eq!(r["dt"].as_f64().unwrap(), 0.001);
+    let s = &r["series"];
+    for k in ["t", "pose", "velocity", "wrench"] {
+        assert_eq!(s[k].as_array().unwrap().len(), 1001, "{k}");
+    }
+    // Margins are not computed yet, so they are absent rather than faked.
+    assert!(s.get("margin").is_none() && r.get("min_margin").is_none());
+    // At t = 0 the arm is at rest in the ready pose: the cube (level, B z up) needs its
+    // weight. The finite-difference end stencils leave an O(dt²) acceleration (~1e-4 rad/s²
+    // here), hence 1e-5 N.
+    let w0: Vec<f64> = s["wrench"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let mg = 0.037 * 9.81;
+    assert!(
+        (w0[5] - mg).abs() < 1e-9 && w0[..5].iter().all(|x| x.abs() < 1e-5),
+        "{w0:?}"
+    );
+    // Pose is [qw, qx, qy, qz, x, y, z] of B: 0.1284 m below the flange at the ready pose.
+    let p0: Vec<f64> = s["pose"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        (p0[6] - (0.5902820523028393 - 0.1284)).abs() < 1e-12,
+        "{p0:?}"
+    );
+    // Mid-swing the base joint turns at 15/8 · 0.5 rad/s about the world z, which is z_B.
+    let v: Vec<f64> = s["velocity"][500]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        (v[2] - 15.0 / 8.0 * 0.5).abs() < 1e-5 && v[0].abs() < 1e-9 && v[1].abs() < 1e-9,
+        "{v:?}"
+    );
+}
+
+#[test]
+fn missing_column_exits_2_naming_it() {
+    let text = swing_csv(10, 0.1).replace("t,q1,q2,q3,q4,q5,q6,q7", "t,q1,q2,q3,q4,q5,q6,x7");
+    expect_bad_input(
+        &analyze(&text, "missing.csv"),
+        &["missing.csv", "line 1", "`x7`", "`q7`"],
+    );
+}
+
+#[test]
+fn non_uniform_time_exits_2_with_the_line() {
+    let text = swing_csv(10, 0.1).replace("\n0.005,", "\n0.0052,");
+    expect_bad_input(
+        &analyze(&text, "time.csv"),
+        &["time.csv", "line 7", "`t`", "non-uniform"],
+    );
+}
+
+#[test]
+fn nan_exits_2_with_line_and_column() {
+    let mut lines: Vec<String> = swing_csv(10, 0.1).lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[4].split(',').map(String::from).collect();
+    f[6] = "nan".into();
+    lines[4] = f.join(",");
+    expect_bad_input(
+        &analyze(&(lines.join("\n") + "\n"), "nan.csv"),
+        &["nan.csv", "line 5", "`q6`", "finite"],
+    );
+}
+
+#[test]
+fn joint_past_its_limit_exits_2_and_is_not_clamped() {
+    // Joint 1 swings by 3.5 rad from 0: past its 2.8973 rad limit near the end.
+    let out = analyze(&swing_csv(1001, 3.5), "limit.csv");
+    expect_bad_input(&out, &["limit.csv", "`q1`", "above the upper limit 2.8973"]);
+}
+
+#[test]
+fn unknown_grasp_key_exits_2_naming_it() {
+    let g = tmp("bad_grasp.toml");
+    let text = std::fs::read_to_string(data("task1_cube.toml"))
+        .unwrap()
+        .replace("edges = 8", "edges = 8\nsides = 4");
+    std::fs::write(&g, text).unwrap();
+    let traj = tmp("ok.csv");
+    std::fs::write(&traj, swing_csv(10, 0.1)).unwrap();
+    let out = bin()
+        .args(["analyze", "--grasp"])
+        .arg(&g)
+        .arg("--trajectory")
+        .arg(&traj)
+        .output()
+        .unwrap();
+    expect_bad_input(&out, &["bad_grasp.toml", "sides"]);
+}
+
+#[test]
+fn missing_file_exits_2() {
+    let out = bin()
+        .args([
+            "analyze",
+            "--grasp",
+            "/nonexistent/g.toml",
+            "--trajectory",
+            "/nonexistent/t.csv",
+        ])
+        .output()
+        .unwrap();
+    expect_bad_input(&out, &["/nonexistent/g.toml"]);
+}

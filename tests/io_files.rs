@@ -1,0 +1,378 @@
+//! Grasp and trajectory files: parsing, validation messages, round trips, and the
+//! finite-difference scheme.
+
+mod common;
+
+use std::path::Path;
+
+use nalgebra::{Rotation3, Translation3, Vector3};
+use slipguard::io::grasp_file::{RobotSpec, parse_grasp, read_grasp};
+use slipguard::io::trajectory_csv::{ReadOptions, cartesian_csv, joint_csv, parse_trajectory};
+use slipguard::robot::panda;
+use slipguard::spatial::Pose;
+use slipguard::trajectory::{
+    CartesianTrajectory, DerivativeSource, JointTrajectory, Trajectory, first_derivative,
+    second_derivative,
+};
+
+fn p() -> &'static Path {
+    Path::new("traj.csv")
+}
+
+fn header(derivs: bool) -> String {
+    let mut h = "t,q1,q2,q3,q4,q5,q6,q7".to_string();
+    if derivs {
+        h += ",dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7";
+    }
+    h
+}
+
+fn ready_rows(n: usize, dt: f64) -> String {
+    (0..n)
+        .map(|i| {
+            let q: Vec<String> = panda::Q_READY.iter().map(|q| format!("{q}")).collect();
+            format!("{},{}\n", i as f64 * dt, q.join(","))
+        })
+        .collect()
+}
+
+fn read_err(text: &str) -> String {
+    parse_trajectory(text, p(), &panda::chain(), ReadOptions::default())
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn task1_grasp_file_parses() {
+    let g = read_grasp(&common::data("task1_cube.toml")).unwrap();
+    assert_eq!(g.robot, RobotSpec::Panda);
+    assert_eq!(g.contacts.len(), 4);
+    assert!(
+        g.contacts
+            .iter()
+            .all(|c| c.is_unbounded() && c.mu == 0.35 && c.torsion == 0.0)
+    );
+    assert_eq!(g.gsfs.edges, 8);
+    assert_eq!(g.gsfs.torque_scale, 0.025);
+    assert!((g.inertia.rot_com[(0, 0)] - 0.037 * 2.0 * 0.0025 / 12.0).abs() < 1e-15);
+}
+
+#[test]
+fn urdf_grasp_resolves_the_urdf_next_to_the_file() {
+    let path = common::data("panda_urdf_grasp.toml");
+    let g = read_grasp(&path).unwrap();
+    match &g.robot {
+        RobotSpec::Urdf { path, tip, .. } => {
+            assert!(path.ends_with("tests/data/panda_arm.urdf"));
+            assert_eq!(tip, "panda_link8");
+        }
+        other => panic!("expected a URDF robot, found {other:?}"),
+    }
+    assert_eq!(g.chain(&path).unwrap().dof(), 7);
+    assert_eq!(g.contacts[0].torsion, 0.005);
+    assert_eq!(g.contacts[0].normal_force, 20.0);
+}
+
+fn grasp_err(text: &str) -> String {
+    parse_grasp(text, Path::new("g.toml"))
+        .unwrap_err()
+        .to_string()
+}
+
+const MINIMAL: &str = "[object]\nmass = 0.1\nbox = [0.1, 0.1, 0.1]\n";
+
+#[test]
+fn unknown_grasp_keys_are_errors_that_name_the_key() {
+    let e = grasp_err(&format!("{MINIMAL}colour = 3\n"));
+    assert!(
+        e.contains("g.toml") && e.contains("line 4") && e.contains("colour"),
+        "{e}"
+    );
+    let e = grasp_err(&format!(
+        "{MINIMAL}[[contact]]\nposition = [0,0,0]\nnormal = [0,0,1]\nmu = 0.3\nnormal_force = inf\nfriction = 2\n"
+    ));
+    assert!(e.contains("friction") && e.contains("line"), "{e}");
+}
+
+#[test]
+fn bad_grasp_values_name_file_line_and_field() {
+    let cases = [
+        (
+            "[object]\nmass = -1\nbox = [0.1, 0.1, 0.1]\n",
+            "object.mass",
+            2,
+        ),
+        (
+            "[object]\nmass = 1\nbox = [0.1, 0.0, 0.1]\n",
+            "object.box",
+            3,
+        ),
+        (
+            "[object]\nmass = 1\ninertia = [[1,0,0],[0,1,0],[0,0,3]]\n",
+            "object.inertia",
+            3,
+        ),
+        (
+            &format!("{MINIMAL}[mount]\nrotation = [1.0, 1.0, 0.0, 0.0]\n"),
+            "mount.rotation",
+            5,
+        ),
+        (
+            &format!(
+                "{MINIMAL}[[contact]]\nposition = [0,0,0]\nnormal = [0,0,2]\nmu = 0.3\nnormal_force = inf\n"
+            ),
+            "contact[0].normal",
+            6,
+        ),
+        (
+            &format!(
+                "{MINIMAL}[[contact]]\nposition = [0,0,0]\nnormal = [0,0,1]\nmu = -0.3\nnormal_force = inf\n"
+            ),
+            "contact[0].mu",
+            7,
+        ),
+        (
+            &format!(
+                "{MINIMAL}[[contact]]\nposition = [0,0,0]\nnormal = [0,0,1]\nmu = 0.3\nnormal_force = 0\n"
+            ),
+            "contact[0].normal_force",
+            8,
+        ),
+        (&format!("{MINIMAL}[gsfs]\nedges = 2\n"), "gsfs.edges", 5),
+        (&format!("robot = \"ur5\"\n{MINIMAL}"), "robot", 1),
+    ];
+    for (text, field, line) in cases {
+        let e = grasp_err(text);
+        assert!(
+            e.contains(&format!("`{field}`")) && e.contains(&format!("line {line}")),
+            "{field}: {e}"
+        );
+    }
+}
+
+#[test]
+fn joint_file_round_trips_bit_for_bit() {
+    let dt = 0.001;
+    let n = 50;
+    let q: Vec<f64> = (0..n)
+        .flat_map(|i| {
+            (0..7).map(move |j| panda::Q_READY[j] + 0.1 * ((i as f64) * dt * (j + 1) as f64).sin())
+        })
+        .collect();
+    let traj = JointTrajectory::new(0.0, dt, 7, q, None, None).unwrap();
+    let text = joint_csv(&traj, true);
+    let back = parse_trajectory(&text, p(), &panda::chain(), ReadOptions::default()).unwrap();
+    let Trajectory::Joint(b) = back.trajectory else {
+        panic!("joint expected")
+    };
+    assert_eq!(b.positions(), traj.positions());
+    assert_eq!(b.velocities(), traj.velocities());
+    assert_eq!(b.accelerations(), traj.accelerations());
+    assert_eq!(b.dq_source(), DerivativeSource::Given);
+    assert!(back.warnings.is_empty(), "{:?}", back.warnings);
+    // Positions only: derivatives come back as finite differences, identical to the ones
+    // computed from the same positions.
+    let text = joint_csv(&traj, false);
+    let back = parse_trajectory(&text, p(), &panda::chain(), ReadOptions::default()).unwrap();
+    let Trajectory::Joint(b) = back.trajectory else {
+        panic!("joint expected")
+    };
+    assert_eq!(b.dq_source(), DerivativeSource::FiniteDifference);
+    assert_eq!(b.velocities(), traj.velocities());
+}
+
+#[test]
+fn cartesian_file_round_trips_and_is_recognised_by_its_header() {
+    let poses: Vec<Pose> = (0..20)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            Pose::from_parts(
+                Translation3::new(0.3 + t, -0.1, 0.5 - t * t),
+                Rotation3::new(Vector3::new(0.1, 2.0 * t, -0.3)),
+            )
+        })
+        .collect();
+    let traj = CartesianTrajectory::new(0.0, 0.01, poses).unwrap();
+    let text = cartesian_csv(&traj);
+    let back = parse_trajectory(&text, p(), &panda::chain(), ReadOptions::default()).unwrap();
+    let Trajectory::Cartesian(b) = back.trajectory else {
+        panic!("Cartesian expected")
+    };
+    for (a, c) in b.poses().iter().zip(traj.poses()) {
+        assert!((a.to_homogeneous() - c.to_homogeneous()).abs().max() < 1e-15);
+    }
+}
+
+#[test]
+fn cartesian_derivatives_match_an_analytic_rotation() {
+    // Constant body rate ω about a fixed axis: R(t) = R0 exp(t ω), and ω̇ = 0.
+    let w = Vector3::new(0.3, -1.2, 0.8);
+    let r0 = Rotation3::new(Vector3::new(0.4, 0.1, -0.7));
+    let dt = 1e-3;
+    let poses: Vec<Pose> = (0..30)
+        .map(|i| {
+            Pose::from_parts(
+                Translation3::identity(),
+                r0 * Rotation3::new(w * (i as f64 * dt)),
+            )
+        })
+        .collect();
+    let traj = CartesianTrajectory::new(0.0, dt, poses).unwrap();
+    for (v, a) in traj.velocities().iter().zip(traj.accelerations()) {
+        assert!((v.angular - w).norm() < 1e-9, "{:?}", v.angular);
+        assert!(a.angular.norm() < 1e-5, "{:?}", a.angular);
+    }
+}
+
+#[test]
+fn finite_differences_are_exact_on_quadratics_and_second_order() {
+    let h = 0.01;
+    let x: Vec<f64> = (0..10)
+        .map(|i| {
+            let t = i as f64 * h;
+            3.0 * t * t - 2.0 * t + 1.0
+        })
+        .collect();
+    let d1 = first_derivative(&x, 1, h);
+    let d2 = second_derivative(&x, 1, h);
+    for (i, (a, b)) in d1.iter().zip(&d2).enumerate() {
+        let t = i as f64 * h;
+        assert!(
+            (a - (6.0 * t - 2.0)).abs() < 1e-10 && (b - 6.0).abs() < 1e-8,
+            "{i}: {a} {b}"
+        );
+    }
+    // Halving h divides the error on sin by about four, at the ends too.
+    let err = |h: f64| {
+        let x: Vec<f64> = (0..=(1.0 / h).round() as usize)
+            .map(|i| (i as f64 * h).sin())
+            .collect();
+        let d = first_derivative(&x, 1, h);
+        let dd = second_derivative(&x, 1, h);
+        let e1 = d
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v - (i as f64 * h).cos()).abs())
+            .fold(0.0, f64::max);
+        let e2 = dd
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v + (i as f64 * h).sin()).abs())
+            .fold(0.0, f64::max);
+        (e1, e2)
+    };
+    let (a1, a2) = err(0.02);
+    let (b1, b2) = err(0.01);
+    assert!(
+        (3.5..4.5).contains(&(a1 / b1)) && (3.5..4.5).contains(&(a2 / b2)),
+        "{} {}",
+        a1 / b1,
+        a2 / b2
+    );
+}
+
+#[test]
+fn missing_column_is_named() {
+    let text = format!("t,q1,q2,q3,q4,q5,q6\n{}", "0,0,0,0,-1,0,1\n".repeat(5));
+    let e = read_err(&text);
+    assert!(
+        e.contains("traj.csv")
+            && e.contains("line 1")
+            && e.contains("`q7`")
+            && e.contains("missing"),
+        "{e}"
+    );
+    let e = read_err(&format!("{},dq1\n{}", header(false), ready_rows(5, 0.001)));
+    assert!(e.contains("line 1") && e.contains("`dq2`"), "{e}");
+    let e = read_err(&format!("{},speed\n", header(false)));
+    assert!(e.contains("`speed`") && e.contains("unexpected"), "{e}");
+}
+
+#[test]
+fn non_uniform_time_is_reported_at_its_line() {
+    let mut rows: Vec<String> = ready_rows(10, 0.001).lines().map(String::from).collect();
+    rows[6] = rows[6].replacen("0.006", "0.0065", 1);
+    let e = read_err(&format!("{}\n{}\n", header(false), rows.join("\n")));
+    assert!(
+        e.contains("line 8") && e.contains("`t`") && e.contains("non-uniform"),
+        "{e}"
+    );
+}
+
+#[test]
+fn nan_is_reported_with_line_and_column() {
+    let mut rows: Vec<String> = ready_rows(10, 0.001).lines().map(String::from).collect();
+    let mut f: Vec<String> = rows[3].split(',').map(String::from).collect();
+    f[3] = "NaN".into();
+    rows[3] = f.join(",");
+    let e = read_err(&format!("{}\n{}\n", header(false), rows.join("\n")));
+    assert!(
+        e.contains("line 5") && e.contains("`q3`") && e.contains("finite"),
+        "{e}"
+    );
+    let e = read_err(&format!(
+        "{}\n{}0,1,2\n",
+        header(false),
+        ready_rows(4, 0.001)
+    ));
+    assert!(
+        e.contains("line 6") && e.contains("expected 8 fields"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_joint_past_its_limit_is_reported_not_clamped() {
+    let mut rows: Vec<String> = ready_rows(10, 0.001).lines().map(String::from).collect();
+    let mut f: Vec<String> = rows[4].split(',').map(String::from).collect();
+    f[4] = "-0.05".into(); // q4 upper limit is −0.0698 rad
+    rows[4] = f.join(",");
+    let text = format!("{}\n{}\n", header(false), rows.join("\n"));
+    let e = read_err(&text);
+    assert!(
+        e.contains("line 6") && e.contains("`q4`") && e.contains("-0.0698"),
+        "{e}"
+    );
+    // With limits relaxed it loads, the value untouched, and the violation is a warning.
+    let t = parse_trajectory(
+        &text,
+        p(),
+        &panda::chain(),
+        ReadOptions {
+            enforce_limits: false,
+        },
+    )
+    .unwrap();
+    let Trajectory::Joint(j) = &t.trajectory else {
+        panic!()
+    };
+    assert_eq!(j.sample(4).unwrap().q[3], -0.05);
+    assert!(
+        t.warnings.iter().any(|w| w.contains("`q4`")),
+        "{:?}",
+        t.warnings
+    );
+}
+
+#[test]
+fn given_derivatives_that_disagree_with_positions_raise_a_warning() {
+    let n = 10;
+    let mut text = header(true) + "\n";
+    for i in 0..n {
+        let q: Vec<String> = panda::Q_READY.iter().map(|q| q.to_string()).collect();
+        let dq = if i == 5 {
+            "0.5,0,0,0,0,0,0"
+        } else {
+            "0,0,0,0,0,0,0"
+        };
+        text += &format!("{},{},{dq},0,0,0,0,0,0,0\n", i as f64 * 0.001, q.join(","));
+    }
+    let t = parse_trajectory(&text, p(), &panda::chain(), ReadOptions::default()).unwrap();
+    assert!(
+        t.warnings
+            .iter()
+            .any(|w| w.contains("line 7") && w.contains("`dq1`")),
+        "{:?}",
+        t.warnings
+    );
+}

@@ -1,0 +1,75 @@
+//! The per-sample prediction (forward recursion, object state, required wrench, Jacobian)
+//! allocates nothing once its buffers exist: counted by a global allocator.
+
+#![allow(clippy::needless_range_loop)] // parallel per-joint arrays read clearer by index
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{Translation3, Vector3};
+use slipguard::dynamics::GraspedObject;
+use slipguard::predict::Predictor;
+use slipguard::robot::{ChainData, panda};
+use slipguard::spatial::{Inertia, Pose};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn prediction_allocates_nothing_per_sample() {
+    let chain = panda::chain();
+    let obj = GraspedObject::new(
+        Inertia::solid_box(0.5, Vector3::new(0.1, 0.05, 0.02)),
+        Pose::from_parts(
+            Translation3::new(0.0, 0.0, 0.1),
+            nalgebra::Rotation3::identity(),
+        ),
+    );
+    let mut p = Predictor::new(chain.clone(), obj);
+    let mut data = ChainData::new(&chain);
+    let (mut q, mut dq, mut ddq) = (panda::Q_READY, [0.0; 7], [0.0; 7]);
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for k in 0..10_000 {
+        let s = k as f64 * 1e-3;
+        for j in 0..7 {
+            q[j] = panda::Q_READY[j] + 0.2 * (s + j as f64).sin();
+            dq[j] = 0.2 * (s + j as f64).cos();
+            ddq[j] = -0.2 * (s + j as f64).sin();
+        }
+        if let Ok(r) = p.predict(&q, &dq, &ddq) {
+            acc += r.wrench.linear.z;
+        }
+        if chain.jacobian(&mut data, &q).is_ok() {
+            acc += data.jacobian[(5, 1)];
+        }
+        // A wrong-sized input is a status, not a panic and not an allocation.
+        assert!(p.predict(&q[..6], &dq, &ddq).is_err());
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert!(acc.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 10 000 predictions",
+        after - before
+    );
+}
