@@ -4,6 +4,7 @@
 #![allow(clippy::needless_range_loop)] // parallel per-joint arrays read clearer by index
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Translation3, Vector3};
@@ -16,16 +17,28 @@ struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Only allocations made by the thread under test count (the test harness's own
+    /// threads allocate while the test runs).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.with(Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -46,6 +59,7 @@ fn prediction_allocates_nothing_per_sample() {
     let mut p = Predictor::new(chain.clone(), obj);
     let mut data = ChainData::new(&chain);
     let (mut q, mut dq, mut ddq) = (panda::Q_READY, [0.0; 7], [0.0; 7]);
+    COUNTING.with(|c| c.set(true));
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut acc = 0.0;
     for k in 0..10_000 {
@@ -65,6 +79,7 @@ fn prediction_allocates_nothing_per_sample() {
         assert!(p.predict(&q[..6], &dq, &ddq).is_err());
     }
     let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
     assert!(acc.is_finite());
     assert_eq!(
         after - before,

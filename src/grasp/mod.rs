@@ -1,6 +1,10 @@
-//! The grasp: the contacts through which the hand holds the object, and (with the grasp
-//! spatial force space) the set of wrenches they can apply.
+//! The grasp: the contacts through which the hand holds the object, and the grasp spatial
+//! force space (GSFS) — the set of wrenches they can apply — with its independent oracle.
 
 mod contact;
+pub mod gsfs;
+pub mod hull;
+pub mod oracle;
 
-pub use contact::Contact;
+pub use contact::{Contact, ScaledWrench};
+pub use gsfs::{BuildStats, Generators, Gsfs, GsfsError, GsfsKind};

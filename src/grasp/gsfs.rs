@@ -1,0 +1,558 @@
+//! The grasp spatial force space (GSFS, paper section II-C, eq. 8–9): the set of wrenches
+//! the contacts can apply, as an H-representation `A w ≤ b` (unit rows) with equality rows
+//! `E w = d` when it is lower-dimensional, on the *scaled* wrench `[n/s; f]` (`s` the
+//! torque scale, m; so every component is in N).
+//!
+//! Built once from the contacts with Qhull ([`Gsfs::build`]), checked against the generators'
+//! support function, and then evaluated allocation-free: [`Gsfs::margin`],
+//! [`Gsfs::contains`], [`Gsfs::safe_interval`], [`Gsfs::margins`].
+//!
+//! Two kinds:
+//! - **Polytope**: every contact's normal force is bounded (fingers). The GSFS is the
+//!   Minkowski sum of the contacts' pyramids `conv(0, tips)`, computed pairwise (hull of the
+//!   sum of two hulls' vertices, then the next contact).
+//! - **Cone**: every contact is a resting contact (`normal_force = inf`). The GSFS is the
+//!   polyhedral cone spanned by all pyramid edges: Qhull hulls the origin and the unit edge
+//!   directions, and the facets through the origin are the cone's facets (`b = 0`). Its
+//!   margin is evaluated on `w/|w|`, so it is a dimensionless, scale-free measure.
+//!
+//! A grasp that mixes bounded and unbounded contacts is rejected with a clear error (its
+//! GSFS is an unbounded polyhedron that is neither).
+
+use std::time::{Duration, Instant};
+
+use super::contact::{Contact, ScaledWrench};
+use super::hull::{HullError, HullRows, Row6, hull};
+use crate::io::grasp_file::GsfsOptions;
+use crate::spatial::Force;
+
+/// Tolerance (N, scaled-wrench units) for a facet plane to touch the generators and for a
+/// generator to lie on the boundary.
+pub const FACET_TOLERANCE: f64 = 1e-9;
+
+/// Which kind of set the GSFS is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GsfsKind {
+    /// Bounded: all contacts have a finite normal force.
+    Polytope,
+    /// A polyhedral cone with apex at the origin: all contacts are resting contacts.
+    Cone,
+}
+
+/// Why a GSFS could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GsfsError {
+    /// No contacts.
+    #[error("the grasp has no contacts, so it can resist no wrench")]
+    NoContacts,
+    /// Bounded and unbounded contacts mixed.
+    #[error(
+        "contacts {bounded} have a finite normal_force and contacts {unbounded} are resting (normal_force = inf); a GSFS mixing both is an unbounded polyhedron, which slipguard does not build: give every contact a finite normal_force or none"
+    )]
+    Mixed {
+        /// Indices of bounded contacts.
+        bounded: String,
+        /// Indices of unbounded contacts.
+        unbounded: String,
+    },
+    /// Qhull failed.
+    #[error(transparent)]
+    Hull(#[from] HullError),
+    /// A facet from Qhull does not touch the generator set: a precision failure that would
+    /// make the polytope wrong, so the build stops.
+    #[error(
+        "facet {facet} is {gap:e} N away from the generator set (tolerance {FACET_TOLERANCE:e}): Qhull lost precision; try a different torque_scale"
+    )]
+    Verification {
+        /// Facet index.
+        facet: usize,
+        /// Support-function gap.
+        gap: f64,
+    },
+}
+
+/// Numbers about one build.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BuildStats {
+    /// Inequality rows (facets).
+    pub facets: usize,
+    /// Equality rows.
+    pub equalities: usize,
+    /// Vertices of the final hull (for a cone: its extreme rays, plus the apex).
+    pub vertices: usize,
+    /// Dimension of the GSFS's affine hull.
+    pub dim: usize,
+    /// Wall-clock build time.
+    pub build_time: Duration,
+}
+
+/// The contacts' generators, scaled: per contact, the pyramid tips (bounded; the origin is
+/// implied) or the unit edge directions (unbounded).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Generators {
+    /// Polytope or cone.
+    pub kind: GsfsKind,
+    /// Per contact, its generators.
+    pub sets: Vec<Vec<ScaledWrench>>,
+}
+
+fn dot(a: &Row6, b: &Row6) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl Generators {
+    /// The generators of `contacts` with the options' pyramid edges and torque scale.
+    pub fn new(contacts: &[Contact], opts: &GsfsOptions) -> Result<Self, GsfsError> {
+        if contacts.is_empty() {
+            return Err(GsfsError::NoContacts);
+        }
+        let list = |pred: fn(&Contact) -> bool| -> String {
+            contacts
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| pred(c))
+                .map(|(i, _)| i.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let (b, u) = (list(|c| !c.is_unbounded()), list(Contact::is_unbounded));
+        let kind = match (b.is_empty(), u.is_empty()) {
+            (false, true) => GsfsKind::Polytope,
+            (true, false) => GsfsKind::Cone,
+            _ => {
+                return Err(GsfsError::Mixed {
+                    bounded: b,
+                    unbounded: u,
+                });
+            }
+        };
+        let sets = contacts
+            .iter()
+            .map(|c| {
+                let g = c.generators(opts.edges, opts.torque_scale);
+                match kind {
+                    GsfsKind::Polytope => g,
+                    GsfsKind::Cone => g
+                        .into_iter()
+                        .map(|r| {
+                            let n = dot(&r, &r).sqrt();
+                            r.map(|x| x / n)
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        Ok(Self { kind, sets })
+    }
+
+    /// The support function `h(a) = max over the GSFS of a·w`: for a polytope
+    /// `Σ_i max(0, max_j a·g_ij)`; for a cone 0 if every edge has `a·r ≤ 0`, else `+∞`.
+    pub fn support(&self, a: &Row6) -> f64 {
+        match self.kind {
+            GsfsKind::Polytope => self
+                .sets
+                .iter()
+                .map(|s| s.iter().map(|g| dot(a, g)).fold(0.0, f64::max))
+                .sum(),
+            GsfsKind::Cone => {
+                let m = self
+                    .sets
+                    .iter()
+                    .flatten()
+                    .map(|g| dot(a, g))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if m <= FACET_TOLERANCE {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            }
+        }
+    }
+
+    /// The dimension of the face of the GSFS in direction `a` (the set of its points where
+    /// `a·w` is largest): the rank of the touching generators' differences, summed over
+    /// contacts (Minkowski faces add). A facet of a 6-D GSFS has dimension 5.
+    pub fn face_dimension(&self, a: &Row6) -> usize {
+        let mut diffs: Vec<nalgebra::Vector6<f64>> = Vec::new();
+        for s in &self.sets {
+            let mut touching: Vec<Row6> = Vec::new();
+            match self.kind {
+                GsfsKind::Polytope => {
+                    let h = s.iter().map(|g| dot(a, g)).fold(0.0, f64::max);
+                    if h <= FACET_TOLERANCE {
+                        touching.push([0.0; 6]);
+                    }
+                    touching.extend(
+                        s.iter()
+                            .filter(|g| dot(a, g) >= h - FACET_TOLERANCE)
+                            .copied(),
+                    );
+                }
+                GsfsKind::Cone => {
+                    // Rays on the face, measured from the apex.
+                    touching.push([0.0; 6]);
+                    touching.extend(
+                        s.iter()
+                            .filter(|g| dot(a, g).abs() <= FACET_TOLERANCE)
+                            .copied(),
+                    );
+                }
+            }
+            if let Some(first) = touching.first().copied() {
+                for g in &touching[1..] {
+                    diffs.push(nalgebra::Vector6::from_iterator(
+                        g.iter().zip(&first).map(|(x, y)| x - y),
+                    ));
+                }
+            }
+        }
+        if diffs.is_empty() {
+            return 0;
+        }
+        let m = nalgebra::Matrix6xX::from_columns(&diffs);
+        m.rank(1e-7)
+    }
+}
+
+/// The grasp spatial force space as stored and evaluated: structure-of-arrays rows (one
+/// array per wrench component) for branch-light, vectorisable loops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gsfs {
+    kind: GsfsKind,
+    torque_scale: f64,
+    cols: [Vec<f64>; 6],
+    b: Vec<f64>,
+    eq_a: Vec<Row6>,
+    eq_b: Vec<f64>,
+    vertices: usize,
+}
+
+impl Gsfs {
+    /// Builds the GSFS of `contacts` (scaled by `opts.torque_scale`, `opts.edges` pyramid
+    /// sides) with Qhull, verifies every facet against the generators' support function
+    /// (|gap| ≤ [`FACET_TOLERANCE`], else an error), and sets each offset to the exact
+    /// support value.
+    pub fn build(
+        contacts: &[Contact],
+        opts: &GsfsOptions,
+    ) -> Result<(Gsfs, BuildStats), GsfsError> {
+        let start = Instant::now();
+        let gens = Generators::new(contacts, opts)?;
+        let rows = match gens.kind {
+            GsfsKind::Polytope => minkowski_hull(&gens.sets)?,
+            GsfsKind::Cone => cone_hull(&gens.sets)?,
+        };
+        let mut a = Vec::with_capacity(rows.a.len());
+        let mut b = Vec::with_capacity(rows.a.len());
+        for (k, (row, &off)) in rows.a.iter().zip(&rows.b).enumerate() {
+            let h = gens.support(row);
+            let gap = (h - off).abs();
+            if !h.is_finite() || gap > FACET_TOLERANCE * (1.0 + off.abs()) {
+                return Err(GsfsError::Verification { facet: k, gap });
+            }
+            a.push(*row);
+            b.push(h);
+        }
+        // Equality rows: every generator lies in the subspace (the origin is a generator of
+        // each contact, so the offsets are 0).
+        for (k, e) in rows.eq_a.iter().enumerate() {
+            let worst = gens
+                .sets
+                .iter()
+                .flatten()
+                .map(|g| dot(e, g).abs())
+                .fold(0.0, f64::max);
+            if worst > FACET_TOLERANCE {
+                return Err(GsfsError::Verification {
+                    facet: rows.a.len() + k,
+                    gap: worst,
+                });
+            }
+        }
+        let eq_b = vec![0.0; rows.eq_a.len()];
+        let g = Gsfs::from_rows(
+            gens.kind,
+            opts.torque_scale,
+            &a,
+            &b,
+            &rows.eq_a,
+            &eq_b,
+            rows.vertices.len(),
+        );
+        let stats = BuildStats {
+            facets: g.facets(),
+            equalities: g.eq_a.len(),
+            vertices: rows.vertices.len(),
+            dim: rows.dim,
+            build_time: start.elapsed(),
+        };
+        Ok((g, stats))
+    }
+
+    /// A GSFS from stored rows (unit-norm inequality rows `a`, offsets `b`, equality rows).
+    pub fn from_rows(
+        kind: GsfsKind,
+        torque_scale: f64,
+        a: &[Row6],
+        b: &[f64],
+        eq_a: &[Row6],
+        eq_b: &[f64],
+        vertices: usize,
+    ) -> Gsfs {
+        let cols = std::array::from_fn(|k| a.iter().map(|r| r[k]).collect());
+        Gsfs {
+            kind,
+            torque_scale,
+            cols,
+            b: b.to_vec(),
+            eq_a: eq_a.to_vec(),
+            eq_b: eq_b.to_vec(),
+            vertices,
+        }
+    }
+
+    /// Polytope or cone.
+    pub fn kind(&self) -> GsfsKind {
+        self.kind
+    }
+
+    /// The torque scale `s` (m).
+    pub fn torque_scale(&self) -> f64 {
+        self.torque_scale
+    }
+
+    /// Number of inequality rows (facets).
+    pub fn facets(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Number of hull vertices recorded at build time.
+    pub fn vertices(&self) -> usize {
+        self.vertices
+    }
+
+    /// Inequality row `k` as `(a, b)`, or `None` past the end.
+    pub fn row(&self, k: usize) -> Option<(Row6, f64)> {
+        let b = *self.b.get(k)?;
+        let mut a = [0.0; 6];
+        for (x, col) in a.iter_mut().zip(&self.cols) {
+            *x = *col.get(k)?;
+        }
+        Some((a, b))
+    }
+
+    /// All inequality rows.
+    pub fn rows(&self) -> impl Iterator<Item = (Row6, f64)> + '_ {
+        (0..self.facets()).filter_map(|k| self.row(k))
+    }
+
+    /// The equality rows `(E, d)` (empty for a full-dimensional GSFS).
+    pub fn equalities(&self) -> (&[Row6], &[f64]) {
+        (&self.eq_a, &self.eq_b)
+    }
+
+    /// The scaled wrench `[n/s; f]` of a wrench in `B` (N·m, N).
+    #[inline]
+    pub fn scale(&self, w: &Force) -> ScaledWrench {
+        let s = self.torque_scale;
+        [
+            w.angular.x / s,
+            w.angular.y / s,
+            w.angular.z / s,
+            w.linear.x,
+            w.linear.y,
+            w.linear.z,
+        ]
+    }
+
+    /// The margin of a wrench `w` (in `B`, N·m and N): `max_k (a_k·ŵ − b_k)` on the scaled
+    /// wrench `ŵ`, and `|e_j·ŵ − d_j|` for equality rows. ≤ 0 inside, where it is minus the
+    /// distance to the nearest facet plane (N); > 0 outside. For a cone it is evaluated on
+    /// `ŵ/|ŵ|` (dimensionless; 0 for `ŵ = 0`). A non-finite wrench has margin `+∞` (treated as
+    /// a violation); a GSFS with no rows at all (a cone that is the whole space) gives `−∞`.
+    /// Allocation-free.
+    #[inline]
+    pub fn margin(&self, w: &Force) -> f64 {
+        self.margin_scaled(&self.scale(w))
+    }
+
+    /// [`Gsfs::margin`] of an already scaled wrench.
+    #[inline]
+    pub fn margin_scaled(&self, w: &ScaledWrench) -> f64 {
+        if !w.iter().all(|x| x.is_finite()) {
+            return f64::INFINITY;
+        }
+        let w = match self.kind {
+            GsfsKind::Polytope => *w,
+            GsfsKind::Cone => {
+                let n = dot(w, w).sqrt();
+                if n == 0.0 {
+                    // The apex: on the boundary (the object is about to lift off).
+                    return 0.0;
+                }
+                w.map(|x| x / n)
+            }
+        };
+        self.raw_margin(&w)
+    }
+
+    #[inline]
+    fn raw_margin(&self, w: &Row6) -> f64 {
+        let mut m = max_affine(&self.cols, &self.b, w);
+        for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+            m = m.max((dot(e, w) - d).abs());
+        }
+        m
+    }
+
+    /// True when `w` is inside or on the boundary: `margin(w) ≤ tol` (N, or dimensionless for
+    /// a cone). Allocation-free.
+    #[inline]
+    pub fn contains(&self, w: &Force, tol: f64) -> bool {
+        self.margin(w) <= tol
+    }
+
+    /// Margins of a batch of wrenches (a horizon), written into `out`; returns how many were
+    /// written (the shorter of the two lengths). Allocation-free.
+    pub fn margins(&self, ws: &[Force], out: &mut [f64]) -> usize {
+        let mut n = 0;
+        for (w, o) in ws.iter().zip(out.iter_mut()) {
+            *o = self.margin(w);
+            n += 1;
+        }
+        n
+    }
+
+    /// The safe interval of component `axis` (0–2 moments n_x..n_z in N·m, 3–5 forces f_x..f_z
+    /// in N) at `w` (paper Fig. 6): the values that component may take, the others held, for
+    /// the wrench to stay in the GSFS — the line through `w` along that axis intersected with
+    /// the GSFS. `None` when the line misses it (or `axis > 5`); ends may be infinite for a
+    /// cone. Allocation-free.
+    pub fn safe_interval(&self, w: &Force, axis: usize) -> Option<(f64, f64)> {
+        if axis > 5 {
+            return None;
+        }
+        let ws = self.scale(w);
+        if !ws.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (a, b) in self.rows() {
+            let s = a[axis];
+            let r = b - dot(&a, &ws);
+            if s > 1e-12 {
+                hi = hi.min(r / s);
+            } else if s < -1e-12 {
+                lo = lo.max(r / s);
+            } else if r < -FACET_TOLERANCE {
+                return None;
+            }
+        }
+        for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+            let s = e[axis];
+            let r = d - dot(e, &ws);
+            if s.abs() > 1e-12 {
+                let t = r / s;
+                lo = lo.max(t - FACET_TOLERANCE);
+                hi = hi.min(t + FACET_TOLERANCE);
+            } else if r.abs() > FACET_TOLERANCE {
+                return None;
+            }
+        }
+        if lo > hi {
+            return None;
+        }
+        let unit = if axis < 3 { self.torque_scale } else { 1.0 };
+        Some(((ws[axis] + lo) * unit, (ws[axis] + hi) * unit))
+    }
+
+    /// The Ferrari–Canny quality: the radius (scaled-wrench units, N) of the largest ball about
+    /// the origin inside the GSFS, `min_k b_k`; negative when the origin is outside, 0 for a
+    /// cone or a lower-dimensional GSFS.
+    pub fn quality(&self) -> f64 {
+        if self.kind == GsfsKind::Cone || !self.eq_a.is_empty() {
+            return 0.0;
+        }
+        self.b.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// `max_k (Σ_j cols[j][k]·w[j] − b[k])` over rows in structure-of-arrays form, in blocks of
+/// four independent lanes (no loop-carried dependency, so the compiler can vectorise), with
+/// no indexing that could panic. `−∞` for no rows.
+#[inline]
+fn max_affine(cols: &[Vec<f64>; 6], b: &[f64], w: &Row6) -> f64 {
+    let [c0, c1, c2, c3, c4, c5] = cols;
+    let (b4, bt) = b.as_chunks::<4>();
+    let blocks = b4
+        .iter()
+        .zip(c0.as_chunks::<4>().0)
+        .zip(c1.as_chunks::<4>().0)
+        .zip(c2.as_chunks::<4>().0)
+        .zip(c3.as_chunks::<4>().0)
+        .zip(c4.as_chunks::<4>().0)
+        .zip(c5.as_chunks::<4>().0);
+    let mut lanes = [f64::NEG_INFINITY; 4];
+    for ((((((bb, a0), a1), a2), a3), a4), a5) in blocks {
+        for l in 0..4 {
+            let v = a0[l] * w[0]
+                + a1[l] * w[1]
+                + a2[l] * w[2]
+                + a3[l] * w[3]
+                + a4[l] * w[4]
+                + a5[l] * w[5]
+                - bb[l];
+            lanes[l] = if v > lanes[l] { v } else { lanes[l] };
+        }
+    }
+    let mut m = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
+    let tail = bt.len();
+    let tails = [c0, c1, c2, c3, c4, c5].map(|c| &c[c.len().saturating_sub(tail)..]);
+    for (i, &bi) in bt.iter().enumerate() {
+        let mut v = -bi;
+        for (t, wj) in tails.iter().zip(w) {
+            v += t.get(i).copied().unwrap_or(0.0) * wj;
+        }
+        m = m.max(v);
+    }
+    m
+}
+
+/// Pairwise Minkowski sum of `conv(0 ∪ set_i)`, reducing to hull vertices after each step.
+fn minkowski_hull(sets: &[Vec<ScaledWrench>]) -> Result<HullRows, GsfsError> {
+    let with_origin = |s: &Vec<ScaledWrench>| -> Vec<ScaledWrench> {
+        std::iter::once([0.0; 6]).chain(s.iter().copied()).collect()
+    };
+    let mut acc = with_origin(&sets[0]);
+    let mut rows = hull(&acc)?;
+    for s in &sets[1..] {
+        let verts: Vec<ScaledWrench> = rows.vertices.iter().map(|&i| acc[i]).collect();
+        let next = with_origin(s);
+        acc = verts
+            .iter()
+            .flat_map(|v| {
+                next.iter()
+                    .map(move |g| std::array::from_fn(|k| v[k] + g[k]))
+            })
+            .collect();
+        rows = hull(&acc)?;
+    }
+    Ok(rows)
+}
+
+/// The cone spanned by every edge direction: hull of the origin and the unit directions,
+/// keeping the facets through the origin.
+fn cone_hull(sets: &[Vec<ScaledWrench>]) -> Result<HullRows, GsfsError> {
+    let pts: Vec<ScaledWrench> = std::iter::once([0.0; 6])
+        .chain(sets.iter().flatten().copied())
+        .collect();
+    let mut rows = hull(&pts)?;
+    let keep: Vec<usize> = (0..rows.b.len())
+        .filter(|&k| rows.b[k].abs() <= FACET_TOLERANCE)
+        .collect();
+    rows.a = keep.iter().map(|&k| rows.a[k]).collect();
+    rows.b = vec![0.0; keep.len()];
+    rows.eq_b = vec![0.0; rows.eq_a.len()];
+    Ok(rows)
+}
