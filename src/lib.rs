@@ -18,6 +18,7 @@
 pub mod dynamics;
 pub mod grasp;
 pub mod io;
+pub mod margin;
 pub mod predict;
 pub mod robot;
 pub mod spatial;

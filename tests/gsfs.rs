@@ -434,3 +434,33 @@ fn mixed_resting_and_finger_contacts_are_rejected_clearly() {
     .unwrap_err();
     assert!(e.to_string().contains("normal_force"), "{e}");
 }
+
+#[test]
+fn stored_gsfs_round_trips_bit_for_bit() {
+    use slipguard::io::gsfs_file::{gsfs_json, parse_gsfs};
+    for c in cases() {
+        let text = gsfs_json(&c.gsfs);
+        let back = parse_gsfs(&text, std::path::Path::new("g.json")).unwrap();
+        assert_eq!(back, c.gsfs, "{}", c.name);
+    }
+}
+
+#[test]
+fn batched_margins_equal_single_margins() {
+    for c in cases() {
+        let mut rng = common::Rng::new(77);
+        let mut ws: Vec<Force> = (0..515)
+            .map(|_| Force::new(rng.vec3(0.02), rng.vec3(1.0)))
+            .collect();
+        ws[3] = Force::ZERO;
+        ws[6] = Force::new(Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros());
+        ws[514] = Force::new(Vector3::zeros(), Vector3::new(f64::INFINITY, 0.0, 0.0));
+        let mut out = vec![0.0; 515];
+        assert_eq!(c.gsfs.margins(&ws, &mut out), 515);
+        for (w, m) in ws.iter().zip(&out) {
+            let single = c.gsfs.margin(w);
+            assert!(single == *m, "{}: batch {m} vs single {single}", c.name);
+        }
+        assert_eq!(out[6], f64::INFINITY);
+    }
+}

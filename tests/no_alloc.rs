@@ -88,3 +88,55 @@ fn prediction_allocates_nothing_per_sample() {
         after - before
     );
 }
+
+#[test]
+fn gsfs_evaluation_allocates_nothing() {
+    use slipguard::grasp::Gsfs;
+    use slipguard::io::grasp_file::read_grasp;
+    use slipguard::spatial::Force;
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut checked = 0;
+    for name in ["task1_cube.toml", "task2_pinch.toml", "three_finger.toml"] {
+        let spec = read_grasp(&data.join(name)).unwrap();
+        let (g, _) = Gsfs::build(&spec.contacts, &spec.gsfs).unwrap();
+        let horizon: Vec<Force> = (0..512)
+            .map(|k| {
+                let s = k as f64 * 0.01;
+                Force::new(
+                    Vector3::new(0.01 * s.sin(), -0.01 * s.cos(), 0.005 * s),
+                    Vector3::new(0.2 * s.cos(), 0.1 * s.sin(), 0.3 + 0.1 * s.sin()),
+                )
+            })
+            .collect();
+        let mut out = vec![0.0; 512];
+        let mut acc = 0.0;
+        COUNTING.with(|c| c.set(true));
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for _ in 0..20 {
+            for w in &horizon {
+                acc += g.margin(w);
+                acc += g.contains(w, 0.0) as u8 as f64;
+                for axis in 0..6 {
+                    if let Some((lo, hi)) = g.safe_interval(w, axis) {
+                        acc += lo.max(-1e9) + hi.min(1e9);
+                    }
+                }
+            }
+            acc += g.margins(&horizon, &mut out) as f64;
+            // Bad input is a value, not a panic or an allocation.
+            acc += g
+                .margin(&Force::new(
+                    Vector3::new(f64::NAN, 0.0, 0.0),
+                    Vector3::zeros(),
+                ))
+                .min(1.0);
+            assert!(g.safe_interval(&horizon[0], 9).is_none());
+        }
+        let after = ALLOCS.load(Ordering::SeqCst);
+        COUNTING.with(|c| c.set(false));
+        assert!(acc.is_finite());
+        assert_eq!(after - before, 0, "{name}: {} allocations", after - before);
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}

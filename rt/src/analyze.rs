@@ -2,8 +2,10 @@
 
 use slipguard::io::InputError;
 use slipguard::io::grasp_file::read_grasp;
+use slipguard::io::gsfs_file::read_gsfs;
 use slipguard::io::report::AnalysisReport;
 use slipguard::io::trajectory_csv::{ReadOptions, read_trajectory, write_text};
+use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 
 use crate::cli::AnalyzeArgs;
@@ -35,6 +37,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
             (n_peak, n_t) = (n, *t);
         }
     }
+    let gsfs = match &args.gsfs {
+        Some(p) => read_gsfs(p)?,
+        None => crate::gsfs::build(&grasp, &args.grasp)?.0,
+    };
+    let margins = evaluate(&gsfs, &series);
     let weight = grasp.mass * 9.81;
     println!("trajectory  {}", args.trajectory.display());
     println!(
@@ -49,12 +56,30 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
         f_peak / weight
     );
     println!("peak moment {n_peak:.6} N·m at t = {n_t} s");
+    println!("GSFS        {} facets", gsfs.facets());
     println!(
-        "(slip margins need the grasp spatial force space, which `analyze` does not evaluate yet)"
+        "min margin  {} (least safe sample; ≤ 0 inside)",
+        margins.min_margin
     );
+    match margins.first_violation {
+        None => println!("slip        none predicted"),
+        Some(t) => {
+            println!(
+                "slip        predicted first at t = {t} s, {} interval(s):",
+                margins.violations.len()
+            );
+            for v in &margins.violations {
+                println!(
+                    "            {} s – {} s, worst margin {} at {} s",
+                    v.start, v.end, v.worst_margin, v.worst_t
+                );
+            }
+        }
+    }
 
     if let Some(out) = &args.json {
-        let report = AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone());
+        let report = AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
+            .with_margins(gsfs.facets(), &margins);
         write_text(out, &report.to_json())?;
         println!("report      {}", out.display());
     }

@@ -17,7 +17,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Predict the object's motion and required wrench along a trajectory.
+    /// Build the grasp spatial force space (H-representation) and store it.
+    Gsfs(GsfsArgs),
+    /// Predict the object's motion, required wrench and slip margin along a trajectory.
     Analyze(AnalyzeArgs),
     /// Run the guard end to end on a built-in scenario.
     Demo {
@@ -25,6 +27,16 @@ enum Command {
         #[arg(default_value = "task1")]
         task: String,
     },
+}
+
+/// Arguments of `slipguard gsfs`.
+#[derive(clap::Args, Debug)]
+pub struct GsfsArgs {
+    /// Grasp file (TOML, INTERFACES.md).
+    pub grasp: PathBuf,
+    /// Write the H-representation (JSON, INTERFACES.md) here.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
 }
 
 /// Arguments of `slipguard analyze`.
@@ -39,6 +51,9 @@ pub struct AnalyzeArgs {
     /// Write the machine-readable report (JSON) here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Use this stored GSFS (from `slipguard gsfs -o`) instead of building it from the grasp.
+    #[arg(long)]
+    pub gsfs: Option<PathBuf>,
     /// Report joint position, velocity and acceleration limit violations as warnings
     /// instead of rejecting the trajectory.
     #[arg(long)]
@@ -49,6 +64,7 @@ pub struct AnalyzeArgs {
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Gsfs(a) => crate::gsfs::run(&a),
         Command::Analyze(a) => crate::analyze::run(&a),
         Command::Demo { task } => {
             println!(

@@ -2,6 +2,7 @@
 
 mod analyze;
 mod cli;
+mod gsfs;
 
 fn main() -> std::process::ExitCode {
     cli::run()

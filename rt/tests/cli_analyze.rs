@@ -91,8 +91,15 @@ fn analyze_writes_the_report_series() {
     for k in ["t", "pose", "velocity", "wrench"] {
         assert_eq!(s[k].as_array().unwrap().len(), 1001, "{k}");
     }
-    // Margins are not computed yet, so they are absent rather than faked.
-    assert!(s.get("margin").is_none() && r.get("min_margin").is_none());
+    // A slow quarter turn: margins everywhere, all inside, no violation.
+    assert_eq!(s["margin"].as_array().unwrap().len(), 1001);
+    assert!(
+        r["min_margin"].as_f64().unwrap() < -0.2,
+        "{}",
+        r["min_margin"]
+    );
+    assert!(r["first_violation"].is_null() && r["violations"].as_array().unwrap().is_empty());
+    assert_eq!(r["facets"], 108);
     // At t = 0 the arm is at rest in the ready pose: the cube (level, B z up) needs its
     // weight. The finite-difference end stencils leave an O(dt²) acceleration (~1e-4 rad/s²
     // here), hence 1e-5 N.
@@ -200,4 +207,129 @@ fn missing_file_exits_2() {
         .output()
         .unwrap();
     expect_bad_input(&out, &["/nonexistent/g.toml"]);
+}
+
+/// A Cartesian CSV: the flange at the ready pose (pointing down), moving 0.3 m along x in
+/// 0.6 s on a quintic (peak acceleration 5.77·0.3/0.36 = 4.8 m/s², about 0.49 g).
+fn lateral_csv() -> String {
+    // Ready-pose flange orientation (reference: R = [[c, −c, 0], [−c, −c, 0], [0, 0, −1]]).
+    let q = [0.0, 0.9238795325112867, -0.3826834323650898, 0.0];
+    let mut s = String::from("t,x,y,z,qw,qx,qy,qz\n");
+    for i in 0..=600 {
+        let t = i as f64 * 0.001;
+        let u = t / 0.6;
+        let x = 0.3069 + 0.3 * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+        s += &format!("{t},{x},0,0.59,{},{},{},{}\n", q[0], q[1], q[2], q[3]);
+    }
+    s
+}
+
+#[test]
+fn sharp_lateral_move_predicts_slip_where_acceleration_peaks() {
+    let traj = tmp("lateral.csv");
+    std::fs::write(&traj, lateral_csv()).unwrap();
+    let json = tmp("lateral.json");
+    let out = bin()
+        .args(["analyze", "--grasp"])
+        .arg(data("task1_cube.toml"))
+        .arg("--trajectory")
+        .arg(&traj)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("slip        predicted"), "{stdout}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v = r["violations"].as_array().unwrap();
+    // Acceleration and deceleration phases: two slips, peaks at u = 0.5 ∓ √3/6 (t ≈ 0.127 s,
+    // 0.473 s); the middle of the move (no acceleration) is safe.
+    assert_eq!(v.len(), 2, "{v:?}");
+    let peak = |k: usize| v[k]["worst_t"].as_f64().unwrap();
+    assert!(
+        (peak(0) - 0.6 * (0.5 - 3f64.sqrt() / 6.0)).abs() < 0.01,
+        "{}",
+        peak(0)
+    );
+    assert!(
+        (peak(1) - 0.6 * (0.5 + 3f64.sqrt() / 6.0)).abs() < 0.01,
+        "{}",
+        peak(1)
+    );
+    assert!(r["first_violation"].as_f64().unwrap() < peak(0));
+    assert!(r["min_margin"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn gsfs_command_stores_what_analyze_reads() {
+    let g = tmp("task2.json");
+    let out = bin()
+        .arg("gsfs")
+        .arg(data("task2_pinch.toml"))
+        .arg("-o")
+        .arg(&g)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("facets      36")
+            && stdout.contains("quality")
+            && stdout.contains("build time"),
+        "{stdout}"
+    );
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&g).unwrap()).unwrap();
+    assert_eq!(stored["version"], 1);
+    assert_eq!(stored["a"].as_array().unwrap().len(), 36);
+    // analyze with the stored GSFS gives the same margins as with one built on the fly.
+    let traj = tmp("swing2.csv");
+    std::fs::write(&traj, swing_csv(200, 0.2)).unwrap();
+    let (j1, j2) = (tmp("m1.json"), tmp("m2.json"));
+    for (j, extra) in [(&j1, None), (&j2, Some(&g))] {
+        let mut c = bin();
+        c.args(["analyze", "--grasp"])
+            .arg(data("task2_pinch.toml"))
+            .arg("--trajectory")
+            .arg(&traj)
+            .arg("--json")
+            .arg(j);
+        if let Some(g) = extra {
+            c.arg("--gsfs").arg(g);
+        }
+        assert!(c.output().unwrap().status.success());
+    }
+    let m = |p: &PathBuf| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(p).unwrap()).unwrap()["series"]["margin"].clone()
+    };
+    assert_eq!(m(&j1), m(&j2));
+}
+
+#[test]
+fn corrupt_gsfs_file_exits_2() {
+    let g = tmp("bad_gsfs.json");
+    std::fs::write(&g, r#"{"version": 1, "torque_scale": 0.02, "a": [[1,0,0,0,0,0.5]], "b": [1], "equalities": {"a": [], "b": []}, "vertices": 3}"#).unwrap();
+    let traj = tmp("ok2.csv");
+    std::fs::write(&traj, swing_csv(10, 0.1)).unwrap();
+    let out = bin()
+        .args(["analyze", "--grasp"])
+        .arg(data("task1_cube.toml"))
+        .arg("--trajectory")
+        .arg(&traj)
+        .arg("--gsfs")
+        .arg(&g)
+        .output()
+        .unwrap();
+    expect_bad_input(&out, &["bad_gsfs.json", "a[0]", "unit-norm"]);
 }

@@ -380,21 +380,10 @@ impl Gsfs {
     /// [`Gsfs::margin`] of an already scaled wrench.
     #[inline]
     pub fn margin_scaled(&self, w: &ScaledWrench) -> f64 {
-        if !w.iter().all(|x| x.is_finite()) {
-            return f64::INFINITY;
+        match self.normalise(*w) {
+            Ok(x) => self.raw_margin(&x),
+            Err(m) => m,
         }
-        let w = match self.kind {
-            GsfsKind::Polytope => *w,
-            GsfsKind::Cone => {
-                let n = dot(w, w).sqrt();
-                if n == 0.0 {
-                    // The apex: on the boundary (the object is about to lift off).
-                    return 0.0;
-                }
-                w.map(|x| x / n)
-            }
-        };
-        self.raw_margin(&w)
     }
 
     #[inline]
@@ -414,14 +403,79 @@ impl Gsfs {
     }
 
     /// Margins of a batch of wrenches (a horizon), written into `out`; returns how many were
-    /// written (the shorter of the two lengths). Allocation-free.
+    /// written (the shorter of the two lengths). Same values as [`Gsfs::margin`] per wrench,
+    /// computed four wrenches at a time so that each row is loaded once per block and the
+    /// four products are independent (vectorisable). Allocation-free.
     pub fn margins(&self, ws: &[Force], out: &mut [f64]) -> usize {
-        let mut n = 0;
-        for (w, o) in ws.iter().zip(out.iter_mut()) {
+        let n = ws.len().min(out.len());
+        let (ws, out) = (&ws[..n], &mut out[..n]);
+        let (w4, wt) = ws.as_chunks::<4>();
+        let (o4, ot) = out.as_chunks_mut::<4>();
+        for (w, o) in w4.iter().zip(o4.iter_mut()) {
+            let mut scaled = [[0.0; 6]; 4];
+            let mut special = [None; 4];
+            for l in 0..4 {
+                match self.prepare(&w[l]) {
+                    Ok(x) => scaled[l] = x,
+                    Err(m) => special[l] = Some(m),
+                }
+            }
+            let mut m = [f64::NEG_INFINITY; 4];
+            let [c0, c1, c2, c3, c4, c5] = &self.cols;
+            let rows = self
+                .b
+                .iter()
+                .zip(c0)
+                .zip(c1)
+                .zip(c2)
+                .zip(c3)
+                .zip(c4)
+                .zip(c5);
+            for ((((((b, a0), a1), a2), a3), a4), a5) in rows {
+                for l in 0..4 {
+                    let x = &scaled[l];
+                    let v =
+                        a0 * x[0] + a1 * x[1] + a2 * x[2] + a3 * x[3] + a4 * x[4] + a5 * x[5] - b;
+                    m[l] = if v > m[l] { v } else { m[l] };
+                }
+            }
+            for l in 0..4 {
+                let mut v = m[l];
+                for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+                    v = v.max((dot(e, &scaled[l]) - d).abs());
+                }
+                o[l] = special[l].unwrap_or(v);
+            }
+        }
+        for (w, o) in wt.iter().zip(ot.iter_mut()) {
             *o = self.margin(w);
-            n += 1;
         }
         n
+    }
+
+    /// The scaled (and, for a cone, normalised) wrench the rows act on, or the margin itself
+    /// when it is fixed without them (non-finite: `+∞`; a cone's apex: 0).
+    #[inline]
+    fn prepare(&self, w: &Force) -> Result<Row6, f64> {
+        self.normalise(self.scale(w))
+    }
+
+    #[inline]
+    fn normalise(&self, w: ScaledWrench) -> Result<Row6, f64> {
+        if !w.iter().all(|x| x.is_finite()) {
+            return Err(f64::INFINITY);
+        }
+        match self.kind {
+            GsfsKind::Polytope => Ok(w),
+            GsfsKind::Cone => {
+                let n = dot(&w, &w).sqrt();
+                if n == 0.0 {
+                    Err(0.0)
+                } else {
+                    Ok(w.map(|x| x / n))
+                }
+            }
+        }
     }
 
     /// The safe interval of component `axis` (0–2 moments n_x..n_z in N·m, 3–5 forces f_x..f_z

@@ -3,6 +3,7 @@
 
 mod error;
 pub mod grasp_file;
+pub mod gsfs_file;
 pub mod report;
 pub mod trajectory_csv;
 

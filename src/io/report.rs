@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use crate::io::trajectory_csv::quaternion_wxyz;
+use crate::margin::{MarginSeries, Violation};
 use crate::predict::PredictedSeries;
 
 /// Version of the report layout.
@@ -38,6 +39,18 @@ pub struct AnalysisReport {
     pub duration: f64,
     /// Warnings raised reading the inputs.
     pub warnings: Vec<String>,
+    /// Inequality rows of the GSFS the margins were evaluated on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub facets: Option<usize>,
+    /// The margin of the least safe sample, `max_t margin(t)` (negative: every sample inside).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_margin: Option<f64>,
+    /// Time of the first violating sample (s), `null` when there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_violation: Option<Option<f64>>,
+    /// Runs of violating samples.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub violations: Option<Vec<Violation>>,
     /// The series.
     pub series: Series,
 }
@@ -71,8 +84,22 @@ impl AnalysisReport {
             dt,
             duration: dt * n.saturating_sub(1) as f64,
             warnings,
+            facets: None,
+            min_margin: None,
+            first_violation: None,
+            violations: None,
             series,
         }
+    }
+
+    /// Adds the margins evaluated on a GSFS of `facets` rows.
+    pub fn with_margins(mut self, facets: usize, m: &MarginSeries) -> Self {
+        self.facets = Some(facets);
+        self.min_margin = Some(m.min_margin);
+        self.first_violation = Some(m.first_violation);
+        self.violations = Some(m.violations.clone());
+        self.series.margin = Some(m.margins.clone());
+        self
     }
 
     /// Pretty JSON text.
