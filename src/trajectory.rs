@@ -16,7 +16,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use crate::spatial::{Motion, Pose};
+use crate::spatial::{Motion, Pose, rotation_log};
 
 /// Why samples do not make a trajectory.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -334,7 +334,7 @@ impl CartesianTrajectory {
                 .iter()
                 .flat_map(|&k| {
                     let d: Rotation3<f64> = poses[k].rotation * ri.inverse();
-                    d.scaled_axis().iter().copied().collect::<Vec<_>>()
+                    rotation_log(&d).iter().copied().collect::<Vec<_>>()
                 })
                 .collect();
             let dphi = first_derivative(&phi, 3, dt);

@@ -174,3 +174,23 @@ fn solid_box_has_the_textbook_moments() {
     );
     assert!(bad.validate().unwrap_err().contains("triangle"));
 }
+
+#[test]
+fn rotation_log_is_accurate_for_small_and_large_angles() {
+    let mut rng = common::Rng::new(8);
+    for k in 0..300 {
+        let axis = nalgebra::Unit::new_normalize(rng.vec3(1.0));
+        // From 1e-12 rad to just below π.
+        let theta = if k < 100 {
+            10f64.powf(rng.uniform(-12.0, -3.0))
+        } else {
+            rng.uniform(1e-3, std::f64::consts::PI - 1e-6)
+        };
+        let r = Rotation3::from_axis_angle(&axis, theta);
+        let v = slipguard::spatial::rotation_log(&r);
+        assert!(
+            (v - axis.into_inner() * theta).norm() <= 1e-15 + 1e-12 * theta,
+            "θ = {theta}: {v:?}"
+        );
+    }
+}

@@ -42,7 +42,7 @@ fn rotation_about(k: &Unit<Vector3<f64>>, q: f64) -> Rotation3<f64> {
 }
 
 /// Errors building or using a [`Chain`].
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum ChainError {
     /// A joint vector had the wrong number of entries.
     #[error("expected {expected} joint values, found {found}")]

@@ -7,6 +7,7 @@
 //! accelerations are spatial, in each link's own coordinates, and exclude gravity.
 
 mod chain;
+pub mod ik;
 mod kinematics;
 mod limits;
 pub mod panda;

@@ -19,7 +19,7 @@ mod transform;
 pub use force::Force;
 pub use inertia::Inertia;
 pub use motion::Motion;
-pub use transform::{Transform, skew};
+pub use transform::{Transform, rotation_log, skew};
 
 /// A rigid pose: rotation matrix and translation, `A_T_B` maps `B` coordinates of a point
 /// to `A` coordinates (`p_A = R p_B + t`). Translation in m.

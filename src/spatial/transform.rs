@@ -148,3 +148,29 @@ impl Transform {
         m
     }
 }
+
+/// The rotation vector `θ k` (rad) of a rotation, accurate near the identity: `θ` from
+/// `atan2(|v|, (tr R − 1)/2)` with `v = vee(R − Rᵀ)/2 = sin θ k`, instead of the `acos` of
+/// nalgebra's `scaled_axis`, which loses half the digits for small angles (1e-8 rad).
+pub fn rotation_log(r: &Rotation3<f64>) -> Vector3<f64> {
+    let m = r.matrix();
+    let v = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) * 0.5;
+    let s = v.norm();
+    let c = (m.trace() - 1.0) * 0.5;
+    if c > -0.9 {
+        let theta = s.atan2(c);
+        if s > 1e-300 {
+            v * (theta / s)
+        } else {
+            Vector3::zeros()
+        }
+    } else {
+        // Near π the antisymmetric part vanishes; nalgebra's axis (from the symmetric part)
+        // is well conditioned there.
+        r.scaled_axis()
+    }
+}
