@@ -21,5 +21,6 @@ pub mod io;
 pub mod margin;
 pub mod predict;
 pub mod robot;
+pub mod scenario;
 pub mod spatial;
 pub mod trajectory;

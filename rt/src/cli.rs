@@ -21,6 +21,8 @@ enum Command {
     Gsfs(GsfsArgs),
     /// Predict the object's motion, required wrench and slip margin along a trajectory.
     Analyze(AnalyzeArgs),
+    /// Write a built-in scenario (the paper's tasks): grasp.toml and trajectory.csv.
+    Scenario(crate::scenario::ScenarioArgs),
     /// Run the guard end to end on a built-in scenario.
     Demo {
         /// Scenario: task1 or task2.
@@ -65,6 +67,7 @@ pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Gsfs(a) => crate::gsfs::run(&a),
+        Command::Scenario(a) => crate::scenario::run(&a),
         Command::Analyze(a) => crate::analyze::run(&a),
         Command::Demo { task } => {
             println!(

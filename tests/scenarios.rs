@@ -1,0 +1,87 @@
+//! The built-in scenarios: inside the Panda's limits, and slipping where the paper says.
+
+use slipguard::grasp::Gsfs;
+use slipguard::io::grasp_file::parse_grasp;
+use slipguard::margin::evaluate;
+use slipguard::predict::Predictor;
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::Trajectory;
+
+struct Outcome {
+    first: f64,
+    worst_t: f64,
+    wrench: [f64; 6],
+}
+
+fn run(task: Task) -> Outcome {
+    let s = scenario(task).unwrap();
+    let j = &s.trajectory;
+    assert_eq!(j.len(), 2001);
+    let l = panda::limits();
+    let jerk = j.jerks();
+    for (i, smp) in j.samples().enumerate() {
+        assert!(l.check_position(smp.q).is_none(), "{task:?} sample {i}");
+        assert!(l.check_velocity(smp.dq).is_none(), "{task:?} sample {i}");
+        assert!(
+            l.check_acceleration(smp.ddq).is_none(),
+            "{task:?} sample {i}: {:?}",
+            l.check_acceleration(smp.ddq)
+        );
+        assert!(
+            l.check_jerk(&jerk[i * 7..i * 7 + 7]).is_none(),
+            "{task:?} sample {i}"
+        );
+    }
+    // Starts and ends at rest.
+    for k in [0, j.len() - 1] {
+        let s = j.sample(k).unwrap();
+        assert!(
+            s.dq.iter().chain(s.ddq).all(|x| x.abs() < 1e-6),
+            "{task:?} sample {k}"
+        );
+    }
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let mut p = Predictor::new(panda::chain(), g.object());
+    let series = p.predict_trajectory(&Trajectory::Joint(j.clone())).unwrap();
+    let m = evaluate(&gs, &series);
+    let v = m.violations.first().copied().unwrap();
+    let k = (v.worst_t / j.dt()).round() as usize;
+    Outcome {
+        first: v.start,
+        worst_t: v.worst_t,
+        wrench: series.samples[k].wrench.to_array(),
+    }
+}
+
+#[test]
+fn task1_slips_sideways_when_the_contact_is_unloaded() {
+    let o = run(Task::Task1);
+    println!(
+        "task 1: first violation {} s, worst at {} s, wrench {:?}",
+        o.first, o.worst_t, o.wrench
+    );
+    // Paper: slip at t = 1.05 s with f = (−0.105, 0, 0.279) N and no moment.
+    assert!((0.8..1.1).contains(&o.worst_t));
+    let [nx, ny, nz, fx, fy, fz] = o.wrench;
+    assert!(nx.abs() < 1e-6 && ny.abs() < 1e-6 && nz.abs() < 1e-6 && fy.abs() < 1e-4);
+    assert!(
+        fx < -0.35 * fz && fz < 0.037 * 9.81,
+        "lateral {fx}, normal {fz}"
+    );
+}
+
+#[test]
+fn task2_slips_when_it_swings_up() {
+    let o = run(Task::Task2);
+    println!(
+        "task 2: first violation {} s, worst at {} s, wrench {:?}",
+        o.first, o.worst_t, o.wrench
+    );
+    // Paper: slip at t = 0.9 s when the motion reverses upwards.
+    assert!((0.8..1.0).contains(&o.worst_t));
+    // z_B points down (the gripper points down): swinging up needs more than the weight
+    // along −z_B, more than the two fingers' friction holds (2 · 0.15 · 1.4 N).
+    assert!(-o.wrench[5] > 0.037 * 9.81 && o.wrench[5].hypot(o.wrench[3]) > 0.42);
+}
