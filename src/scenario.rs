@@ -228,7 +228,7 @@ pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
     let mut data = ChainData::new(&chain);
     let ready = chain
         .forward_kinematics(&mut data, &panda::Q_READY)
-        .map(|p| *p)
+        .copied()
         .unwrap_or_else(|_| Pose::identity());
     let (moves, start, grasp_toml) = match task {
         Task::Task1 => (
