@@ -17,6 +17,7 @@
 
 pub mod dynamics;
 pub mod grasp;
+pub mod guard;
 pub mod io;
 pub mod margin;
 pub mod predict;

@@ -15,7 +15,7 @@
 //!   cube slips there. Duration 2 s.
 //! - **Task 2** (`tests/data/task2_pinch.toml`): the cube pinched at μ = 0.15 moves forwards
 //!   and down at about (0.33, 0, −0.42) m/s, then swings up at about (0, 0, 0.42) m/s; the
-//!   upward acceleration of the reversal exceeds what the grip holds. Duration 2 s.
+//!   upward acceleration of the reversal exceeds what the grip holds. Duration 2.5 s.
 
 use rsruckig::prelude::*;
 
@@ -115,34 +115,35 @@ const TASK1: &[Move] = &[
 const TASK2: &[Move] = &[
     Move {
         axis: 0,
-        start: 0.20,
+        start: 0.35,
         distance: 0.22,
         v: 0.33,
-        a: 1.5,
-        j: 30.0,
+        a: 0.8,
+        j: 20.0,
     },
     Move {
         axis: 2,
-        start: 0.20,
+        start: 0.35,
         distance: -0.28,
         v: 0.42,
-        a: 1.3,
-        j: 30.0,
+        a: 1.0,
+        j: 20.0,
     },
     Move {
         axis: 2,
-        start: 0.70,
+        start: 0.85,
         distance: 0.30,
         v: 0.42,
-        a: 1.3,
-        j: 30.0,
+        a: 1.0,
+        j: 20.0,
     },
 ];
 
 /// Start of the flange path: position (m) in the base frame, orientation of the ready pose.
 const TASK1_START: [f64; 3] = [0.50, 0.175, 0.45];
 const TASK2_START: [f64; 3] = [0.42, 0.0, 0.55];
-const DURATION: f64 = 2.0;
+const TASK1_DURATION: f64 = 2.0;
+const TASK2_DURATION: f64 = 2.5;
 const DT: f64 = 0.001;
 
 fn plan(m: &Move) -> Option<Trajectory<1>> {
@@ -177,13 +178,14 @@ fn flange_path(
     moves: &[Move],
     start: [f64; 3],
     orientation: &Pose,
+    duration: f64,
 ) -> Result<Vec<Pose>, ScenarioError> {
     let plans: Vec<Trajectory<1>> = moves
         .iter()
         .enumerate()
         .map(|(i, m)| plan(m).ok_or(ScenarioError::Move(i)))
         .collect::<Result<_, _>>()?;
-    let n = (DURATION / DT).round() as usize + 1;
+    let n = (duration / DT).round() as usize + 1;
     Ok((0..n)
         .map(|i| {
             let t = i as f64 * DT;
@@ -230,19 +232,21 @@ pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
         .forward_kinematics(&mut data, &panda::Q_READY)
         .copied()
         .unwrap_or_else(|_| Pose::identity());
-    let (moves, start, grasp_toml) = match task {
+    let (moves, start, duration, grasp_toml) = match task {
         Task::Task1 => (
             TASK1,
             TASK1_START,
+            TASK1_DURATION,
             include_str!("../tests/data/task1_cube.toml"),
         ),
         Task::Task2 => (
             TASK2,
             TASK2_START,
+            TASK2_DURATION,
             include_str!("../tests/data/task2_pinch.toml"),
         ),
     };
-    let poses = flange_path(moves, start, &ready)?;
+    let poses = flange_path(moves, start, &ready, duration)?;
     let trajectory = joints_for(&chain, &poses)?;
     Ok(Scenario {
         grasp_toml,

@@ -17,7 +17,7 @@ struct Outcome {
 fn run(task: Task) -> Outcome {
     let s = scenario(task).unwrap();
     let j = &s.trajectory;
-    assert_eq!(j.len(), 2001);
+    assert!(j.len() == 2001 || j.len() == 2501);
     let l = panda::limits();
     let jerk = j.jerks();
     for (i, smp) in j.samples().enumerate() {
@@ -79,8 +79,9 @@ fn task2_slips_when_it_swings_up() {
         "task 2: first violation {} s, worst at {} s, wrench {:?}",
         o.first, o.worst_t, o.wrench
     );
-    // Paper: slip at t = 0.9 s when the motion reverses upwards.
-    assert!((0.8..1.0).contains(&o.worst_t));
+    // Paper: slip at t = 0.9 s when the motion reverses upwards (here the moves start
+    // 0.15 s later, which leaves room before the slip for the correction).
+    assert!((0.95..1.2).contains(&o.worst_t));
     // z_B points down (the gripper points down): swinging up needs more than the weight
     // along −z_B, more than the two fingers' friction holds (2 · 0.15 · 1.4 N).
     assert!(-o.wrench[5] > 0.037 * 9.81 && o.wrench[5].hypot(o.wrench[3]) > 0.42);

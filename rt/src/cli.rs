@@ -21,6 +21,8 @@ enum Command {
     Gsfs(GsfsArgs),
     /// Predict the object's motion, required wrench and slip margin along a trajectory.
     Analyze(AnalyzeArgs),
+    /// Correct a trajectory so that the object does not slip (paper Fig. 3).
+    Optimize(crate::optimize::OptimizeArgs),
     /// Write a built-in scenario (the paper's tasks): grasp.toml and trajectory.csv.
     Scenario(crate::scenario::ScenarioArgs),
     /// Run the guard end to end on a built-in scenario.
@@ -68,6 +70,11 @@ pub fn run() -> ExitCode {
     let result = match cli.command {
         Command::Gsfs(a) => crate::gsfs::run(&a),
         Command::Scenario(a) => crate::scenario::run(&a),
+        Command::Optimize(a) => match crate::optimize::run(&a) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(e),
+        },
         Command::Analyze(a) => crate::analyze::run(&a),
         Command::Demo { task } => {
             println!(

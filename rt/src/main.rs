@@ -3,6 +3,7 @@
 mod analyze;
 mod cli;
 mod gsfs;
+mod optimize;
 mod scenario;
 
 fn main() -> std::process::ExitCode {

@@ -395,6 +395,31 @@ impl Gsfs {
         m
     }
 
+    /// A smooth upper bound of the margin: `τ ln Σ_k exp((a_k·ŵ − b_k)/τ)` over the rows (and
+    /// `±(e_j·ŵ − d_j)` for equality rows), with `ŵ` as in [`Gsfs::margin`]. It exceeds the
+    /// margin by at most `τ ln(rows)`, is differentiable everywhere, and so gives a
+    /// gradient-based optimiser a useful slope at a corner of the polytope where the hard
+    /// maximum switches facets. Allocation-free.
+    pub fn smooth_margin(&self, w: &Force, tau: f64) -> f64 {
+        let x = match self.prepare(w) {
+            Ok(x) => x,
+            Err(m) => return m,
+        };
+        let hard = self.raw_margin(&x);
+        if !hard.is_finite() || tau <= 0.0 {
+            return hard;
+        }
+        let mut sum = 0.0;
+        for (a, b) in self.rows() {
+            sum += ((dot(&a, &x) - b - hard) / tau).exp();
+        }
+        for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+            let v = dot(e, &x) - d;
+            sum += ((v - hard) / tau).exp() + ((-v - hard) / tau).exp();
+        }
+        hard + tau * sum.ln()
+    }
+
     /// True when `w` is inside or on the boundary: `margin(w) ≤ tol` (N, or dimensionless for
     /// a cone). Allocation-free.
     #[inline]

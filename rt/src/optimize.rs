@@ -1,0 +1,258 @@
+//! `slipguard optimize`: the offline guard on a trajectory file.
+
+use std::path::{Path, PathBuf};
+
+use slipguard::guard::plan::{GuardOptions, GuardResult, optimize};
+use slipguard::io::InputError;
+use slipguard::io::grasp_file::read_grasp;
+use slipguard::io::report::AnalysisReport;
+use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::robot::ik::{IkOptions, IkSolver};
+use slipguard::robot::{Chain, panda};
+use slipguard::trajectory::{
+    CartesianTrajectory, JointTrajectory, Trajectory, first_derivative, second_derivative,
+};
+
+/// Arguments of `slipguard optimize`.
+#[derive(clap::Args, Debug)]
+pub struct OptimizeArgs {
+    /// Grasp file (TOML, INTERFACES.md).
+    #[arg(long)]
+    pub grasp: PathBuf,
+    /// Joint or Cartesian trajectory CSV.
+    #[arg(long)]
+    pub trajectory: PathBuf,
+    /// Where to write the corrected trajectory (same kind of file as the input).
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// Write the machine-readable report (JSON) here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Required margin inside the GSFS (default 0.01).
+    #[arg(long)]
+    pub safety: Option<f64>,
+    /// Weight of the rotation angle in the reorientation cost (per rad, default 0.1).
+    #[arg(long)]
+    pub k1: Option<f64>,
+    /// Largest reorientation at a sample (degrees, default 90).
+    #[arg(long)]
+    pub max_angle_deg: Option<f64>,
+    /// Fraction of the joint velocity, acceleration and jerk limits re-timing may use
+    /// (default 0.9).
+    #[arg(long)]
+    pub limit_factor: Option<f64>,
+    /// Iteration bound of the correction loop (default 30).
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
+}
+
+fn bad(path: &Path, field: &str, msg: String) -> InputError {
+    InputError::field(path, None, field, msg)
+}
+
+fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
+    let mut o = GuardOptions::default();
+    let cli = Path::new("command line");
+    if let Some(s) = a.safety {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(bad(
+                cli,
+                "--safety",
+                format!("expected a margin ≥ 0, found {s}"),
+            ));
+        }
+        o.reorient.safety = s;
+    }
+    if let Some(k) = a.k1 {
+        if !(k.is_finite() && k >= 0.0) {
+            return Err(bad(
+                cli,
+                "--k1",
+                format!("expected a weight ≥ 0, found {k}"),
+            ));
+        }
+        o.reorient.k1 = k;
+    }
+    if let Some(d) = a.max_angle_deg {
+        if !(d.is_finite() && d > 0.0 && d <= 180.0) {
+            return Err(bad(
+                cli,
+                "--max-angle-deg",
+                format!("expected (0, 180] degrees, found {d}"),
+            ));
+        }
+        o.reorient.max_angle = d.to_radians();
+    }
+    if let Some(f) = a.limit_factor {
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(bad(
+                cli,
+                "--limit-factor",
+                format!("expected (0, 1], found {f}"),
+            ));
+        }
+        o.retime.limit_factor = f;
+    }
+    if let Some(n) = a.max_iterations {
+        o.max_iterations = n.max(1);
+    }
+    Ok(o)
+}
+
+/// Joint trajectory for a Cartesian one by IK warm-started at each previous sample.
+fn joints_of(
+    chain: &Chain,
+    c: &CartesianTrajectory,
+    path: &Path,
+) -> Result<JointTrajectory, InputError> {
+    let mut ik = IkSolver::new(chain, IkOptions::default());
+    let dof = chain.dof();
+    let mut prev = if dof == panda::DOF {
+        panda::Q_READY.to_vec()
+    } else {
+        vec![0.0; dof]
+    };
+    let mut q = vec![0.0; dof];
+    let mut all = Vec::with_capacity(c.len() * dof);
+    for (i, p) in c.poses().iter().enumerate() {
+        ik.solve(chain, p, &prev, &prev, &mut q)
+            .map_err(|e| InputError::at(path, i + 2, format!("flange pose not reachable: {e}")))?;
+        all.extend_from_slice(&q);
+        prev.copy_from_slice(&q);
+    }
+    let dq = first_derivative(&all, dof, c.dt());
+    let ddq = second_derivative(&all, dof, c.dt());
+    JointTrajectory::new(c.t0(), c.dt(), dof, all, Some(dq), Some(ddq))
+        .map_err(|e| InputError::file(path, e.to_string()))
+}
+
+/// The file text of the result, of the same kind as the input.
+fn output_text(chain: &Chain, r: &GuardResult, cartesian: bool) -> String {
+    if !cartesian {
+        return joint_csv(&r.trajectory, true);
+    }
+    let mut data = slipguard::robot::ChainData::new(chain);
+    let poses = r
+        .trajectory
+        .samples()
+        .filter_map(|s| chain.forward_kinematics(&mut data, s.q).ok().copied())
+        .collect();
+    match CartesianTrajectory::new(r.trajectory.t0(), r.trajectory.dt(), poses) {
+        Ok(c) => slipguard::io::trajectory_csv::cartesian_csv(&c),
+        Err(_) => joint_csv(&r.trajectory, true),
+    }
+}
+
+/// Runs `slipguard optimize`; `Ok(true)` when resolved, `Ok(false)` when not (exit 1).
+pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
+    let opts = options(args)?;
+    let grasp = read_grasp(&args.grasp)?;
+    let chain = grasp.chain(&args.grasp)?;
+    let loaded = read_trajectory(&args.trajectory, &chain, ReadOptions::default())?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let (joint, cartesian) = match &loaded.trajectory {
+        Trajectory::Joint(j) => (j.clone(), false),
+        Trajectory::Cartesian(c) => (joints_of(&chain, c, &args.trajectory)?, true),
+    };
+    let (gsfs, _) = crate::gsfs::build(&grasp, &args.grasp)?;
+    let r = optimize(&chain, &grasp.object(), &gsfs, &joint, &opts)
+        .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
+    let resolved = r.unresolved.is_empty();
+
+    println!(
+        "trajectory  {} ({} samples, {} s)",
+        args.trajectory.display(),
+        joint.len(),
+        r.duration_before
+    );
+    match r.margins_before.first_violation {
+        Some(t) => println!(
+            "before      slip predicted first at t = {t} s, min margin {}",
+            r.margins_before.min_margin
+        ),
+        None => println!(
+            "before      no slip predicted, min margin {}",
+            r.margins_before.min_margin
+        ),
+    }
+    for c in &r.corrections {
+        println!(
+            "correction  t = {} s: reoriented {:.2}°, margin {:.4} → {:.4}, re-timed {} s – {} s",
+            c.t, c.angle_deg, c.margin_before, c.margin_after, c.window_start, c.window_end
+        );
+    }
+    println!("iterations  {}", r.iterations);
+    println!(
+        "after       min margin {} (target ≤ −{}), joint limits {}",
+        r.margins.min_margin,
+        opts.reorient.safety,
+        if r.limits_ok { "respected" } else { "VIOLATED" }
+    );
+    println!(
+        "duration    {} s → {} s",
+        r.duration_before, r.duration_after
+    );
+    for u in &r.unresolved {
+        println!(
+            "unresolved  t = {} s (margin {}): {}",
+            u.t, u.margin, u.reason
+        );
+    }
+    let mut written = None;
+    if resolved && r.limits_ok {
+        write_text(&args.output, &output_text(&chain, &r, cartesian))?;
+        written = Some(args.output.clone());
+    } else if let Some(f) = r.slowdown {
+        let slowed = args.output.with_extension("slowed.csv");
+        write_text(&slowed, &output_text(&chain, &r, cartesian))?;
+        println!(
+            "fallback    slowed down ×{f:.2} (duration +{:.3} s) makes every sample safe: {}",
+            r.duration_after - r.duration_before,
+            slowed.display()
+        );
+        println!(
+            "            {} was not written: orientation alone could not keep the duration",
+            args.output.display()
+        );
+    } else {
+        println!(
+            "fallback    slowing down (up to ×4) does not make it safe either; nothing written"
+        );
+    }
+    if let Some(w) = &written {
+        println!("written     {}", w.display());
+    }
+    if let Some(j) = &args.json {
+        let mut report = serde_json::to_value(
+            AnalysisReport::from_prediction(
+                &r.predicted,
+                r.trajectory.dt(),
+                loaded.warnings.clone(),
+            )
+            .with_margins(gsfs.facets(), &r.margins),
+        )
+        .map_err(|e| InputError::file(j, e.to_string()))?;
+        if let Some(o) = report.as_object_mut() {
+            o.insert(
+                "corrections".into(),
+                serde_json::to_value(&r.corrections).unwrap_or_default(),
+            );
+            o.insert("iterations".into(), r.iterations.into());
+            o.insert("duration_before".into(), r.duration_before.into());
+            o.insert("duration_after".into(), r.duration_after.into());
+            o.insert("limits_ok".into(), r.limits_ok.into());
+            o.insert(
+                "unresolved".into(),
+                serde_json::to_value(&r.unresolved).unwrap_or_default(),
+            );
+            o.insert("slowdown".into(), r.slowdown.into());
+        }
+        write_text(
+            j,
+            &serde_json::to_string_pretty(&report).unwrap_or_default(),
+        )?;
+    }
+    Ok(resolved && r.limits_ok)
+}

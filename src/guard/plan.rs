@@ -1,0 +1,346 @@
+//! The correction loop of paper Fig. 3 on a joint trajectory.
+//!
+//! Each iteration predicts every sample, takes the first run of samples whose margin is
+//! above `−safety`, and corrects its worst sample: [`reorient`] finds the rotation of the
+//! object about its centre of mass, IK maps the rotated object pose to joints (seeded and
+//! pulled toward the current configuration), and [`Retimer`] replaces the window from
+//! `half_window` before the run to `half_window` after it by two jerk-limited segments of the
+//! original durations (widening the window by 1.5× up to `max_half_window` when Ruckig needs
+//! longer). Samples before the first window are never touched.
+//!
+//! When orientation alone cannot make a sample safe (no rotation within `max_angle` reaches
+//! `−safety`, IK fails, or no window is feasible), the result is *unresolved*, and the
+//! paper's fallback is applied to the original trajectory: slowing it down by the smallest
+//! time-scaling factor (in steps of 0.05, up to 4) that makes every sample safe. The
+//! duration then grows, and the result says by how much.
+
+use crate::dynamics::GraspedObject;
+use crate::grasp::Gsfs;
+use crate::guard::reorient::{ReorientOptions, reorient};
+use crate::guard::retime::{DOF, RetimeError, RetimeOptions, Retimer, Window};
+use crate::margin::{MarginSeries, evaluate};
+use crate::predict::{PredictedSeries, Predictor};
+use crate::robot::Chain;
+use crate::robot::ik::{IkOptions, IkSolver};
+use crate::trajectory::{JointTrajectory, Trajectory, first_derivative};
+
+/// Settings of the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GuardOptions {
+    /// Reorientation (its `safety` is the loop's target margin).
+    pub reorient: ReorientOptions,
+    /// Re-timing.
+    pub retime: RetimeOptions,
+    /// Inverse kinematics.
+    pub ik: IkOptions,
+    /// Iteration bound of the loop (0 means the default, 30).
+    pub max_iterations: usize,
+}
+
+/// One correction.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Correction {
+    /// Time of the corrected sample (s).
+    pub t: f64,
+    /// Reorientation from the previous sample (degrees).
+    pub angle_deg: f64,
+    /// Margin there before.
+    pub margin_before: f64,
+    /// Margin of the rotated wrench (before re-timing changes the motion around it).
+    pub margin_after: f64,
+    /// Window start (s).
+    pub window_start: f64,
+    /// Window end (s).
+    pub window_end: f64,
+}
+
+/// Why a sample stayed unsafe.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Unresolved {
+    /// Time of the sample (s).
+    pub t: f64,
+    /// Its margin.
+    pub margin: f64,
+    /// What failed.
+    pub reason: String,
+}
+
+/// What the loop produced.
+#[derive(Debug, Clone)]
+pub struct GuardResult {
+    /// The corrected trajectory (same duration) — or the slowed one when `slowdown` is set.
+    pub trajectory: JointTrajectory,
+    /// Corrections in the order they were made.
+    pub corrections: Vec<Correction>,
+    /// Loop iterations.
+    pub iterations: usize,
+    /// Duration before (s).
+    pub duration_before: f64,
+    /// Duration after (s).
+    pub duration_after: f64,
+    /// Every sample of the result within the position, velocity, acceleration and
+    /// (finite-difference) jerk limits.
+    pub limits_ok: bool,
+    /// What orientation alone could not fix (empty when resolved).
+    pub unresolved: Vec<Unresolved>,
+    /// The time-scaling factor of the fallback, when it was applied and made the trajectory
+    /// safe.
+    pub slowdown: Option<f64>,
+    /// Margins of the result.
+    pub margins: MarginSeries,
+    /// Predictions of the result.
+    pub predicted: PredictedSeries,
+    /// Margins of the input.
+    pub margins_before: MarginSeries,
+}
+
+/// Errors that are not "unsafe": the inputs cannot be processed at all.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GuardError {
+    /// The chain is not a seven-joint chain.
+    #[error("the guard re-times 7-joint chains; this one has {0}")]
+    Dof(usize),
+    /// Prediction failed.
+    #[error("prediction failed: {0}")]
+    Predict(String),
+}
+
+fn predict(
+    p: &mut Predictor,
+    gsfs: &Gsfs,
+    t: &JointTrajectory,
+) -> Result<(PredictedSeries, MarginSeries), GuardError> {
+    let s = p
+        .predict_trajectory(&Trajectory::Joint(t.clone()))
+        .map_err(|e| GuardError::Predict(e.to_string()))?;
+    let m = evaluate(gsfs, &s);
+    Ok((s, m))
+}
+
+/// The first run of samples whose margin is above `−safety`: (start, worst, end) indices.
+fn first_unsafe(m: &[f64], safety: f64) -> Option<(usize, usize, usize)> {
+    let start = m.iter().position(|&x| x > -safety)?;
+    let len = m[start..]
+        .iter()
+        .position(|&x| x <= -safety)
+        .unwrap_or(m.len() - start);
+    let end = start + len - 1;
+    let worst = (start..=end)
+        .max_by(|&a, &b| m[a].total_cmp(&m[b]))
+        .unwrap_or(start);
+    Some((start, worst, end))
+}
+
+/// Checks every limit of `t` for `chain` (jerks as finite differences of the accelerations).
+pub fn within_limits(chain: &Chain, t: &JointTrajectory) -> bool {
+    let l = chain.limits();
+    let jerk = t.jerks();
+    t.samples().zip(jerk.chunks_exact(t.dof())).all(|(s, j)| {
+        l.check_position(s.q).is_none()
+            && l.check_velocity(s.dq).is_none()
+            && l.check_acceleration(s.ddq).is_none()
+            && l.check_jerk(j).is_none()
+    })
+}
+
+/// Runs the loop on `traj` for `object` held by `chain` with grasp space `gsfs`.
+pub fn optimize(
+    chain: &Chain,
+    object: &GraspedObject,
+    gsfs: &Gsfs,
+    traj: &JointTrajectory,
+    opts: &GuardOptions,
+) -> Result<GuardResult, GuardError> {
+    if chain.dof() != DOF {
+        return Err(GuardError::Dof(chain.dof()));
+    }
+    let safety = opts.reorient.safety;
+    let max_iter = if opts.max_iterations == 0 {
+        30
+    } else {
+        opts.max_iterations
+    };
+    let dt = traj.dt();
+    let n = traj.len();
+    let mut predictor = Predictor::new(chain.clone(), object.clone());
+    let mut ik = IkSolver::new(chain, opts.ik);
+    let mut retimer =
+        Retimer::new(chain.limits(), dt, opts.retime).map_err(|_| GuardError::Dof(chain.dof()))?;
+    let (mut q, mut dq, mut ddq) = (
+        traj.positions().to_vec(),
+        traj.velocities().to_vec(),
+        traj.accelerations().to_vec(),
+    );
+    let build = |q: &[f64], dq: &[f64], ddq: &[f64]| {
+        JointTrajectory::new(
+            traj.t0(),
+            dt,
+            DOF,
+            q.to_vec(),
+            Some(dq.to_vec()),
+            Some(ddq.to_vec()),
+        )
+    };
+    let (_, margins_before) = predict(&mut predictor, gsfs, traj)?;
+    let mut corrections = Vec::new();
+    let mut unresolved = Vec::new();
+    let mut iterations = 0;
+    let mut current = traj.clone();
+    let mut q_new = [0.0; DOF];
+    loop {
+        let (series, m) = predict(&mut predictor, gsfs, &current)?;
+        let Some((run_start, k, run_end)) = first_unsafe(&m.margins, safety) else {
+            break;
+        };
+        if iterations >= max_iter {
+            unresolved.push(Unresolved {
+                t: current.time(k),
+                margin: m.margins[k],
+                reason: format!("still unsafe after {max_iter} iterations"),
+            });
+            break;
+        }
+        iterations += 1;
+        let fail = |reason: String| Unresolved {
+            t: current.time(k),
+            margin: m.margins[k],
+            reason,
+        };
+        if k == 0 || k + 1 >= n {
+            unresolved.push(fail("the first or last sample cannot be re-timed".into()));
+            break;
+        }
+        let (prev, cur) = (
+            &series.samples[k - 1].state.pose,
+            &series.samples[k].state.pose,
+        );
+        let r = reorient(
+            gsfs,
+            &series.samples[k].wrench,
+            &(prev.rotation.inverse() * cur.rotation),
+            &opts.reorient,
+        );
+        if !r.success {
+            unresolved.push(fail(format!(
+                "no reorientation within {:.0}° reaches margin −{safety} (best {:.4} at {:.1}°)",
+                opts.reorient.max_angle.to_degrees(),
+                r.margin_after,
+                r.angle.to_degrees()
+            )));
+            break;
+        }
+        let mut new_b = *cur;
+        new_b.rotation = cur.rotation * r.rotation;
+        let target = new_b * object.mount.inverse();
+        let qk = &q[k * DOF..(k + 1) * DOF];
+        if let Err(e) = ik.solve(chain, &target, qk, qk, &mut q_new) {
+            unresolved.push(fail(format!("the reoriented pose is unreachable: {e}")));
+            break;
+        }
+        let mut half = opts.retime.half_window;
+        let mut done: Result<Window, RetimeError> = Err(RetimeError::Shape);
+        while half <= opts.retime.max_half_window + 1e-12 {
+            let w = (half / dt).round() as usize;
+            let window = Window {
+                start: run_start.saturating_sub(w),
+                slip: k,
+                end: (run_end + w).min(n - 1),
+            };
+            if window.start < window.slip && window.slip < window.end && window.end < n {
+                match retimer.retime(&mut q, &mut dq, &mut ddq, window, &q_new) {
+                    Ok(()) => {
+                        done = Ok(window);
+                        break;
+                    }
+                    Err(e) => done = Err(e),
+                }
+            }
+            half *= 1.5;
+        }
+        match done {
+            Ok(w) => {
+                corrections.push(Correction {
+                    t: current.time(k),
+                    angle_deg: r.angle.to_degrees(),
+                    margin_before: r.margin_before,
+                    margin_after: r.margin_after,
+                    window_start: current.time(w.start),
+                    window_end: current.time(w.end),
+                });
+                current = build(&q, &dq, &ddq).map_err(|e| GuardError::Predict(e.to_string()))?;
+            }
+            Err(e) => {
+                unresolved.push(fail(format!(
+                    "no jerk-limited window up to ±{} s: {e}",
+                    opts.retime.max_half_window
+                )));
+                break;
+            }
+        }
+    }
+    let mut slowdown = None;
+    if !unresolved.is_empty() {
+        // Fallback: the original, slowed down.
+        let mut factor = 1.05;
+        while factor <= 4.0 + 1e-9 {
+            let slowed = time_scaled(traj, factor);
+            let (_, m) = predict(&mut predictor, gsfs, &slowed)?;
+            if m.margins.iter().all(|&x| x <= -safety) {
+                slowdown = Some(factor);
+                current = slowed;
+                break;
+            }
+            factor += 0.05;
+        }
+    }
+    let (predicted, margins) = predict(&mut predictor, gsfs, &current)?;
+    Ok(GuardResult {
+        limits_ok: within_limits(chain, &current),
+        duration_before: traj.duration(),
+        duration_after: current.duration(),
+        trajectory: current,
+        corrections,
+        iterations,
+        unresolved,
+        slowdown,
+        margins,
+        predicted,
+        margins_before,
+    })
+}
+
+/// `traj` slowed down by `factor`: `q_s(t) = q(t / factor)`, resampled at the same step by
+/// quintic Hermite interpolation of each joint's position, velocity and acceleration (exact
+/// for quintics, C2 across samples).
+pub fn time_scaled(traj: &JointTrajectory, factor: f64) -> JointTrajectory {
+    let dt = traj.dt();
+    let n = ((traj.duration() * factor) / dt).round() as usize + 1;
+    let dof = traj.dof();
+    let (q, dq, ddq) = (traj.positions(), traj.velocities(), traj.accelerations());
+    let last = traj.len() - 1;
+    let mut out = Vec::with_capacity(n * dof);
+    for i in 0..n {
+        let u = (i as f64 * dt / factor) / dt; // original sample coordinate
+        let k = (u.floor() as usize).min(last.saturating_sub(1));
+        let s = (u - k as f64).clamp(0.0, 1.0);
+        for j in 0..dof {
+            let (p0, p1) = (q[k * dof + j], q[(k + 1) * dof + j]);
+            let (v0, v1) = (dq[k * dof + j] * dt, dq[(k + 1) * dof + j] * dt);
+            let (a0, a1) = (ddq[k * dof + j] * dt * dt, ddq[(k + 1) * dof + j] * dt * dt);
+            let (s2, s3) = (s * s, s * s * s);
+            let (s4, s5) = (s3 * s, s3 * s2);
+            let h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
+            let h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+            let h2 = 0.5 * (s2 - 3.0 * s3 + 3.0 * s4 - s5);
+            let h3 = 0.5 * (s3 - 2.0 * s4 + s5);
+            let h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
+            let h5 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
+            out.push(h0 * p0 + h1 * v0 + h2 * a0 + h3 * a1 + h4 * v1 + h5 * p1);
+        }
+    }
+    let dqs = first_derivative(&out, dof, dt);
+    let ddqs = first_derivative(&dqs, dof, dt);
+    // Four or more samples always (the input had them and factor ≥ 1).
+    JointTrajectory::new(traj.t0(), dt, dof, out, Some(dqs), Some(ddqs))
+        .unwrap_or_else(|_| traj.clone())
+}

@@ -1,0 +1,204 @@
+//! Reorientation at a slip sample (paper eq. 10): Levenberg–Marquardt over a rotation vector
+//! that turns the object about its centre of mass so that the grasp can resist the required
+//! wrench. The wrench is rotated, not the polytope: turning the object by `Q` (in `B`) with
+//! the world-frame load unchanged makes the required wrench `w' = [Qᵀ n; Qᵀ f]`.
+//!
+//! Cost, minimised over `ρ` with `Q = exp(ρ)`: `exp(D(w') + k1·|α|)` with `α` the angle from
+//! the previous sample's orientation to the new one. With the plain distance `D = d` the
+//! minimiser sits where the margin's slope equals `k1` — far past the boundary for a small
+//! `k1`, or at no rotation for a large one; the paper's "just enough" reorientation (8° for
+//! Task 1) comes from stopping once inside. Here `D` is a hinge that makes "inside by the
+//! safety margin, with the least rotation" the minimiser itself:
+//! `D = K·softplus(d_τ(w') + safety)`, with `d_τ` the log-sum-exp smoothing of the
+//! max-over-facets margin ([`Gsfs::smooth_margin`], an upper bound within `τ ln F`, so
+//! `d_τ ≤ −safety` guarantees the hard margin is too). The smoothing gives the optimiser a
+//! slope where the hard maximum switches facets. A second hinge keeps `|α| ≤ max_angle`.
+//! LM runs on the residual `r = exp(cost/2)` (so `r² = exp(cost)`, eq. 10) from several
+//! starts (no rotation and ±0.3, ±1 rad about each axis of `B`) and keeps the best.
+//! Allocation-free.
+
+use nalgebra::{Rotation3, Vector3};
+
+use crate::grasp::Gsfs;
+use crate::spatial::{Force, rotation_log};
+
+/// Settings, with the defaults of [`ReorientOptions::default`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReorientOptions {
+    /// Weight `k1` of the rotation angle (per rad, default 0.1).
+    pub k1: f64,
+    /// Required margin inside the GSFS: success means `margin ≤ −safety` (default 0.01; the
+    /// GSFS's margin units: N, or dimensionless for a cone).
+    pub safety: f64,
+    /// Smoothing `τ` of the max over facets (default 0.002).
+    pub tau: f64,
+    /// Hinge gain `K` (default 200).
+    pub hinge: f64,
+    /// Largest reorientation from the previous sample (rad, default π/2).
+    pub max_angle: f64,
+    /// LM iterations per start (default 60).
+    pub max_iterations: usize,
+}
+
+impl Default for ReorientOptions {
+    fn default() -> Self {
+        Self {
+            k1: 0.1,
+            safety: 0.01,
+            tau: 0.002,
+            hinge: 200.0,
+            max_angle: std::f64::consts::FRAC_PI_2,
+            max_iterations: 60,
+        }
+    }
+}
+
+/// The result of one reorientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reorientation {
+    /// `Q`: the rotation applied to the object in `B` (new orientation `W_R_B · Q`).
+    pub rotation: Rotation3<f64>,
+    /// Angle from the previous sample's orientation to the new one (rad).
+    pub angle: f64,
+    /// Margin of the wrench before.
+    pub margin_before: f64,
+    /// Margin of the rotated wrench.
+    pub margin_after: f64,
+    /// LM iterations used (all starts).
+    pub iterations: usize,
+    /// `margin_after ≤ −safety` and `angle ≤ max_angle`.
+    pub success: bool,
+}
+
+/// The wrench `[Qᵀ n; Qᵀ f]` of the same world load on the object turned by `Q`.
+#[inline]
+pub fn rotate_wrench(q: &Rotation3<f64>, w: &Force) -> Force {
+    Force::new(
+        q.inverse_transform_vector(&w.angular),
+        q.inverse_transform_vector(&w.linear),
+    )
+}
+
+fn softplus(x: f64, s: f64) -> f64 {
+    if x / s > 30.0 {
+        x
+    } else {
+        s * (x / s).exp().ln_1p()
+    }
+}
+
+struct Problem<'a> {
+    gsfs: &'a Gsfs,
+    w: Force,
+    prev_to_cur: Rotation3<f64>,
+    o: ReorientOptions,
+}
+
+impl Problem<'_> {
+    fn angle(&self, q: &Rotation3<f64>) -> f64 {
+        rotation_log(&(self.prev_to_cur * q)).norm()
+    }
+
+    fn cost(&self, rho: &Vector3<f64>) -> f64 {
+        let q = Rotation3::new(*rho);
+        let d = self
+            .gsfs
+            .smooth_margin(&rotate_wrench(&q, &self.w), self.o.tau);
+        let a = self.angle(&q);
+        let s = 0.005;
+        self.o.hinge * (softplus(d + self.o.safety, s) + softplus(a - self.o.max_angle, s))
+            + self.o.k1 * (a * a + 1e-8).sqrt()
+    }
+
+    /// LM on `r = exp(cost/2)` from `rho`; returns (ρ, cost, iterations).
+    fn lm(&self, mut rho: Vector3<f64>) -> (Vector3<f64>, f64, usize) {
+        let mut c = self.cost(&rho);
+        let mut lambda = 1e-3;
+        let h = 1e-6;
+        let mut it = 0;
+        while it < self.o.max_iterations {
+            it += 1;
+            // Gradient of c by central differences; J = ∇r = r/2 ∇c.
+            let mut g = Vector3::zeros();
+            for k in 0..3 {
+                let mut e = Vector3::zeros();
+                e[k] = h;
+                g[k] = (self.cost(&(rho + e)) - self.cost(&(rho - e))) / (2.0 * h);
+            }
+            if !g.iter().all(|x| x.is_finite()) || g.norm() < 1e-12 {
+                break;
+            }
+            // Rank-one Gauss–Newton with damping: δ = −J r / (|J|² + λ), in terms of c:
+            // J r = r²/2 ∇c, |J|² = r²/4 |∇c|²  ⇒  δ = −2 ∇c / (|∇c|² + 4λ/r²).
+            let r2 = c.exp();
+            let mut improved = false;
+            for _ in 0..20 {
+                let step = -g * (2.0 / (g.norm_squared() + 4.0 * lambda / r2.max(1e-300)));
+                let step = if step.norm() > 0.5 {
+                    step * (0.5 / step.norm())
+                } else {
+                    step
+                };
+                let trial = rho + step;
+                let ct = self.cost(&trial);
+                if ct < c {
+                    let small = step.norm() < 1e-10;
+                    rho = trial;
+                    c = ct;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = !small;
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        (rho, c, it)
+    }
+}
+
+/// Reorients the object at a sample whose required wrench (in `B`) is `w`; `prev_to_cur` is
+/// the previous sample's orientation relative to this one's, `R_prevᵀ R_cur`.
+pub fn reorient(
+    gsfs: &Gsfs,
+    w: &Force,
+    prev_to_cur: &Rotation3<f64>,
+    opts: &ReorientOptions,
+) -> Reorientation {
+    let p = Problem {
+        gsfs,
+        w: *w,
+        prev_to_cur: *prev_to_cur,
+        o: *opts,
+    };
+    let margin_before = gsfs.margin(w);
+    let mut best: Option<(Vector3<f64>, f64)> = None;
+    let mut iterations = 0;
+    let mut starts = [Vector3::zeros(); 13];
+    for (k, s) in starts.iter_mut().enumerate().skip(1) {
+        let axis = (k - 1) % 3;
+        let mag = [0.3, -0.3, 1.0, -1.0][(k - 1) / 3];
+        s[axis] = mag;
+    }
+    for s in starts {
+        let (rho, c, it) = p.lm(s);
+        iterations += it;
+        if best.is_none_or(|(_, bc)| c < bc) {
+            best = Some((rho, c));
+        }
+    }
+    let rho = best.map_or(Vector3::zeros(), |b| b.0);
+    let q = Rotation3::new(rho);
+    let margin_after = gsfs.margin(&rotate_wrench(&q, w));
+    let angle = p.angle(&q);
+    Reorientation {
+        rotation: q,
+        angle,
+        margin_before,
+        margin_after,
+        iterations,
+        success: margin_after <= -opts.safety * (1.0 - 1e-9) && angle <= opts.max_angle,
+    }
+}

@@ -1,0 +1,315 @@
+//! Jerk-limited re-timing of a window of a joint trajectory with Ruckig (rsruckig): from the
+//! original state at the window's start through the corrected configuration at the slip
+//! sample, back onto the original state at the window's end (see [`Retimer::retime`]). Each segment keeps its original
+//! duration (`minimum_duration`, checked), stays within the joint position limits and within
+//! the velocity, acceleration and jerk limits scaled by a safety factor, and matches position,
+//! velocity and acceleration at both ends (so the result is C2 across the window's edges).
+//! Samples outside the window are not touched. Fixed seven joints on the stack.
+
+#![allow(clippy::needless_range_loop)] // per-joint arrays of Ruckig's input read clearer by index
+
+use rsruckig::prelude::*;
+
+use crate::robot::JointLimits;
+
+/// Joints of the re-timed chain (the Panda; 7-joint URDF chains alike).
+pub const DOF: usize = 7;
+
+/// Settings, with the defaults of [`RetimeOptions::default`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RetimeOptions {
+    /// Fraction of the velocity, acceleration and jerk limits the segments may use
+    /// (default 0.9).
+    pub limit_factor: f64,
+    /// Half-width of the first window tried around a violation (s, default 0.25).
+    pub half_window: f64,
+    /// Largest half-width tried before giving up (s, default 2.0).
+    pub max_half_window: f64,
+}
+
+impl Default for RetimeOptions {
+    fn default() -> Self {
+        Self {
+            limit_factor: 0.9,
+            half_window: 0.25,
+            max_half_window: 2.0,
+        }
+    }
+}
+
+/// A window of samples: `start < slip < end`; samples `start` and `end` keep their state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// First sample of the window (unchanged).
+    pub start: usize,
+    /// The corrected sample.
+    pub slip: usize,
+    /// Last sample of the window (unchanged).
+    pub end: usize,
+}
+
+/// Why a window could not be re-timed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RetimeError {
+    /// Not a seven-joint trajectory, or a window outside it.
+    #[error("re-timing needs a {DOF}-joint trajectory and a window inside it")]
+    Shape,
+    /// Ruckig found no profile (or only a longer one) within the limits.
+    #[error(
+        "no jerk-limited segment of {duration} s reaches the target within the limits ({reason})"
+    )]
+    Infeasible {
+        /// Requested duration (s).
+        duration: f64,
+        /// Ruckig's word.
+        reason: String,
+    },
+}
+
+/// The Ruckig generator and its buffers.
+pub struct Retimer {
+    limits: JointLimits,
+    dt: f64,
+    otg: Ruckig<DOF, ThrowErrorHandler>,
+    input: InputParameter<DOF>,
+    traj: Trajectory<DOF>,
+    opts: RetimeOptions,
+}
+
+impl std::fmt::Debug for Retimer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Retimer").field("opts", &self.opts).finish()
+    }
+}
+
+type State<'a> = (&'a [f64; DOF], &'a [f64; DOF], &'a [f64; DOF]);
+
+impl Retimer {
+    /// A re-timer for `limits` at time step `dt` (s).
+    pub fn new(limits: &JointLimits, dt: f64, opts: RetimeOptions) -> Result<Self, RetimeError> {
+        if limits.len() != DOF {
+            return Err(RetimeError::Shape);
+        }
+        let input = InputParameter::<DOF>::new(None);
+        Ok(Self {
+            limits: limits.clone(),
+            dt,
+            otg: Ruckig::new(None, dt),
+            input,
+            traj: Trajectory::new(None),
+            opts,
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RetimeOptions {
+        &self.opts
+    }
+
+    fn segment(
+        &mut self,
+        from: State<'_>,
+        to: State<'_>,
+        duration: f64,
+    ) -> Result<(), RetimeError> {
+        for k in 0..DOF {
+            self.input.current_position[k] = from.0[k];
+            self.input.current_velocity[k] = from.1[k];
+            self.input.current_acceleration[k] = from.2[k];
+            self.input.target_position[k] = to.0[k];
+            self.input.target_velocity[k] = to.1[k];
+            self.input.target_acceleration[k] = to.2[k];
+        }
+        self.input.minimum_duration = Some(duration);
+        let infeasible = |reason: String| RetimeError::Infeasible { duration, reason };
+        match self.otg.calculate(&self.input, &mut self.traj) {
+            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => {}
+            Ok(other) => return Err(infeasible(format!("{other:?}"))),
+            Err(e) => return Err(infeasible(e.to_string())),
+        }
+        let got = self.traj.get_duration();
+        if (got - duration).abs() > 1e-9 {
+            return Err(infeasible(format!("the fastest profile takes {got} s")));
+        }
+        Ok(())
+    }
+
+    /// Limits for a rest-to-rest offset of `d` (per joint) over `t` seconds that spread it
+    /// over the whole segment instead of using the joint's full (very high) jerk limit: jerk
+    /// `36·|d|/t³` (a bang-bang jerk profile needs `32·|d|/t³`), acceleration `9·|d|/t²`
+    /// (it peaks at `8·|d|/t²`), velocity `2.25·|d|/t` (peak `2·|d|/t`), each capped by the
+    /// headroom `room`; when a cap binds, Ruckig decides whether the duration is still
+    /// reachable.
+    fn gentle(
+        &mut self,
+        room: &(
+            DataArrayOrVec<f64, DOF>,
+            DataArrayOrVec<f64, DOF>,
+            DataArrayOrVec<f64, DOF>,
+        ),
+        d: &[f64; DOF],
+        t: f64,
+    ) {
+        for k in 0..DOF {
+            let m = d[k].abs().max(1e-9);
+            self.input.max_velocity[k] = (2.25 * m / t).min(room.0[k]);
+            self.input.max_acceleration[k] = (9.0 * m / (t * t)).min(room.1[k]);
+            self.input.max_jerk[k] = (36.0 * m / (t * t * t)).min(room.2[k]);
+        }
+    }
+
+    fn write(&self, t: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        let mut p = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut v = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut a = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        self.traj.at_time(
+            t,
+            &mut Some(&mut p),
+            &mut Some(&mut v),
+            &mut Some(&mut a),
+            &mut None,
+            &mut None,
+        );
+        for k in 0..DOF {
+            q[k] = p[k];
+            dq[k] = v[k];
+            ddq[k] = a[k];
+        }
+    }
+
+    /// Re-times `window` of the flat (`n × 7`) arrays so that sample `window.slip` reaches
+    /// `q_new` (rad). The correction is added to the original motion as a jerk-limited offset
+    /// `δ(t)`: from zero at `start` to `q_new − q(slip)` (at rest) at `slip` and back to zero at
+    /// `end`, each segment of its original duration. `δ`'s limits are the headroom the original
+    /// motion leaves in the window (`factor·limit − max |original|` per joint and derivative,
+    /// positions within the joint limits), so the sum stays within the limits; the original
+    /// motion's own shape is kept, and only the correction is added. The result matches
+    /// position, velocity and acceleration at both window edges (C2). On error nothing is
+    /// changed.
+    pub fn retime(
+        &mut self,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+        window: Window,
+        q_new: &[f64],
+    ) -> Result<(), RetimeError> {
+        let dt = self.dt;
+        let pick = |v: &[f64]| -> [f64; DOF] {
+            std::array::from_fn(|k| v.get(k).copied().unwrap_or(f64::INFINITY))
+        };
+        let lim = &self.limits;
+        let (q_min, q_max) = (
+            pick(&lim.q_min).map(|x| {
+                if x == f64::INFINITY {
+                    f64::NEG_INFINITY
+                } else {
+                    x
+                }
+            }),
+            pick(&lim.q_max),
+        );
+        let (dq_max, ddq_max, dddq_max) =
+            (pick(&lim.dq_max), pick(&lim.ddq_max), pick(&lim.dddq_max));
+        let n = q.len() / DOF;
+        let Window { start, slip, end } = window;
+        if q_new.len() != DOF
+            || dq.len() != q.len()
+            || ddq.len() != q.len()
+            || !(start < slip && slip < end && end < n)
+        {
+            return Err(RetimeError::Shape);
+        }
+        let f = self.opts.limit_factor;
+        let (mut qlo, mut qhi, mut vmax, mut amax, mut jmax) = (
+            [f64::INFINITY; DOF],
+            [f64::NEG_INFINITY; DOF],
+            [0.0f64; DOF],
+            [0.0f64; DOF],
+            [0.0f64; DOF],
+        );
+        for i in start..=end {
+            for k in 0..DOF {
+                let x = q[i * DOF + k];
+                qlo[k] = qlo[k].min(x);
+                qhi[k] = qhi[k].max(x);
+                vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
+                amax[k] = amax[k].max(ddq[i * DOF + k].abs());
+                if i > start {
+                    jmax[k] = jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
+                }
+            }
+        }
+        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        for k in 0..DOF {
+            let room = [
+                f * dq_max[k] - vmax[k],
+                f * ddq_max[k] - amax[k],
+                f * dddq_max[k] - jmax[k],
+            ];
+            if room.iter().any(|r| *r <= 0.0) {
+                return Err(RetimeError::Infeasible {
+                    duration: (end - start) as f64 * dt,
+                    reason: format!("the original motion leaves no headroom on joint {}", k + 1),
+                });
+            }
+            self.input.max_velocity[k] = room[0];
+            self.input.max_acceleration[k] = room[1];
+            self.input.max_jerk[k] = room[2];
+            lo[k] = q_min[k] - qlo[k];
+            hi[k] = q_max[k] - qhi[k];
+        }
+        self.input.min_position = Some(lo);
+        self.input.max_position = Some(hi);
+        let zero = [0.0; DOF];
+        let mut delta = [0.0; DOF];
+        for k in 0..DOF {
+            delta[k] = q_new[k] - q[slip * DOF + k];
+        }
+        let room = (
+            self.input.max_velocity.clone(),
+            self.input.max_acceleration.clone(),
+            self.input.max_jerk.clone(),
+        );
+        // Segment A (start → slip) into scratch; segment B (slip → end) after it, so that a
+        // failure of either leaves the arrays intact.
+        self.gentle(&room, &delta, (slip - start) as f64 * dt);
+        self.segment(
+            (&zero, &zero, &zero),
+            (&delta, &zero, &zero),
+            (slip - start) as f64 * dt,
+        )?;
+        let mut a_part = vec![0.0; 3 * DOF * (slip - start)];
+        for (j, i) in (start + 1..=slip).enumerate() {
+            let (qa, rest) = a_part[3 * DOF * j..3 * DOF * (j + 1)].split_at_mut(DOF);
+            let (va, aa) = rest.split_at_mut(DOF);
+            self.write((i - start) as f64 * dt, qa, va, aa);
+        }
+        self.gentle(&room, &delta, (end - slip) as f64 * dt);
+        self.segment(
+            (&delta, &zero, &zero),
+            (&zero, &zero, &zero),
+            (end - slip) as f64 * dt,
+        )?;
+        let mut d = [[0.0; DOF]; 3];
+        for i in slip + 1..end {
+            let [dp, dv, da] = &mut d;
+            self.write((i - slip) as f64 * dt, dp, dv, da);
+            for k in 0..DOF {
+                q[i * DOF + k] += d[0][k];
+                dq[i * DOF + k] += d[1][k];
+                ddq[i * DOF + k] += d[2][k];
+            }
+        }
+        for (j, i) in (start + 1..=slip).enumerate() {
+            let chunk = &a_part[3 * DOF * j..3 * DOF * (j + 1)];
+            for k in 0..DOF {
+                q[i * DOF + k] += chunk[k];
+                dq[i * DOF + k] += chunk[DOF + k];
+                ddq[i * DOF + k] += chunk[2 * DOF + k];
+            }
+        }
+        Ok(())
+    }
+}

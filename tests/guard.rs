@@ -1,0 +1,188 @@
+//! The offline guard (paper Fig. 3) on the paper's two tasks and on trajectories it cannot
+//! save.
+
+use slipguard::grasp::Gsfs;
+use slipguard::guard::plan::{GuardOptions, GuardResult, optimize, within_limits};
+use slipguard::io::grasp_file::{GraspSpec, parse_grasp};
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::JointTrajectory;
+
+fn run(
+    task: Task,
+    opts: &GuardOptions,
+    edit: impl Fn(&mut GraspSpec),
+) -> (JointTrajectory, GuardResult) {
+    let s = scenario(task).unwrap();
+    let mut g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
+    edit(&mut g);
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let r = optimize(&panda::chain(), &g.object(), &gs, &s.trajectory, opts).unwrap();
+    (s.trajectory, r)
+}
+
+fn check_resolved(name: &str, orig: &JointTrajectory, r: &GuardResult, safety: f64) {
+    println!(
+        "{name}: {} iterations, corrections {:?}, min margin {} → {}",
+        r.iterations,
+        r.corrections
+            .iter()
+            .map(|c| (c.t, c.angle_deg))
+            .collect::<Vec<_>>(),
+        r.margins_before.min_margin,
+        r.margins.min_margin
+    );
+    assert!(r.unresolved.is_empty(), "{name}: {:?}", r.unresolved);
+    assert!(!r.corrections.is_empty());
+    // Every sample inside by the safety margin.
+    assert!(
+        r.margins.margins.iter().all(|&m| m <= -safety),
+        "{name}: min margin {}",
+        r.margins.min_margin
+    );
+    // Same duration and samples.
+    assert_eq!(r.duration_after, r.duration_before);
+    assert_eq!(r.trajectory.len(), orig.len());
+    // Joint positions, velocities, accelerations and finite-difference jerks within limits.
+    assert!(r.limits_ok && within_limits(&panda::chain(), &r.trajectory));
+    // Samples before the first correction window: identical, bit for bit.
+    let first = r
+        .corrections
+        .iter()
+        .map(|c| c.window_start)
+        .fold(f64::INFINITY, f64::min);
+    let k0 = (first / orig.dt()).round() as usize;
+    assert!(k0 > 0);
+    let n7 = (k0 + 1) * 7;
+    assert_eq!(&r.trajectory.positions()[..n7], &orig.positions()[..n7]);
+    assert_eq!(&r.trajectory.velocities()[..n7], &orig.velocities()[..n7]);
+    assert_eq!(
+        &r.trajectory.accelerations()[..n7],
+        &orig.accelerations()[..n7]
+    );
+    // C2 across every window edge: the correction δ = corrected − original starts and ends
+    // with zero position, velocity and acceleration, so one step into the window it is
+    // bounded by the jerk limit: |δ| ≤ j dt³, |δ̇| ≤ j dt², |δ̈| ≤ j dt.
+    let l = panda::limits();
+    let dt = orig.dt();
+    // Windows may overlap: the edges that matter are those of their union.
+    let mut spans: Vec<(usize, usize)> = r
+        .corrections
+        .iter()
+        .map(|c| {
+            (
+                (c.window_start / dt).round() as usize,
+                (c.window_end / dt).round() as usize,
+            )
+        })
+        .collect();
+    spans.sort();
+    let mut union: Vec<(usize, usize)> = Vec::new();
+    for (a, b) in spans {
+        match union.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => union.push((a, b)),
+        }
+    }
+    for (ws, we) in union {
+        for edge in [ws + 1, we - 1] {
+            let (a, b) = (
+                r.trajectory.sample(edge).unwrap(),
+                orig.sample(edge).unwrap(),
+            );
+            for k in 0..7 {
+                let j = l.dddq_max[k];
+                // Overlapping windows stack their offsets at a shared edge.
+                let m = r.corrections.len() as f64;
+                assert!(
+                    (a.q[k] - b.q[k]).abs() <= m * j * dt.powi(3) + 1e-12,
+                    "{name} edge {edge} joint {k}: δq"
+                );
+                assert!(
+                    (a.dq[k] - b.dq[k]).abs() <= m * j * dt * dt + 1e-9,
+                    "{name} edge {edge} joint {k}: δq̇"
+                );
+                assert!(
+                    (a.ddq[k] - b.ddq[k]).abs() <= m * j * dt + 1e-6,
+                    "{name} edge {edge} joint {k}: δq̈"
+                );
+            }
+        }
+    }
+    // And the whole corrected trajectory is C2 with bounded jerk between samples.
+    for i in 0..r.trajectory.len() - 1 {
+        let (a, b) = (
+            r.trajectory.sample(i).unwrap(),
+            r.trajectory.sample(i + 1).unwrap(),
+        );
+        for k in 0..7 {
+            assert!(
+                (b.ddq[k] - a.ddq[k]).abs() <= l.dddq_max[k] * dt,
+                "{name} sample {i} joint {k}: acceleration jump"
+            );
+        }
+    }
+}
+
+#[test]
+fn task1_is_corrected_by_a_small_tilt_and_keeps_its_duration() {
+    let opts = GuardOptions::default();
+    let (orig, r) = run(Task::Task1, &opts, |_| {});
+    check_resolved("task 1", &orig, &r, opts.reorient.safety);
+    // Paper: about 8° at the slip instant.
+    let c = r.corrections[0];
+    assert!((5.0..12.0).contains(&c.angle_deg), "{}", c.angle_deg);
+    assert!((c.t - 1.0).abs() < 0.1);
+}
+
+#[test]
+fn task2_needs_a_large_rotation() {
+    let opts = GuardOptions::default();
+    let (orig, r) = run(Task::Task2, &opts, |_| {});
+    check_resolved("task 2", &orig, &r, opts.reorient.safety);
+    // Paper: 85°, aligning a finger with the inertial force.
+    assert!(
+        r.corrections[0].angle_deg > 40.0,
+        "{}",
+        r.corrections[0].angle_deg
+    );
+}
+
+#[test]
+fn orientation_limited_to_20_degrees_falls_back_to_slowing_down() {
+    let mut opts = GuardOptions::default();
+    opts.reorient.max_angle = 20f64.to_radians();
+    let (_, r) = run(Task::Task2, &opts, |_| {});
+    assert!(!r.unresolved.is_empty());
+    let f = r.slowdown.expect("slowing down saves it");
+    assert!(f > 1.0 && r.duration_after > r.duration_before * 1.0001);
+    assert!(
+        r.margins
+            .margins
+            .iter()
+            .all(|&m| m <= -opts.reorient.safety)
+    );
+    println!(
+        "slowed ×{f}: {} s → {} s",
+        r.duration_before, r.duration_after
+    );
+}
+
+#[test]
+fn a_grip_too_weak_for_the_weight_cannot_be_saved() {
+    // 0.5 kg pinched with 1.4 N at μ = 0.15: its weight (4.9 N) exceeds anything the two
+    // fingers can push or rub in any orientation, at any speed.
+    let opts = GuardOptions::default();
+    let (_, r) = run(Task::Task2, &opts, |g| {
+        g.mass = 0.5;
+        g.inertia =
+            slipguard::spatial::Inertia::solid_box(0.5, nalgebra::Vector3::new(0.05, 0.05, 0.05));
+    });
+    assert!(!r.unresolved.is_empty());
+    assert!(r.slowdown.is_none());
+    assert!(
+        r.unresolved[0].reason.contains("no reorientation"),
+        "{:?}",
+        r.unresolved
+    );
+}
