@@ -140,3 +140,68 @@ fn gsfs_evaluation_allocates_nothing() {
     }
     assert_eq!(checked, 3);
 }
+
+#[test]
+fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
+    use slipguard::grasp::Gsfs;
+    use slipguard::guard::reorient::{ReorientOptions, reorient};
+    use slipguard::guard::retime::{RetimeOptions, Retimer, Window};
+    use slipguard::io::grasp_file::parse_grasp;
+    use slipguard::robot::ik::{IkOptions, IkSolver};
+    use slipguard::scenario::{Task, scenario};
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let chain = panda::chain();
+    let mut p = Predictor::new(chain.clone(), g.object());
+    let t = &s.trajectory;
+    let k = 1003;
+    let (a, b) = (t.sample(k - 1).unwrap(), t.sample(k).unwrap());
+    let (pa, pb) = (
+        p.predict(a.q, a.dq, a.ddq).unwrap(),
+        p.predict(b.q, b.dq, b.ddq).unwrap(),
+    );
+    let prev_to_cur = pa.state.pose.rotation.inverse() * pb.state.pose.rotation;
+    let mut ik = IkSolver::new(&chain, IkOptions::default());
+    let mut retimer = Retimer::new(chain.limits(), t.dt(), RetimeOptions::default()).unwrap();
+    let (q0, dq0, ddq0) = (
+        t.positions().to_vec(),
+        t.velocities().to_vec(),
+        t.accelerations().to_vec(),
+    );
+    let (mut q, mut dq, mut ddq) = (q0.clone(), dq0.clone(), ddq0.clone());
+    let mut q_new = [0.0; 7];
+    let window = Window {
+        start: 500,
+        slip: k,
+        end: 1450,
+    };
+    let opts = ReorientOptions::default();
+    // Warm-up: the re-timer grows its scratch once for this window length.
+    let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
+    let mut target = pb.state.pose;
+    target.rotation = target.rotation * r.rotation;
+    let target = target * g.mount.inverse();
+    ik.solve(&chain, &target, b.q, b.q, &mut q_new).unwrap();
+    retimer
+        .retime(&mut q, &mut dq, &mut ddq, window, &q_new)
+        .unwrap();
+    COUNTING.with(|c| c.set(true));
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut ok = 0;
+    for _ in 0..5 {
+        let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
+        ok += r.success as usize;
+        ok += ik.solve(&chain, &target, b.q, b.q, &mut q_new).is_ok() as usize;
+        q.copy_from_slice(&q0);
+        dq.copy_from_slice(&dq0);
+        ddq.copy_from_slice(&ddq0);
+        ok += retimer
+            .retime(&mut q, &mut dq, &mut ddq, window, &q_new)
+            .is_ok() as usize;
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(ok, 15);
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+}

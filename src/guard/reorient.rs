@@ -13,8 +13,9 @@
 //! max-over-facets margin ([`Gsfs::smooth_margin`], an upper bound within `τ ln F`, so
 //! `d_τ ≤ −safety` guarantees the hard margin is too). The smoothing gives the optimiser a
 //! slope where the hard maximum switches facets. A second hinge keeps `|α| ≤ max_angle`.
-//! LM runs on the residual `r = exp(cost/2)` (so `r² = exp(cost)`, eq. 10) from several
-//! starts (no rotation and ±0.3, ±1 rad about each axis of `B`) and keeps the best.
+//! LM runs on the residual `r = exp(cost/2)` (so `r² = exp(cost)`, eq. 10) from no rotation,
+//! and, only if that does not reach the target, from ±0.3 and ±1 rad about each axis of `B`,
+//! keeping the best.
 //! Allocation-free.
 
 use nalgebra::{Rotation3, Vector3};
@@ -187,6 +188,12 @@ pub fn reorient(
         iterations += it;
         if best.is_none_or(|(_, bc)| c < bc) {
             best = Some((rho, c));
+        }
+        // The start at no rotation finds the nearest solution; the others are only needed
+        // when it fails (a local minimum, or a symmetric load where the slope vanishes).
+        let q = Rotation3::new(best.map_or(Vector3::zeros(), |b| b.0));
+        if gsfs.margin(&rotate_wrench(&q, w)) <= -opts.safety && p.angle(&q) <= opts.max_angle {
+            break;
         }
     }
     let rho = best.map_or(Vector3::zeros(), |b| b.0);

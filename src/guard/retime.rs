@@ -73,6 +73,8 @@ pub struct Retimer {
     otg: Ruckig<DOF, ThrowErrorHandler>,
     input: InputParameter<DOF>,
     traj: Trajectory<DOF>,
+    /// Segment A's samples before they are applied (grown once, then reused).
+    scratch: Vec<f64>,
     opts: RetimeOptions,
 }
 
@@ -97,6 +99,7 @@ impl Retimer {
             otg: Ruckig::new(None, dt),
             input,
             traj: Trajectory::new(None),
+            scratch: Vec::new(),
             opts,
         })
     }
@@ -280,18 +283,26 @@ impl Retimer {
             (&delta, &zero, &zero),
             (slip - start) as f64 * dt,
         )?;
-        let mut a_part = vec![0.0; 3 * DOF * (slip - start)];
+        let need = 3 * DOF * (slip - start);
+        if self.scratch.len() < need {
+            // The only allocation: the first time a window this long is re-timed.
+            self.scratch.resize(need, 0.0);
+        }
+        let mut a_part = std::mem::take(&mut self.scratch);
         for (j, i) in (start + 1..=slip).enumerate() {
             let (qa, rest) = a_part[3 * DOF * j..3 * DOF * (j + 1)].split_at_mut(DOF);
             let (va, aa) = rest.split_at_mut(DOF);
             self.write((i - start) as f64 * dt, qa, va, aa);
         }
         self.gentle(&room, &delta, (end - slip) as f64 * dt);
-        self.segment(
+        if let Err(e) = self.segment(
             (&delta, &zero, &zero),
             (&zero, &zero, &zero),
             (end - slip) as f64 * dt,
-        )?;
+        ) {
+            self.scratch = a_part;
+            return Err(e);
+        }
         let mut d = [[0.0; DOF]; 3];
         for i in slip + 1..end {
             let [dp, dv, da] = &mut d;
@@ -310,6 +321,7 @@ impl Retimer {
                 ddq[i * DOF + k] += chunk[2 * DOF + k];
             }
         }
+        self.scratch = a_part;
         Ok(())
     }
 }
