@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
 
     let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
     let mut target = pb.state.pose;
-    target.rotation = target.rotation * r.rotation;
+    target.rotation *= r.rotation;
     let target = target * g.mount.inverse();
     let mut ik = IkSolver::new(&chain, IkOptions::default());
     let mut q_new = [0.0; 7];

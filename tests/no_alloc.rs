@@ -180,7 +180,7 @@ fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
     // Warm-up: the re-timer grows its scratch once for this window length.
     let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
     let mut target = pb.state.pose;
-    target.rotation = target.rotation * r.rotation;
+    target.rotation *= r.rotation;
     let target = target * g.mount.inverse();
     ik.solve(&chain, &target, b.q, b.q, &mut q_new).unwrap();
     retimer
