@@ -77,6 +77,21 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
         }
     }
 
+    if let Some(fig) = &args.plot {
+        let c = crate::plot::Curve {
+            series: &series,
+            margins: &margins,
+        };
+        crate::plot::plot(
+            fig,
+            &gsfs,
+            None,
+            &c,
+            None,
+            &format!("slipguard analyze: {}", args.trajectory.display()),
+        )?;
+        println!("figure      {}", fig.display());
+    }
     if let Some(out) = &args.json {
         let report = AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
             .with_margins(gsfs.facets(), &margins);

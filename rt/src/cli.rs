@@ -58,6 +58,9 @@ pub struct AnalyzeArgs {
     /// Use this stored GSFS (from `slipguard gsfs -o`) instead of building it from the grasp.
     #[arg(long)]
     pub gsfs: Option<PathBuf>,
+    /// Draw velocities, wrenches with their safe bands, and the margin (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Report joint position, velocity and acceleration limit violations as warnings
     /// instead of rejecting the trajectory.
     #[arg(long)]

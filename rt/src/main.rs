@@ -4,6 +4,7 @@ mod analyze;
 mod cli;
 mod gsfs;
 mod optimize;
+mod plot;
 mod scenario;
 
 fn main() -> std::process::ExitCode {

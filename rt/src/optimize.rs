@@ -28,6 +28,9 @@ pub struct OptimizeArgs {
     /// Write the machine-readable report (JSON) here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Draw before and after: velocities, wrenches with safe bands, margin (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Required margin inside the GSFS (default 0.01).
     #[arg(long)]
     pub safety: Option<f64>,
@@ -223,6 +226,29 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
     }
     if let Some(w) = &written {
         println!("written     {}", w.display());
+    }
+    if let Some(fig) = &args.plot {
+        let mut p = slipguard::predict::Predictor::new(chain.clone(), grasp.object());
+        let before_series = p
+            .predict_trajectory(&Trajectory::Joint(joint.clone()))
+            .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
+        let b = crate::plot::Curve {
+            series: &before_series,
+            margins: &r.margins_before,
+        };
+        let a = crate::plot::Curve {
+            series: &r.predicted,
+            margins: &r.margins,
+        };
+        crate::plot::plot(
+            fig,
+            &gsfs,
+            Some(opts.reorient.safety),
+            &b,
+            Some(&a),
+            &format!("slipguard optimize: {}", args.trajectory.display()),
+        )?;
+        println!("figure      {}", fig.display());
     }
     if let Some(j) = &args.json {
         let mut report = serde_json::to_value(

@@ -168,3 +168,39 @@ fn bad_optimize_input_exits_2_with_a_clear_message() {
         "{e}"
     );
 }
+
+#[test]
+fn plots_are_written_as_png_and_svg() {
+    let dir = scenario("task1");
+    for ext in ["png", "svg"] {
+        let fig = tmp(&format!("fig.{ext}"));
+        let o = optimize(
+            &dir,
+            &["--plot", fig.to_str().unwrap()],
+            &tmp(&format!("o_{ext}.csv")),
+        );
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let bytes = std::fs::read(&fig).unwrap();
+        assert!(bytes.len() > 50_000, "{ext}: {} bytes", bytes.len());
+        match ext {
+            "png" => assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n"),
+            _ => assert!(String::from_utf8_lossy(&bytes[..200]).contains("<svg")),
+        }
+    }
+    let a = bin()
+        .arg("analyze")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(dir.join("trajectory.csv"))
+        .arg("--plot")
+        .arg(tmp("a.gif"))
+        .output()
+        .unwrap();
+    assert_eq!(a.status.code(), Some(2));
+}
