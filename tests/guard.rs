@@ -186,3 +186,30 @@ fn a_grip_too_weak_for_the_weight_cannot_be_saved() {
         r.unresolved
     );
 }
+
+#[test]
+fn corrected_derivatives_agree_with_finite_differences_of_positions() {
+    use slipguard::trajectory::{first_derivative, second_derivative};
+    let (_, r) = run(Task::Task1, &GuardOptions::default(), |_| {});
+    let t = &r.trajectory;
+    let fd_v = first_derivative(t.positions(), 7, t.dt());
+    let fd_a = second_derivative(t.positions(), 7, t.dt());
+    let (mut ev, mut ea, mut at) = (0.0f64, 0.0f64, 0);
+    for i in 1..t.len() - 1 {
+        for k in 0..7 {
+            ev = ev.max((fd_v[i * 7 + k] - t.velocities()[i * 7 + k]).abs());
+            let e = (fd_a[i * 7 + k] - t.accelerations()[i * 7 + k]).abs();
+            if e > ea {
+                ea = e;
+                at = i;
+            }
+        }
+    }
+    println!(
+        "max |FD − given|: velocity {ev:.2e} rad/s, acceleration {ea:.2e} rad/s² at sample {at}"
+    );
+    assert!(
+        ev < 1e-2 && ea < 1.0,
+        "velocity {ev}, acceleration {ea} at {at}"
+    );
+}
