@@ -257,3 +257,16 @@ fn tilting_the_plate_slowly_by_8_degrees_does_not_slide_the_cube() {
     println!("slow 8° tilt: cube slides {:.3} mm", s * 1e3);
     assert!(s < 5e-4, "{s}");
 }
+
+#[test]
+fn rapier_pose_conversion_keeps_the_rotation() {
+    let r = ::nalgebra::Rotation3::new(::nalgebra::Vector3::new(0.3, -0.7, 1.1));
+    let p = Pose::from_parts(::nalgebra::Translation3::new(0.1, 0.2, 0.3), r);
+    let i = iso(&p);
+    let z = i.rotation * V3::new(0.0f32, 0.0, 1.0);
+    let zr = r * ::nalgebra::Vector3::z();
+    assert!(
+        ((z.x as f64 - zr.x).abs() + (z.y as f64 - zr.y).abs() + (z.z as f64 - zr.z).abs()) < 1e-6,
+        "{z:?} vs {zr:?}"
+    );
+}
