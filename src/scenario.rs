@@ -19,10 +19,10 @@
 
 use rsruckig::prelude::*;
 
-use crate::robot::ik::{IkError, IkOptions, IkSolver};
-use crate::robot::{Chain, ChainData, panda};
+use crate::robot::ik::{IkError, joint_trajectory_through};
+use crate::robot::{ChainData, panda};
 use crate::spatial::Pose;
-use crate::trajectory::{JointTrajectory, TrajectoryError, first_derivative, second_derivative};
+use crate::trajectory::{JointTrajectory, TrajectoryError};
 use nalgebra::{Translation3, Vector3};
 
 /// Which scenario.
@@ -200,30 +200,6 @@ fn flange_path(
         .collect())
 }
 
-/// Joint trajectory through flange poses by warm-started IK.
-fn joints_for(chain: &Chain, poses: &[Pose]) -> Result<JointTrajectory, ScenarioError> {
-    let mut ik = IkSolver::new(chain, IkOptions::default());
-    let mut prev = panda::Q_READY.to_vec();
-    let mut q = vec![0.0; chain.dof()];
-    let mut all = Vec::with_capacity(poses.len() * chain.dof());
-    for (i, p) in poses.iter().enumerate() {
-        ik.solve(chain, p, &prev, &prev, &mut q)
-            .map_err(|source| ScenarioError::Ik { sample: i, source })?;
-        all.extend_from_slice(&q);
-        prev.copy_from_slice(&q);
-    }
-    let dq = first_derivative(&all, chain.dof(), DT);
-    let ddq = second_derivative(&all, chain.dof(), DT);
-    Ok(JointTrajectory::new(
-        0.0,
-        DT,
-        chain.dof(),
-        all,
-        Some(dq),
-        Some(ddq),
-    )?)
-}
-
 /// Generates a built-in scenario.
 pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
     let chain = panda::chain();
@@ -247,7 +223,8 @@ pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
         ),
     };
     let poses = flange_path(moves, start, &ready, duration)?;
-    let trajectory = joints_for(&chain, &poses)?;
+    let trajectory = joint_trajectory_through(&chain, &poses, 0.0, DT, &panda::Q_READY)
+        .map_err(|(sample, source)| ScenarioError::Ik { sample, source })?;
     Ok(Scenario {
         grasp_toml,
         trajectory,

@@ -7,11 +7,9 @@ use slipguard::io::InputError;
 use slipguard::io::grasp_file::read_grasp;
 use slipguard::io::report::AnalysisReport;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
-use slipguard::robot::ik::{IkOptions, IkSolver};
+use slipguard::robot::ik::joint_trajectory_through;
 use slipguard::robot::{Chain, panda};
-use slipguard::trajectory::{
-    CartesianTrajectory, JointTrajectory, Trajectory, first_derivative, second_derivative,
-};
+use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 
 /// Arguments of `slipguard optimize`.
 #[derive(clap::Args, Debug)]
@@ -102,31 +100,19 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     Ok(o)
 }
 
-/// Joint trajectory for a Cartesian one by IK warm-started at each previous sample.
+/// Joint trajectory for a Cartesian one (IK warm-started at each previous sample).
 fn joints_of(
     chain: &Chain,
     c: &CartesianTrajectory,
     path: &Path,
 ) -> Result<JointTrajectory, InputError> {
-    let mut ik = IkSolver::new(chain, IkOptions::default());
-    let dof = chain.dof();
-    let mut prev = if dof == panda::DOF {
+    let seed = if chain.dof() == panda::DOF {
         panda::Q_READY.to_vec()
     } else {
-        vec![0.0; dof]
+        vec![0.0; chain.dof()]
     };
-    let mut q = vec![0.0; dof];
-    let mut all = Vec::with_capacity(c.len() * dof);
-    for (i, p) in c.poses().iter().enumerate() {
-        ik.solve(chain, p, &prev, &prev, &mut q)
-            .map_err(|e| InputError::at(path, i + 2, format!("flange pose not reachable: {e}")))?;
-        all.extend_from_slice(&q);
-        prev.copy_from_slice(&q);
-    }
-    let dq = first_derivative(&all, dof, c.dt());
-    let ddq = second_derivative(&all, dof, c.dt());
-    JointTrajectory::new(c.t0(), c.dt(), dof, all, Some(dq), Some(ddq))
-        .map_err(|e| InputError::file(path, e.to_string()))
+    joint_trajectory_through(chain, c.poses(), c.t0(), c.dt(), &seed)
+        .map_err(|(i, e)| InputError::at(path, i + 2, format!("flange pose not reachable: {e}")))
 }
 
 /// The file text of the result, of the same kind as the input.

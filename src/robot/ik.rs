@@ -209,3 +209,41 @@ impl IkSolver {
         })
     }
 }
+
+/// Joint trajectory through flange poses `W_T_F` (one per sample, `dt` s apart from `t0`):
+/// IK at each sample seeded with, and pulled toward, the previous solution (the first with
+/// `seed`); velocities and accelerations are the finite differences of
+/// [`crate::trajectory`]. On failure, the sample index and IK's error.
+pub fn joint_trajectory_through(
+    chain: &Chain,
+    poses: &[Pose],
+    t0: f64,
+    dt: f64,
+    seed: &[f64],
+) -> Result<crate::trajectory::JointTrajectory, (usize, IkError)> {
+    use crate::trajectory::{JointTrajectory, first_derivative, second_derivative};
+    let dof = chain.dof();
+    chain.check_dof(seed.len()).map_err(|e| (0, e.into()))?;
+    let mut ik = IkSolver::new(chain, IkOptions::default());
+    let mut prev = seed.to_vec();
+    let mut q = vec![0.0; dof];
+    let mut all = Vec::with_capacity(poses.len() * dof);
+    for (i, p) in poses.iter().enumerate() {
+        ik.solve(chain, p, &prev, &prev, &mut q)
+            .map_err(|e| (i, e))?;
+        all.extend_from_slice(&q);
+        prev.copy_from_slice(&q);
+    }
+    let dq = first_derivative(&all, dof, dt);
+    let ddq = second_derivative(&all, dof, dt);
+    JointTrajectory::new(t0, dt, dof, all, Some(dq), Some(ddq)).map_err(|_| {
+        (
+            poses.len(),
+            IkError::NotReached {
+                iterations: 0,
+                position_error: f64::NAN,
+                rotation_error: f64::NAN,
+            },
+        )
+    })
+}
