@@ -79,13 +79,11 @@ pub fn run() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Analyze(a) => crate::analyze::run(&a),
-        Command::Demo { task } => {
-            println!(
-                "slipguard demo {task}: the end-to-end sidecar + simulated-robot demo arrives with the online guard.\n\
-                 Available now: `slipguard analyze --grasp GRASP.toml --trajectory TRAJ.csv --json REPORT.json`."
-            );
-            Ok(())
-        }
+        Command::Demo { task } => match crate::demo::run(&task) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

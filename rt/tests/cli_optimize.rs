@@ -204,3 +204,18 @@ fn plots_are_written_as_png_and_svg() {
         .unwrap();
     assert_eq!(a.status.code(), Some(2));
 }
+
+#[test]
+fn demo_runs_the_main_job_and_reports_clean() {
+    let o = bin().arg("demo").output().unwrap();
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{s}");
+    assert!(
+        s.contains("slip predicted   0.8")
+            && s.contains("corrected")
+            && s.contains("result           clean"),
+        "{s}"
+    );
+    let o = bin().args(["demo", "task3"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,112 @@
+//! `slipguard demo [task1|task2]`: the guard end to end on a built-in scenario. Until the
+//! online sidecar lands this runs the offline guard: generate the paper's task, predict the
+//! slip, correct it, and verify the result by analysing it again from scratch.
+
+use slipguard::grasp::Gsfs;
+use slipguard::guard::plan::{GuardOptions, optimize};
+use slipguard::io::InputError;
+use slipguard::io::grasp_file::parse_grasp;
+use slipguard::margin::evaluate;
+use slipguard::predict::Predictor;
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::Trajectory;
+
+/// Runs the demo; `Ok(true)` when the corrected trajectory is clean.
+pub fn run(task: &str) -> Result<bool, InputError> {
+    let here = std::path::Path::new("demo");
+    let t = Task::parse(task).ok_or_else(|| {
+        InputError::field(
+            here,
+            None,
+            "task",
+            format!("expected task1 or task2, found `{task}`"),
+        )
+    })?;
+    let s = scenario(t).map_err(|e| InputError::file(here, e.to_string()))?;
+    let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("built-in grasp"))?;
+    let start = std::time::Instant::now();
+    let (gsfs, stats) = Gsfs::build(&grasp.contacts, &grasp.gsfs)
+        .map_err(|e| InputError::file(here, e.to_string()))?;
+    let chain = panda::chain();
+    let r = optimize(
+        &chain,
+        &grasp.object(),
+        &gsfs,
+        &s.trajectory,
+        &GuardOptions::default(),
+    )
+    .map_err(|e| InputError::file(here, e.to_string()))?;
+    let elapsed = start.elapsed();
+    // Independent re-check: predict the written result afresh.
+    let mut p = Predictor::new(chain, grasp.object());
+    let again = p
+        .predict_trajectory(&Trajectory::Joint(r.trajectory.clone()))
+        .map_err(|e| InputError::file(here, e.to_string()))?;
+    let m = evaluate(&gsfs, &again);
+    let clean = m.first_violation.is_none() && r.unresolved.is_empty() && r.limits_ok;
+
+    println!(
+        "slipguard demo {task} — offline guard on the paper's {task} (the online sidecar demo comes with the online guard)"
+    );
+    println!();
+    println!(
+        "  grasp            {} contacts, GSFS {:?} with {} facets ({:.1} ms)",
+        grasp.contacts.len(),
+        gsfs.kind(),
+        stats.facets,
+        stats.build_time.as_secs_f64() * 1e3
+    );
+    println!(
+        "  trajectory       {} samples at {} s, {} s",
+        s.trajectory.len(),
+        s.trajectory.dt(),
+        s.trajectory.duration()
+    );
+    match r.margins_before.violations.first() {
+        Some(v) => {
+            let k = (v.worst_t / s.trajectory.dt()).round() as usize;
+            let w = r.margins_before.margins.get(k).copied().unwrap_or(f64::NAN);
+            println!(
+                "  slip predicted   {:.3}–{:.3} s, worst at {:.3} s (margin {:.4})",
+                v.start, v.end, v.worst_t, w
+            );
+        }
+        None => println!("  slip predicted   none"),
+    }
+    for c in &r.corrections {
+        println!(
+            "  corrected        t = {:.3} s: reoriented {:.1}°, re-timed {:.3}–{:.3} s",
+            c.t, c.angle_deg, c.window_start, c.window_end
+        );
+    }
+    println!("  iterations       {}", r.iterations);
+    println!(
+        "  duration         {} s → {} s",
+        r.duration_before, r.duration_after
+    );
+    println!(
+        "  joint limits     {}",
+        if r.limits_ok { "respected" } else { "VIOLATED" }
+    );
+    println!(
+        "  re-analysed      min margin {:.4}, {}",
+        m.min_margin,
+        if m.first_violation.is_none() {
+            "no slip"
+        } else {
+            "SLIP"
+        }
+    );
+    println!("  time             {:.1} ms", elapsed.as_secs_f64() * 1e3);
+    println!();
+    println!(
+        "  result           {}",
+        if clean {
+            "clean: the object does not slip, duration kept"
+        } else {
+            "NOT clean"
+        }
+    );
+    Ok(clean)
+}
