@@ -221,7 +221,9 @@ fn task1_cube_slides_in_rapier_where_slipguard_predicts() {
     assert!(slides[..k].iter().all(|&d| d < 5e-4));
 
     // The optimized trajectory: slipguard predicts no slip anywhere; rapier, with the plate
-    // now tilting, still shows a slide (reported, see the README's open problems).
+    // now tilting, still moves the cube — about as far with μ = 1.0, where the required
+    // friction ratio (≤ 0.21) is nowhere near the limit, so it is not friction-limited
+    // sliding (reported, see the README's open problems).
     let r = optimize(
         &panda::chain(),
         &g.object(),
@@ -230,10 +232,12 @@ fn task1_cube_slides_in_rapier_where_slipguard_predicts() {
         &GuardOptions::default(),
     )
     .unwrap();
-    let after = slide(&object_poses(&r.trajectory, &g.mount), 0.35, 1e-3);
+    let poses = object_poses(&r.trajectory, &g.mount);
+    let (after, after_mu1) = (slide(&poses, 0.35, 1e-3), slide(&poses, 1.0, 1e-3));
     println!(
-        "task 1 in rapier: optimized trajectory slides {:.1} mm",
-        after * 1e3
+        "task 1 in rapier: optimized trajectory moves the cube {:.1} mm at μ = 0.35 and {:.1} mm at μ = 1.0",
+        after * 1e3,
+        after_mu1 * 1e3
     );
 }
 
