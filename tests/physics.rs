@@ -35,7 +35,7 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
     let plate_of = |p: &Pose| iso(p) * Isometry3::translation(0.0, 0.0, -HALF - PLATE_HALF_T);
     let plate = bodies.insert(
         RigidBodyBuilder::kinematic_position_based()
-            .position(plate_of(&object_poses[0]))
+            .pose(plate_of(&object_poses[0]))
             .build(),
     );
     colliders.insert_with_parent(
@@ -48,7 +48,7 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
     );
     let cube = bodies.insert(
         RigidBodyBuilder::dynamic()
-            .position(iso(&object_poses[0]))
+            .pose(iso(&object_poses[0]))
             .can_sleep(false)
             .build(),
     );
@@ -66,18 +66,17 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
         dt,
         ..Default::default()
     };
-    params.num_solver_iterations = std::num::NonZeroUsize::new(8).unwrap();
+    params.num_solver_iterations = 8;
     let (mut pipeline, mut islands, mut broad, mut narrow) = (
         PhysicsPipeline::new(),
         IslandManager::new(),
-        DefaultBroadPhase::new(),
+        BroadPhaseBvh::new(),
         NarrowPhase::new(),
     );
-    let (mut ij, mut mj, mut ccd, mut qp) = (
+    let (mut ij, mut mj, mut ccd) = (
         ImpulseJointSet::new(),
         MultibodyJointSet::new(),
         CCDSolver::new(),
-        QueryPipeline::new(),
     );
     let g = vector![0.0, 0.0, -9.81];
     let rel = |bodies: &RigidBodySet| -> V3<f32> {
@@ -98,7 +97,6 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
             &mut ij,
             &mut mj,
             &mut ccd,
-            Some(&mut qp),
             &(),
             &(),
         );
@@ -118,7 +116,6 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
             &mut ij,
             &mut mj,
             &mut ccd,
-            Some(&mut qp),
             &(),
             &(),
         );
@@ -185,7 +182,7 @@ fn friction_threshold_is_resolved_as_expected() {
 }
 
 #[test]
-fn task1_cube_slides_in_rapier_where_slipguard_predicts() {
+fn task1_cube_slides_off_the_original_where_predicted_and_stays_on_the_optimized() {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
@@ -220,10 +217,9 @@ fn task1_cube_slides_in_rapier_where_slipguard_predicts() {
     let k = (v.start / 1e-3) as usize - 1;
     assert!(slides[..k].iter().all(|&d| d < 5e-4));
 
-    // The optimized trajectory: slipguard predicts no slip anywhere; rapier, with the plate
-    // now tilting, still moves the cube — about as far with μ = 1.0, where the required
-    // friction ratio (≤ 0.21) is nowhere near the limit, so it is not friction-limited
-    // sliding (reported, see the README's open problems).
+    // The optimized trajectory: slipguard predicts no slip anywhere, and in rapier the cube
+    // stays (rapier 0.22 moved it ~14 mm here even at μ = 1.0, a bug with kinematic bodies
+    // that rotate and translate at once; 0.29 does not).
     let r = optimize(
         &panda::chain(),
         &g.object(),
@@ -232,13 +228,12 @@ fn task1_cube_slides_in_rapier_where_slipguard_predicts() {
         &GuardOptions::default(),
     )
     .unwrap();
-    let poses = object_poses(&r.trajectory, &g.mount);
-    let (after, after_mu1) = (slide(&poses, 0.35, 1e-3), slide(&poses, 1.0, 1e-3));
+    let after = slide(&object_poses(&r.trajectory, &g.mount), 0.35, 1e-3);
     println!(
-        "task 1 in rapier: optimized trajectory moves the cube {:.1} mm at μ = 0.35 and {:.1} mm at μ = 1.0",
-        after * 1e3,
-        after_mu1 * 1e3
+        "task 1 in rapier: the optimized trajectory slides the cube {:.2} mm",
+        after * 1e3
     );
+    assert!(after < 1e-3, "optimized: {after}");
 }
 
 #[test]
