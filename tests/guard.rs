@@ -213,3 +213,18 @@ fn corrected_derivatives_agree_with_finite_differences_of_positions() {
         "velocity {ev}, acceleration {ea} at {at}"
     );
 }
+
+#[test]
+fn an_unreachable_reorientation_is_reported_clearly() {
+    // IK given no iterations cannot reach the reoriented pose: the loop must say so.
+    let mut opts = GuardOptions::default();
+    opts.ik.max_iterations = 0;
+    let (_, r) = run(Task::Task1, &opts, |_| {});
+    let u = &r.unresolved[0];
+    assert!(
+        u.reason.contains("unreachable") && u.reason.contains("not reached"),
+        "{}",
+        u.reason
+    );
+    assert!((u.t - 1.003).abs() < 1e-9);
+}

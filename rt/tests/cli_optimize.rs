@@ -219,3 +219,36 @@ fn demo_runs_the_main_job_and_reports_clean() {
     let o = bin().args(["demo", "task3"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn unreachable_cartesian_input_exits_2_naming_the_line() {
+    let dir = scenario("task1");
+    let mut s = String::from("t,x,y,z,qw,qx,qy,qz\n");
+    for i in 0..10 {
+        let x = if i == 6 { 2.5 } else { 0.4 };
+        s += &format!(
+            "{},{x},0,0.5,0,0.9238795325112867,-0.3826834323650898,0\n",
+            i as f64 * 0.001
+        );
+    }
+    let t = tmp("far.csv");
+    std::fs::write(&t, s).unwrap();
+    let o = bin()
+        .arg("optimize")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(&t)
+        .arg("-o")
+        .arg(tmp("far_out.csv"))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.code() == Some(2)
+            && e.contains("far.csv")
+            && e.contains("line 8")
+            && e.contains("not reachable"),
+        "{e}"
+    );
+}
