@@ -84,41 +84,31 @@ fn slide_series(object_poses: &[Pose], mu: f32, dt: f32) -> Vec<f32> {
         p.inverse_transform_point(&c.translation.vector.into())
             .coords
     };
-    // Let the cube settle on the plate at rest first.
-    for _ in 0..200 {
+    let mut step = |bodies: &mut RigidBodySet| {
         pipeline.step(
             &g,
             &params,
             &mut islands,
             &mut broad,
             &mut narrow,
-            &mut bodies,
+            bodies,
             &mut colliders,
             &mut ij,
             &mut mj,
             &mut ccd,
             &(),
             &(),
-        );
+        )
+    };
+    // Let the cube settle on the plate at rest first.
+    for _ in 0..200 {
+        step(&mut bodies);
     }
     let start = rel(&bodies);
     let mut out = Vec::with_capacity(object_poses.len());
     for p in &object_poses[1..] {
         bodies[plate].set_next_kinematic_position(plate_of(p));
-        pipeline.step(
-            &g,
-            &params,
-            &mut islands,
-            &mut broad,
-            &mut narrow,
-            &mut bodies,
-            &mut colliders,
-            &mut ij,
-            &mut mj,
-            &mut ccd,
-            &(),
-            &(),
-        );
+        step(&mut bodies);
         let d = rel(&bodies) - start;
         out.push((d.x * d.x + d.y * d.y).sqrt());
     }
