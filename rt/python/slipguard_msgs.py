@@ -1,0 +1,95 @@
+"""slipguard shared-memory payloads (layout version 1, INTERFACES.md) as ctypes structures.
+
+The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by
+rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, rad/s, rad/s².
+"""
+import ctypes
+
+VERSION = 1
+DOF = 7
+H = 1024
+
+OK, CORRECTED, UNRESOLVED, STALE_INPUT, BAD_INPUT = range(5)
+FLAG_MODIFIED, FLAG_UNSAFE, FLAG_UNCHECKED = 1, 2, 4
+
+_Joints = ctypes.c_double * DOF
+_Horizon = (ctypes.c_double * DOF) * H
+
+
+class JointState(ctypes.Structure):
+    """slipguard::JointState, robot -> guard, every cycle (192 bytes)."""
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("_pad", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_ns", ctypes.c_uint64),
+        ("q", _Joints),
+        ("dq", _Joints),
+        ("ddq", _Joints),
+    ]
+
+
+class Lookahead(ctypes.Structure):
+    """slipguard::Lookahead: sample i is at t0_ns + i*dt_ns, i < len <= H."""
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("len", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t0_ns", ctypes.c_uint64),
+        ("dt_ns", ctypes.c_uint64),
+        ("q", _Horizon),
+        ("dq", _Horizon),
+        ("ddq", _Horizon),
+    ]
+
+
+class Corrected(ctypes.Structure):
+    """slipguard::Corrected, guard -> robot."""
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("len", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("source_seq", ctypes.c_uint64),
+        ("t0_ns", ctypes.c_uint64),
+        ("dt_ns", ctypes.c_uint64),
+        ("state", ctypes.c_uint32),
+        ("_pad", ctypes.c_uint32),
+        ("q", _Horizon),
+        ("dq", _Horizon),
+        ("ddq", _Horizon),
+        ("flags", ctypes.c_uint8 * H),
+    ]
+
+
+class Status(ctypes.Structure):
+    """slipguard::Status, guard -> anyone, every cycle (88 bytes)."""
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("state", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("cycle", ctypes.c_uint64),
+        ("t_ns", ctypes.c_uint64),
+        ("last_cycle_ns", ctypes.c_uint64),
+        ("max_cycle_ns", ctypes.c_uint64),
+        ("overruns", ctypes.c_uint64),
+        ("min_margin", ctypes.c_double),
+        ("first_violation_ns", ctypes.c_int64),
+        ("corrections", ctypes.c_uint64),
+        ("rejected_inputs", ctypes.c_uint64),
+    ]
+
+
+TYPES = {"JointState": JointState, "Lookahead": Lookahead, "Corrected": Corrected, "Status": Status}
+
+
+def layouts():
+    """{type name: (size, {field: offset})}, for layout checks."""
+    return {
+        name: (ctypes.sizeof(t), {f: getattr(t, f).offset for f, _ in t._fields_})
+        for name, t in TYPES.items()
+    }
+
+
+if __name__ == "__main__":
+    for name, (size, fields) in layouts().items():
+        print(name, size, " ".join(f"{f}={o}" for f, o in fields.items()))

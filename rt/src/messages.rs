@@ -1,0 +1,183 @@
+//! Shared-memory payloads of INTERFACES.md ("Shared-memory services"): `#[repr(C)]`,
+//! fixed-size, native-endian (little-endian on every supported machine), `version` first.
+//! Times are `CLOCK_MONOTONIC` nanoseconds of the robot's machine; joint values are rad,
+//! rad/s, rad/s². `rt/include/slipguard.h` (C) and `rt/python/slipguard_msgs.py` (ctypes)
+//! hold the same layout; `rt/tests/layout.rs` checks all three against each other.
+
+use std::mem::{offset_of, size_of};
+
+/// Layout version of every payload.
+pub const VERSION: u32 = 1;
+/// Joints of the Panda.
+pub const DOF: usize = 7;
+/// Lookahead capacity (samples).
+pub const H: usize = 1024;
+
+/// Guard states (`Status::state`, `Corrected::state`).
+pub mod state {
+    /// The horizon is clean.
+    pub const OK: u32 = 0;
+    /// Upcoming setpoints were corrected.
+    pub const CORRECTED: u32 = 1;
+    /// A violation could not be corrected.
+    pub const UNRESOLVED: u32 = 2;
+    /// No fresh lookahead or joint state.
+    pub const STALE_INPUT: u32 = 3;
+    /// The last input was rejected.
+    pub const BAD_INPUT: u32 = 4;
+}
+
+/// `Corrected::flags` bits.
+pub mod flags {
+    /// The sample was modified by the guard.
+    pub const MODIFIED: u8 = 1;
+    /// The sample is still predicted unsafe.
+    pub const UNSAFE: u8 = 2;
+    /// The sample was passed through unchecked.
+    pub const UNCHECKED: u8 = 4;
+}
+
+/// `slipguard::JointState`, robot → guard, every cycle (192 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointState {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Padding, 0.
+    pub _pad: u32,
+    /// Sequence number, increasing.
+    pub seq: u64,
+    /// When the state was measured (ns, CLOCK_MONOTONIC).
+    pub t_ns: u64,
+    /// Joint positions (rad).
+    pub q: [f64; DOF],
+    /// Joint velocities (rad/s).
+    pub dq: [f64; DOF],
+    /// Joint accelerations (rad/s²).
+    pub ddq: [f64; DOF],
+}
+
+/// `slipguard::Lookahead`, planner/robot → guard: sample `i` is at `t0_ns + i·dt_ns`,
+/// `i < len ≤ H`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lookahead {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Valid samples (≤ [`H`]).
+    pub len: u32,
+    /// Sequence number, increasing.
+    pub seq: u64,
+    /// Time of sample 0 (ns, CLOCK_MONOTONIC).
+    pub t0_ns: u64,
+    /// Sample spacing (ns).
+    pub dt_ns: u64,
+    /// Positions (rad).
+    pub q: [[f64; DOF]; H],
+    /// Velocities (rad/s).
+    pub dq: [[f64; DOF]; H],
+    /// Accelerations (rad/s²).
+    pub ddq: [[f64; DOF]; H],
+}
+
+/// `slipguard::Corrected`, guard → robot, after every cycle that saw a lookahead.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corrected {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Valid samples (≤ [`H`]).
+    pub len: u32,
+    /// Sequence number of this message.
+    pub seq: u64,
+    /// `seq` of the lookahead it corrects.
+    pub source_seq: u64,
+    /// Time of sample 0 (ns).
+    pub t0_ns: u64,
+    /// Sample spacing (ns).
+    pub dt_ns: u64,
+    /// Guard state, as in [`Status::state`] ([`state`]).
+    pub state: u32,
+    /// Padding, 0.
+    pub _pad: u32,
+    /// Positions (rad).
+    pub q: [[f64; DOF]; H],
+    /// Velocities (rad/s).
+    pub dq: [[f64; DOF]; H],
+    /// Accelerations (rad/s²).
+    pub ddq: [[f64; DOF]; H],
+    /// Per sample: [`flags`] bits.
+    pub flags: [u8; H],
+}
+
+/// `slipguard::Status`, guard → anyone, every cycle (88 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Guard state ([`state`]).
+    pub state: u32,
+    /// Sequence number.
+    pub seq: u64,
+    /// Cycles run.
+    pub cycle: u64,
+    /// When this status was written (ns, CLOCK_MONOTONIC).
+    pub t_ns: u64,
+    /// Duration of the last cycle (ns).
+    pub last_cycle_ns: u64,
+    /// Longest cycle so far (ns).
+    pub max_cycle_ns: u64,
+    /// Cycles that overran their period.
+    pub overruns: u64,
+    /// Margin of the least safe upcoming sample.
+    pub min_margin: f64,
+    /// Time of the first predicted violation (ns), −1 when there is none.
+    pub first_violation_ns: i64,
+    /// Corrections made so far.
+    pub corrections: u64,
+    /// Inputs rejected so far.
+    pub rejected_inputs: u64,
+}
+
+/// One field's name and byte offset, for layout checks.
+pub type Field = (&'static str, usize);
+
+macro_rules! fields {
+    ($t:ty; $($f:ident),*) => { &[$((stringify!($f), offset_of!($t, $f))),*] };
+}
+
+/// Every payload: (type name, size in bytes, fields with their offsets).
+pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
+    [
+        (
+            "JointState",
+            size_of::<JointState>(),
+            fields!(JointState; version, _pad, seq, t_ns, q, dq, ddq),
+        ),
+        (
+            "Lookahead",
+            size_of::<Lookahead>(),
+            fields!(Lookahead; version, len, seq, t0_ns, dt_ns, q, dq, ddq),
+        ),
+        (
+            "Corrected",
+            size_of::<Corrected>(),
+            fields!(Corrected; version, len, seq, source_seq, t0_ns, dt_ns, state, _pad, q, dq, ddq, flags),
+        ),
+        (
+            "Status",
+            size_of::<Status>(),
+            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs),
+        ),
+    ]
+}
+
+const _: () = assert!(size_of::<JointState>() == 192);
+const _: () = assert!(offset_of!(JointState, q) == 24);
+const _: () = assert!(size_of::<Lookahead>() == 32 + 3 * H * DOF * 8);
+const _: () = assert!(offset_of!(Lookahead, q) == 32);
+const _: () = assert!(size_of::<Corrected>() == 48 + 3 * H * DOF * 8 + H);
+const _: () = assert!(offset_of!(Corrected, flags) == 48 + 3 * H * DOF * 8);
+const _: () = assert!(size_of::<Status>() == 88);
+const _: () = assert!(offset_of!(Status, min_margin) == 56);
