@@ -3,7 +3,7 @@
 use crate::dynamics::{GraspedObject, ObjectState};
 use crate::robot::{Chain, ChainData, ChainError};
 use crate::spatial::Force;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{JointTrajectory, Trajectory};
 
 /// The chain, the object and the per-sample buffers: everything one prediction needs,
 /// allocated once. [`Predictor::predict`] allocates nothing.
@@ -70,18 +70,27 @@ impl Predictor {
         })
     }
 
+    /// Predictions for every sample of a joint trajectory (borrowed, not copied).
+    pub fn predict_joint_trajectory(
+        &mut self,
+        traj: &JointTrajectory,
+    ) -> Result<PredictedSeries, ChainError> {
+        let mut t = Vec::with_capacity(traj.len());
+        let mut samples = Vec::with_capacity(traj.len());
+        for s in traj.samples() {
+            t.push(s.t);
+            samples.push(self.predict(s.q, s.dq, s.ddq)?);
+        }
+        Ok(PredictedSeries { t, samples })
+    }
+
     /// Predictions for every sample of a joint or Cartesian trajectory.
     pub fn predict_trajectory(&mut self, traj: &Trajectory) -> Result<PredictedSeries, ChainError> {
         let n = traj.len();
         let mut t = Vec::with_capacity(n);
         let mut samples = Vec::with_capacity(n);
         match traj {
-            Trajectory::Joint(j) => {
-                for s in j.samples() {
-                    t.push(s.t);
-                    samples.push(self.predict(s.q, s.dq, s.ddq)?);
-                }
-            }
+            Trajectory::Joint(j) => return self.predict_joint_trajectory(j),
             Trajectory::Cartesian(c) => {
                 for (i, ((pose, v), a)) in c
                     .poses()

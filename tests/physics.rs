@@ -12,7 +12,7 @@ use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::spatial::Pose;
-use slipguard::trajectory::{JointTrajectory, Trajectory};
+use slipguard::trajectory::JointTrajectory;
 
 const HALF: f32 = 0.025; // cube half-size (m)
 const PLATE_HALF_T: f32 = 0.05;
@@ -127,7 +127,7 @@ fn object_poses(t: &JointTrajectory, mount: &Pose) -> Vec<Pose> {
         *mount,
     );
     let mut p = Predictor::new(panda::chain(), g);
-    p.predict_trajectory(&Trajectory::Joint(t.clone()))
+    p.predict_joint_trajectory(t)
         .unwrap()
         .samples
         .iter()
@@ -177,9 +177,7 @@ fn task1_cube_slides_off_the_original_where_predicted_and_stays_on_the_optimized
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let mut p = Predictor::new(panda::chain(), g.object());
-    let series = p
-        .predict_trajectory(&Trajectory::Joint(s.trajectory.clone()))
-        .unwrap();
+    let series = p.predict_joint_trajectory(&s.trajectory).unwrap();
     let m = slipguard::margin::evaluate(&gs, &series);
     let v = m.violations[0];
     let slides = slide_series(&object_poses(&s.trajectory, &g.mount), 0.35, 1e-3);

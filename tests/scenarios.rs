@@ -6,7 +6,6 @@ use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
-use slipguard::trajectory::Trajectory;
 
 struct Outcome {
     first: f64,
@@ -44,7 +43,7 @@ fn run(task: Task) -> Outcome {
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let mut p = Predictor::new(panda::chain(), g.object());
-    let series = p.predict_trajectory(&Trajectory::Joint(j.clone())).unwrap();
+    let series = p.predict_joint_trajectory(j).unwrap();
     let m = evaluate(&gs, &series);
     let v = m.violations.first().copied().unwrap();
     let k = (v.worst_t / j.dt()).round() as usize;

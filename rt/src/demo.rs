@@ -10,7 +10,6 @@ use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
-use slipguard::trajectory::Trajectory;
 
 /// Runs the demo; `Ok(true)` when the corrected trajectory is clean.
 pub fn run(task: &str) -> Result<bool, InputError> {
@@ -41,7 +40,7 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     // Independent re-check: predict the written result afresh.
     let mut p = Predictor::new(chain, grasp.object());
     let again = p
-        .predict_trajectory(&Trajectory::Joint(r.trajectory.clone()))
+        .predict_joint_trajectory(&r.trajectory)
         .map_err(|e| InputError::file(here, e.to_string()))?;
     let m = evaluate(&gsfs, &again);
     let clean = m.first_violation.is_none() && r.unresolved.is_empty() && r.limits_ok;

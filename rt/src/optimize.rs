@@ -216,7 +216,7 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
     if let Some(fig) = &args.plot {
         let mut p = slipguard::predict::Predictor::new(chain.clone(), grasp.object());
         let before_series = p
-            .predict_trajectory(&Trajectory::Joint(joint.clone()))
+            .predict_joint_trajectory(&joint)
             .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
         let b = crate::plot::Curve {
             series: &before_series,

@@ -1,16 +1,14 @@
 //! `slipguard scenario` and `slipguard optimize` end to end.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_slipguard"))
-}
+mod common;
+
+use common::bin;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("slipguard-opt-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    common::tmp("opt", name)
 }
 
 fn scenario(task: &str) -> PathBuf {

@@ -22,7 +22,7 @@ use crate::margin::{MarginSeries, evaluate};
 use crate::predict::{PredictedSeries, Predictor};
 use crate::robot::Chain;
 use crate::robot::ik::{IkOptions, IkSolver};
-use crate::trajectory::{JointTrajectory, Trajectory, first_derivative};
+use crate::trajectory::{JointTrajectory, first_derivative};
 
 /// Settings of the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -111,7 +111,7 @@ fn predict(
     t: &JointTrajectory,
 ) -> Result<(PredictedSeries, MarginSeries), GuardError> {
     let s = p
-        .predict_trajectory(&Trajectory::Joint(t.clone()))
+        .predict_joint_trajectory(t)
         .map_err(|e| GuardError::Predict(e.to_string()))?;
     let m = evaluate(gsfs, &s);
     Ok((s, m))
