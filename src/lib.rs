@@ -20,6 +20,7 @@ pub mod grasp;
 pub mod guard;
 pub mod io;
 pub mod margin;
+pub mod online;
 pub mod predict;
 pub mod robot;
 pub mod scenario;

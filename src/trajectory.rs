@@ -101,6 +101,37 @@ fn check_shape(what: &'static str, v: &[f64], n: usize, dof: usize) -> Result<()
     Ok(())
 }
 
+/// Quintic Hermite interpolation between two states `(p, v, a)` a step `h` (s) apart, at
+/// `s ∈ [0, 1]` of the step: position, velocity and acceleration, exact for quintic
+/// polynomials and C2 across steps. Units follow the inputs (e.g. rad, rad/s, rad/s²).
+#[inline]
+pub fn hermite5(from: (f64, f64, f64), to: (f64, f64, f64), h: f64, s: f64) -> (f64, f64, f64) {
+    let (p0, v0, a0) = (from.0, from.1 * h, from.2 * h * h);
+    let (p1, v1, a1) = (to.0, to.1 * h, to.2 * h * h);
+    let (s2, s3) = (s * s, s * s * s);
+    let (s4, s5) = (s3 * s, s3 * s2);
+    let pos = (1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5) * p0
+        + (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5) * v0
+        + 0.5 * (s2 - 3.0 * s3 + 3.0 * s4 - s5) * a0
+        + 0.5 * (s3 - 2.0 * s4 + s5) * a1
+        + (-4.0 * s3 + 7.0 * s4 - 3.0 * s5) * v1
+        + (10.0 * s3 - 15.0 * s4 + 6.0 * s5) * p1;
+    // d/ds of each basis function.
+    let vel = (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) * p0
+        + (1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4) * v0
+        + 0.5 * (2.0 * s - 9.0 * s2 + 12.0 * s3 - 5.0 * s4) * a0
+        + 0.5 * (3.0 * s2 - 8.0 * s3 + 5.0 * s4) * a1
+        + (-12.0 * s2 + 28.0 * s3 - 15.0 * s4) * v1
+        + (30.0 * s2 - 60.0 * s3 + 30.0 * s4) * p1;
+    let acc = (-60.0 * s + 180.0 * s2 - 120.0 * s3) * p0
+        + (-36.0 * s + 96.0 * s2 - 60.0 * s3) * v0
+        + 0.5 * (2.0 - 18.0 * s + 36.0 * s2 - 20.0 * s3) * a0
+        + 0.5 * (6.0 * s - 24.0 * s2 + 20.0 * s3) * a1
+        + (-24.0 * s + 84.0 * s2 - 60.0 * s3) * v1
+        + (60.0 * s - 180.0 * s2 + 120.0 * s3) * p1;
+    (pos, vel / h, acc / (h * h))
+}
+
 /// First derivative of each of the `stride` interleaved signals in `x` (row-major,
 /// `x.len() / stride` samples) with step `h`, by the scheme of the module docs. Needs at
 /// least 3 samples; with fewer, writes zeros.

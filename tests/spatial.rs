@@ -194,3 +194,39 @@ fn rotation_log_is_accurate_for_small_and_large_angles() {
         );
     }
 }
+
+#[test]
+fn quintic_hermite_is_exact_for_quintics_and_matches_its_ends() {
+    use slipguard::trajectory::hermite5;
+    // p(t) = 1 + 2t − t² + 0.5t³ − 3t⁴ + 0.7t⁵ over [0.3, 0.3 + h].
+    let c = [1.0, 2.0, -1.0, 0.5, -3.0, 0.7];
+    let p = |t: f64| {
+        c.iter()
+            .enumerate()
+            .map(|(i, a)| a * t.powi(i as i32))
+            .sum::<f64>()
+    };
+    let v = |t: f64| {
+        (1..6)
+            .map(|i| i as f64 * c[i] * t.powi(i as i32 - 1))
+            .sum::<f64>()
+    };
+    let a = |t: f64| {
+        (2..6)
+            .map(|i| (i * (i - 1)) as f64 * c[i] * t.powi(i as i32 - 2))
+            .sum::<f64>()
+    };
+    let (t0, h) = (0.3, 0.002);
+    for s in [0.0, 0.1, 0.37, 0.5, 0.9, 1.0] {
+        let t = t0 + s * h;
+        let (pp, vv, aa) = hermite5(
+            (p(t0), v(t0), a(t0)),
+            (p(t0 + h), v(t0 + h), a(t0 + h)),
+            h,
+            s,
+        );
+        assert!((pp - p(t)).abs() < 1e-13, "s {s}: {pp} vs {}", p(t));
+        assert!((vv - v(t)).abs() < 1e-9, "s {s}: {vv} vs {}", v(t));
+        assert!((aa - a(t)).abs() < 1e-5, "s {s}: {aa} vs {}", a(t));
+    }
+}

@@ -22,7 +22,7 @@ use crate::margin::{MarginSeries, evaluate};
 use crate::predict::{PredictedSeries, Predictor};
 use crate::robot::Chain;
 use crate::robot::ik::{IkOptions, IkSolver};
-use crate::trajectory::{JointTrajectory, first_derivative};
+use crate::trajectory::{JointTrajectory, first_derivative, hermite5};
 
 /// Settings of the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -324,18 +324,8 @@ pub fn time_scaled(traj: &JointTrajectory, factor: f64) -> JointTrajectory {
         let k = (u.floor() as usize).min(last.saturating_sub(1));
         let s = (u - k as f64).clamp(0.0, 1.0);
         for j in 0..dof {
-            let (p0, p1) = (q[k * dof + j], q[(k + 1) * dof + j]);
-            let (v0, v1) = (dq[k * dof + j] * dt, dq[(k + 1) * dof + j] * dt);
-            let (a0, a1) = (ddq[k * dof + j] * dt * dt, ddq[(k + 1) * dof + j] * dt * dt);
-            let (s2, s3) = (s * s, s * s * s);
-            let (s4, s5) = (s3 * s, s3 * s2);
-            let h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
-            let h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
-            let h2 = 0.5 * (s2 - 3.0 * s3 + 3.0 * s4 - s5);
-            let h3 = 0.5 * (s3 - 2.0 * s4 + s5);
-            let h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
-            let h5 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
-            out.push(h0 * p0 + h1 * v0 + h2 * a0 + h3 * a1 + h4 * v1 + h5 * p1);
+            let at = |i: usize| (q[i * dof + j], dq[i * dof + j], ddq[i * dof + j]);
+            out.push(hermite5(at(k), at(k + 1), dt, s).0);
         }
     }
     let dqs = first_derivative(&out, dof, dt);

@@ -48,6 +48,20 @@ pub struct Window {
     pub end: usize,
 }
 
+/// A window whose middle holds a constant offset: `start < hold_start ≤ hold_end < end`;
+/// samples `start` and `end` keep their state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HoldWindow {
+    /// First sample of the window (unchanged).
+    pub start: usize,
+    /// First sample at the full offset.
+    pub hold_start: usize,
+    /// Last sample at the full offset.
+    pub hold_end: usize,
+    /// Last sample of the window (unchanged).
+    pub end: usize,
+}
+
 /// Why a window could not be re-timed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RetimeError {
@@ -84,6 +98,13 @@ impl std::fmt::Debug for Retimer {
     }
 }
 
+/// Velocity, acceleration and jerk headroom per joint.
+type Room = (
+    DataArrayOrVec<f64, DOF>,
+    DataArrayOrVec<f64, DOF>,
+    DataArrayOrVec<f64, DOF>,
+);
+
 type State<'a> = (&'a [f64; DOF], &'a [f64; DOF], &'a [f64; DOF]);
 
 impl Retimer {
@@ -102,6 +123,20 @@ impl Retimer {
             scratch: Vec::new(),
             opts,
         })
+    }
+
+    /// Sets the time step (s) of the arrays [`Retimer::retime`] works on.
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+    }
+
+    /// Grows the scratch buffer for windows of up to `samples` samples now, so that
+    /// [`Retimer::retime`] never allocates later.
+    pub fn reserve(&mut self, samples: usize) {
+        let need = 3 * DOF * samples;
+        if self.scratch.len() < need {
+            self.scratch.resize(need, 0.0);
+        }
     }
 
     /// The options.
@@ -143,16 +178,7 @@ impl Retimer {
     /// (it peaks at `8·|d|/t²`), velocity `2.25·|d|/t` (peak `2·|d|/t`), each capped by the
     /// headroom `room`; when a cap binds, Ruckig decides whether the duration is still
     /// reachable.
-    fn gentle(
-        &mut self,
-        room: &(
-            DataArrayOrVec<f64, DOF>,
-            DataArrayOrVec<f64, DOF>,
-            DataArrayOrVec<f64, DOF>,
-        ),
-        d: &[f64; DOF],
-        t: f64,
-    ) {
+    fn gentle(&mut self, room: &Room, d: &[f64; DOF], t: f64) {
         for k in 0..DOF {
             let m = d[k].abs().max(1e-9);
             self.input.max_velocity[k] = (2.25 * m / t).min(room.0[k]);
@@ -197,6 +223,40 @@ impl Retimer {
         window: Window,
         q_new: &[f64],
     ) -> Result<(), RetimeError> {
+        let n = q.len() / DOF;
+        let Window { start, slip, end } = window;
+        if q_new.len() != DOF || !(start < slip && slip < end && end < n) {
+            return Err(RetimeError::Shape);
+        }
+        let delta: [f64; DOF] = std::array::from_fn(|k| q_new[k] - q[slip * DOF + k]);
+        self.retime_hold(
+            q,
+            dq,
+            ddq,
+            HoldWindow {
+                start,
+                hold_start: slip,
+                hold_end: slip,
+                end,
+            },
+            &delta,
+        )
+    }
+
+    /// Adds the joint offset `delta` (rad) to samples `hold_start..=hold_end` of the flat
+    /// (`n × 7`) arrays, reached from zero at `start` and returning to zero at `end` by
+    /// jerk-limited segments of their original durations, within the headroom the motion
+    /// leaves (see [`Retimer::retime`], which is the case `hold_start == hold_end`). C2 at the
+    /// window's edges; on error nothing is changed. Allocation-free once
+    /// [`Retimer::reserve`] covered the window.
+    pub fn retime_hold(
+        &mut self,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+        window: HoldWindow,
+        delta: &[f64; DOF],
+    ) -> Result<(), RetimeError> {
         let dt = self.dt;
         let pick = |v: &[f64]| -> [f64; DOF] {
             std::array::from_fn(|k| v.get(k).copied().unwrap_or(f64::INFINITY))
@@ -215,105 +275,123 @@ impl Retimer {
         let (dq_max, ddq_max, dddq_max) =
             (pick(&lim.dq_max), pick(&lim.ddq_max), pick(&lim.dddq_max));
         let n = q.len() / DOF;
-        let Window { start, slip, end } = window;
-        if q_new.len() != DOF
-            || dq.len() != q.len()
+        let HoldWindow {
+            start,
+            hold_start: hs,
+            hold_end: he,
+            end,
+        } = window;
+        if dq.len() != q.len()
             || ddq.len() != q.len()
-            || !(start < slip && slip < end && end < n)
+            || !(start < hs && hs <= he && he < end && end < n)
+            || !delta.iter().all(|d| d.is_finite())
         {
             return Err(RetimeError::Shape);
         }
         let f = self.opts.limit_factor;
-        let (mut qlo, mut qhi, mut vmax, mut amax, mut jmax) = (
-            [f64::INFINITY; DOF],
-            [f64::NEG_INFINITY; DOF],
-            [0.0f64; DOF],
-            [0.0f64; DOF],
-            [0.0f64; DOF],
-        );
+        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
         for i in start..=end {
             for k in 0..DOF {
                 let x = q[i * DOF + k];
                 qlo[k] = qlo[k].min(x);
                 qhi[k] = qhi[k].max(x);
-                vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
-                amax[k] = amax[k].max(ddq[i * DOF + k].abs());
-                if i > start {
-                    jmax[k] = jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
-                }
             }
         }
+        // The headroom of each segment: what the original motion leaves over its samples.
+        let room_over = |from: usize, to: usize| -> Result<Room, RetimeError> {
+            let (mut vmax, mut amax, mut jmax) = ([0.0f64; DOF], [0.0f64; DOF], [0.0f64; DOF]);
+            for i in from..=to {
+                for k in 0..DOF {
+                    vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
+                    amax[k] = amax[k].max(ddq[i * DOF + k].abs());
+                    if i > from {
+                        jmax[k] =
+                            jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
+                    }
+                }
+            }
+            let mut room = (
+                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+            );
+            for k in 0..DOF {
+                let r = [
+                    f * dq_max[k] - vmax[k],
+                    f * ddq_max[k] - amax[k],
+                    f * dddq_max[k] - jmax[k],
+                ];
+                if r.iter().any(|x| *x <= 0.0) {
+                    return Err(RetimeError::Infeasible {
+                        duration: (to - from) as f64 * dt,
+                        reason: format!(
+                            "the original motion leaves no headroom on joint {}",
+                            k + 1
+                        ),
+                    });
+                }
+                room.0[k] = r[0];
+                room.1[k] = r[1];
+                room.2[k] = r[2];
+            }
+            Ok(room)
+        };
+        let room_a = room_over(start, hs)?;
+        let room_b = room_over(he, end)?;
         let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
         let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
         for k in 0..DOF {
-            let room = [
-                f * dq_max[k] - vmax[k],
-                f * ddq_max[k] - amax[k],
-                f * dddq_max[k] - jmax[k],
-            ];
-            if room.iter().any(|r| *r <= 0.0) {
-                return Err(RetimeError::Infeasible {
-                    duration: (end - start) as f64 * dt,
-                    reason: format!("the original motion leaves no headroom on joint {}", k + 1),
-                });
-            }
-            self.input.max_velocity[k] = room[0];
-            self.input.max_acceleration[k] = room[1];
-            self.input.max_jerk[k] = room[2];
             lo[k] = q_min[k] - qlo[k];
             hi[k] = q_max[k] - qhi[k];
         }
         self.input.min_position = Some(lo);
         self.input.max_position = Some(hi);
         let zero = [0.0; DOF];
-        let mut delta = [0.0; DOF];
-        for k in 0..DOF {
-            delta[k] = q_new[k] - q[slip * DOF + k];
-        }
-        let room = (
-            self.input.max_velocity.clone(),
-            self.input.max_acceleration.clone(),
-            self.input.max_jerk.clone(),
-        );
-        // Segment A (start → slip) into scratch; segment B (slip → end) after it, so that a
-        // failure of either leaves the arrays intact.
-        self.gentle(&room, &delta, (slip - start) as f64 * dt);
+        let delta = *delta;
+        // Segment A (start → hold start) into scratch; segment B (hold end → end) after it,
+        // so that a failure of either leaves the arrays intact.
+        self.gentle(&room_a, &delta, (hs - start) as f64 * dt);
         self.segment(
             (&zero, &zero, &zero),
             (&delta, &zero, &zero),
-            (slip - start) as f64 * dt,
+            (hs - start) as f64 * dt,
         )?;
-        let need = 3 * DOF * (slip - start);
+        let need = 3 * DOF * (hs - start);
         if self.scratch.len() < need {
             // The only allocation: the first time a window this long is re-timed.
             self.scratch.resize(need, 0.0);
         }
         let mut a_part = std::mem::take(&mut self.scratch);
-        for (j, i) in (start + 1..=slip).enumerate() {
+        for (j, i) in (start + 1..=hs).enumerate() {
             let (qa, rest) = a_part[3 * DOF * j..3 * DOF * (j + 1)].split_at_mut(DOF);
             let (va, aa) = rest.split_at_mut(DOF);
             self.write((i - start) as f64 * dt, qa, va, aa);
         }
-        self.gentle(&room, &delta, (end - slip) as f64 * dt);
+        self.gentle(&room_b, &delta, (end - he) as f64 * dt);
         if let Err(e) = self.segment(
             (&delta, &zero, &zero),
             (&zero, &zero, &zero),
-            (end - slip) as f64 * dt,
+            (end - he) as f64 * dt,
         ) {
             self.scratch = a_part;
             return Err(e);
         }
+        for i in hs + 1..=he {
+            for k in 0..DOF {
+                q[i * DOF + k] += delta[k];
+            }
+        }
         let mut d = [[0.0; DOF]; 3];
-        for i in slip + 1..end {
+        for i in he + 1..end {
             let [dp, dv, da] = &mut d;
-            self.write((i - slip) as f64 * dt, dp, dv, da);
+            self.write((i - he) as f64 * dt, dp, dv, da);
             for k in 0..DOF {
                 q[i * DOF + k] += d[0][k];
                 dq[i * DOF + k] += d[1][k];
                 ddq[i * DOF + k] += d[2][k];
             }
         }
-        for (j, i) in (start + 1..=slip).enumerate() {
+        for (j, i) in (start + 1..=hs).enumerate() {
             let chunk = &a_part[3 * DOF * j..3 * DOF * (j + 1)];
             for k in 0..DOF {
                 q[i * DOF + k] += chunk[k];

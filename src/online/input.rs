@@ -1,0 +1,149 @@
+//! One lookahead as the online guard reads it, and the checks every received field passes
+//! before it may touch the guard's state.
+
+use crate::robot::{JointLimits, LimitViolation};
+
+/// Joints of the online guard (the Panda).
+pub const DOF: usize = 7;
+
+/// One joint vector (rad, rad/s or rad/s², by context).
+pub type Joints = [f64; DOF];
+
+/// A borrowed lookahead: sample `i` is at `t0_ns + i·dt_ns` (ns, CLOCK_MONOTONIC), with
+/// positions `q[i]` (rad), velocities `dq[i]` (rad/s) and accelerations `ddq[i]` (rad/s²).
+/// The three slices have the same length, the number of valid samples.
+#[derive(Debug, Clone, Copy)]
+pub struct LookaheadRef<'a> {
+    /// Time of sample 0 (ns).
+    pub t0_ns: u64,
+    /// Sample spacing (ns).
+    pub dt_ns: u64,
+    /// Positions (rad).
+    pub q: &'a [Joints],
+    /// Velocities (rad/s).
+    pub dq: &'a [Joints],
+    /// Accelerations (rad/s²).
+    pub ddq: &'a [Joints],
+}
+
+impl LookaheadRef<'_> {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+}
+
+/// Why a received message was rejected. `Copy` and allocation-free, so that the real-time
+/// cycle can record it.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum InputFault {
+    /// `version` is not the layout version.
+    #[error("version is {found}, expected {expected}")]
+    Version {
+        /// What the message says.
+        found: u32,
+        /// What this build reads.
+        expected: u32,
+    },
+    /// `len` is larger than the capacity.
+    #[error("len is {len}, the capacity is {capacity}")]
+    Length {
+        /// What the message says.
+        len: u64,
+        /// The payload's capacity (samples).
+        capacity: usize,
+    },
+    /// Fewer samples than the guard needs (2).
+    #[error("len is {0}, at least 2 samples are needed")]
+    TooShort(usize),
+    /// `dt_ns` is zero.
+    #[error("dt_ns is 0")]
+    Step,
+    /// A value is NaN or infinite.
+    #[error("{field}[{sample}][{joint}] is not finite")]
+    NotFinite {
+        /// `q`, `dq` or `ddq`.
+        field: &'static str,
+        /// Sample index (0 for a joint state).
+        sample: usize,
+        /// Joint index (0-based).
+        joint: usize,
+    },
+    /// A value is past a joint limit.
+    #[error("sample {sample}: {violation}")]
+    Limit {
+        /// Sample index (0 for a joint state).
+        sample: usize,
+        /// Which limit.
+        violation: LimitViolation,
+    },
+    /// `seq` did not increase (same publisher).
+    #[error("seq went from {last} to {found}")]
+    Sequence {
+        /// The last accepted sequence number.
+        last: u64,
+        /// The rejected one.
+        found: u64,
+    },
+    /// The message's time went backwards (same publisher).
+    #[error("time went from {last} ns to {found} ns")]
+    Time {
+        /// The last accepted time (ns).
+        last: u64,
+        /// The rejected one (ns).
+        found: u64,
+    },
+}
+
+/// Checks one joint vector triple: finite, and within the position, velocity and
+/// acceleration limits. `sample` only labels the fault.
+pub fn check_joints(
+    limits: &JointLimits,
+    sample: usize,
+    q: &Joints,
+    dq: &Joints,
+    ddq: &Joints,
+) -> Result<(), InputFault> {
+    for (field, v) in [("q", q), ("dq", dq), ("ddq", ddq)] {
+        if let Some(joint) = v.iter().position(|x| !x.is_finite()) {
+            return Err(InputFault::NotFinite {
+                field,
+                sample,
+                joint,
+            });
+        }
+    }
+    let violation = limits
+        .check_position(q)
+        .or_else(|| limits.check_velocity(dq))
+        .or_else(|| limits.check_acceleration(ddq));
+    match violation {
+        Some(violation) => Err(InputFault::Limit { sample, violation }),
+        None => Ok(()),
+    }
+}
+
+/// Checks a lookahead's content: at least two samples, a positive step, every value finite
+/// and within the limits. (`len` against the capacity, `version`, sequence and time are the
+/// transport's checks, made before the slices exist.)
+pub fn check_lookahead(limits: &JointLimits, la: &LookaheadRef<'_>) -> Result<(), InputFault> {
+    let n = la.len();
+    if n < 2 {
+        return Err(InputFault::TooShort(n));
+    }
+    if la.dt_ns == 0 {
+        return Err(InputFault::Step);
+    }
+    if la.dq.len() != n || la.ddq.len() != n {
+        return Err(InputFault::TooShort(n.min(la.dq.len()).min(la.ddq.len())));
+    }
+    for (i, ((q, dq), ddq)) in la.q.iter().zip(la.dq).zip(la.ddq).enumerate() {
+        check_joints(limits, i, q, dq, ddq)?;
+    }
+    Ok(())
+}

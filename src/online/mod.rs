@@ -1,0 +1,12 @@
+//! The online guard's core: a sliding lookahead checked and corrected incrementally, cycle
+//! by cycle, without allocating. The transport (shared memory, clocks, threads) lives in
+//! `slipguard-rt`; this module only sees borrowed slices and times.
+
+pub mod guard;
+pub mod input;
+
+pub use guard::{
+    CAPACITY, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
+    OnlineOptions, flags,
+};
+pub use input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead};
