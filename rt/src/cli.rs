@@ -1,5 +1,6 @@
 //! Command-line parsing and dispatch. Exit codes (INTERFACES.md): 0 success, 1 the guard
-//! could not make the trajectory safe, 2 bad input.
+//! could not make the trajectory safe, 2 bad input; 3 shared memory could not be set up
+//! (sidecar, sim).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,11 +26,19 @@ enum Command {
     Optimize(crate::optimize::OptimizeArgs),
     /// Write a built-in scenario (the paper's tasks): grasp.toml and trajectory.csv.
     Scenario(crate::scenario::ScenarioArgs),
-    /// Run the guard end to end on a built-in scenario.
+    /// The 1 kHz online guard process on the shared-memory services.
+    Sidecar(slipguard_rt::sidecar::SidecarArgs),
+    /// A simulated robot that plays a trajectory on the same services.
+    Sim(slipguard_rt::sim::SimArgs),
+    /// Run the guard end to end on a built-in scenario: sidecar and simulated robot as two
+    /// processes (or, with --offline, the offline guard).
     Demo {
         /// Scenario: task1 or task2.
         #[arg(default_value = "task1")]
         task: String,
+        /// Run the offline guard (optimize) instead of the online sidecar.
+        #[arg(long)]
+        offline: bool,
     },
 }
 
@@ -79,10 +88,33 @@ pub fn run() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Analyze(a) => crate::analyze::run(&a),
-        Command::Demo { task } => match crate::demo::run(&task) {
-            Ok(true) => Ok(()),
-            Ok(false) => return ExitCode::from(1),
-            Err(e) => Err(e),
+        Command::Demo { task, offline } => {
+            let r = if offline {
+                crate::demo::run_offline(&task)
+            } else {
+                crate::demo_online::run(&task)
+            };
+            match r {
+                Ok(true) => Ok(()),
+                Ok(false) => return ExitCode::from(1),
+                Err(e) => Err(e),
+            }
+        }
+        Command::Sidecar(a) => match slipguard_rt::sidecar::run(&a) {
+            Ok(_) => Ok(()),
+            Err(slipguard_rt::sidecar::SidecarError::Input(e)) => Err(e),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(3);
+            }
+        },
+        Command::Sim(a) => match slipguard_rt::sim::run(&a) {
+            Ok(_) => Ok(()),
+            Err(slipguard_rt::sim::SimError::Input(e)) => Err(e),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(3);
+            }
         },
     };
     match result {

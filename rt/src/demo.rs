@@ -1,6 +1,9 @@
-//! `slipguard demo [task1|task2]`: the guard end to end on a built-in scenario. Until the
-//! online sidecar lands this runs the offline guard: generate the paper's task, predict the
-//! slip, correct it, and verify the result by analysing it again from scratch.
+//! `slipguard demo [task1|task2]`: the guard end to end on a built-in scenario.
+//!
+//! By default the online guard: the sidecar and a simulated robot run as two processes on a
+//! private service prefix; the robot plays the paper's task, the sidecar corrects it through
+//! shared memory, and the trajectory the robot actually executed is analysed again from
+//! scratch. `--offline` runs the offline guard (`optimize`) on the same task instead.
 
 use slipguard::grasp::Gsfs;
 use slipguard::guard::plan::{GuardOptions, optimize};
@@ -11,8 +14,8 @@ use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 
-/// Runs the demo; `Ok(true)` when the corrected trajectory is clean.
-pub fn run(task: &str) -> Result<bool, InputError> {
+/// Runs the offline demo; `Ok(true)` when the corrected trajectory is clean.
+pub fn run_offline(task: &str) -> Result<bool, InputError> {
     let here = std::path::Path::new("demo");
     let t = Task::parse(task).ok_or_else(|| {
         InputError::field(
@@ -45,9 +48,7 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     let m = evaluate(&gsfs, &again);
     let clean = m.first_violation.is_none() && r.unresolved.is_empty() && r.limits_ok;
 
-    println!(
-        "slipguard demo {task} — offline guard on the paper's {task} (the online sidecar demo comes with the online guard)"
-    );
+    println!("slipguard demo {task} --offline — the offline guard on the paper's {task}");
     println!();
     println!(
         "  grasp            {} contacts, GSFS {:?} with {} facets ({:.1} ms)",

@@ -3,4 +3,10 @@
 
 #![warn(missing_docs)]
 
+pub mod cycle;
+pub mod ipc;
 pub mod messages;
+pub mod realtime;
+pub mod sidecar;
+pub mod sim;
+pub mod stats;

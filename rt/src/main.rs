@@ -3,6 +3,7 @@
 mod analyze;
 mod cli;
 mod demo;
+mod demo_online;
 mod gsfs;
 mod optimize;
 mod plot;

@@ -6,12 +6,23 @@
 
 use std::mem::{offset_of, size_of};
 
+use iceoryx2::prelude::ZeroCopySend;
+
 /// Layout version of every payload.
 pub const VERSION: u32 = 1;
 /// Joints of the Panda.
-pub const DOF: usize = 7;
+pub const DOF: usize = slipguard::online::DOF;
 /// Lookahead capacity (samples).
-pub const H: usize = 1024;
+pub const H: usize = slipguard::online::CAPACITY;
+
+/// The iceoryx2 type names of the payloads, in the order JointState, Lookahead, Corrected,
+/// Status.
+pub const TYPE_NAMES: [&str; 4] = [
+    "slipguard::JointState",
+    "slipguard::Lookahead",
+    "slipguard::Corrected",
+    "slipguard::Status",
+];
 
 /// Guard states (`Status::state`, `Corrected::state`).
 pub mod state {
@@ -27,19 +38,13 @@ pub mod state {
     pub const BAD_INPUT: u32 = 4;
 }
 
-/// `Corrected::flags` bits.
-pub mod flags {
-    /// The sample was modified by the guard.
-    pub const MODIFIED: u8 = 1;
-    /// The sample is still predicted unsafe.
-    pub const UNSAFE: u8 = 2;
-    /// The sample was passed through unchecked.
-    pub const UNCHECKED: u8 = 4;
-}
+/// `Corrected::flags` bits (the core's).
+pub use slipguard::online::flags;
 
 /// `slipguard::JointState`, robot → guard, every cycle (192 bytes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::JointState")]
 pub struct JointState {
     /// Layout version ([`VERSION`]).
     pub version: u32,
@@ -60,7 +65,8 @@ pub struct JointState {
 /// `slipguard::Lookahead`, planner/robot → guard: sample `i` is at `t0_ns + i·dt_ns`,
 /// `i < len ≤ H`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::Lookahead")]
 pub struct Lookahead {
     /// Layout version ([`VERSION`]).
     pub version: u32,
@@ -82,7 +88,8 @@ pub struct Lookahead {
 
 /// `slipguard::Corrected`, guard → robot, after every cycle that saw a lookahead.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::Corrected")]
 pub struct Corrected {
     /// Layout version ([`VERSION`]).
     pub version: u32,
@@ -112,7 +119,8 @@ pub struct Corrected {
 
 /// `slipguard::Status`, guard → anyone, every cycle (88 bytes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::Status")]
 pub struct Status {
     /// Layout version ([`VERSION`]).
     pub version: u32,

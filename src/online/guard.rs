@@ -742,6 +742,24 @@ impl OnlineGuard {
         n
     }
 
+    /// Writes the horizon's *input* (the plan as received, unchanged) into `q`, `dq`, `ddq`
+    /// (rad, rad/s, rad/s²), as many samples as fit; returns how many were written. For
+    /// passing the plan through when the guard cannot vouch for it.
+    pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
+        let mut n = 0;
+        for (i, ((q, dq), ddq)) in q
+            .iter_mut()
+            .zip(dq.iter_mut())
+            .zip(ddq.iter_mut())
+            .take(self.len)
+            .enumerate()
+        {
+            [*q, *dq, *ddq] = self.slot(i).input;
+            n += 1;
+        }
+        n
+    }
+
     /// Sample `i` of the corrected horizon: (q, dq, ddq, margin). `None` past its end.
     pub fn sample(&self, i: usize) -> Option<([Joints; 3], f64)> {
         (i < self.len).then(|| {

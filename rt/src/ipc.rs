@@ -1,0 +1,241 @@
+//! The iceoryx2 publish-subscribe services of INTERFACES.md: `PREFIX/joint_state`,
+//! `PREFIX/lookahead`, `PREFIX/corrected`, `PREFIX/status`, with the payloads of
+//! [`crate::messages`] and no user header. Everything here is set-up or a thin wrapper; the
+//! per-cycle calls are [`newest`] (drains a subscriber, keeps the newest sample) and
+//! [`publish`] (loans a sample, zeroes it, lets the caller fill it, sends it).
+//!
+//! Allocation inside iceoryx2 0.10, measured by `rt/tests/ipc_alloc.rs`: `receive()`
+//! allocates nothing once connected; `loan_uninit()` allocates (48 bytes per loan in 0.10.0,
+//! freed on send). That is the only allocation of a guard cycle.
+
+use std::fmt::Debug;
+
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+
+use crate::messages::{Corrected, JointState, Lookahead, Status};
+
+/// The default service prefix.
+pub const DEFAULT_PREFIX: &str = "slipguard";
+
+/// Publishers allowed per service (a restarted process gets a new one before the old one's
+/// resources are cleaned up).
+pub const MAX_PUBLISHERS: usize = 4;
+/// Subscribers allowed per service.
+pub const MAX_SUBSCRIBERS: usize = 8;
+/// Samples a subscriber buffers (the oldest is dropped on overflow).
+pub const BUFFER: usize = 4;
+
+/// Why the services could not be set up.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: {detail}")]
+pub struct IpcError {
+    /// What was being set up.
+    pub what: String,
+    /// iceoryx2's word.
+    pub detail: String,
+}
+
+fn err(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
+    let what = what.into();
+    move |e| IpcError {
+        what,
+        detail: format!("{e:?}"),
+    }
+}
+
+/// A node with signal handling left to the caller (the loop installs its own handler).
+/// iceoryx2's own log is limited to errors (it warns that no config file exists, and the
+/// built-in defaults are what slipguard uses).
+pub fn node(name: &str) -> Result<Node<ipc::Service>, IpcError> {
+    set_log_level(LogLevel::Error);
+    let name = NodeName::new(name).map_err(|e| err(format!("node name {name:?}"))(&e))?;
+    NodeBuilder::new()
+        .name(&name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| err("creating the iceoryx2 node")(&e))
+}
+
+/// Removes what dead processes left behind (their nodes and ports), so that a restarted
+/// process finds free publisher slots. Returns how many dead nodes were cleaned up.
+pub fn cleanup_dead_nodes() -> usize {
+    let mut n = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            n += 1;
+        }
+        CallbackProgression::Continue
+    });
+    n
+}
+
+/// A publish-subscribe service of payload `T` named `prefix/name`.
+pub type PubSub<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+
+/// Opens (or creates) `prefix/name` for payload `T`.
+pub fn service<T: ZeroCopySend + Debug + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    name: &str,
+) -> Result<PubSub<T>, IpcError> {
+    let full = format!("{prefix}/{name}");
+    let sname = ServiceName::new(&full).map_err(|e| err(format!("service name {full:?}"))(&e))?;
+    node.service_builder(&sname)
+        .publish_subscribe::<T>()
+        .max_publishers(MAX_PUBLISHERS)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .subscriber_max_buffer_size(BUFFER)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| err(format!("opening service {full:?}"))(&e))
+}
+
+/// A publisher on `prefix/name`.
+pub fn publisher<T: ZeroCopySend + Debug + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    name: &str,
+) -> Result<Publisher<ipc::Service, T, ()>, IpcError> {
+    service::<T>(node, prefix, name)?
+        .publisher_builder()
+        .create()
+        .map_err(|e| err(format!("creating a publisher on {prefix}/{name}"))(&e))
+}
+
+/// A subscriber on `prefix/name`.
+pub fn subscriber<T: ZeroCopySend + Debug + 'static>(
+    node: &Node<ipc::Service>,
+    prefix: &str,
+    name: &str,
+) -> Result<Subscriber<ipc::Service, T, ()>, IpcError> {
+    service::<T>(node, prefix, name)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| err(format!("creating a subscriber on {prefix}/{name}"))(&e))
+}
+
+/// A received sample of payload `T`.
+pub type Received<T> = Sample<ipc::Service, T, ()>;
+
+/// Drains `sub` and returns its newest sample (older ones are released); `None` when nothing
+/// new arrived or on a receive error (counted by the caller as no input). No allocation.
+pub fn newest<T: ZeroCopySend + Debug>(
+    sub: &Subscriber<ipc::Service, T, ()>,
+) -> Option<Received<T>> {
+    let mut last = None;
+    while let Ok(Some(s)) = sub.receive() {
+        last = Some(s);
+    }
+    last
+}
+
+/// The id of the publisher that sent `s`.
+pub fn origin<T: ZeroCopySend + Debug>(s: &Received<T>) -> u128 {
+    s.header().publisher_id().value()
+}
+
+/// Why a sample could not be published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PublishError {
+    /// No sample could be loaned (all in use).
+    Loan,
+    /// Sending failed.
+    Send,
+}
+
+/// Marker for payloads that are valid when all bytes are zero (plain integers and floats).
+///
+/// # Safety
+/// Implement only for `#[repr(C)]` types made of integers, floats and arrays of them.
+pub unsafe trait Zeroable {}
+// SAFETY: all four payloads are integers, floats and arrays of them.
+unsafe impl Zeroable for JointState {}
+// SAFETY: as above.
+unsafe impl Zeroable for Lookahead {}
+// SAFETY: as above.
+unsafe impl Zeroable for Corrected {}
+// SAFETY: as above.
+unsafe impl Zeroable for Status {}
+
+/// Loans a sample from `publisher`, zeroes it, lets `fill` write it, and sends it. Returns
+/// what `fill` returned. The payload is written in place in shared memory (no copy of the
+/// 170 kB horizons through the stack).
+pub fn publish<T: ZeroCopySend + Zeroable + Debug, R>(
+    publisher: &Publisher<ipc::Service, T, ()>,
+    fill: impl FnOnce(&mut T) -> R,
+) -> Result<R, PublishError> {
+    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
+    // SAFETY: `T: Zeroable`, so the zeroed bytes are a valid `T`.
+    let mut sample = unsafe {
+        std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+        sample.assume_init()
+    };
+    let r = fill(sample.payload_mut());
+    sample.send().map_err(|_| PublishError::Send)?;
+    Ok(r)
+}
+
+/// The four services' ports as the guard uses them.
+pub struct GuardPorts {
+    /// Keeps the ports alive.
+    pub node: Node<ipc::Service>,
+    /// Joint states in.
+    pub joint_state: Subscriber<ipc::Service, JointState, ()>,
+    /// Lookaheads in.
+    pub lookahead: Subscriber<ipc::Service, Lookahead, ()>,
+    /// Corrected setpoints out.
+    pub corrected: Publisher<ipc::Service, Corrected, ()>,
+    /// Status out.
+    pub status: Publisher<ipc::Service, Status, ()>,
+}
+
+impl GuardPorts {
+    /// Opens the guard's side of the services under `prefix`.
+    pub fn open(prefix: &str) -> Result<Self, IpcError> {
+        let node = node("slipguard-sidecar")?;
+        Ok(Self {
+            joint_state: subscriber(&node, prefix, "joint_state")?,
+            lookahead: subscriber(&node, prefix, "lookahead")?,
+            corrected: publisher(&node, prefix, "corrected")?,
+            status: publisher(&node, prefix, "status")?,
+            node,
+        })
+    }
+}
+
+/// The four services' ports as a robot (or planner) uses them.
+pub struct RobotPorts {
+    /// Keeps the ports alive.
+    pub node: Node<ipc::Service>,
+    /// Joint states out.
+    pub joint_state: Publisher<ipc::Service, JointState, ()>,
+    /// Lookaheads out.
+    pub lookahead: Publisher<ipc::Service, Lookahead, ()>,
+    /// Corrected setpoints in.
+    pub corrected: Subscriber<ipc::Service, Corrected, ()>,
+    /// Status in.
+    pub status: Subscriber<ipc::Service, Status, ()>,
+}
+
+impl RobotPorts {
+    /// Opens the robot's side of the services under `prefix`, after cleaning up what dead
+    /// processes left behind.
+    pub fn open(prefix: &str, node_name: &str) -> Result<Self, IpcError> {
+        cleanup_dead_nodes();
+        let node = node(node_name)?;
+        Ok(Self {
+            joint_state: publisher(&node, prefix, "joint_state")?,
+            lookahead: publisher(&node, prefix, "lookahead")?,
+            corrected: subscriber(&node, prefix, "corrected")?,
+            status: subscriber(&node, prefix, "status")?,
+            node,
+        })
+    }
+}

@@ -1,0 +1,343 @@
+//! `slipguard sidecar`: the 1 kHz guard process. Every period (absolute deadlines on
+//! `CLOCK_MONOTONIC`, or woken by each joint state) it takes the newest joint state and
+//! lookahead from shared memory, runs a [`GuardCycle`], and publishes `Corrected` and
+//! `Status` — never waiting for a peer: subscribers are polled and an empty one is simply
+//! "nothing new". Everything is allocated before the first cycle; the only allocation in a
+//! cycle is iceoryx2's own inside `loan_uninit` (see [`crate::ipc`]).
+
+use std::path::PathBuf;
+
+use slipguard::grasp::Gsfs;
+use slipguard::io::InputError;
+use slipguard::io::grasp_file::read_grasp;
+use slipguard::io::trajectory_csv::write_text;
+use slipguard::online::{OnlineGuard, OnlineOptions};
+
+use crate::cycle::{CycleConfig, CycleInput, GuardCycle};
+use crate::ipc::{self, GuardPorts, IpcError};
+use crate::messages::{Corrected, Status};
+use crate::realtime::{self, RtRequest};
+use crate::stats::{Histogram, Summary};
+
+/// How a cycle is triggered.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wake {
+    /// Fixed period on absolute deadlines.
+    Timer,
+    /// Each new joint state (polled every 20 µs; a cycle runs anyway after two periods
+    /// without one, to report staleness).
+    JointState,
+}
+
+/// Arguments of `slipguard sidecar`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SidecarArgs {
+    /// Grasp file (TOML, INTERFACES.md).
+    #[arg(long)]
+    pub grasp: PathBuf,
+    /// Service prefix: services are PREFIX/joint_state, /lookahead, /corrected, /status.
+    #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Cycle period (µs).
+    #[arg(long, default_value_t = 1000)]
+    pub period_us: u64,
+    /// What starts a cycle.
+    #[arg(long, value_enum, default_value = "timer")]
+    pub wake: Wake,
+    /// Commit window: setpoints less than this far ahead are never changed (ms).
+    #[arg(long, default_value_t = 20.0)]
+    pub commit_ms: f64,
+    /// Cycles without a new joint state or lookahead after which the input is stale.
+    #[arg(long, default_value_t = 20)]
+    pub stale_cycles: u64,
+    /// The planner publishes only when the plan changes: a lookahead does not go stale by
+    /// age, only when it no longer reaches past the commit window.
+    #[arg(long)]
+    pub lookahead_on_change: bool,
+    /// Lock all memory (mlockall) so that no cycle page-faults.
+    #[arg(long)]
+    pub lock_memory: bool,
+    /// Run SCHED_FIFO at this priority (1–99); falls back to SCHED_OTHER when refused.
+    #[arg(long)]
+    pub priority: Option<i32>,
+    /// Pin the process to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Stop after this many cycles (default: run until SIGINT or SIGTERM).
+    #[arg(long)]
+    pub cycles: Option<u64>,
+    /// Write the run's statistics (JSON) here when stopping.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Why the sidecar could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SidecarError {
+    /// Bad grasp file or argument (exit code 2).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Shared memory could not be set up (exit code 3).
+    #[error("shared memory: {0}")]
+    Ipc(#[from] IpcError),
+}
+
+/// What a run measured.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SidecarStats {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Cycles that overran their period (finished after the next deadline, or woke more
+    /// than a period late).
+    pub overruns: u64,
+    /// Messages rejected.
+    pub rejected_inputs: u64,
+    /// Corrections made.
+    pub corrections: u64,
+    /// Cycles per state: OK, CORRECTED, UNRESOLVED, STALE_INPUT, BAD_INPUT.
+    pub states: [u64; 5],
+    /// Duration of every cycle (ns): from waking to having published.
+    pub cycle_ns: Summary,
+    /// Cycles that made no correction.
+    pub nominal_cycle_ns: Summary,
+    /// Cycles that made a correction.
+    pub correcting_cycle_ns: Summary,
+    /// How late the cycles woke after their deadline (ns; timer mode).
+    pub wake_latency_ns: Summary,
+    /// `Corrected` samples that could not be loaned or sent.
+    pub publish_failures: u64,
+    /// What the real-time set-up got.
+    pub realtime: String,
+    /// The last rejected messages.
+    pub rejections: Vec<String>,
+    /// The corrections made (the last 64).
+    pub correction_log: Vec<CorrectionRecord>,
+}
+
+/// One correction, for the report.
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+pub struct CorrectionRecord {
+    /// Time of the corrected sample (ns, CLOCK_MONOTONIC).
+    pub t_ns: u64,
+    /// Reorientation (degrees).
+    pub angle_deg: f64,
+    /// Margin before.
+    pub margin_before: f64,
+    /// Margin of the rotated wrench.
+    pub margin_after: f64,
+    /// Re-timed window (ns).
+    pub window_ns: (u64, u64),
+}
+
+fn bad_arg(field: &str, msg: impl Into<String>) -> InputError {
+    InputError::field(std::path::Path::new("command line"), None, field, msg)
+}
+
+/// Builds the guard cycle for `args` (grasp, options); the expensive set-up (the GSFS).
+pub fn build_cycle(args: &SidecarArgs) -> Result<GuardCycle, InputError> {
+    if !(args.commit_ms.is_finite() && args.commit_ms >= 0.0) {
+        return Err(bad_arg(
+            "--commit-ms",
+            format!("expected a time ≥ 0, found {}", args.commit_ms),
+        ));
+    }
+    if args.period_us == 0 {
+        return Err(bad_arg("--period-us", "expected a period > 0, found 0"));
+    }
+    if args.stale_cycles == 0 {
+        return Err(bad_arg(
+            "--stale-cycles",
+            "expected at least 1 cycle, found 0",
+        ));
+    }
+    let grasp = read_grasp(&args.grasp)?;
+    let chain = grasp.chain(&args.grasp)?;
+    let (gsfs, _) = Gsfs::build(&grasp.contacts, &grasp.gsfs)
+        .map_err(|e| InputError::file(&args.grasp, e.to_string()))?;
+    let opts = OnlineOptions {
+        commit_ns: (args.commit_ms * 1e6).round() as u64,
+        ..OnlineOptions::default()
+    };
+    let guard = OnlineGuard::new(chain, grasp.object(), gsfs, opts)
+        .map_err(|e| InputError::file(&args.grasp, e.to_string()))?;
+    Ok(GuardCycle::new(
+        guard,
+        CycleConfig {
+            stale_cycles: args.stale_cycles,
+            lookahead_ages: !args.lookahead_on_change,
+        },
+    ))
+}
+
+/// Runs the sidecar until SIGINT/SIGTERM or `--cycles`; returns its statistics.
+pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
+    let mut cycle = build_cycle(args)?;
+    let ports = GuardPorts::open(&args.prefix)?;
+    realtime::install_stop_handler();
+    let rt = realtime::setup(&RtRequest {
+        lock_memory: args.lock_memory,
+        fifo_priority: args.priority,
+        cpu: args.cpu,
+    });
+    if !args.quiet {
+        eprintln!(
+            "slipguard sidecar: services {}/{{joint_state,lookahead,corrected,status}}, period {} µs, {rt}",
+            args.prefix, args.period_us
+        );
+    }
+    // Everything the loop touches, allocated now.
+    let mut scratch: Box<Corrected> = Box::new(zeroed());
+    let mut all = Histogram::new();
+    let mut nominal = Histogram::new();
+    let mut correcting = Histogram::new();
+    let mut wake = Histogram::new();
+    let mut states = [0u64; 5];
+    let mut publish_failures = 0u64;
+    let period = args.period_us * 1000;
+    let mut deadline = realtime::now_ns() + period;
+    let mut pending_js = None;
+    loop {
+        if realtime::stop_requested() || args.cycles.is_some_and(|n| cycle.cycles() >= n) {
+            break;
+        }
+        match args.wake {
+            Wake::Timer => realtime::sleep_until(deadline),
+            Wake::JointState => loop {
+                if let Some(s) = ipc::newest(&ports.joint_state) {
+                    pending_js = Some(s);
+                    break;
+                }
+                let now = realtime::now_ns();
+                if now >= deadline + period || realtime::stop_requested() {
+                    break;
+                }
+                realtime::sleep_until(now + 20_000);
+            },
+        }
+        let woke = realtime::now_ns();
+        if args.wake == Wake::Timer {
+            wake.record(woke.saturating_sub(deadline));
+        }
+        let js = match (ipc::newest(&ports.joint_state), pending_js.take()) {
+            (Some(s), _) | (None, Some(s)) => Some(s),
+            (None, None) => None,
+        };
+        let la = ipc::newest(&ports.lookahead);
+        let input = CycleInput {
+            now_ns: woke,
+            joint_state: js.as_ref().map(|s| (s.payload(), ipc::origin(s))),
+            lookahead: la.as_ref().map(|s| (s.payload(), ipc::origin(s))),
+        };
+        let mut status: Status = zeroed();
+        let outcome = match ports.corrected.loan_uninit() {
+            Ok(mut sample) => {
+                // SAFETY: Corrected is integers, floats and arrays of them: all-zero is valid.
+                let mut sample = unsafe {
+                    std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+                    sample.assume_init()
+                };
+                let o = cycle.run(input, sample.payload_mut(), &mut status);
+                if o.corrected && sample.send().is_err() {
+                    publish_failures += 1;
+                }
+                o
+            }
+            Err(_) => {
+                publish_failures += 1;
+                cycle.run(input, &mut scratch, &mut status)
+            }
+        };
+        drop(js);
+        drop(la);
+        if ipc::publish(&ports.status, |s| *s = status).is_err() {
+            publish_failures += 1;
+        }
+        let end = realtime::now_ns();
+        let dur = end.saturating_sub(woke);
+        let overrun = match args.wake {
+            Wake::Timer => end > deadline + period,
+            Wake::JointState => dur > period,
+        };
+        all.record(dur);
+        if outcome.report.is_some_and(|r| r.corrections > 0) {
+            correcting.record(dur);
+        } else {
+            nominal.record(dur);
+        }
+        if let Some(c) = states.get_mut(outcome.state as usize) {
+            *c += 1;
+        }
+        cycle.record_timing(dur, overrun);
+        deadline += period;
+        if args.wake == Wake::JointState {
+            deadline = end + period;
+        } else if end > deadline {
+            // Missed deadlines are skipped, not caught up.
+            deadline += (end - deadline) / period * period + period;
+        }
+    }
+    let stats = SidecarStats {
+        cycles: cycle.cycles(),
+        overruns: cycle.overruns(),
+        rejected_inputs: cycle.rejected(),
+        corrections: cycle.guard().total_corrections(),
+        states,
+        cycle_ns: all.summary(),
+        nominal_cycle_ns: nominal.summary(),
+        correcting_cycle_ns: correcting.summary(),
+        wake_latency_ns: wake.summary(),
+        publish_failures,
+        realtime: rt.to_string(),
+        rejections: cycle
+            .rejections()
+            .map(|r| {
+                format!(
+                    "cycle {} {:?} seq {}: {}",
+                    r.cycle, r.source, r.seq, r.fault
+                )
+            })
+            .collect(),
+        correction_log: cycle
+            .corrections()
+            .map(|c| CorrectionRecord {
+                t_ns: c.t_ns,
+                angle_deg: c.angle_deg,
+                margin_before: c.margin_before,
+                margin_after: c.margin_after,
+                window_ns: c.window_ns,
+            })
+            .collect(),
+    };
+    if !args.quiet {
+        let s = &stats.cycle_ns;
+        eprintln!(
+            "slipguard sidecar: {} cycles, {} overruns, {} corrections, {} rejected inputs; cycle p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+            stats.cycles,
+            stats.overruns,
+            stats.corrections,
+            stats.rejected_inputs,
+            s.p50 as f64 / 1e3,
+            s.p99 as f64 / 1e3,
+            s.p999 as f64 / 1e3,
+            s.max as f64 / 1e3
+        );
+        for r in &stats.rejections {
+            eprintln!("  rejected: {r}");
+        }
+    }
+    if let Some(p) = &args.stats {
+        let text =
+            serde_json::to_string_pretty(&stats).map_err(|e| InputError::file(p, e.to_string()))?;
+        write_text(p, &text)?;
+    }
+    Ok(stats)
+}
+
+/// An all-zero payload.
+pub fn zeroed<T: ipc::Zeroable>() -> T {
+    // SAFETY: `T: Zeroable`.
+    unsafe { std::mem::zeroed() }
+}

@@ -1,0 +1,315 @@
+//! `slipguard sim`: a simulated robot on the guard's services. It plays a joint trajectory
+//! at its own rate (absolute deadlines on `CLOCK_MONOTONIC`): every tick it executes the
+//! sample due — taken from the newest `Corrected` that covers it (quintic Hermite
+//! interpolation between the guard's samples, which may be coarser than the tick), or from
+//! its own plan when none does or the guard flagged the samples `UNCHECKED` — then
+//! publishes the executed state as its `JointState` and a sliding window of the *plan* as
+//! its `Lookahead`. It logs what it executed, as a joint trajectory file that `analyze` reads.
+//!
+//! The lookahead samples every `lookahead_step`-th plan sample (default 2: 1024 samples at
+//! 2 ms reach 2.048 s ahead; at 1 ms the window is 1.024 s, shorter than Task 1's correction
+//! needs — see the README).
+
+use std::path::PathBuf;
+
+use slipguard::io::InputError;
+use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::online::Joints;
+use slipguard::robot::panda;
+use slipguard::trajectory::{JointTrajectory, Trajectory, hermite5};
+
+use crate::ipc::{self, IpcError, Received, RobotPorts};
+use crate::messages::{Corrected, H, JointState, Lookahead, VERSION, flags, state};
+use crate::realtime;
+
+/// Arguments of `slipguard sim`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimArgs {
+    /// Joint trajectory CSV (`t,q1..q7[,dq1..dq7,ddq1..ddq7]`), played at its own step.
+    #[arg(long)]
+    pub trajectory: PathBuf,
+    /// Service prefix (as the sidecar's).
+    #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Plan samples per lookahead sample.
+    #[arg(long, default_value_t = 2)]
+    pub lookahead_step: usize,
+    /// Time at the start pose before playing (ms), with the lookahead already published.
+    #[arg(long, default_value_t = 300)]
+    pub preroll_ms: u64,
+    /// How long to wait for the guard's first status before playing anyway (ms).
+    #[arg(long, default_value_t = 5000)]
+    pub wait_guard_ms: u64,
+    /// Write the executed trajectory (joint CSV with derivatives, t from 0) here.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Write the run's summary (JSON) here.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Why the simulation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Bad trajectory or argument (exit code 2).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Shared memory could not be set up (exit code 3).
+    #[error("shared memory: {0}")]
+    Ipc(#[from] IpcError),
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct SimSummary {
+    /// Samples executed.
+    pub samples: usize,
+    /// Samples taken from the guard's corrected stream.
+    pub from_corrected: usize,
+    /// Samples taken from the plan (no corrected stream covering them, or flagged
+    /// unchecked).
+    pub from_plan: usize,
+    /// Executed samples the guard had modified.
+    pub modified: usize,
+    /// Whether a guard status was seen before playing.
+    pub guard_seen: bool,
+    /// `Corrected` messages received.
+    pub corrected_received: u64,
+    /// Ticks that woke more than half a step late.
+    pub late_ticks: u64,
+    /// Latest wake-up (ns).
+    pub max_late_ns: u64,
+    /// The guard's last status state (INTERFACES.md), if any.
+    pub last_status_state: Option<u32>,
+    /// Corrections the guard reported.
+    pub guard_corrections: u64,
+    /// When the plan's first sample was due (ns, CLOCK_MONOTONIC): the plan's t = 0.
+    pub t_plan_ns: u64,
+}
+
+struct Plan {
+    q: Vec<Joints>,
+    dq: Vec<Joints>,
+    ddq: Vec<Joints>,
+}
+
+fn rows(v: &[f64]) -> Vec<Joints> {
+    v.chunks_exact(7)
+        .map(|c| std::array::from_fn(|k| c[k]))
+        .collect()
+}
+
+/// The sample at `t_ns` from `c`, interpolated; `None` when `c` does not cover it with
+/// checked samples. Also says whether the guard modified it.
+fn from_corrected(c: &Corrected, t_ns: u64) -> Option<([Joints; 3], bool)> {
+    if c.state == state::STALE_INPUT || t_ns < c.t0_ns || c.dt_ns == 0 {
+        return None;
+    }
+    let len = (c.len as usize).min(H);
+    let off = t_ns - c.t0_ns;
+    let i = (off / c.dt_ns) as usize;
+    let rem = off % c.dt_ns;
+    let ok = |i: usize| c.flags.get(i).is_some_and(|f| f & flags::UNCHECKED == 0);
+    if rem == 0 && i < len && ok(i) {
+        return Some((
+            [c.q[i], c.dq[i], c.ddq[i]],
+            c.flags[i] & flags::MODIFIED != 0,
+        ));
+    }
+    if i + 1 >= len || !ok(i) || !ok(i + 1) {
+        return None;
+    }
+    let s = rem as f64 / c.dt_ns as f64;
+    let h = c.dt_ns as f64 * 1e-9;
+    let mut out = [[0.0; 7]; 3];
+    for j in 0..7 {
+        let (p, v, a) = hermite5(
+            (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
+            (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
+            h,
+            s,
+        );
+        out[0][j] = p;
+        out[1][j] = v;
+        out[2][j] = a;
+    }
+    let modified = (c.flags[i] | c.flags[i + 1]) & flags::MODIFIED != 0;
+    Some((out, modified))
+}
+
+fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
+    if args.lookahead_step == 0 {
+        return Err(InputError::field(
+            std::path::Path::new("command line"),
+            None,
+            "--lookahead-step",
+            "expected at least 1, found 0",
+        ));
+    }
+    let chain = panda::chain();
+    let traj = match read_trajectory(&args.trajectory, &chain, ReadOptions::default())?.trajectory {
+        Trajectory::Joint(j) => j,
+        Trajectory::Cartesian(_) => {
+            return Err(InputError::file(
+                &args.trajectory,
+                "sim plays joint trajectories (t,q1..q7[,dq..,ddq..]); convert a Cartesian one with `slipguard optimize` or IK first",
+            ));
+        }
+    };
+    let dt_ns = (traj.dt() * 1e9).round() as u64;
+    if dt_ns == 0 || ((dt_ns as f64) * 1e-9 - traj.dt()).abs() > 1e-12 {
+        return Err(InputError::file(
+            &args.trajectory,
+            format!(
+                "the time step {} s is not a whole number of nanoseconds",
+                traj.dt()
+            ),
+        ));
+    }
+    Ok((traj, dt_ns))
+}
+
+/// Runs the simulated robot; returns what it did.
+pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
+    let (traj, dt_ns) = load(args)?;
+    let plan = Plan {
+        q: rows(traj.positions()),
+        dq: rows(traj.velocities()),
+        ddq: rows(traj.accelerations()),
+    };
+    let n = plan.q.len();
+    let step = args.lookahead_step;
+    let ports = RobotPorts::open(&args.prefix, "slipguard-sim")?;
+    realtime::install_stop_handler();
+    let mut sum = SimSummary::default();
+    // Wait for the guard.
+    let wait_until = realtime::now_ns() + args.wait_guard_ms * 1_000_000;
+    while realtime::now_ns() < wait_until && !realtime::stop_requested() {
+        if ipc::newest(&ports.status).is_some() {
+            sum.guard_seen = true;
+            break;
+        }
+        realtime::sleep_until(realtime::now_ns() + 1_000_000);
+    }
+    if !args.quiet && !sum.guard_seen {
+        eprintln!(
+            "slipguard sim: no guard status within {} ms; playing the plan",
+            args.wait_guard_ms
+        );
+    }
+    let preroll = (args.preroll_ms * 1_000_000).div_ceil(dt_ns) as usize;
+    let t_begin = realtime::now_ns() + dt_ns;
+    let t_plan = t_begin + preroll as u64 * dt_ns;
+    sum.t_plan_ns = t_plan;
+    let mut exec = Plan {
+        q: Vec::with_capacity(n),
+        dq: Vec::with_capacity(n),
+        ddq: Vec::with_capacity(n),
+    };
+    let mut held: Option<Received<Corrected>> = None;
+    let (mut js_seq, mut la_seq) = (0u64, 0u64);
+    for tick in 0..preroll + n {
+        if realtime::stop_requested() {
+            break;
+        }
+        let t = t_begin + tick as u64 * dt_ns;
+        realtime::sleep_until(t);
+        let late = realtime::now_ns().saturating_sub(t);
+        sum.max_late_ns = sum.max_late_ns.max(late);
+        sum.late_ticks += u64::from(late > dt_ns / 2);
+        if let Some(c) = ipc::newest(&ports.corrected) {
+            sum.corrected_received += 1;
+            held = Some(c);
+        }
+        if let Some(s) = ipc::newest(&ports.status) {
+            sum.last_status_state = Some(s.payload().state);
+            sum.guard_corrections = s.payload().corrections;
+        }
+        // The state executed now.
+        let now_state = if tick >= preroll {
+            let k = tick - preroll;
+            let got = held.as_ref().and_then(|c| from_corrected(c.payload(), t));
+            let st = match got {
+                Some((s, modified)) => {
+                    sum.from_corrected += 1;
+                    sum.modified += usize::from(modified);
+                    s
+                }
+                None => {
+                    sum.from_plan += 1;
+                    [plan.q[k], plan.dq[k], plan.ddq[k]]
+                }
+            };
+            exec.q.push(st[0]);
+            exec.dq.push(st[1]);
+            exec.ddq.push(st[2]);
+            st
+        } else {
+            [plan.q[0], [0.0; 7], [0.0; 7]]
+        };
+        js_seq += 1;
+        let _ = ipc::publish(&ports.joint_state, |m: &mut JointState| {
+            m.version = VERSION;
+            m.seq = js_seq;
+            m.t_ns = t;
+            m.q = now_state[0];
+            m.dq = now_state[1];
+            m.ddq = now_state[2];
+        });
+        // The plan ahead, from the grid sample at or before the next one.
+        let next = (tick + 1).saturating_sub(preroll);
+        let first = next / step * step;
+        let len = ((n.saturating_sub(first)).div_ceil(step)).min(H);
+        if len >= 2 {
+            la_seq += 1;
+            let _ = ipc::publish(&ports.lookahead, |m: &mut Lookahead| {
+                m.version = VERSION;
+                m.len = len as u32;
+                m.seq = la_seq;
+                m.t0_ns = t_plan + first as u64 * dt_ns;
+                m.dt_ns = step as u64 * dt_ns;
+                for (i, k) in (first..n).step_by(step).take(len).enumerate() {
+                    m.q[i] = plan.q[k];
+                    m.dq[i] = plan.dq[k];
+                    m.ddq[i] = plan.ddq[k];
+                }
+            });
+        }
+    }
+    sum.samples = exec.q.len();
+    if !args.quiet {
+        eprintln!(
+            "slipguard sim: executed {} samples, {} from the guard's stream ({} modified), {} from the plan; {} late ticks (max {:.0} µs late)",
+            sum.samples,
+            sum.from_corrected,
+            sum.modified,
+            sum.from_plan,
+            sum.late_ticks,
+            sum.max_late_ns as f64 / 1e3
+        );
+    }
+    if let Some(p) = &args.log
+        && sum.samples >= 4
+    {
+        let flat = |v: &[Joints]| v.iter().flatten().copied().collect::<Vec<_>>();
+        let t = JointTrajectory::new(
+            0.0,
+            traj.dt(),
+            7,
+            flat(&exec.q),
+            Some(flat(&exec.dq)),
+            Some(flat(&exec.ddq)),
+        )
+        .map_err(|e| InputError::file(p, e.to_string()))?;
+        write_text(p, &joint_csv(&t, true))?;
+    }
+    if let Some(p) = &args.summary {
+        let text =
+            serde_json::to_string_pretty(&sum).map_err(|e| InputError::file(p, e.to_string()))?;
+        write_text(p, &text)?;
+    }
+    Ok(sum)
+}
