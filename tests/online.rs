@@ -5,7 +5,8 @@ use slipguard::grasp::Gsfs;
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::online::{
-    CAPACITY, HorizonState, InputFault, Joints, LookaheadRef, OnlineGuard, OnlineOptions, flags,
+    CAPACITY, HorizonState, InputFault, Joints, LookaheadRef, OnlineGuard, OnlineOptions, Work,
+    flags,
 };
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
@@ -134,6 +135,17 @@ fn play(
     (exec, states)
 }
 
+/// Runs cycles at `now` until the guard has no correction work left; the last report.
+fn settle(g: &mut OnlineGuard, now: u64) -> slipguard::online::CycleReport {
+    for _ in 0..1000 {
+        let r = g.step(now);
+        if r.work == Work::None {
+            return r;
+        }
+    }
+    panic!("the guard never settled");
+}
+
 fn to_traj(p: &Plan) -> JointTrajectory {
     let flat = |v: &[Joints]| v.iter().flatten().copied().collect::<Vec<_>>();
     JointTrajectory::new(
@@ -243,7 +255,7 @@ fn a_rejected_lookahead_changes_nothing() {
     }
     let first = g.ingest(&la(&plan.q, &plan), 0).unwrap();
     assert_eq!(first.predicted, 1001);
-    g.step(0);
+    settle(&mut g, 0);
     let mut out1 = (
         vec![[0.0; 7]; 1001],
         vec![[0.0; 7]; 1001],
@@ -307,7 +319,7 @@ fn a_replan_drops_the_correction_and_is_checked_afresh() {
         }
     }
     g.ingest(&la(&plan), 0).unwrap();
-    let r = g.step(0);
+    let r = settle(&mut g, 0);
     assert_eq!(r.state, HorizonState::Corrected);
     // Replan: hold still from 0.6 s on (safe: at rest the cube stays).
     let mut still = Plan {
@@ -322,7 +334,7 @@ fn a_replan_drops_the_correction_and_is_checked_afresh() {
     }
     let rep = g.ingest(&la(&still), 0).unwrap();
     assert!(rep.replanned > 0);
-    let r = g.step(0);
+    let r = settle(&mut g, 0);
     assert_eq!(r.state, HorizonState::Ok, "{r:?}");
     let mut out = (
         vec![[0.0; 7]; 1001],
@@ -350,7 +362,7 @@ fn nothing_inside_the_commit_window_is_modified() {
         ddq: &plan.ddq[..1024],
     };
     g.ingest(&la, now).unwrap();
-    let r = g.step(now);
+    let r = settle(&mut g, now);
     assert_eq!(r.state, HorizonState::Unresolved);
     let mut out = (
         vec![[0.0; 7]; 1024],

@@ -107,7 +107,16 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     let exe = std::env::current_exe().map_err(|e| fail(format!("cannot find myself: {e}")))?;
     let prefix = format!("slipguard_demo_{}", std::process::id());
     let mut sidecar = Command::new(&exe)
-        .args(["sidecar", "--quiet", "--prefix", &prefix, "--grasp"])
+        .args([
+            "sidecar",
+            "--quiet",
+            "--lock-memory",
+            "--priority",
+            "80",
+            "--cpu",
+            "1",
+        ])
+        .args(["--prefix", &prefix, "--grasp"])
         .arg(&grasp_path)
         .arg("--stats")
         .arg(&stats_path)
@@ -207,13 +216,22 @@ pub fn run(task: &str) -> Result<bool, InputError> {
         us(c.max),
         c.count
     );
-    let k = &stats.correcting_cycle_ns;
+    let (m, k) = (&stats.nominal_cycle_ns, &stats.correcting_cycle_ns);
+    println!(
+        "    nominal        p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs ({} cycles)",
+        us(m.p50),
+        us(m.p99),
+        us(m.p999),
+        us(m.max),
+        m.count
+    );
     if k.count > 0 {
         println!(
-            "  correcting       {} cycles: p50 {:.1} µs, max {:.1} µs",
-            k.count,
+            "    correcting     p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs ({} cycles: reorientation, re-timing, re-prediction)",
             us(k.p50),
-            us(k.max)
+            us(k.p99),
+            us(k.max),
+            k.count
         );
     }
     println!(

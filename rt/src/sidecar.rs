@@ -99,12 +99,17 @@ pub struct SidecarStats {
     pub corrections: u64,
     /// Cycles per state: OK, CORRECTED, UNRESOLVED, STALE_INPUT, BAD_INPUT.
     pub states: [u64; 5],
-    /// Duration of every cycle (ns): from waking to having published.
+    /// Duration of every cycle after the first (ns): from waking to having published.
     pub cycle_ns: Summary,
-    /// Cycles that made no correction.
+    /// Cycles without correction work.
     pub nominal_cycle_ns: Summary,
-    /// Cycles that made a correction.
+    /// Cycles with correction work (a reorientation, a re-timing or a re-prediction).
     pub correcting_cycle_ns: Summary,
+    /// The first cycle (ns), which also faults in the shared-memory pages; not in the
+    /// distributions.
+    pub first_cycle_ns: u64,
+    /// The cycle (1-based) that took longest, after the first.
+    pub slowest_cycle: u64,
     /// How late the cycles woke after their deadline (ns; timer mode).
     pub wake_latency_ns: Summary,
     /// `Corrected` samples that could not be loaned or sent.
@@ -196,6 +201,8 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
     let mut wake = Histogram::new();
     let mut states = [0u64; 5];
     let mut publish_failures = 0u64;
+    let mut slowest = 0u64;
+    let mut first_cycle_ns = 0u64;
     let period = args.period_us * 1000;
     let mut deadline = realtime::now_ns() + period;
     let mut pending_js = None;
@@ -261,11 +268,23 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             Wake::Timer => end > deadline + period,
             Wake::JointState => dur > period,
         };
-        all.record(dur);
-        if outcome.report.is_some_and(|r| r.corrections > 0) {
-            correcting.record(dur);
+        if cycle.cycles() == 1 {
+            // The first cycle touches the shared-memory pages for the first time; it is
+            // reported on its own.
+            first_cycle_ns = dur;
         } else {
-            nominal.record(dur);
+            if dur > all.summary_max() {
+                slowest = cycle.cycles();
+            }
+            all.record(dur);
+            let working = outcome
+                .report
+                .is_some_and(|r| r.work != slipguard::online::Work::None);
+            if working {
+                correcting.record(dur);
+            } else {
+                nominal.record(dur);
+            }
         }
         if let Some(c) = states.get_mut(outcome.state as usize) {
             *c += 1;
@@ -288,6 +307,8 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         cycle_ns: all.summary(),
         nominal_cycle_ns: nominal.summary(),
         correcting_cycle_ns: correcting.summary(),
+        slowest_cycle: slowest,
+        first_cycle_ns,
         wake_latency_ns: wake.summary(),
         publish_failures,
         realtime: rt.to_string(),

@@ -125,16 +125,19 @@ fn from_corrected(c: &Corrected, t_ns: u64) -> Option<([Joints; 3], bool)> {
     let s = rem as f64 / c.dt_ns as f64;
     let h = c.dt_ns as f64 * 1e-9;
     let mut out = [[0.0; 7]; 3];
-    for j in 0..7 {
-        let (p, v, a) = hermite5(
+    let [oq, odq, oddq] = &mut out;
+    for (j, ((p, v), a)) in oq
+        .iter_mut()
+        .zip(odq.iter_mut())
+        .zip(oddq.iter_mut())
+        .enumerate()
+    {
+        (*p, *v, *a) = hermite5(
             (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
             (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
             h,
             s,
         );
-        out[0][j] = p;
-        out[1][j] = v;
-        out[2][j] = a;
     }
     let modified = (c.flags[i] | c.flags[i + 1]) & flags::MODIFIED != 0;
     Some((out, modified))

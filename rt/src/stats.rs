@@ -60,6 +60,11 @@ impl Histogram {
         self.sum += u128::from(ns);
     }
 
+    /// The largest duration recorded (ns).
+    pub fn summary_max(&self) -> u64 {
+        self.max
+    }
+
     /// Samples recorded.
     pub fn count(&self) -> u64 {
         self.count

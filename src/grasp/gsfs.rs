@@ -409,13 +409,19 @@ impl Gsfs {
         if !hard.is_finite() || tau <= 0.0 {
             return hard;
         }
+        // Terms below e^-40 of the largest (which is 1) change the sum by less than one part
+        // in 10^15 even all together, and are skipped: most facets are far from the maximum.
         let mut sum = 0.0;
+        let term = |v: f64| {
+            let z = (v - hard) / tau;
+            if z > -40.0 { z.exp() } else { 0.0 }
+        };
         for (a, b) in self.rows() {
-            sum += ((dot(&a, &x) - b - hard) / tau).exp();
+            sum += term(dot(&a, &x) - b);
         }
         for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
             let v = dot(e, &x) - d;
-            sum += ((v - hard) / tau).exp() + ((-v - hard) / tau).exp();
+            sum += term(v) + term(-v);
         }
         hard + tau * sum.ln()
     }

@@ -115,16 +115,17 @@ impl Problem<'_> {
     fn lm(&self, mut rho: Vector3<f64>) -> (Vector3<f64>, f64, usize) {
         let mut c = self.cost(&rho);
         let mut lambda = 1e-3;
-        let h = 1e-6;
+        let h = 1e-7;
         let mut it = 0;
         while it < self.o.max_iterations {
             it += 1;
-            // Gradient of c by central differences; J = ∇r = r/2 ∇c.
+            // Gradient of c by forward differences (three costs; the step's truncation error,
+            // ~h, is far below what the damped step needs); J = ∇r = r/2 ∇c.
             let mut g = Vector3::zeros();
             for k in 0..3 {
                 let mut e = Vector3::zeros();
                 e[k] = h;
-                g[k] = (self.cost(&(rho + e)) - self.cost(&(rho - e))) / (2.0 * h);
+                g[k] = (self.cost(&(rho + e)) - c) / h;
             }
             if !g.iter().all(|x| x.is_finite()) || g.norm() < 1e-12 {
                 break;

@@ -22,7 +22,7 @@ use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::reorient::reorient;
 use crate::guard::retime::{HoldWindow, Retimer};
-use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_lookahead};
+use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints};
 use crate::predict::{Prediction, Predictor};
 use crate::robot::Chain;
 use crate::robot::ik::IkSolver;
@@ -54,6 +54,9 @@ pub struct OnlineOptions {
     /// Reuse the predictions of unchanged samples (default true). `false` predicts the whole
     /// horizon every cycle (for comparison).
     pub incremental: bool,
+    /// Samples re-predicted per cycle after a correction changed them (default 128): the
+    /// work of a correction is spread over cycles so that no cycle grows long.
+    pub repredict_per_cycle: usize,
 }
 
 impl Default for OnlineOptions {
@@ -63,6 +66,7 @@ impl Default for OnlineOptions {
             commit_ns: 20_000_000,
             corrections_per_cycle: 1,
             incremental: true,
+            repredict_per_cycle: 128,
         }
     }
 }
@@ -104,9 +108,24 @@ pub struct OnlineCorrection {
     pub window_ns: (u64, u64),
 }
 
+/// The correction work a cycle did, besides the incremental prediction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Work {
+    /// None: the nominal cycle.
+    None,
+    /// Reoriented the object at a violation and solved IK for it.
+    Target,
+    /// Re-timed a window around a violation (a correction made).
+    Apply,
+    /// Re-predicted samples a correction changed.
+    Repredict,
+}
+
 /// What a cycle found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleReport {
+    /// The correction work done.
+    pub work: Work,
     /// The horizon's state.
     pub state: HorizonState,
     /// Margin of the least safe sample of the horizon (max over samples; `−∞` when empty).
@@ -119,15 +138,70 @@ pub struct CycleReport {
     pub last_correction: Option<OnlineCorrection>,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Slot {
+/// The cache, structure of arrays indexed by slot (`abs mod CAPACITY`): the per-cycle
+/// comparison touches only the inputs, the output copy only the outputs.
+#[derive(Debug, Clone)]
+struct Ring {
     /// Absolute index on the time grid; −1 when empty.
-    abs: i64,
-    input: [Joints; 3],
-    out: [Joints; 3],
-    modified: bool,
-    pred: Prediction,
-    margin: f64,
+    abs: Vec<i64>,
+    in_q: Vec<Joints>,
+    in_dq: Vec<Joints>,
+    in_ddq: Vec<Joints>,
+    out_q: Vec<Joints>,
+    out_dq: Vec<Joints>,
+    out_ddq: Vec<Joints>,
+    modified: Vec<bool>,
+    pred: Vec<Prediction>,
+    margin: Vec<f64>,
+}
+
+impl Ring {
+    fn new(pred: Prediction) -> Self {
+        let z = vec![[0.0; DOF]; CAPACITY];
+        Self {
+            abs: vec![-1; CAPACITY],
+            in_q: z.clone(),
+            in_dq: z.clone(),
+            in_ddq: z.clone(),
+            out_q: z.clone(),
+            out_dq: z.clone(),
+            out_ddq: z,
+            modified: vec![false; CAPACITY],
+            pred: vec![pred; CAPACITY],
+            margin: vec![f64::INFINITY; CAPACITY],
+        }
+    }
+
+    /// Whether slot `k` holds sample `abs` with exactly this input.
+    #[inline]
+    fn holds(&self, k: usize, abs: i64, q: &Joints, dq: &Joints, ddq: &Joints) -> bool {
+        self.abs.get(k) == Some(&abs)
+            && self.in_q.get(k) == Some(q)
+            && self.in_dq.get(k) == Some(dq)
+            && self.in_ddq.get(k) == Some(ddq)
+    }
+
+    /// Slot `k`'s output reset to its input.
+    fn revert(&mut self, k: usize) {
+        self.out_q[k] = self.in_q[k];
+        self.out_dq[k] = self.in_dq[k];
+        self.out_ddq[k] = self.in_ddq[k];
+        self.modified[k] = false;
+    }
+}
+
+/// Copies the ring's `len` samples from slot `k0` on (wrapping) into `dst`, as two
+/// contiguous copies; returns how many were copied (`len`, capped by `dst`).
+fn copy_ring(src: &[Joints], k0: usize, len: usize, dst: &mut [Joints]) -> usize {
+    let len = len.min(dst.len()).min(src.len());
+    let first = len.min(src.len() - k0.min(src.len()));
+    if let (Some(d), Some(s)) = (dst.get_mut(..first), src.get(k0..k0 + first)) {
+        d.copy_from_slice(s);
+    }
+    if let (Some(d), Some(s)) = (dst.get_mut(first..len), src.get(..len - first)) {
+        d.copy_from_slice(s);
+    }
+    len
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,6 +211,9 @@ struct Span {
 }
 
 const SPANS: usize = 16;
+
+/// Samples the horizon must grow by before a window its end cut short is tried again.
+const RETRY_SAMPLES: i64 = 25;
 
 /// A reorientation found for a violation, kept while its re-timing waits for the horizon
 /// to grow.
@@ -211,7 +288,9 @@ pub struct OnlineGuard {
     predictor: Predictor,
     ik: IkSolver,
     retimer: Retimer,
-    slots: Vec<Slot>,
+    ring: Ring,
+    /// Per horizon sample of the lookahead being ingested: new or changed.
+    changed: Vec<bool>,
     /// Linear copies of a window for the re-timer (CAPACITY × DOF each).
     wq: Vec<f64>,
     wdq: Vec<f64>,
@@ -228,6 +307,10 @@ pub struct OnlineGuard {
     total_corrections: u64,
     /// The reorientation waiting for a window.
     pending: Option<Target>,
+    /// Absolute range whose outputs changed and whose predictions are not yet redone.
+    dirty: Option<(i64, i64)>,
+    /// The horizon's (absolute) end when a window was last cut short by it.
+    clipped_at: Option<i64>,
 }
 
 fn idx(abs: i64) -> usize {
@@ -251,14 +334,6 @@ impl OnlineGuard {
         let pred = predictor
             .predict(&zero, &zero, &zero)
             .map_err(|e| GuardError::Predict(e.to_string()))?;
-        let empty = Slot {
-            abs: -1,
-            input: [zero; 3],
-            out: [zero; 3],
-            modified: false,
-            pred,
-            margin: f64::INFINITY,
-        };
         let mut retimer = Retimer::new(chain.limits(), 1e-3, opts.guard.retime)
             .map_err(|_| GuardError::Dof(chain.dof()))?;
         retimer.reserve(CAPACITY);
@@ -270,7 +345,8 @@ impl OnlineGuard {
             opts,
             predictor,
             retimer,
-            slots: vec![empty; CAPACITY],
+            ring: Ring::new(pred),
+            changed: vec![false; CAPACITY],
             wq: vec![0.0; CAPACITY * DOF],
             wdq: vec![0.0; CAPACITY * DOF],
             wddq: vec![0.0; CAPACITY * DOF],
@@ -282,6 +358,8 @@ impl OnlineGuard {
             failed: Spans::new(),
             total_corrections: 0,
             pending: None,
+            dirty: None,
+            clipped_at: None,
         })
     }
 
@@ -322,8 +400,22 @@ impl OnlineGuard {
         self.epoch_ns.saturating_add(abs.saturating_mul(self.dt_ns))
     }
 
-    fn slot(&self, i: usize) -> &Slot {
-        &self.slots[idx(self.base + i as i64)]
+    /// The slot of horizon sample `i`.
+    #[inline]
+    fn k(&self, i: usize) -> usize {
+        idx(self.base + i as i64)
+    }
+
+    /// Whether absolute sample `abs` awaits re-prediction.
+    #[inline]
+    fn is_dirty(&self, abs: i64) -> bool {
+        self.dirty.is_some_and(|(lo, hi)| lo <= abs && abs <= hi)
+    }
+
+    /// The margin of horizon sample `i`.
+    #[inline]
+    fn margin_at(&self, i: usize) -> f64 {
+        self.ring.margin[self.k(i)]
     }
 
     /// Index of the first sample at or after `now_ns + commit_ns` (clamped to the horizon).
@@ -341,19 +433,19 @@ impl OnlineGuard {
         usize::try_from(i).unwrap_or(usize::MAX).min(self.len)
     }
 
+    /// Predicts slot `k`'s output and its margin.
     fn predict_into(&mut self, k: usize) {
-        let s = self.slots[k];
-        let [q, dq, ddq] = &s.out;
-        let (pred, margin) = match self.predictor.predict(q, dq, ddq) {
+        let r = &mut self.ring;
+        match self
+            .predictor
+            .predict(&r.out_q[k], &r.out_dq[k], &r.out_ddq[k])
+        {
             Ok(p) => {
-                let m = self.gsfs.margin(&p.wrench);
-                (p, m)
+                r.margin[k] = self.gsfs.margin(&p.wrench);
+                r.pred[k] = p;
             }
-            Err(_) => (s.pred, f64::INFINITY),
-        };
-        let slot = &mut self.slots[k];
-        slot.pred = pred;
-        slot.margin = margin;
+            Err(_) => r.margin[k] = f64::INFINITY,
+        }
     }
 
     /// Takes a new lookahead: validates it (nothing changes when it is rejected), then
@@ -371,48 +463,71 @@ impl OnlineGuard {
                 capacity: CAPACITY,
             });
         }
-        check_lookahead(self.chain.limits(), la)?;
+        if la.len() < 2 {
+            return Err(InputFault::TooShort(la.len()));
+        }
+        if la.dt_ns == 0 {
+            return Err(InputFault::Step);
+        }
+        if la.dq.len() != la.len() || la.ddq.len() != la.len() {
+            return Err(InputFault::TooShort(
+                la.len().min(la.dq.len()).min(la.ddq.len()),
+            ));
+        }
         let on_grid = la.dt_ns == self.dt_ns
             && la.t0_ns >= self.epoch_ns
             && (la.t0_ns - self.epoch_ns).is_multiple_of(la.dt_ns);
-        if !on_grid {
-            for s in self.slots.iter_mut() {
-                s.abs = -1;
-                s.modified = false;
+        let epoch = if on_grid { self.epoch_ns } else { la.t0_ns };
+        let base = i64::try_from((la.t0_ns - epoch) / la.dt_ns).unwrap_or(i64::MAX / 2);
+        // Pass 1, changing nothing: which samples are new or changed, and are those valid?
+        // (Cached samples were checked when they arrived.)
+        let limits = self.chain.limits();
+        let mut report = IngestReport::default();
+        for (i, (((q, dq), ddq), changed)) in
+            la.q.iter()
+                .zip(la.dq)
+                .zip(la.ddq)
+                .zip(self.changed.iter_mut())
+                .enumerate()
+        {
+            let abs = base + i as i64;
+            *changed = !(on_grid && self.ring.holds(idx(abs), abs, q, dq, ddq));
+            if *changed {
+                check_joints(limits, i, q, dq, ddq)?;
             }
+        }
+        // Pass 2: take it.
+        if !on_grid {
+            self.ring.abs.fill(-1);
+            self.ring.modified.fill(false);
             self.patches.clear();
             self.failed.clear();
             self.pending = None;
+            self.dirty = None;
             self.epoch_ns = la.t0_ns;
             self.dt_ns = la.dt_ns;
             self.retimer.set_dt(la.dt_ns as f64 * 1e-9);
         }
-        let base = i64::try_from((la.t0_ns - self.epoch_ns) / la.dt_ns).unwrap_or(i64::MAX / 2);
-        let mut report = IngestReport::default();
         let mut replan_from: Option<i64> = None;
         for (i, ((q, dq), ddq)) in la.q.iter().zip(la.dq).zip(la.ddq).enumerate() {
             let abs = base + i as i64;
             let k = idx(abs);
-            let input = [*q, *dq, *ddq];
-            let s = &mut self.slots[k];
-            if s.abs == abs && s.input == input {
+            if !self.changed.get(i).copied().unwrap_or(true) {
                 report.reused += 1;
                 if !self.opts.incremental {
                     self.predict_into(k);
                 }
                 continue;
             }
-            if s.abs == abs {
+            if self.ring.abs[k] == abs {
                 report.replanned += 1;
                 replan_from.get_or_insert(abs);
             }
-            *s = Slot {
-                abs,
-                input,
-                out: input,
-                modified: false,
-                ..*s
-            };
+            let r = &mut self.ring;
+            r.abs[k] = abs;
+            (r.in_q[k], r.in_dq[k], r.in_ddq[k]) = (*q, *dq, *ddq);
+            (r.out_q[k], r.out_dq[k], r.out_ddq[k]) = (*q, *dq, *ddq);
+            r.modified[k] = false;
             self.predict_into(k);
             report.predicted += 1;
         }
@@ -440,10 +555,8 @@ impl OnlineGuard {
             }
             for abs in span.start.max(first)..=span.end.min(last) {
                 let k = idx(abs);
-                if self.slots[k].abs == abs && self.slots[k].modified {
-                    let s = &mut self.slots[k];
-                    s.out = s.input;
-                    s.modified = false;
+                if self.ring.abs[k] == abs && self.ring.modified[k] {
+                    self.ring.revert(k);
                     self.predict_into(k);
                 }
             }
@@ -460,12 +573,12 @@ impl OnlineGuard {
     /// The first run of samples at or after `from` whose margin is above `−safety`:
     /// (start, worst, end) indices.
     fn first_unsafe(&self, from: usize, safety: f64) -> Option<(usize, usize, usize)> {
-        let start = (from..self.len).find(|&i| self.slot(i).margin > -safety)?;
+        let start = (from..self.len).find(|&i| self.margin_at(i) > -safety)?;
         let mut end = start;
         let mut worst = start;
-        while end + 1 < self.len && self.slot(end + 1).margin > -safety {
+        while end + 1 < self.len && self.margin_at(end + 1) > -safety {
             end += 1;
-            if self.slot(end).margin > self.slot(worst).margin {
+            if self.margin_at(end) > self.margin_at(worst) {
                 worst = end;
             }
         }
@@ -477,6 +590,7 @@ impl OnlineGuard {
     /// horizon. Allocation-free.
     pub fn step(&mut self, now_ns: u64) -> CycleReport {
         let mut report = CycleReport {
+            work: Work::None,
             state: HorizonState::Ok,
             min_margin: f64::NEG_INFINITY,
             first_violation_ns: None,
@@ -492,7 +606,21 @@ impl OnlineGuard {
         let w = (self.opts.guard.retime.half_window / dt).round() as usize;
         let mut from = ib;
         let mut unresolved = false;
-        while report.corrections < self.opts.corrections_per_cycle {
+        if let Some((lo, hi)) = self.dirty {
+            let end = hi.min(lo + self.opts.repredict_per_cycle.max(1) as i64 - 1);
+            for abs in lo..=end {
+                let k = idx(abs);
+                if self.ring.abs[k] == abs {
+                    self.predict_into(k);
+                }
+            }
+            self.dirty = (end < hi).then_some((end + 1, hi));
+            report.work = Work::Repredict;
+        }
+        while self.dirty.is_none()
+            && report.work == Work::None
+            && report.corrections < self.opts.corrections_per_cycle
+        {
             let Some((rs, k, re)) = self.first_unsafe(from, safety) else {
                 break;
             };
@@ -519,19 +647,27 @@ impl OnlineGuard {
             };
             let target = match self.pending {
                 Some(p) if abs(rs) <= p.k_abs && p.k_abs <= abs(re) => p,
-                _ => match self.target(ib, k) {
-                    Some(p) => {
-                        self.pending = Some(p);
-                        p
+                _ => {
+                    report.work = Work::Target;
+                    match self.target(ib, k) {
+                        // Applied next cycle: one heavy step per cycle.
+                        Some(p) => self.pending = Some(p),
+                        None => {
+                            fail(self);
+                            unresolved = true;
+                        }
                     }
-                    None => {
-                        fail(self);
-                        unresolved = true;
-                        from = re + 1;
-                        continue;
-                    }
-                },
+                    break;
+                }
             };
+            // A window cut short by the horizon's end is tried again only once the horizon
+            // has grown by `RETRY_SAMPLES` (a lookahead that reaches the plan's end never
+            // grows; then the run is corrected or given up when it becomes urgent).
+            let end_abs = self.base + self.len as i64;
+            if !urgent && self.clipped_at.is_some_and(|c| end_abs < c + RETRY_SAMPLES) {
+                break;
+            }
+            report.work = Work::Apply;
             match self.apply(ib, rs, re, &target) {
                 Ok(window_ns) => {
                     self.pending = None;
@@ -546,11 +682,13 @@ impl OnlineGuard {
                         margin_after: target.margin_after,
                         window_ns,
                     });
-                    from = ib;
                 }
                 // The window needed samples beyond the horizon: try again next cycle, when
                 // one more has arrived.
-                Err(Fail::Clipped) if !urgent => break,
+                Err(Fail::Clipped) if !urgent => {
+                    self.clipped_at = Some(end_abs);
+                    break;
+                }
                 Err(_) => {
                     fail(self);
                     unresolved = true;
@@ -560,15 +698,19 @@ impl OnlineGuard {
         }
         let mut modified = false;
         for i in 0..self.len {
-            let s = self.slot(i);
-            modified |= s.modified;
-            if s.margin > report.min_margin {
-                report.min_margin = s.margin;
+            let k = self.k(i);
+            modified |= self.ring.modified[k];
+            if self.is_dirty(self.base + i as i64) {
+                continue; // not known until re-predicted
             }
-            if s.margin > 0.0 && report.first_violation_ns.is_none() {
+            let m = self.ring.margin[k];
+            if m > report.min_margin {
+                report.min_margin = m;
+            }
+            if m > 0.0 && report.first_violation_ns.is_none() {
                 report.first_violation_ns = Some(self.t_ns(i));
             }
-            if i < ib && s.margin > -safety {
+            if i < ib && m > -safety {
                 unresolved = true;
             }
         }
@@ -588,7 +730,7 @@ impl OnlineGuard {
         if k == 0 || k <= ib || k + 1 >= self.len {
             return None;
         }
-        let (prev, cur) = (self.slot(k - 1).pred, self.slot(k).pred);
+        let (prev, cur) = (self.ring.pred[self.k(k - 1)], self.ring.pred[self.k(k)]);
         let r = reorient(
             &self.gsfs,
             &cur.wrench,
@@ -601,7 +743,7 @@ impl OnlineGuard {
         let mut new_b = cur.state.pose;
         new_b.rotation = cur.state.pose.rotation * r.rotation;
         let flange = new_b * self.object.mount.inverse();
-        let qk = self.slot(k).out[0];
+        let qk = self.ring.out_q[self.k(k)];
         let mut q_new = [0.0; DOF];
         self.ik
             .solve(&self.chain, &flange, &qk, &qk, &mut q_new)
@@ -637,7 +779,7 @@ impl OnlineGuard {
         let hi = (re + wmax).min(last);
         let m = hi - lo + 1;
         for j in 0..m {
-            let out = self.slot(lo + j).out;
+            let k = self.k(lo + j);
             let r = j * DOF..(j + 1) * DOF;
             let (Some(a), Some(b), Some(c)) = (
                 self.wq.get_mut(r.clone()),
@@ -646,9 +788,9 @@ impl OnlineGuard {
             ) else {
                 return Err(Fail::Other);
             };
-            a.copy_from_slice(&out[0]);
-            b.copy_from_slice(&out[1]);
-            c.copy_from_slice(&out[2]);
+            a.copy_from_slice(&self.ring.out_q[k]);
+            b.copy_from_slice(&self.ring.out_dq[k]);
+            c.copy_from_slice(&self.ring.out_ddq[k]);
         }
         let n = m * DOF;
         let mut clipped = false;
@@ -700,12 +842,14 @@ impl OnlineGuard {
                 return Err(Fail::Other);
             };
             let k = idx(self.base + i as i64);
-            let s = &mut self.slots[k];
-            s.out[0].copy_from_slice(a);
-            s.out[1].copy_from_slice(b);
-            s.out[2].copy_from_slice(c);
-            s.modified = true;
-            self.predict_into(k);
+            let ring = &mut self.ring;
+            ring.out_q[k].copy_from_slice(a);
+            ring.out_dq[k].copy_from_slice(b);
+            ring.out_ddq[k].copy_from_slice(c);
+            ring.modified[k] = true;
+        }
+        if start + 1 < end {
+            self.dirty = Some((self.base + start as i64 + 1, self.base + end as i64 - 1));
         }
         self.patches.push(Span {
             start: self.base + start as i64,
@@ -723,48 +867,44 @@ impl OnlineGuard {
         ddq: &mut [Joints],
         flags: &mut [u8],
     ) -> usize {
+        let k0 = self.k(0);
+        let n = copy_ring(&self.ring.out_q, k0, self.len, q)
+            .min(copy_ring(&self.ring.out_dq, k0, self.len, dq))
+            .min(copy_ring(&self.ring.out_ddq, k0, self.len, ddq));
         let safety = self.opts.guard.reorient.safety;
-        let mut n = 0;
-        for (i, (((q, dq), ddq), f)) in q
-            .iter_mut()
-            .zip(dq.iter_mut())
-            .zip(ddq.iter_mut())
-            .zip(flags.iter_mut())
-            .take(self.len)
-            .enumerate()
-        {
-            let s = self.slot(i);
-            [*q, *dq, *ddq] = s.out;
-            *f = if s.modified { flags::MODIFIED } else { 0 }
-                | if s.margin > -safety { flags::UNSAFE } else { 0 };
-            n += 1;
+        let mut written = 0;
+        for (i, f) in flags.iter_mut().take(n).enumerate() {
+            let k = self.k(i);
+            *f = if self.ring.modified[k] {
+                flags::MODIFIED
+            } else {
+                0
+            } | if self.ring.margin[k] > -safety && !self.is_dirty(self.base + i as i64) {
+                flags::UNSAFE
+            } else {
+                0
+            };
+            written += 1;
         }
-        n
+        written
     }
 
     /// Writes the horizon's *input* (the plan as received, unchanged) into `q`, `dq`, `ddq`
     /// (rad, rad/s, rad/s²), as many samples as fit; returns how many were written. For
     /// passing the plan through when the guard cannot vouch for it.
     pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
-        let mut n = 0;
-        for (i, ((q, dq), ddq)) in q
-            .iter_mut()
-            .zip(dq.iter_mut())
-            .zip(ddq.iter_mut())
-            .take(self.len)
-            .enumerate()
-        {
-            [*q, *dq, *ddq] = self.slot(i).input;
-            n += 1;
-        }
-        n
+        let k0 = self.k(0);
+        copy_ring(&self.ring.in_q, k0, self.len, q)
+            .min(copy_ring(&self.ring.in_dq, k0, self.len, dq))
+            .min(copy_ring(&self.ring.in_ddq, k0, self.len, ddq))
     }
 
     /// Sample `i` of the corrected horizon: (q, dq, ddq, margin). `None` past its end.
     pub fn sample(&self, i: usize) -> Option<([Joints; 3], f64)> {
         (i < self.len).then(|| {
-            let s = self.slot(i);
-            (s.out, s.margin)
+            let k = self.k(i);
+            let r = &self.ring;
+            ([r.out_q[k], r.out_dq[k], r.out_ddq[k]], r.margin[k])
         })
     }
 }

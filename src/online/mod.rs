@@ -7,6 +7,6 @@ pub mod input;
 
 pub use guard::{
     CAPACITY, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
-    OnlineOptions, flags,
+    OnlineOptions, Work, flags,
 };
 pub use input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead};

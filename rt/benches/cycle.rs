@@ -1,0 +1,269 @@
+//! The online guard's cycle, measured: a whole `GuardCycle::run` (validation, incremental
+//! prediction, margins, correction search, output) on a sliding lookahead with no violation
+//! (256 and 1024 samples, incremental and full re-prediction), a cycle that makes a
+//! correction (Task 1's first), and an iceoryx2 publish + receive of a `Lookahead`.
+//!
+//! Each sample of criterion is the mean of its iterations; `benches/table.py` turns the
+//! samples into median / p99 / max.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use slipguard::grasp::Gsfs;
+use slipguard::guard::plan::{GuardOptions, optimize};
+use slipguard::io::grasp_file::parse_grasp;
+use slipguard::online::{Joints, OnlineGuard, OnlineOptions, Work};
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::JointTrajectory;
+use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
+use slipguard_rt::ipc;
+use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION};
+use slipguard_rt::sidecar::zeroed;
+
+const DT_NS: u64 = 1_000_000;
+
+struct Plan {
+    q: Vec<Joints>,
+    dq: Vec<Joints>,
+    ddq: Vec<Joints>,
+}
+
+fn plan_of(t: &JointTrajectory, step: usize) -> Plan {
+    let rows = |v: &[f64]| -> Vec<Joints> {
+        v.chunks_exact(7)
+            .step_by(step)
+            .map(|c| std::array::from_fn(|k| c[k]))
+            .collect()
+    };
+    Plan {
+        q: rows(t.positions()),
+        dq: rows(t.velocities()),
+        ddq: rows(t.accelerations()),
+    }
+}
+
+/// Drives a guard cycle with a lookahead sliding one sample per cycle.
+struct Driver {
+    cycle: GuardCycle,
+    plan: Plan,
+    len: usize,
+    tick: u64,
+    la: Box<Lookahead>,
+    js: JointState,
+    corrected: Box<Corrected>,
+    status: Status,
+}
+
+impl Driver {
+    fn new(cycle: GuardCycle, plan: Plan, len: usize) -> Self {
+        Self {
+            cycle,
+            plan,
+            len,
+            tick: 0,
+            la: Box::new(zeroed()),
+            js: zeroed(),
+            corrected: Box::new(zeroed()),
+            status: zeroed(),
+        }
+    }
+
+    /// Fills the messages of the next tick; true when the window wrapped around (every
+    /// sample is new: a cycle to run untimed).
+    fn prepare(&mut self) -> bool {
+        self.tick += 1;
+        let span = (self.plan.q.len() - self.len) as u64;
+        let pos = (self.tick % span) as usize;
+        let t0 = 1_000_000_000 + self.tick * DT_NS;
+        self.la.version = VERSION;
+        self.la.len = self.len as u32;
+        self.la.seq = self.tick;
+        self.la.t0_ns = t0;
+        self.la.dt_ns = DT_NS;
+        self.la.q[..self.len].copy_from_slice(&self.plan.q[pos..pos + self.len]);
+        self.la.dq[..self.len].copy_from_slice(&self.plan.dq[pos..pos + self.len]);
+        self.la.ddq[..self.len].copy_from_slice(&self.plan.ddq[pos..pos + self.len]);
+        self.js = JointState {
+            version: VERSION,
+            _pad: 0,
+            seq: self.tick,
+            t_ns: t0 - DT_NS,
+            q: self.plan.q[pos],
+            dq: self.plan.dq[pos],
+            ddq: self.plan.ddq[pos],
+        };
+        pos == 0 || self.tick == 1
+    }
+
+    fn run(&mut self) {
+        let input = CycleInput {
+            now_ns: self.js.t_ns,
+            joint_state: Some((&self.js, 1)),
+            lookahead: Some((&self.la, 2)),
+        };
+        black_box(self.cycle.run(input, &mut self.corrected, &mut self.status));
+    }
+}
+
+fn task1() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    (g, gs, s.trajectory)
+}
+
+fn guard_cycle(
+    g: &slipguard::io::grasp_file::GraspSpec,
+    gs: &Gsfs,
+    incremental: bool,
+) -> GuardCycle {
+    let opts = OnlineOptions {
+        incremental,
+        ..OnlineOptions::default()
+    };
+    GuardCycle::new(
+        OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
+        CycleConfig::default(),
+    )
+}
+
+fn nominal(c: &mut Criterion) {
+    let (g, gs, traj) = task1();
+    // A moving trajectory with no violation: Task 1 as the offline guard corrected it.
+    let safe = optimize(
+        &panda::chain(),
+        &g.object(),
+        &gs,
+        &traj,
+        &GuardOptions::default(),
+    )
+    .unwrap()
+    .trajectory;
+    let mut grp = c.benchmark_group("guard_cycle_nominal");
+    for (len, incremental) in [(256, true), (1024, true), (256, false), (1024, false)] {
+        let name = format!(
+            "{}_{}",
+            len,
+            if incremental { "incremental" } else { "full" }
+        );
+        let mut d = Driver::new(guard_cycle(&g, &gs, incremental), plan_of(&safe, 1), len);
+        grp.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    if d.prepare() {
+                        d.run();
+                        d.prepare();
+                    }
+                    let t = Instant::now();
+                    d.run();
+                    total += t.elapsed();
+                }
+                total
+            })
+        });
+    }
+    grp.finish();
+}
+
+fn correcting(c: &mut Criterion) {
+    let (g, gs, traj) = task1();
+    // Task 1's plan on the 2 ms grid the simulated robot sends: 1001 samples, 2 s.
+    let plan = plan_of(&traj, 2);
+    let n = plan.q.len();
+    let mut la: Box<Lookahead> = Box::new(zeroed());
+    la.version = VERSION;
+    la.len = n as u32;
+    la.t0_ns = 1_000_000_000;
+    la.dt_ns = 2 * DT_NS;
+    la.q[..n].copy_from_slice(&plan.q);
+    la.dq[..n].copy_from_slice(&plan.dq);
+    la.ddq[..n].copy_from_slice(&plan.ddq);
+    let mut corrected: Box<Corrected> = Box::new(zeroed());
+    let mut status: Status = zeroed();
+    let mut js = JointState {
+        version: VERSION,
+        _pad: 0,
+        seq: 0,
+        t_ns: 0,
+        q: plan.q[0],
+        dq: plan.dq[0],
+        ddq: plan.ddq[0],
+    };
+    // A correction is spread over cycles: the reorientation (+ IK), the re-timing, then
+    // the re-prediction of what it changed, 128 samples per cycle. Each phase's cycle:
+    for (phase, name) in [
+        (0usize, "guard_cycle_correcting_task1/reorient_ik"),
+        (1, "guard_cycle_correcting_task1/retime"),
+        (2, "guard_cycle_correcting_task1/repredict"),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    // Untimed: a fresh guard that has already predicted this horizon (a
+                    // cycle without a joint state is stale: it ingests, corrects nothing).
+                    let mut cy = guard_cycle(&g, &gs, true);
+                    la.seq = 1;
+                    let input = CycleInput {
+                        now_ns: 900_000_000,
+                        joint_state: None,
+                        lookahead: Some((&la, 2)),
+                    };
+                    cy.run(input, &mut corrected, &mut status);
+                    // The same plan and a joint state 0.1 s before it starts: the phases of
+                    // the first correction, one cycle each; only `phase` is timed.
+                    for p in 0..=phase {
+                        la.seq = 2 + p as u64;
+                        js.seq = 1 + p as u64;
+                        js.t_ns = 900_000_000;
+                        let input = CycleInput {
+                            now_ns: 900_000_000,
+                            joint_state: Some((&js, 1)),
+                            lookahead: Some((&la, 2)),
+                        };
+                        let t = Instant::now();
+                        let o = cy.run(input, &mut corrected, &mut status);
+                        if p == phase {
+                            total += t.elapsed();
+                        }
+                        let expect = [Work::Target, Work::Apply, Work::Repredict][p];
+                        assert_eq!(o.report.map(|r| r.work), Some(expect));
+                    }
+                }
+                total
+            })
+        });
+    }
+}
+
+fn ipc_lookahead(c: &mut Criterion) {
+    let prefix = format!("slipguard_bench_{}", std::process::id());
+    let node = ipc::node("slipguard-bench").unwrap();
+    let publisher = ipc::publisher::<Lookahead>(&node, &prefix, "lookahead").unwrap();
+    let subscriber = ipc::subscriber::<Lookahead>(&node, &prefix, "lookahead").unwrap();
+    let plan = plan_of(&task1().2, 1);
+    let mut seq = 0u64;
+    c.bench_function("ipc_lookahead_publish_receive_1024", |b| {
+        b.iter(|| {
+            seq += 1;
+            ipc::publish(&publisher, |m: &mut Lookahead| {
+                m.version = VERSION;
+                m.len = H as u32;
+                m.seq = seq;
+                m.dt_ns = 2 * DT_NS;
+                m.q[..H].copy_from_slice(&plan.q[..H]);
+                m.dq[..H].copy_from_slice(&plan.dq[..H]);
+                m.ddq[..H].copy_from_slice(&plan.ddq[..H]);
+            })
+            .unwrap();
+            let s = ipc::newest(&subscriber).unwrap();
+            black_box(s.payload().q[H - 1][6]);
+        })
+    });
+}
+
+criterion_group!(benches, nominal, correcting, ipc_lookahead);
+criterion_main!(benches);
