@@ -75,9 +75,35 @@ pub enum RetimeError {
     Infeasible {
         /// Requested duration (s).
         duration: f64,
-        /// Ruckig's word.
-        reason: String,
+        /// Why.
+        reason: Infeasibility,
     },
+}
+
+/// Why a segment is infeasible. `Copy`, so that the real-time cycle can carry it without
+/// allocating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Infeasibility {
+    /// The original motion leaves no velocity, acceleration or jerk headroom on this joint
+    /// (1-based).
+    NoHeadroom(usize),
+    /// The correction would take this joint (1-based) past a position limit.
+    PositionLimit(usize),
+    /// The fastest profile within the limits takes this long (s).
+    Slower(f64),
+    /// Ruckig found no profile.
+    NoProfile,
+}
+
+impl std::fmt::Display for Infeasibility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoHeadroom(j) => write!(f, "the original motion leaves no headroom on joint {j}"),
+            Self::PositionLimit(j) => write!(f, "joint {j} would pass a position limit"),
+            Self::Slower(t) => write!(f, "the fastest profile takes {t} s"),
+            Self::NoProfile => write!(f, "Ruckig found no profile"),
+        }
+    }
 }
 
 /// The Ruckig generator and its buffers.
@@ -159,15 +185,25 @@ impl Retimer {
             self.input.target_acceleration[k] = to.2[k];
         }
         self.input.minimum_duration = Some(duration);
-        let infeasible = |reason: String| RetimeError::Infeasible { duration, reason };
+        let infeasible = |reason| RetimeError::Infeasible { duration, reason };
+        // Ruckig formats a message (allocating) for inputs it rejects; the one it can be
+        // given here, a target past the position limits, is caught first.
+        for k in 0..DOF {
+            let (lo, hi) = match (&self.input.min_position, &self.input.max_position) {
+                (Some(lo), Some(hi)) => (lo[k], hi[k]),
+                _ => (f64::NEG_INFINITY, f64::INFINITY),
+            };
+            if !(lo <= to.0[k] && to.0[k] <= hi) {
+                return Err(infeasible(Infeasibility::PositionLimit(k + 1)));
+            }
+        }
         match self.otg.calculate(&self.input, &mut self.traj) {
             Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => {}
-            Ok(other) => return Err(infeasible(format!("{other:?}"))),
-            Err(e) => return Err(infeasible(e.to_string())),
+            _ => return Err(infeasible(Infeasibility::NoProfile)),
         }
         let got = self.traj.get_duration();
         if (got - duration).abs() > 1e-9 {
-            return Err(infeasible(format!("the fastest profile takes {got} s")));
+            return Err(infeasible(Infeasibility::Slower(got)));
         }
         Ok(())
     }
@@ -324,10 +360,7 @@ impl Retimer {
                 if r.iter().any(|x| *x <= 0.0) {
                     return Err(RetimeError::Infeasible {
                         duration: (to - from) as f64 * dt,
-                        reason: format!(
-                            "the original motion leaves no headroom on joint {}",
-                            k + 1
-                        ),
+                        reason: Infeasibility::NoHeadroom(k + 1),
                     });
                 }
                 room.0[k] = r[0];

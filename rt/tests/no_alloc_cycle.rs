@@ -1,0 +1,185 @@
+//! The guard's own per-cycle work — `GuardCycle::run`: validation, incremental prediction,
+//! margins, corrections (reorientation, IK, Ruckig re-timing, re-prediction) and writing
+//! `Corrected` and `Status` — allocates nothing, over more than 10 000 cycles that include
+//! corrections. Counted by a global allocator, on the test's own thread only. The robot side
+//! is simulated in the same thread (outside the counted calls) as `slipguard sim` does it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use slipguard::grasp::Gsfs;
+use slipguard::io::grasp_file::parse_grasp;
+use slipguard::margin::evaluate;
+use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
+use slipguard::predict::Predictor;
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::{JointTrajectory, hermite5};
+use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
+use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags};
+use slipguard_rt::sidecar::zeroed;
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+static BYTES: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count(n: usize) {
+    if COUNTING.with(Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        BYTES.fetch_add(n, Ordering::SeqCst);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        count(l.size());
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        count(n);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const DT_NS: u64 = 1_000_000;
+const STEP: usize = 2;
+
+fn rows(v: &[f64]) -> Vec<Joints> {
+    v.chunks_exact(7)
+        .map(|c| std::array::from_fn(|k| c[k]))
+        .collect()
+}
+
+#[test]
+fn ten_thousand_cycles_with_corrections_allocate_nothing() {
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let guard = OnlineGuard::new(
+        panda::chain(),
+        g.object(),
+        gs.clone(),
+        OnlineOptions::default(),
+    )
+    .unwrap();
+    let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+    let t = &s.trajectory;
+    let (pq, pdq, pddq) = (
+        rows(t.positions()),
+        rows(t.velocities()),
+        rows(t.accelerations()),
+    );
+    let n = pq.len();
+    let mut la: Box<Lookahead> = Box::new(zeroed());
+    let mut corrected: Box<Corrected> = Box::new(zeroed());
+    let mut status: Status = zeroed();
+    let mut p = Predictor::new(panda::chain(), g.object());
+    let (mut cycles, mut corrections_seen) = (0u64, 0u64);
+    let mut t_now = 10_000_000_000u64;
+    let preroll = 100;
+    for play in 0..5 {
+        let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(n);
+        let t_plan = t_now + preroll as u64 * DT_NS;
+        for tick in 0..preroll + n {
+            // The robot: execute the sample due now from the last Corrected (interpolated),
+            // then send its state and the plan ahead.
+            let now = t_now;
+            t_now += DT_NS;
+            let state = if tick >= preroll {
+                let k = tick - preroll;
+                let c = &*corrected;
+                let off = now.checked_sub(c.t0_ns);
+                let got = off.and_then(|off| {
+                    let i = (off / c.dt_ns.max(1)) as usize;
+                    let u = (off % c.dt_ns.max(1)) as f64 / c.dt_ns.max(1) as f64;
+                    let ok = i + 1 < c.len as usize
+                        && (c.flags[i] | c.flags[i + 1]) & flags::UNCHECKED == 0;
+                    ok.then(|| {
+                        let mut st = [[0.0; 7]; 3];
+                        for j in 0..7 {
+                            let (a, b, d) = hermite5(
+                                (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
+                                (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
+                                c.dt_ns as f64 * 1e-9,
+                                u,
+                            );
+                            (st[0][j], st[1][j], st[2][j]) = (a, b, d);
+                        }
+                        st
+                    })
+                });
+                let st = got.unwrap_or([pq[k], pdq[k], pddq[k]]);
+                exec.push(st);
+                st
+            } else {
+                [pq[0], [0.0; 7], [0.0; 7]]
+            };
+            let js = JointState {
+                version: VERSION,
+                _pad: 0,
+                seq: cycles + 1,
+                t_ns: now,
+                q: state[0],
+                dq: state[1],
+                ddq: state[2],
+            };
+            let next = (tick + 1).saturating_sub(preroll);
+            let first = next / STEP * STEP;
+            let len = n.saturating_sub(first).div_ceil(STEP).min(H);
+            let send_la = len >= 2;
+            if send_la {
+                la.version = VERSION;
+                la.len = len as u32;
+                la.seq = cycles + 1;
+                la.t0_ns = t_plan + first as u64 * DT_NS;
+                la.dt_ns = STEP as u64 * DT_NS;
+                for (i, k) in (first..n).step_by(STEP).take(len).enumerate() {
+                    la.q[i] = pq[k];
+                    la.dq[i] = pdq[k];
+                    la.ddq[i] = pddq[k];
+                }
+            }
+            let input = CycleInput {
+                now_ns: now,
+                joint_state: Some((&js, 7)),
+                lookahead: send_la.then_some((&*la, 8)),
+            };
+            // The guard's cycle, counted.
+            COUNTING.with(|c| c.set(true));
+            let o = cycle.run(input, &mut corrected, &mut status);
+            COUNTING.with(|c| c.set(false));
+            cycles += 1;
+            corrections_seen += o.report.map_or(0, |r| r.corrections as u64);
+        }
+        // What was executed is clean.
+        let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
+        let executed =
+            JointTrajectory::new(0.0, 1e-3, 7, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
+        let m = evaluate(&gs, &p.predict_joint_trajectory(&executed).unwrap());
+        assert!(
+            m.first_violation.is_none(),
+            "play {play}: {:?}",
+            m.violations
+        );
+    }
+    let (allocs, bytes) = (ALLOCS.load(Ordering::SeqCst), BYTES.load(Ordering::SeqCst));
+    println!(
+        "{cycles} cycles, {corrections_seen} corrections, {allocs} allocations ({bytes} bytes)"
+    );
+    assert!(cycles >= 10_000);
+    assert!(corrections_seen >= 5, "{corrections_seen} corrections");
+    assert_eq!(cycle.rejected(), 0);
+    assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
+}
