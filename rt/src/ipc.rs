@@ -25,8 +25,16 @@ pub const DEFAULT_PREFIX: &str = "slipguard";
 pub const MAX_PUBLISHERS: usize = 4;
 /// Subscribers allowed per service.
 pub const MAX_SUBSCRIBERS: usize = 8;
-/// Samples a subscriber buffers (the oldest is dropped on overflow).
-pub const BUFFER: usize = 4;
+/// Samples a subscriber of `name` buffers (the oldest is dropped on overflow): the guard
+/// and the robot only need the newest horizon, but an observer of the status wants every
+/// cycle's, so that a one-cycle state (a rejected input) is not lost when it reads late.
+pub fn buffer(name: &str) -> usize {
+    match name {
+        "status" => 16,
+        "joint_state" => 4,
+        _ => 2,
+    }
+}
 
 /// Why the services could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -50,7 +58,7 @@ fn err(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
 /// iceoryx2's own log is limited to errors (it warns that no config file exists, and the
 /// built-in defaults are what slipguard uses).
 pub fn node(name: &str) -> Result<Node<ipc::Service>, IpcError> {
-    set_log_level(LogLevel::Error);
+    quiet();
     let name = NodeName::new(name).map_err(|e| err(format!("node name {name:?}"))(&e))?;
     NodeBuilder::new()
         .name(&name)
@@ -59,9 +67,15 @@ pub fn node(name: &str) -> Result<Node<ipc::Service>, IpcError> {
         .map_err(|e| err("creating the iceoryx2 node")(&e))
 }
 
+/// Limits iceoryx2's log to errors.
+fn quiet() {
+    set_log_level(LogLevel::Error);
+}
+
 /// Removes what dead processes left behind (their nodes and ports), so that a restarted
 /// process finds free publisher slots. Returns how many dead nodes were cleaned up.
 pub fn cleanup_dead_nodes() -> usize {
+    quiet();
     let mut n = 0;
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::<ipc::Service>::Dead(view) = state
@@ -90,7 +104,7 @@ pub fn service<T: ZeroCopySend + Debug + 'static>(
         .publish_subscribe::<T>()
         .max_publishers(MAX_PUBLISHERS)
         .max_subscribers(MAX_SUBSCRIBERS)
-        .subscriber_max_buffer_size(BUFFER)
+        .subscriber_max_buffer_size(buffer(name))
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create()

@@ -108,14 +108,19 @@ fn ten_thousand_cycles_with_corrections_allocate_nothing() {
                         && (c.flags[i] | c.flags[i + 1]) & flags::UNCHECKED == 0;
                     ok.then(|| {
                         let mut st = [[0.0; 7]; 3];
-                        for j in 0..7 {
-                            let (a, b, d) = hermite5(
+                        let [sq, sdq, sddq] = &mut st;
+                        for (j, ((a, b), d)) in sq
+                            .iter_mut()
+                            .zip(sdq.iter_mut())
+                            .zip(sddq.iter_mut())
+                            .enumerate()
+                        {
+                            (*a, *b, *d) = hermite5(
                                 (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
                                 (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
                                 c.dt_ns as f64 * 1e-9,
                                 u,
                             );
-                            (st[0][j], st[1][j], st[2][j]) = (a, b, d);
                         }
                         st
                     })
