@@ -18,6 +18,12 @@ _Horizon = (ctypes.c_double * DOF) * H
 
 class JointState(ctypes.Structure):
     """slipguard::JointState, robot -> guard, every cycle (192 bytes)."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::JointState"
+
     _fields_ = [
         ("version", ctypes.c_uint32),
         ("_pad", ctypes.c_uint32),
@@ -31,6 +37,12 @@ class JointState(ctypes.Structure):
 
 class Lookahead(ctypes.Structure):
     """slipguard::Lookahead: sample i is at t0_ns + i*dt_ns, i < len <= H."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::Lookahead"
+
     _fields_ = [
         ("version", ctypes.c_uint32),
         ("len", ctypes.c_uint32),
@@ -45,6 +57,12 @@ class Lookahead(ctypes.Structure):
 
 class Corrected(ctypes.Structure):
     """slipguard::Corrected, guard -> robot."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::Corrected"
+
     _fields_ = [
         ("version", ctypes.c_uint32),
         ("len", ctypes.c_uint32),
@@ -63,6 +81,12 @@ class Corrected(ctypes.Structure):
 
 class Status(ctypes.Structure):
     """slipguard::Status, guard -> anyone, every cycle (88 bytes)."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::Status"
+
     _fields_ = [
         ("version", ctypes.c_uint32),
         ("state", ctypes.c_uint32),

@@ -95,3 +95,41 @@ fn python_ctypes_module_matches_the_rust_layout() {
     );
     assert_eq!(parse(&String::from_utf8_lossy(&out.stdout)), rust());
 }
+
+#[test]
+fn the_c_example_builds_messages_rust_reads_byte_for_byte() {
+    use slipguard_rt::messages::{JointState, Lookahead, VERSION};
+    let dir = std::env::temp_dir().join(format!("slipguard-cex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let exe = dir.join("robot_side");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root.join("include"))
+        .arg(root.join("examples/c/robot_side.c"))
+        .arg("-o")
+        .arg(&exe)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = Command::new(&exe).output().unwrap();
+    assert!(run.status.success(), "the C example failed: {}", run.status);
+    let bytes = run.stdout;
+    let (js_size, la_size) = (size_of::<JointState>(), size_of::<Lookahead>());
+    assert_eq!(bytes.len(), js_size + la_size);
+    // SAFETY: both types are plain integers and floats; the sizes were checked.
+    let js: JointState = unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast()) };
+    let la: Box<Lookahead> =
+        Box::new(unsafe { std::ptr::read_unaligned(bytes[js_size..].as_ptr().cast()) });
+    assert_eq!((js.version, js.seq, js.t_ns), (VERSION, 42, 1_000_000_000));
+    assert_eq!(js.q, slipguard::robot::panda::Q_READY);
+    assert_eq!((la.version, la.len, la.seq), (VERSION, 3, 7));
+    assert_eq!((la.t0_ns, la.dt_ns), (1_001_000_000, 2_000_000));
+    assert_eq!(la.q[2], slipguard::robot::panda::Q_READY);
+    assert_eq!(la.dq[2][6], 1.0);
+}
