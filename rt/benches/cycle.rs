@@ -4,7 +4,9 @@
 //! correction (Task 1's first), and an iceoryx2 publish + receive of a `Lookahead`.
 //!
 //! Each sample of criterion is the mean of its iterations; `benches/table.py` turns the
-//! samples into median / p99 / max.
+//! samples into median / p99 / max. The cycle benches also time every single cycle into a
+//! histogram and print its median, p99, p99.9 and max (the `per-cycle` lines), and write
+//! them to `target/criterion/cycle_distribution.json`.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -21,6 +23,7 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::ipc;
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_rt::stats::{Histogram, Summary};
 
 const DT_NS: u64 = 1_000_000;
 
@@ -129,6 +132,31 @@ fn guard_cycle(
     )
 }
 
+/// Per-cycle distributions, printed and saved at the end.
+static DIST: std::sync::Mutex<Vec<(String, Summary)>> = std::sync::Mutex::new(Vec::new());
+
+fn report(name: &str, h: &Histogram) {
+    let s = h.summary();
+    if s.count == 0 {
+        return; // filtered out
+    }
+    println!(
+        "per-cycle {name}: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs ({} cycles)",
+        s.p50 as f64 / 1e3,
+        s.p99 as f64 / 1e3,
+        s.p999 as f64 / 1e3,
+        s.max as f64 / 1e3,
+        s.count
+    );
+    if let Ok(mut d) = DIST.lock() {
+        d.push((name.to_string(), s));
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../target/criterion/cycle_distribution.json");
+        let _ = std::fs::create_dir_all(path.parent().unwrap());
+        let _ = std::fs::write(&path, serde_json::to_string_pretty(&*d).unwrap());
+    }
+}
+
 fn nominal(c: &mut Criterion) {
     let (g, gs, traj) = task1();
     // A moving trajectory with no violation: Task 1 as the offline guard corrected it.
@@ -149,7 +177,8 @@ fn nominal(c: &mut Criterion) {
             if incremental { "incremental" } else { "full" }
         );
         let mut d = Driver::new(guard_cycle(&g, &gs, incremental), plan_of(&safe, 1), len);
-        grp.bench_function(name, |b| {
+        let mut hist = Histogram::new();
+        grp.bench_function(&name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
@@ -159,11 +188,14 @@ fn nominal(c: &mut Criterion) {
                     }
                     let t = Instant::now();
                     d.run();
-                    total += t.elapsed();
+                    let e = t.elapsed();
+                    hist.record(e.as_nanos() as u64);
+                    total += e;
                 }
                 total
             })
         });
+        report(&format!("guard_cycle_nominal/{name}"), &hist);
     }
     grp.finish();
 }
@@ -199,6 +231,7 @@ fn correcting(c: &mut Criterion) {
         (1, "guard_cycle_correcting_task1/retime"),
         (2, "guard_cycle_correcting_task1/repredict"),
     ] {
+        let mut hist = Histogram::new();
         c.bench_function(name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
@@ -227,7 +260,9 @@ fn correcting(c: &mut Criterion) {
                         let t = Instant::now();
                         let o = cy.run(input, &mut corrected, &mut status);
                         if p == phase {
-                            total += t.elapsed();
+                            let e = t.elapsed();
+                            hist.record(e.as_nanos() as u64);
+                            total += e;
                         }
                         let expect = [Work::Target, Work::Apply, Work::Repredict][p];
                         assert_eq!(o.report.map(|r| r.work), Some(expect));
@@ -236,6 +271,7 @@ fn correcting(c: &mut Criterion) {
                 total
             })
         });
+        report(name, &hist);
     }
 }
 

@@ -172,15 +172,6 @@ impl Ring {
         }
     }
 
-    /// Whether slot `k` holds sample `abs` with exactly this input.
-    #[inline]
-    fn holds(&self, k: usize, abs: i64, q: &Joints, dq: &Joints, ddq: &Joints) -> bool {
-        self.abs.get(k) == Some(&abs)
-            && self.in_q.get(k) == Some(q)
-            && self.in_dq.get(k) == Some(dq)
-            && self.in_ddq.get(k) == Some(ddq)
-    }
-
     /// Slot `k`'s output reset to its input.
     fn revert(&mut self, k: usize) {
         self.out_q[k] = self.in_q[k];
@@ -188,6 +179,26 @@ impl Ring {
         self.out_ddq[k] = self.in_ddq[k];
         self.modified[k] = false;
     }
+}
+
+/// Whether two samples are bit for bit the same (branch-free over the 21 values, so that it
+/// vectorises).
+#[inline]
+fn same_bits(
+    q: &Joints,
+    cq: &Joints,
+    dq: &Joints,
+    cdq: &Joints,
+    ddq: &Joints,
+    cddq: &Joints,
+) -> bool {
+    let mut diff = 0u64;
+    for j in 0..DOF {
+        diff |= (q[j].to_bits() ^ cq[j].to_bits())
+            | (dq[j].to_bits() ^ cdq[j].to_bits())
+            | (ddq[j].to_bits() ^ cddq[j].to_bits());
+    }
+    diff == 0
 }
 
 /// Copies the ring's `len` samples from slot `k0` on (wrapping) into `dst`, as two
@@ -289,8 +300,8 @@ pub struct OnlineGuard {
     ik: IkSolver,
     retimer: Retimer,
     ring: Ring,
-    /// Per horizon sample of the lookahead being ingested: new or changed.
-    changed: Vec<bool>,
+    /// Indices of the samples of the lookahead being ingested that are new or changed.
+    changed: Vec<usize>,
     /// Linear copies of a window for the re-timer (CAPACITY × DOF each).
     wq: Vec<f64>,
     wdq: Vec<f64>,
@@ -346,7 +357,7 @@ impl OnlineGuard {
             predictor,
             retimer,
             ring: Ring::new(pred),
-            changed: vec![false; CAPACITY],
+            changed: vec![0; CAPACITY],
             wq: vec![0.0; CAPACITY * DOF],
             wdq: vec![0.0; CAPACITY * DOF],
             wddq: vec![0.0; CAPACITY * DOF],
@@ -483,17 +494,47 @@ impl OnlineGuard {
         // (Cached samples were checked when they arrived.)
         let limits = self.chain.limits();
         let mut report = IngestReport::default();
-        for (i, (((q, dq), ddq), changed)) in
-            la.q.iter()
-                .zip(la.dq)
-                .zip(la.ddq)
-                .zip(self.changed.iter_mut())
+        let mut n_changed = 0;
+        // The horizon occupies the ring from slot idx(base) on, wrapping once: two contiguous
+        // runs of slots, compared without index arithmetic per sample.
+        let k0 = idx(base);
+        let split = la.len().min(CAPACITY - k0);
+        for (offset, slots) in [(0, k0..k0 + split), (split, 0..la.len() - split)] {
+            let r = &self.ring;
+            let (Some(abs), Some(cq), Some(cdq), Some(cddq)) = (
+                r.abs.get(slots.clone()),
+                r.in_q.get(slots.clone()),
+                r.in_dq.get(slots.clone()),
+                r.in_ddq.get(slots.clone()),
+            ) else {
+                continue;
+            };
+            let msg = offset..offset + slots.len();
+            let (Some(q), Some(dq), Some(ddq)) = (
+                la.q.get(msg.clone()),
+                la.dq.get(msg.clone()),
+                la.ddq.get(msg),
+            ) else {
+                continue;
+            };
+            for (j, (((((a, cq), cdq), cddq), q), (dq, ddq))) in abs
+                .iter()
+                .zip(cq)
+                .zip(cdq)
+                .zip(cddq)
+                .zip(q)
+                .zip(dq.iter().zip(ddq))
                 .enumerate()
-        {
-            let abs = base + i as i64;
-            *changed = !(on_grid && self.ring.holds(idx(abs), abs, q, dq, ddq));
-            if *changed {
-                check_joints(limits, i, q, dq, ddq)?;
+            {
+                let i = offset + j;
+                let same = on_grid && *a == base + i as i64 && same_bits(q, cq, dq, cdq, ddq, cddq);
+                if !same {
+                    check_joints(limits, i, q, dq, ddq)?;
+                    if let Some(c) = self.changed.get_mut(n_changed) {
+                        *c = i;
+                        n_changed += 1;
+                    }
+                }
             }
         }
         // Pass 2: take it.
@@ -509,16 +550,22 @@ impl OnlineGuard {
             self.retimer.set_dt(la.dt_ns as f64 * 1e-9);
         }
         let mut replan_from: Option<i64> = None;
-        for (i, ((q, dq), ddq)) in la.q.iter().zip(la.dq).zip(la.ddq).enumerate() {
-            let abs = base + i as i64;
-            let k = idx(abs);
-            if !self.changed.get(i).copied().unwrap_or(true) {
-                report.reused += 1;
-                if !self.opts.incremental {
+        report.reused = la.len() - n_changed;
+        if !self.opts.incremental {
+            for i in 0..la.len() {
+                let k = idx(base + i as i64);
+                if self.ring.abs[k] == base + i as i64 {
                     self.predict_into(k);
                 }
-                continue;
             }
+        }
+        for j in 0..n_changed {
+            let i = self.changed[j];
+            let (Some(q), Some(dq), Some(ddq)) = (la.q.get(i), la.dq.get(i), la.ddq.get(i)) else {
+                continue;
+            };
+            let abs = base + i as i64;
+            let k = idx(abs);
             if self.ring.abs[k] == abs {
                 report.replanned += 1;
                 replan_from.get_or_insert(abs);
