@@ -1,6 +1,8 @@
 //! The online guard's core on a sliding lookahead, driven in-process like the 1 kHz loop
 //! drives it: a simulated robot executes each sample once it is inside the commit window.
 
+mod common;
+
 use slipguard::grasp::Gsfs;
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::margin::evaluate;
@@ -13,36 +15,7 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 
-const DT_NS: u64 = 1_000_000;
-
-struct Plan {
-    q: Vec<Joints>,
-    dq: Vec<Joints>,
-    ddq: Vec<Joints>,
-}
-
-fn plan_of(t: &JointTrajectory) -> Plan {
-    let arr = |v: &[f64]| -> Vec<Joints> {
-        v.chunks_exact(7)
-            .map(|c| std::array::from_fn(|k| c[k]))
-            .collect()
-    };
-    Plan {
-        q: arr(t.positions()),
-        dq: arr(t.velocities()),
-        ddq: arr(t.accelerations()),
-    }
-}
-
-/// Every `step`-th sample of `p`.
-fn grid(p: &Plan, step: usize) -> Plan {
-    let pick = |v: &[Joints]| v.iter().step_by(step).copied().collect::<Vec<_>>();
-    Plan {
-        q: pick(&p.q),
-        dq: pick(&p.dq),
-        ddq: pick(&p.ddq),
-    }
-}
+use common::online_play::{DT_NS, Plan, grid, plan_of, play, to_traj};
 
 fn guard(task: Task, opts: OnlineOptions) -> (OnlineGuard, JointTrajectory) {
     let s = scenario(task).unwrap();
@@ -54,87 +27,6 @@ fn guard(task: Task, opts: OnlineOptions) -> (OnlineGuard, JointTrajectory) {
     )
 }
 
-/// Plays `plan` (1 kHz) from `t_start` (ns): each tick publishes the lookahead — every
-/// `step`-th plan sample from the next one on — runs a guard cycle, and executes the current
-/// sample, interpolated from the last corrected output. Returns the executed samples and
-/// the states seen.
-fn play(
-    g: &mut OnlineGuard,
-    plan: &Plan,
-    t_start: u64,
-    preroll: usize,
-    step: usize,
-) -> (Plan, Vec<HorizonState>) {
-    let n = plan.q.len();
-    let mut exec = Plan {
-        q: vec![],
-        dq: vec![],
-        ddq: vec![],
-    };
-    let mut states = vec![];
-    let (mut oq, mut odq, mut oddq, mut of) = (
-        vec![[0.0; 7]; CAPACITY],
-        vec![[0.0; 7]; CAPACITY],
-        vec![[0.0; 7]; CAPACITY],
-        vec![0u8; CAPACITY],
-    );
-    let (mut out_t0, mut out_len) = (0u64, 0usize);
-    let out_dt = step as u64 * DT_NS;
-    let (mut gq, mut gdq, mut gddq) = (vec![], vec![], vec![]);
-    let t_plan = t_start + preroll as u64 * DT_NS;
-    for tick in 0..preroll + n {
-        let now = t_start + tick as u64 * DT_NS;
-        if tick >= preroll {
-            let k = tick - preroll;
-            let (mut q, mut dq, mut ddq) = (plan.q[k], plan.dq[k], plan.ddq[k]);
-            if out_len > 0 && now >= out_t0 {
-                let i = ((now - out_t0) / out_dt) as usize;
-                let s = ((now - out_t0) % out_dt) as f64 / out_dt as f64;
-                if i + 1 < out_len {
-                    for j in 0..7 {
-                        (q[j], dq[j], ddq[j]) = slipguard::trajectory::hermite5(
-                            (oq[i][j], odq[i][j], oddq[i][j]),
-                            (oq[i + 1][j], odq[i + 1][j], oddq[i + 1][j]),
-                            out_dt as f64 * 1e-9,
-                            s,
-                        );
-                    }
-                } else if i < out_len && s == 0.0 {
-                    (q, dq, ddq) = (oq[i], odq[i], oddq[i]);
-                }
-            }
-            exec.q.push(q);
-            exec.dq.push(dq);
-            exec.ddq.push(ddq);
-        }
-        let next = (tick + 1).saturating_sub(preroll);
-        let first = next / step * step;
-        gq.clear();
-        gdq.clear();
-        gddq.clear();
-        for k in (first..n).step_by(step).take(CAPACITY) {
-            gq.push(plan.q[k]);
-            gdq.push(plan.dq[k]);
-            gddq.push(plan.ddq[k]);
-        }
-        if gq.len() >= 2 {
-            let la = LookaheadRef {
-                t0_ns: t_plan + first as u64 * DT_NS,
-                dt_ns: out_dt,
-                q: &gq,
-                dq: &gdq,
-                ddq: &gddq,
-            };
-            g.ingest(&la, now).unwrap();
-            let r = g.step(now);
-            states.push(r.state);
-            out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
-            out_t0 = la.t0_ns;
-        }
-    }
-    (exec, states)
-}
-
 /// Runs cycles at `now` until the guard has no correction work left; the last report.
 fn settle(g: &mut OnlineGuard, now: u64) -> slipguard::online::CycleReport {
     for _ in 0..1000 {
@@ -144,19 +36,6 @@ fn settle(g: &mut OnlineGuard, now: u64) -> slipguard::online::CycleReport {
         }
     }
     panic!("the guard never settled");
-}
-
-fn to_traj(p: &Plan) -> JointTrajectory {
-    let flat = |v: &[Joints]| v.iter().flatten().copied().collect::<Vec<_>>();
-    JointTrajectory::new(
-        0.0,
-        1e-3,
-        7,
-        flat(&p.q),
-        Some(flat(&p.dq)),
-        Some(flat(&p.ddq)),
-    )
-    .unwrap()
 }
 
 /// No jumps between consecutive executed samples beyond what the limits allow in one step.

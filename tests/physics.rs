@@ -3,6 +3,8 @@
 //! it as a dynamic body with the grasp's friction, and the cube's slide relative to the
 //! plate is measured.
 
+mod common;
+
 use rapier3d::na::{Isometry3, Translation3, UnitQuaternion, Vector3 as V3};
 use rapier3d::prelude::*;
 use slipguard::grasp::Gsfs;
@@ -222,6 +224,25 @@ fn task1_cube_slides_off_the_original_where_predicted_and_stays_on_the_optimized
         after * 1e3
     );
     assert!(after < 1e-3, "optimized: {after}");
+}
+
+#[test]
+fn task1_as_the_online_guard_executed_it_keeps_the_cube_in_rapier() {
+    use common::online_play::{plan_of, play, to_traj};
+    use slipguard::online::{OnlineGuard, OnlineOptions};
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let mut guard =
+        OnlineGuard::new(panda::chain(), g.object(), gs, OnlineOptions::default()).unwrap();
+    let (exec, _) = play(&mut guard, &plan_of(&s.trajectory), 1_000_000_000, 50, 2);
+    let executed = to_traj(&exec);
+    let d = slide(&object_poses(&executed, &g.mount), 0.35, 1e-3);
+    println!(
+        "task 1 in rapier: as the online guard executed it, the cube slides {:.2} mm",
+        d * 1e3
+    );
+    assert!(d < 1e-3, "online: {d}");
 }
 
 #[test]
