@@ -63,16 +63,20 @@ fn c_header_matches_the_rust_layout() {
     let src = dir.join("layout.c");
     std::fs::write(&src, prog).unwrap();
     let exe = dir.join("layout");
+    let run = compile_and_run(&include, &src, &exe);
+    assert_eq!(parse(&String::from_utf8_lossy(&run.stdout)), rust());
+}
+
+/// Compiles `src` against the header folder `include` with the system C compiler (C11,
+/// every warning an error) into `exe`, runs it, and returns what it printed.
+fn compile_and_run(include: &Path, src: &Path, exe: &Path) -> std::process::Output {
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let out = Command::new(&cc)
-        .arg("-std=c11")
-        .arg("-Wall")
-        .arg("-Werror")
-        .arg("-I")
-        .arg(&include)
-        .arg(&src)
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(include)
+        .arg(src)
         .arg("-o")
-        .arg(&exe)
+        .arg(exe)
         .output()
         .unwrap();
     assert!(
@@ -80,8 +84,14 @@ fn c_header_matches_the_rust_layout() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let run = Command::new(&exe).output().unwrap();
-    assert_eq!(parse(&String::from_utf8_lossy(&run.stdout)), rust());
+    let run = Command::new(exe).output().unwrap();
+    assert!(
+        run.status.success(),
+        "{} failed: {}",
+        src.display(),
+        run.status
+    );
+    run
 }
 
 #[test]
@@ -103,22 +113,11 @@ fn the_c_example_builds_messages_rust_reads_byte_for_byte() {
     std::fs::create_dir_all(&dir).unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let exe = dir.join("robot_side");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let out = Command::new(&cc)
-        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(root.join("include"))
-        .arg(root.join("examples/c/robot_side.c"))
-        .arg("-o")
-        .arg(&exe)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let run = compile_and_run(
+        &root.join("include"),
+        &root.join("examples/c/robot_side.c"),
+        &exe,
     );
-    let run = Command::new(&exe).output().unwrap();
-    assert!(run.status.success(), "the C example failed: {}", run.status);
     let bytes = run.stdout;
     let (js_size, la_size) = (size_of::<JointState>(), size_of::<Lookahead>());
     assert_eq!(bytes.len(), js_size + la_size);

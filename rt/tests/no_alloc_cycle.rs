@@ -4,10 +4,9 @@
 //! corrections. Counted by a global allocator, on the test's own thread only. The robot side
 //! is simulated in the same thread (outside the counted calls) as `slipguard sim` does it.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+mod counting;
 
+use counting::counted;
 use slipguard::grasp::Gsfs;
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::margin::evaluate;
@@ -19,39 +18,6 @@ use slipguard::trajectory::{JointTrajectory, hermite5};
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags};
 use slipguard_rt::sidecar::zeroed;
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-static BYTES: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count(n: usize) {
-    if COUNTING.with(Cell::get) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        BYTES.fetch_add(n, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count(l.size());
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count(n);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 const DT_NS: u64 = 1_000_000;
 const STEP: usize = 2;
@@ -87,6 +53,7 @@ fn ten_thousand_cycles_with_corrections_allocate_nothing() {
     let mut status: Status = zeroed();
     let mut p = Predictor::new(panda::chain(), g.object());
     let (mut cycles, mut corrections_seen) = (0u64, 0u64);
+    let (mut allocs, mut bytes) = (0usize, 0usize);
     let mut t_now = 10_000_000_000u64;
     let preroll = 100;
     for play in 0..5 {
@@ -162,9 +129,8 @@ fn ten_thousand_cycles_with_corrections_allocate_nothing() {
                 lookahead: send_la.then_some((&*la, 8)),
             };
             // The guard's cycle, counted.
-            COUNTING.with(|c| c.set(true));
-            let o = cycle.run(input, &mut corrected, &mut status);
-            COUNTING.with(|c| c.set(false));
+            let (o, a, b) = counted(|| cycle.run(input, &mut corrected, &mut status));
+            (allocs, bytes) = (allocs + a, bytes + b);
             cycles += 1;
             corrections_seen += o.report.map_or(0, |r| r.corrections as u64);
         }
@@ -179,7 +145,6 @@ fn ten_thousand_cycles_with_corrections_allocate_nothing() {
             m.violations
         );
     }
-    let (allocs, bytes) = (ALLOCS.load(Ordering::SeqCst), BYTES.load(Ordering::SeqCst));
     println!(
         "{cycles} cycles, {corrections_seen} corrections, {allocs} allocations ({bytes} bytes)"
     );
