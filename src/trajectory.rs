@@ -132,6 +132,28 @@ pub fn hermite5(from: (f64, f64, f64), to: (f64, f64, f64), h: f64, s: f64) -> (
     (pos, vel / h, acc / (h * h))
 }
 
+/// [`hermite5`] for each of `N` joints: between the states `from` and `to` (positions,
+/// velocities, accelerations) a step `h` (s) apart, at `s ∈ [0, 1]` of the step.
+#[inline]
+pub fn hermite5_joints<const N: usize>(
+    from: &[[f64; N]; 3],
+    to: &[[f64; N]; 3],
+    h: f64,
+    s: f64,
+) -> [[f64; N]; 3] {
+    let mut out = [[0.0; N]; 3];
+    for j in 0..N {
+        let (p, v, a) = hermite5(
+            (from[0][j], from[1][j], from[2][j]),
+            (to[0][j], to[1][j], to[2][j]),
+            h,
+            s,
+        );
+        (out[0][j], out[1][j], out[2][j]) = (p, v, a);
+    }
+    out
+}
+
 /// First derivative of each of the `stride` interleaved signals in `x` (row-major,
 /// `x.len() / stride` samples) with step `h`, by the scheme of the module docs. Needs at
 /// least 3 samples; with fewer, writes zeros.

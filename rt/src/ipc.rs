@@ -178,19 +178,29 @@ unsafe impl Zeroable for Corrected {}
 // SAFETY: as above.
 unsafe impl Zeroable for Status {}
 
-/// Loans a sample from `publisher`, zeroes it, lets `fill` write it, and sends it. Returns
-/// what `fill` returned. The payload is written in place in shared memory (no copy of the
+/// A sample loaned from a publisher of `T`, ready to be written and sent.
+pub type Loaned<T> = iceoryx2::sample_mut::SampleMut<ipc::Service, T, ()>;
+
+/// Loans a sample from `publisher` and zeroes it (in place in shared memory: no copy of the
 /// 170 kB horizons through the stack).
+pub fn loan_zeroed<T: ZeroCopySend + Zeroable + Debug>(
+    publisher: &Publisher<ipc::Service, T, ()>,
+) -> Result<Loaned<T>, PublishError> {
+    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
+    // SAFETY: `T: Zeroable`, so the zeroed bytes are a valid `T`.
+    Ok(unsafe {
+        std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+        sample.assume_init()
+    })
+}
+
+/// Loans a zeroed sample from `publisher`, lets `fill` write it, and sends it. Returns what
+/// `fill` returned.
 pub fn publish<T: ZeroCopySend + Zeroable + Debug, R>(
     publisher: &Publisher<ipc::Service, T, ()>,
     fill: impl FnOnce(&mut T) -> R,
 ) -> Result<R, PublishError> {
-    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
-    // SAFETY: `T: Zeroable`, so the zeroed bytes are a valid `T`.
-    let mut sample = unsafe {
-        std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
-        sample.assume_init()
-    };
+    let mut sample = loan_zeroed(publisher)?;
     let r = fill(sample.payload_mut());
     sample.send().map_err(|_| PublishError::Send)?;
     Ok(r)

@@ -239,13 +239,8 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             lookahead: la.as_ref().map(|s| (s.payload(), ipc::origin(s))),
         };
         let mut status: Status = zeroed();
-        let outcome = match ports.corrected.loan_uninit() {
+        let outcome = match ipc::loan_zeroed(&ports.corrected) {
             Ok(mut sample) => {
-                // SAFETY: Corrected is integers, floats and arrays of them: all-zero is valid.
-                let mut sample = unsafe {
-                    std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
-                    sample.assume_init()
-                };
                 let o = cycle.run(input, sample.payload_mut(), &mut status);
                 if o.corrected && sample.send().is_err() {
                     publish_failures += 1;
@@ -273,7 +268,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             // reported on its own.
             first_cycle_ns = dur;
         } else {
-            if dur > all.summary_max() {
+            if dur > all.max() {
                 slowest = cycle.cycles();
             }
             all.record(dur);

@@ -16,7 +16,7 @@ use slipguard::io::InputError;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::online::Joints;
 use slipguard::robot::panda;
-use slipguard::trajectory::{JointTrajectory, Trajectory, hermite5};
+use slipguard::trajectory::{JointTrajectory, Trajectory, hermite5_joints};
 
 use crate::ipc::{self, IpcError, Received, RobotPorts};
 use crate::messages::{Corrected, H, JointState, Lookahead, VERSION, flags, state};
@@ -123,22 +123,12 @@ fn from_corrected(c: &Corrected, t_ns: u64) -> Option<([Joints; 3], bool)> {
         return None;
     }
     let s = rem as f64 / c.dt_ns as f64;
-    let h = c.dt_ns as f64 * 1e-9;
-    let mut out = [[0.0; 7]; 3];
-    let [oq, odq, oddq] = &mut out;
-    for (j, ((p, v), a)) in oq
-        .iter_mut()
-        .zip(odq.iter_mut())
-        .zip(oddq.iter_mut())
-        .enumerate()
-    {
-        (*p, *v, *a) = hermite5(
-            (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
-            (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
-            h,
-            s,
-        );
-    }
+    let out = hermite5_joints(
+        &[c.q[i], c.dq[i], c.ddq[i]],
+        &[c.q[i + 1], c.dq[i + 1], c.ddq[i + 1]],
+        c.dt_ns as f64 * 1e-9,
+        s,
+    );
     let modified = (c.flags[i] | c.flags[i + 1]) & flags::MODIFIED != 0;
     Some((out, modified))
 }

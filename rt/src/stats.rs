@@ -61,7 +61,7 @@ impl Histogram {
     }
 
     /// The largest duration recorded (ns).
-    pub fn summary_max(&self) -> u64 {
+    pub fn max(&self) -> u64 {
         self.max
     }
 

@@ -14,7 +14,7 @@ use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
-use slipguard::trajectory::{JointTrajectory, hermite5};
+use slipguard::trajectory::{JointTrajectory, hermite5_joints};
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags};
 use slipguard_rt::sidecar::zeroed;
@@ -74,22 +74,12 @@ fn ten_thousand_cycles_with_corrections_allocate_nothing() {
                     let ok = i + 1 < c.len as usize
                         && (c.flags[i] | c.flags[i + 1]) & flags::UNCHECKED == 0;
                     ok.then(|| {
-                        let mut st = [[0.0; 7]; 3];
-                        let [sq, sdq, sddq] = &mut st;
-                        for (j, ((a, b), d)) in sq
-                            .iter_mut()
-                            .zip(sdq.iter_mut())
-                            .zip(sddq.iter_mut())
-                            .enumerate()
-                        {
-                            (*a, *b, *d) = hermite5(
-                                (c.q[i][j], c.dq[i][j], c.ddq[i][j]),
-                                (c.q[i + 1][j], c.dq[i + 1][j], c.ddq[i + 1][j]),
-                                c.dt_ns as f64 * 1e-9,
-                                u,
-                            );
-                        }
-                        st
+                        hermite5_joints(
+                            &[c.q[i], c.dq[i], c.ddq[i]],
+                            &[c.q[i + 1], c.dq[i + 1], c.ddq[i + 1]],
+                            c.dt_ns as f64 * 1e-9,
+                            u,
+                        )
                     })
                 });
                 let st = got.unwrap_or([pq[k], pdq[k], pddq[k]]);

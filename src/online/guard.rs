@@ -22,7 +22,7 @@ use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::reorient::reorient;
 use crate::guard::retime::{HoldWindow, Retimer};
-use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints};
+use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::predict::{Prediction, Predictor};
 use crate::robot::Chain;
 use crate::robot::ik::IkSolver;
@@ -395,15 +395,9 @@ impl OnlineGuard {
     }
 
     /// The current horizon: time of sample 0 (ns), spacing (ns), samples. `None` before the
-    /// first lookahead and after [`OnlineGuard::forget`].
+    /// first lookahead.
     pub fn horizon(&self) -> Option<(u64, u64, usize)> {
         (self.len > 0).then(|| (self.t_ns(0), self.dt_ns, self.len))
-    }
-
-    /// Drops the horizon (for a stale lookahead); the cache is kept, so the same plan coming
-    /// back is not predicted again.
-    pub fn forget(&mut self) {
-        self.len = 0;
     }
 
     fn t_ns(&self, i: usize) -> u64 {
@@ -474,17 +468,7 @@ impl OnlineGuard {
                 capacity: CAPACITY,
             });
         }
-        if la.len() < 2 {
-            return Err(InputFault::TooShort(la.len()));
-        }
-        if la.dt_ns == 0 {
-            return Err(InputFault::Step);
-        }
-        if la.dq.len() != la.len() || la.ddq.len() != la.len() {
-            return Err(InputFault::TooShort(
-                la.len().min(la.dq.len()).min(la.ddq.len()),
-            ));
-        }
+        check_shape(la)?;
         let on_grid = la.dt_ns == self.dt_ns
             && la.t0_ns >= self.epoch_ns
             && (la.t0_ns - self.epoch_ns).is_multiple_of(la.dt_ns);
@@ -944,14 +928,5 @@ impl OnlineGuard {
         copy_ring(&self.ring.in_q, k0, self.len, q)
             .min(copy_ring(&self.ring.in_dq, k0, self.len, dq))
             .min(copy_ring(&self.ring.in_ddq, k0, self.len, ddq))
-    }
-
-    /// Sample `i` of the corrected horizon: (q, dq, ddq, margin). `None` past its end.
-    pub fn sample(&self, i: usize) -> Option<([Joints; 3], f64)> {
-        (i < self.len).then(|| {
-            let k = self.k(i);
-            let r = &self.ring;
-            ([r.out_q[k], r.out_dq[k], r.out_ddq[k]], r.margin[k])
-        })
     }
 }

@@ -128,10 +128,9 @@ pub fn check_joints(
     }
 }
 
-/// Checks a lookahead's content: at least two samples, a positive step, every value finite
-/// and within the limits. (`len` against the capacity, `version`, sequence and time are the
-/// transport's checks, made before the slices exist.)
-pub fn check_lookahead(limits: &JointLimits, la: &LookaheadRef<'_>) -> Result<(), InputFault> {
+/// Checks a lookahead's shape: at least two samples, a positive step, the three slices of
+/// the same length.
+pub fn check_shape(la: &LookaheadRef<'_>) -> Result<(), InputFault> {
     let n = la.len();
     if n < 2 {
         return Err(InputFault::TooShort(n));
@@ -142,6 +141,14 @@ pub fn check_lookahead(limits: &JointLimits, la: &LookaheadRef<'_>) -> Result<()
     if la.dq.len() != n || la.ddq.len() != n {
         return Err(InputFault::TooShort(n.min(la.dq.len()).min(la.ddq.len())));
     }
+    Ok(())
+}
+
+/// Checks a lookahead's content: at least two samples, a positive step, every value finite
+/// and within the limits. (`len` against the capacity, `version`, sequence and time are the
+/// transport's checks, made before the slices exist.)
+pub fn check_lookahead(limits: &JointLimits, la: &LookaheadRef<'_>) -> Result<(), InputFault> {
+    check_shape(la)?;
     for (i, ((q, dq), ddq)) in la.q.iter().zip(la.dq).zip(la.ddq).enumerate() {
         check_joints(limits, i, q, dq, ddq)?;
     }

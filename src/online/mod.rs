@@ -9,4 +9,6 @@ pub use guard::{
     CAPACITY, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
     OnlineOptions, Work, flags,
 };
-pub use input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead};
+pub use input::{
+    DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead, check_shape,
+};

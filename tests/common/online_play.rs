@@ -75,14 +75,12 @@ pub fn play(
                 let i = ((now - out_t0) / out_dt) as usize;
                 let s = ((now - out_t0) % out_dt) as f64 / out_dt as f64;
                 if i + 1 < out_len {
-                    for j in 0..7 {
-                        (q[j], dq[j], ddq[j]) = slipguard::trajectory::hermite5(
-                            (oq[i][j], odq[i][j], oddq[i][j]),
-                            (oq[i + 1][j], odq[i + 1][j], oddq[i + 1][j]),
-                            out_dt as f64 * 1e-9,
-                            s,
-                        );
-                    }
+                    [q, dq, ddq] = slipguard::trajectory::hermite5_joints(
+                        &[oq[i], odq[i], oddq[i]],
+                        &[oq[i + 1], odq[i + 1], oddq[i + 1]],
+                        out_dt as f64 * 1e-9,
+                        s,
+                    );
                 } else if i < out_len && s == 0.0 {
                     (q, dq, ddq) = (oq[i], odq[i], oddq[i]);
                 }
