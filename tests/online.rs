@@ -59,7 +59,7 @@ fn assert_continuous(p: &Plan) {
 
 /// `strict`: the guard's own target (margin ≤ −safety everywhere) is met, not only
 /// "no slip" (margin ≤ 0).
-fn executed_online_is_clean(task: Task, strict: bool) {
+fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usize) {
     let (mut g, traj) = guard(task, OnlineOptions::default());
     let plan = plan_of(&traj);
     let mut p = Predictor::new(panda::chain(), {
@@ -70,15 +70,16 @@ fn executed_online_is_clean(task: Task, strict: bool) {
     });
     let before = evaluate(g.gsfs(), &p.predict_joint_trajectory(&traj).unwrap());
     assert!(before.first_violation.is_some());
-    let (exec, states) = play(&mut g, &plan, 5_000_000_000, 50, 2);
+    let (exec, states) = play(&mut g, &plan, 5_000_000_000, 300, step, horizon);
     let executed = to_traj(&exec);
     let after = evaluate(g.gsfs(), &p.predict_joint_trajectory(&executed).unwrap());
     println!(
-        "{task:?}: plan min margin {} (first violation {:?}); executed {} after {} corrections",
+        "{task:?}, lookahead {horizon} samples {step} ms apart: plan min margin {} (first violation {:?}); executed {} after {} corrections, {} releases",
         before.min_margin,
         before.first_violation,
         after.min_margin,
-        g.total_corrections()
+        g.total_corrections(),
+        g.total_releases()
     );
     assert!(after.first_violation.is_none(), "{:?}", after.violations);
     assert!(g.total_corrections() >= 1);
@@ -91,15 +92,23 @@ fn executed_online_is_clean(task: Task, strict: bool) {
 }
 
 #[test]
-fn task1_executed_online_is_clean_while_the_plan_is_not() {
-    executed_online_is_clean(Task::Task1, true);
+fn task1_with_a_1_ms_lookahead_of_1024_samples_is_clean_while_the_plan_is_not() {
+    // What a 1 kHz robot loop sends: 1.024 s ahead. The first correction's hold is
+    // released right after the slip's worst sample; the corrections of the deceleration
+    // phase that this disturbs follow as the horizon slides.
+    executed_online_is_clean(Task::Task1, true, 1, CAPACITY);
 }
 
 #[test]
-fn task2_executed_online_is_clean_while_the_plan_is_not() {
-    // Task 2's correction leaves a few samples at margin −0.009, short of the −0.01 target
-    // (reported as UNRESOLVED) but inside the grasp.
-    executed_online_is_clean(Task::Task2, false);
+fn task1_with_a_2_ms_lookahead_is_clean_while_the_plan_is_not() {
+    executed_online_is_clean(Task::Task1, true, 2, CAPACITY);
+}
+
+#[test]
+fn task2_with_a_2_ms_lookahead_is_clean_while_the_plan_is_not() {
+    // Task 2's 55.6° reorientation needs its reach to start ~0.64 s before the slip: the
+    // 1 ms lookahead shows the slip's end too late for it (see the README's table).
+    executed_online_is_clean(Task::Task2, true, 2, CAPACITY);
 }
 
 #[test]
@@ -113,8 +122,8 @@ fn full_and_incremental_prediction_agree_bit_for_bit() {
         },
     );
     let plan = plan_of(&traj);
-    let (ea, _) = play(&mut a, &plan, 1_000_000_000, 10, 2);
-    let (eb, _) = play(&mut b, &plan, 1_000_000_000, 10, 2);
+    let (ea, _) = play(&mut a, &plan, 1_000_000_000, 10, 2, CAPACITY);
+    let (eb, _) = play(&mut b, &plan, 1_000_000_000, 10, 2, CAPACITY);
     assert_eq!(ea.q, eb.q);
     assert_eq!(ea.ddq, eb.ddq);
 }
@@ -185,7 +194,7 @@ fn a_rejected_lookahead_changes_nothing() {
 }
 
 #[test]
-fn a_replan_drops_the_correction_and_is_checked_afresh() {
+fn a_replan_keeps_the_offset_continuous_and_releases_it_when_it_is_not_needed() {
     let (mut g, traj) = guard(Task::Task1, OnlineOptions::default());
     let plan = grid(&plan_of(&traj), 2);
     fn la(p: &Plan) -> LookaheadRef<'_> {
@@ -200,7 +209,19 @@ fn a_replan_drops_the_correction_and_is_checked_afresh() {
     g.ingest(&la(&plan), 0).unwrap();
     let r = settle(&mut g, 0);
     assert_eq!(r.state, HorizonState::Corrected);
-    // Replan: hold still from 0.6 s on (safe: at rest the cube stays).
+    let out = |g: &OnlineGuard| {
+        let mut o = (
+            vec![[0.0; 7]; 1001],
+            vec![[0.0; 7]; 1001],
+            vec![[0.0; 7]; 1001],
+            vec![0; 1001],
+        );
+        g.write_output(&mut o.0, &mut o.1, &mut o.2, &mut o.3);
+        o
+    };
+    let before = out(&g);
+    // Replan: from 0.6 s on, the plan holds still (safe: at rest the cube stays), reached
+    // smoothly from the original (a quintic from sample 250 to 300).
     let mut still = Plan {
         q: plan.q.clone(),
         dq: plan.dq.clone(),
@@ -213,17 +234,36 @@ fn a_replan_drops_the_correction_and_is_checked_afresh() {
     }
     let rep = g.ingest(&la(&still), 0).unwrap();
     assert!(rep.replanned > 0);
-    let r = settle(&mut g, 0);
-    assert_eq!(r.state, HorizonState::Ok, "{r:?}");
-    let mut out = (
-        vec![[0.0; 7]; 1001],
-        vec![[0.0; 7]; 1001],
-        vec![[0.0; 7]; 1001],
-        vec![0; 1001],
-    );
-    g.write_output(&mut out.0, &mut out.1, &mut out.2, &mut out.3);
-    assert!(out.3.iter().all(|&f| f == 0));
-    assert_eq!(out.0, still.q);
+    // The offset each replanned sample carried is kept: output − input is unchanged.
+    let kept = out(&g);
+    for i in 0..1001 {
+        for j in 0..7 {
+            let d0 = before.0[i][j] - plan.q[i][j];
+            let d1 = kept.0[i][j] - still.q[i][j];
+            assert!(
+                (d0 - d1).abs() < 1e-12,
+                "sample {i} joint {j}: {d0} vs {d1}"
+            );
+        }
+    }
+    // Cycles as time goes on (a release that waits for room is placed at the latest when
+    // the commit window would otherwise push it later; `settle` would stop too early).
+    let mut r = settle(&mut g, 0);
+    for c in 0..1500u64 {
+        r = g.step(c * DT_NS);
+    }
+    assert_ne!(r.state, HorizonState::Unresolved, "{r:?}");
+    let after = out(&g);
+    // Released: the plan again, exactly, from the release's end on, and nothing unsafe.
+    assert!(g.total_releases() >= 1);
+    assert!(after.3.iter().all(|f| f & flags::UNSAFE == 0));
+    let last_modified = after
+        .3
+        .iter()
+        .rposition(|f| f & flags::MODIFIED != 0)
+        .unwrap_or(0);
+    assert!(last_modified < 1000, "the offset is held to the end");
+    assert_eq!(after.0[last_modified + 1..], still.q[last_modified + 1..]);
 }
 
 #[test]
@@ -255,4 +295,64 @@ fn nothing_inside_the_commit_window_is_modified() {
         assert_eq!(out.0[i], plan.q[i]);
     }
     assert!(out.3[..920].iter().any(|f| f & flags::UNSAFE != 0));
+}
+
+/// One in-process play of `task` with a lookahead of `horizon` samples `step` ms apart:
+/// (corrections, releases, executed worst margin, continuity ratios, end state kept).
+fn receding(task: Task, step: usize, horizon: usize) -> (u64, u64, f64, [f64; 3], bool) {
+    let (mut g, traj) = guard(task, OnlineOptions::default());
+    let plan = plan_of(&traj);
+    let mut p = Predictor::new(panda::chain(), {
+        let s = scenario(task).unwrap();
+        parse_grasp(s.grasp_toml, std::path::Path::new("g.toml"))
+            .unwrap()
+            .object()
+    });
+    let (exec, _) = play(&mut g, &plan, 5_000_000_000, 300, step, horizon);
+    let after = evaluate(
+        g.gsfs(),
+        &p.predict_joint_trajectory(&to_traj(&exec)).unwrap(),
+    );
+    let l = panda::limits();
+    let mut worst = [0.0f64; 3];
+    for k in 1..exec.q.len() {
+        for j in 0..7 {
+            let r = [
+                (exec.q[k][j] - exec.q[k - 1][j]).abs() / (l.dq_max[j] * 1e-3),
+                (exec.dq[k][j] - exec.dq[k - 1][j]).abs() / (l.ddq_max[j] * 1e-3),
+                (exec.ddq[k][j] - exec.ddq[k - 1][j]).abs() / (l.dddq_max[j] * 1e-3),
+            ];
+            for (w, r) in worst.iter_mut().zip(r) {
+                *w = w.max(r);
+            }
+        }
+    }
+    let end_kept = exec.q.last() == plan.q.last();
+    (
+        g.total_corrections(),
+        g.total_releases(),
+        after.min_margin,
+        worst,
+        end_kept,
+    )
+}
+
+/// The README's reach table: every case is continuous within the Panda's limits and ends
+/// where the plan ends, whether or not its slip could be corrected in time.
+#[test]
+fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
+    for task in [Task::Task1, Task::Task2] {
+        for (step, horizon) in [(1, 256), (1, 512), (1, 1024), (2, 1024)] {
+            let (c, r, m, cont, end) = receding(task, step, horizon);
+            println!(
+                "{task:?} | {horizon} samples at {step} ms | {c} reaches, {r} releases | executed worst margin {m:+.4} | steps/limit·dt {:.2} {:.2} {:.3} | end kept {end}",
+                cont[0], cont[1], cont[2]
+            );
+            assert!(
+                cont.iter().all(|&x| x <= 1.0),
+                "{task:?} {step} {horizon}: {cont:?}"
+            );
+            assert!(end, "{task:?} {step} {horizon}: the end state moved");
+        }
+    }
 }

@@ -235,7 +235,14 @@ fn task1_as_the_online_guard_executed_it_keeps_the_cube_in_rapier() {
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let mut guard =
         OnlineGuard::new(panda::chain(), g.object(), gs, OnlineOptions::default()).unwrap();
-    let (exec, _) = play(&mut guard, &plan_of(&s.trajectory), 1_000_000_000, 50, 2);
+    let (exec, _) = play(
+        &mut guard,
+        &plan_of(&s.trajectory),
+        1_000_000_000,
+        50,
+        1,
+        1024,
+    );
     let executed = to_traj(&exec);
     let d = slide(&object_poses(&executed, &g.mount), 0.35, 1e-3);
     println!(

@@ -133,6 +133,61 @@ type Room = (
 
 type State<'a> = (&'a [f64; DOF], &'a [f64; DOF], &'a [f64; DOF]);
 
+/// The joint limits as fixed arrays.
+struct LimitArrays {
+    q_min: [f64; DOF],
+    q_max: [f64; DOF],
+    dq_max: [f64; DOF],
+    ddq_max: [f64; DOF],
+    dddq_max: [f64; DOF],
+}
+
+/// The headroom the motion of the flat arrays leaves over samples `from..=to`:
+/// `factor·limit − max |x|` per joint for velocity, acceleration and (finite-difference)
+/// jerk; an error naming the joint when one has none.
+fn room_over(
+    lim: &LimitArrays,
+    factor: f64,
+    dt: f64,
+    dq: &[f64],
+    ddq: &[f64],
+    from: usize,
+    to: usize,
+) -> Result<Room, RetimeError> {
+    let (mut vmax, mut amax, mut jmax) = ([0.0f64; DOF], [0.0f64; DOF], [0.0f64; DOF]);
+    for i in from..=to {
+        for k in 0..DOF {
+            vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
+            amax[k] = amax[k].max(ddq[i * DOF + k].abs());
+            if i > from {
+                jmax[k] = jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
+            }
+        }
+    }
+    let mut room = (
+        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
+    );
+    for k in 0..DOF {
+        let r = [
+            factor * lim.dq_max[k] - vmax[k],
+            factor * lim.ddq_max[k] - amax[k],
+            factor * lim.dddq_max[k] - jmax[k],
+        ];
+        if r.iter().any(|x| *x <= 0.0) {
+            return Err(RetimeError::Infeasible {
+                duration: (to - from) as f64 * dt,
+                reason: Infeasibility::NoHeadroom(k + 1),
+            });
+        }
+        room.0[k] = r[0];
+        room.1[k] = r[1];
+        room.2[k] = r[2];
+    }
+    Ok(room)
+}
+
 impl Retimer {
     /// A re-timer for `limits` at time step `dt` (s).
     pub fn new(limits: &JointLimits, dt: f64, opts: RetimeOptions) -> Result<Self, RetimeError> {
@@ -279,6 +334,92 @@ impl Retimer {
         )
     }
 
+    /// Adds to the flat (`n × 7`) arrays a jerk-limited, rest-to-rest joint offset move of
+    /// `delta` (rad) from sample `start` to sample `reach`, held from there to the arrays'
+    /// end: sample `i` of `start+1..=reach` gets `δ(t_i − t_start)` added (position,
+    /// velocity and acceleration), every later sample gets `delta`. On arrays that hold no
+    /// offset this *reaches* one; on arrays that hold a constant offset `d` from `start` on,
+    /// `delta = −d` *releases* it. The move's limits are the headroom the arrays' motion
+    /// leaves over `start..=reach` (positions over `start..n`), so the sum stays within the
+    /// limits scaled by `limit_factor`; the result is C2 at `start` and `reach`, and samples
+    /// up to `start` are not touched. On error nothing is changed. Allocation-free on
+    /// success and on failure (inputs Ruckig would reject with a formatted message are
+    /// caught first).
+    pub fn retime_move(
+        &mut self,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+        start: usize,
+        reach: usize,
+        delta: &[f64; DOF],
+    ) -> Result<(), RetimeError> {
+        let dt = self.dt;
+        let n = q.len() / DOF;
+        if dq.len() != q.len()
+            || ddq.len() != q.len()
+            || !(start < reach && reach < n)
+            || !delta.iter().all(|d| d.is_finite())
+        {
+            return Err(RetimeError::Shape);
+        }
+        let lim = self.limit_arrays();
+        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
+        for i in start..n {
+            for k in 0..DOF {
+                let x = q[i * DOF + k];
+                qlo[k] = qlo[k].min(x);
+                qhi[k] = qhi[k].max(x);
+            }
+        }
+        let room = room_over(&lim, self.opts.limit_factor, dt, dq, ddq, start, reach)?;
+        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        for k in 0..DOF {
+            // The move starts at 0: when the arrays' own motion is past a limit, that is
+            // not the move's to fix (and Ruckig must not be handed a start it rejects).
+            lo[k] = (lim.q_min[k] - qlo[k]).min(0.0);
+            hi[k] = (lim.q_max[k] - qhi[k]).max(0.0);
+        }
+        self.input.min_position = Some(lo);
+        self.input.max_position = Some(hi);
+        let duration = (reach - start) as f64 * dt;
+        self.gentle(&room, delta, duration);
+        let zero = [0.0; DOF];
+        self.segment((&zero, &zero, &zero), (delta, &zero, &zero), duration)?;
+        let mut s = [[0.0; DOF]; 3];
+        for i in start + 1..=reach {
+            let [sp, sv, sa] = &mut s;
+            self.write((i - start) as f64 * dt, sp, sv, sa);
+            for k in 0..DOF {
+                q[i * DOF + k] += s[0][k];
+                dq[i * DOF + k] += s[1][k];
+                ddq[i * DOF + k] += s[2][k];
+            }
+        }
+        for i in reach + 1..n {
+            for k in 0..DOF {
+                q[i * DOF + k] += delta[k];
+            }
+        }
+        Ok(())
+    }
+
+    /// The limits as arrays (a missing position limit is ±∞).
+    fn limit_arrays(&self) -> LimitArrays {
+        let pick = |v: &[f64], missing: f64| -> [f64; DOF] {
+            std::array::from_fn(|k| v.get(k).copied().unwrap_or(missing))
+        };
+        let lim = &self.limits;
+        LimitArrays {
+            q_min: pick(&lim.q_min, f64::NEG_INFINITY),
+            q_max: pick(&lim.q_max, f64::INFINITY),
+            dq_max: pick(&lim.dq_max, f64::INFINITY),
+            ddq_max: pick(&lim.ddq_max, f64::INFINITY),
+            dddq_max: pick(&lim.dddq_max, f64::INFINITY),
+        }
+    }
+
     /// Adds the joint offset `delta` (rad) to samples `hold_start..=hold_end` of the flat
     /// (`n × 7`) arrays, reached from zero at `start` and returning to zero at `end` by
     /// jerk-limited segments of their original durations, within the headroom the motion
@@ -294,22 +435,7 @@ impl Retimer {
         delta: &[f64; DOF],
     ) -> Result<(), RetimeError> {
         let dt = self.dt;
-        let pick = |v: &[f64]| -> [f64; DOF] {
-            std::array::from_fn(|k| v.get(k).copied().unwrap_or(f64::INFINITY))
-        };
-        let lim = &self.limits;
-        let (q_min, q_max) = (
-            pick(&lim.q_min).map(|x| {
-                if x == f64::INFINITY {
-                    f64::NEG_INFINITY
-                } else {
-                    x
-                }
-            }),
-            pick(&lim.q_max),
-        );
-        let (dq_max, ddq_max, dddq_max) =
-            (pick(&lim.dq_max), pick(&lim.ddq_max), pick(&lim.dddq_max));
+        let lim = self.limit_arrays();
         let n = q.len() / DOF;
         let HoldWindow {
             start,
@@ -333,49 +459,13 @@ impl Retimer {
                 qhi[k] = qhi[k].max(x);
             }
         }
-        // The headroom of each segment: what the original motion leaves over its samples.
-        let room_over = |from: usize, to: usize| -> Result<Room, RetimeError> {
-            let (mut vmax, mut amax, mut jmax) = ([0.0f64; DOF], [0.0f64; DOF], [0.0f64; DOF]);
-            for i in from..=to {
-                for k in 0..DOF {
-                    vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
-                    amax[k] = amax[k].max(ddq[i * DOF + k].abs());
-                    if i > from {
-                        jmax[k] =
-                            jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
-                    }
-                }
-            }
-            let mut room = (
-                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-                DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-            );
-            for k in 0..DOF {
-                let r = [
-                    f * dq_max[k] - vmax[k],
-                    f * ddq_max[k] - amax[k],
-                    f * dddq_max[k] - jmax[k],
-                ];
-                if r.iter().any(|x| *x <= 0.0) {
-                    return Err(RetimeError::Infeasible {
-                        duration: (to - from) as f64 * dt,
-                        reason: Infeasibility::NoHeadroom(k + 1),
-                    });
-                }
-                room.0[k] = r[0];
-                room.1[k] = r[1];
-                room.2[k] = r[2];
-            }
-            Ok(room)
-        };
-        let room_a = room_over(start, hs)?;
-        let room_b = room_over(he, end)?;
+        let room_a = room_over(&lim, f, dt, dq, ddq, start, hs)?;
+        let room_b = room_over(&lim, f, dt, dq, ddq, he, end)?;
         let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
         let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
         for k in 0..DOF {
-            lo[k] = q_min[k] - qlo[k];
-            hi[k] = q_max[k] - qhi[k];
+            lo[k] = lim.q_min[k] - qlo[k];
+            hi[k] = lim.q_max[k] - qhi[k];
         }
         self.input.min_position = Some(lo);
         self.input.max_position = Some(hi);

@@ -2,33 +2,42 @@
 //! IK, jerk-limited re-timing) run incrementally on a sliding lookahead, one cycle at a time,
 //! in buffers allocated once by [`OnlineGuard::new`].
 //!
-//! Samples are keyed by their absolute index on the lookahead's time grid
-//! (`(t − epoch) / dt`) and cached in a ring of [`CAPACITY`] slots: a sample whose input
-//! (q, dq, ddq) is bit-for-bit the one cached for its time keeps its prediction, margin and
-//! correction; only new or changed samples are predicted. A sliding window that advances one
-//! sample per cycle therefore costs one prediction per cycle.
+//! Samples are cached by their absolute index on the lookahead's time grid (see
+//! [`ring`](super::ring)): a sample whose input (q, dq, ddq) is bit-for-bit the one cached
+//! for its time keeps its prediction, margin and offset; only new or changed samples are
+//! predicted. A sliding window that advances one sample per cycle therefore costs one
+//! prediction per cycle.
 //!
-//! Corrections never touch a sample inside the *commit window* (`commit_ns` ahead of now):
-//! a re-timed window starts at or after the first sample past it, and the re-timing is C2
-//! at the window's edges, so what was published before the window stays as it was and the
-//! corrected stream stays continuous. A violation whose run reaches the end of the horizon is
-//! deferred while more of it can still arrive (its start is further than `half_window` past
-//! the commit window). When the planner changes samples that a correction had modified
-//! (a replan), the correction is dropped from the commit window on and the new plan is
-//! checked afresh.
+//! # Receding-horizon corrections
+//! The output is the plan plus a joint *offset* that the guard shapes, sample by sample.
+//! Corrections are open-ended, so that they fit any horizon:
+//! - A **reach** moves the offset, jerk-limited, to the joint offset that reorients the
+//!   object at the worst sample of the first unsafe run (paper eq. 10 + IK), arriving at the
+//!   run's start, and *holds* it from there to the horizon's end. Samples that arrive later
+//!   inherit the held offset. Several reaches compose (each adds to what is there).
+//! - A **release** moves a held offset back to zero once no unsafe sample is left ahead of
+//!   it and the horizon holds room for the move (`release_s`, shorter when the horizon is).
+//!   It is checked like every other sample: when its re-prediction finds an unsafe sample
+//!   at or after its start, the hold is restored (while still outside the commit window)
+//!   and the next release starts after that sample.
+//! - A **replan** (changed input samples) keeps the offset each sample carried, so the output
+//!   stays continuous; the new plan with the offset is checked afresh, and an offset it no
+//!   longer needs is released like any other.
+//!
+//! Nothing inside the *commit window* (`commit_ns` ahead of now) is ever changed by a
+//! correction: every move starts at or after the first sample past it and is C2 at its
+//! edges. The work is spread over cycles, one heavy step per cycle (see [`Work`]).
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::reorient::reorient;
-use crate::guard::retime::{HoldWindow, Retimer};
+use crate::guard::retime::Retimer;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
-use crate::predict::{Prediction, Predictor};
+use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
+use crate::predict::Predictor;
 use crate::robot::Chain;
 use crate::robot::ik::IkSolver;
-
-/// Lookahead capacity of the guard (samples), `H` of the shared-memory payloads.
-pub const CAPACITY: usize = 1024;
 
 /// Per-sample output flags (the bits of the `Corrected` payload's `flags`).
 pub mod flags {
@@ -43,20 +52,33 @@ pub mod flags {
 /// Settings, with the defaults of [`OnlineOptions::default`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OnlineOptions {
-    /// The offline guard's settings (reorientation, re-timing, IK).
+    /// The offline guard's settings (reorientation, re-timing, IK). The reach of a
+    /// correction is tried from `retime.half_window` on, widened by 1.5× up to
+    /// `retime.max_half_window`.
     pub guard: GuardOptions,
     /// Commit window: samples less than this far ahead of now are never modified
     /// (ns, default 20 ms).
     pub commit_ns: u64,
-    /// Corrections made per cycle at most (default 1); further violations wait for the next
-    /// cycle.
-    pub corrections_per_cycle: usize,
     /// Reuse the predictions of unchanged samples (default true). `false` predicts the whole
     /// horizon every cycle (for comparison).
     pub incremental: bool,
     /// Samples re-predicted per cycle after a correction changed them (default 128): the
     /// work of a correction is spread over cycles so that no cycle grows long.
     pub repredict_per_cycle: usize,
+    /// The cycle's period (ns, default 1 ms): how far the commit window moves between two
+    /// calls of [`OnlineGuard::step`], used to keep a release revertible until its check is
+    /// done.
+    pub cycle_ns: u64,
+    /// Duration of a release move (s, default 0.5), shortened to what the horizon holds.
+    pub release_s: f64,
+    /// Shortest release move (s, default 0.1): a release waits until the horizon holds it.
+    pub min_release_s: f64,
+    /// How long before the commit window reaches it a run that is still growing at the
+    /// horizon's end is corrected anyway (s, default 0.45); before, it waits for its end.
+    pub wait_s: f64,
+    /// Let a release start right after the worst sample of the run the hold protects
+    /// (default true) instead of after the run's end.
+    pub release_from_worst: bool,
 }
 
 impl Default for OnlineOptions {
@@ -64,9 +86,13 @@ impl Default for OnlineOptions {
         Self {
             guard: GuardOptions::default(),
             commit_ns: 20_000_000,
-            corrections_per_cycle: 1,
             incremental: true,
             repredict_per_cycle: 128,
+            cycle_ns: 1_000_000,
+            release_s: 0.5,
+            min_release_s: 0.1,
+            release_from_worst: true,
+            wait_s: 0.45,
         }
     }
 }
@@ -93,18 +119,33 @@ pub struct IngestReport {
     pub replanned: usize,
 }
 
-/// The last correction made.
+/// What a correction did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CorrectionKind {
+    /// Moved the offset to a reorientation and holds it.
+    Reach,
+    /// Moved a held offset back to zero.
+    Release,
+    /// Restored a hold whose release left an unsafe sample.
+    Revert,
+}
+
+/// One correction made.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OnlineCorrection {
-    /// Time of the corrected sample (ns).
+    /// What it did.
+    pub kind: CorrectionKind,
+    /// Time of the corrected sample (ns): the reoriented sample of a reach, the start of a
+    /// release, the unsafe sample that reverted a release.
     pub t_ns: u64,
-    /// Reorientation from the previous sample (degrees).
+    /// Reorientation from the previous sample (degrees; 0 for a release).
     pub angle_deg: f64,
     /// Margin there before.
     pub margin_before: f64,
-    /// Margin of the rotated wrench.
+    /// Margin of the rotated wrench (a reach), or the margin before (otherwise).
     pub margin_after: f64,
-    /// Re-timed window: first and last sample times (ns; both unchanged).
+    /// The move: its first (unchanged) sample and the sample where it arrives (ns).
     pub window_ns: (u64, u64),
 }
 
@@ -115,8 +156,10 @@ pub enum Work {
     None,
     /// Reoriented the object at a violation and solved IK for it.
     Target,
-    /// Re-timed a window around a violation (a correction made).
+    /// Applied a reach (a correction made).
     Apply,
+    /// Applied a release of a held offset, or reverted one.
+    Release,
     /// Re-predicted samples a correction changed.
     Repredict,
 }
@@ -132,87 +175,10 @@ pub struct CycleReport {
     pub min_margin: f64,
     /// Time of the first sample with margin > 0 (ns).
     pub first_violation_ns: Option<u64>,
-    /// Corrections made in this cycle.
+    /// Reaches made in this cycle (0 or 1).
     pub corrections: usize,
-    /// The last correction of this cycle.
+    /// The correction (reach, release or revert) of this cycle.
     pub last_correction: Option<OnlineCorrection>,
-}
-
-/// The cache, structure of arrays indexed by slot (`abs mod CAPACITY`): the per-cycle
-/// comparison touches only the inputs, the output copy only the outputs.
-#[derive(Debug, Clone)]
-struct Ring {
-    /// Absolute index on the time grid; −1 when empty.
-    abs: Vec<i64>,
-    in_q: Vec<Joints>,
-    in_dq: Vec<Joints>,
-    in_ddq: Vec<Joints>,
-    out_q: Vec<Joints>,
-    out_dq: Vec<Joints>,
-    out_ddq: Vec<Joints>,
-    modified: Vec<bool>,
-    pred: Vec<Prediction>,
-    margin: Vec<f64>,
-}
-
-impl Ring {
-    fn new(pred: Prediction) -> Self {
-        let z = vec![[0.0; DOF]; CAPACITY];
-        Self {
-            abs: vec![-1; CAPACITY],
-            in_q: z.clone(),
-            in_dq: z.clone(),
-            in_ddq: z.clone(),
-            out_q: z.clone(),
-            out_dq: z.clone(),
-            out_ddq: z,
-            modified: vec![false; CAPACITY],
-            pred: vec![pred; CAPACITY],
-            margin: vec![f64::INFINITY; CAPACITY],
-        }
-    }
-
-    /// Slot `k`'s output reset to its input.
-    fn revert(&mut self, k: usize) {
-        self.out_q[k] = self.in_q[k];
-        self.out_dq[k] = self.in_dq[k];
-        self.out_ddq[k] = self.in_ddq[k];
-        self.modified[k] = false;
-    }
-}
-
-/// Whether two samples are bit for bit the same (branch-free over the 21 values, so that it
-/// vectorises).
-#[inline]
-fn same_bits(
-    q: &Joints,
-    cq: &Joints,
-    dq: &Joints,
-    cdq: &Joints,
-    ddq: &Joints,
-    cddq: &Joints,
-) -> bool {
-    let mut diff = 0u64;
-    for j in 0..DOF {
-        diff |= (q[j].to_bits() ^ cq[j].to_bits())
-            | (dq[j].to_bits() ^ cdq[j].to_bits())
-            | (ddq[j].to_bits() ^ cddq[j].to_bits());
-    }
-    diff == 0
-}
-
-/// Copies the ring's `len` samples from slot `k0` on (wrapping) into `dst`, as two
-/// contiguous copies; returns how many were copied (`len`, capped by `dst`).
-fn copy_ring(src: &[Joints], k0: usize, len: usize, dst: &mut [Joints]) -> usize {
-    let len = len.min(dst.len()).min(src.len());
-    let first = len.min(src.len() - k0.min(src.len()));
-    if let (Some(d), Some(s)) = (dst.get_mut(..first), src.get(k0..k0 + first)) {
-        d.copy_from_slice(s);
-    }
-    if let (Some(d), Some(s)) = (dst.get_mut(first..len), src.get(..len - first)) {
-        d.copy_from_slice(s);
-    }
-    len
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -221,53 +187,35 @@ struct Span {
     end: i64,
 }
 
-const SPANS: usize = 16;
+/// Failed runs remembered at once. A run that fails is not tried again until its input
+/// changes or the horizon passes it; when more fail, the one that ends first is forgotten
+/// first (it is the nearest to leaving the horizon), never the newest.
+const FAILED_RUNS: usize = 16;
 
-/// Samples the horizon must grow by before a window its end cut short is tried again.
-const RETRY_SAMPLES: i64 = 25;
-
-/// A reorientation found for a violation, kept while its re-timing waits for the horizon
-/// to grow.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Target {
-    /// Absolute index of the corrected (worst) sample.
-    k_abs: i64,
-    /// Joint offset (rad) that reorients the object there.
-    delta: Joints,
-    angle_deg: f64,
-    margin_before: f64,
-    margin_after: f64,
-}
-
-/// Why a correction was not made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fail {
-    /// The window needed samples past the horizon's end.
-    Clipped,
-    /// No reorientation, IK solution or window.
-    Other,
-}
-
-/// A fixed-capacity list of absolute index ranges (oldest overwritten when full).
+/// A fixed-capacity set of absolute index ranges.
 #[derive(Debug, Clone)]
 struct Spans {
-    items: [Option<Span>; SPANS],
-    next: usize,
+    items: [Option<Span>; FAILED_RUNS],
 }
 
 impl Spans {
     fn new() -> Self {
         Self {
-            items: [None; SPANS],
-            next: 0,
+            items: [None; FAILED_RUNS],
         }
     }
     fn push(&mut self, s: Span) {
-        if let Some(slot) = self.items.iter_mut().find(|x| x.is_none()) {
-            *slot = Some(s);
-        } else if let Some(slot) = self.items.get_mut(self.next % SPANS) {
-            *slot = Some(s);
-            self.next = self.next.wrapping_add(1);
+        let slot = match self.items.iter().position(|x| x.is_none()) {
+            Some(i) => i,
+            None => self
+                .items
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, x)| x.map_or(i64::MIN, |x| x.end))
+                .map_or(0, |(i, _)| i),
+        };
+        if let Some(x) = self.items.get_mut(slot) {
+            *x = Some(s);
         }
     }
     fn covers(&self, abs: i64) -> bool {
@@ -277,7 +225,7 @@ impl Spans {
             .any(|s| s.start <= abs && abs <= s.end)
     }
     fn clear(&mut self) {
-        self.items = [None; SPANS];
+        self.items = [None; FAILED_RUNS];
     }
     /// Drops the spans that end before `abs`.
     fn expire(&mut self, abs: i64) {
@@ -287,7 +235,64 @@ impl Spans {
             }
         }
     }
+    /// Drops the spans that reach `abs` or later.
+    fn drop_from(&mut self, abs: i64) {
+        for s in self.items.iter_mut() {
+            if s.is_some_and(|x| x.end >= abs) {
+                *s = None;
+            }
+        }
+    }
 }
+
+/// A reorientation found for a violation, applied the next cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Target {
+    /// Absolute index of the corrected (worst) sample.
+    k_abs: i64,
+    /// Joint offset (rad) that reorients the object there, relative to the output.
+    delta: Joints,
+    angle_deg: f64,
+    margin_before: f64,
+    margin_after: f64,
+}
+
+/// A release whose re-prediction is not yet done.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Release {
+    /// Absolute index of its first (unchanged) sample.
+    start: i64,
+    /// The offset it released (rad).
+    offset: Joints,
+    /// The worst margin of the samples it changed while they held the offset.
+    worst_before: f64,
+    /// How many samples (from `start`) it changed.
+    len: usize,
+    /// The move's duration (samples).
+    len_move: usize,
+}
+
+/// What the scheduler is doing: one heavy step per cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// Nothing in progress: look for the first unsafe run, else for a hold to release.
+    Idle,
+    /// A reorientation was found; its reach is applied next cycle.
+    Targeted(Target),
+    /// Absolute samples `lo..=hi` changed and are re-predicted, `repredict_per_cycle` a
+    /// cycle; then the release that changed them, if any, is checked.
+    Repredict {
+        lo: i64,
+        hi: i64,
+        release: Option<Release>,
+    },
+}
+
+/// Cycles between two release attempts that could not be placed.
+const RELEASE_RETRY_CYCLES: u32 = 10;
+
+/// Offsets below this (rad, rad/s, rad/s²) count as equal when finding where a hold starts.
+const HOLD_TOL: f64 = 1e-9;
 
 /// The online guard. See the module documentation.
 #[derive(Debug)]
@@ -311,21 +316,20 @@ pub struct OnlineGuard {
     /// Absolute index of the horizon's sample 0, and its length.
     base: i64,
     len: usize,
-    /// Ranges modified by corrections.
-    patches: Spans,
-    /// Ranges where a correction failed (not retried until their input changes).
+    /// Runs where a correction failed (not retried until their input changes).
     failed: Spans,
     total_corrections: u64,
-    /// The reorientation waiting for a window.
-    pending: Option<Target>,
-    /// Absolute range whose outputs changed and whose predictions are not yet redone.
-    dirty: Option<(i64, i64)>,
-    /// The horizon's (absolute) end when a window was last cut short by it.
-    clipped_at: Option<i64>,
-}
-
-fn idx(abs: i64) -> usize {
-    abs.rem_euclid(CAPACITY as i64) as usize
+    total_releases: u64,
+    phase: Phase,
+    /// A release starts no earlier than this absolute sample (after the unsafe sample that
+    /// reverted the last one).
+    release_after: i64,
+    /// The shortest release tried next (samples): grown when a release is reverted or
+    /// Ruckig finds none that short.
+    release_min: usize,
+    /// Cycles until the next release attempt (one Ruckig call per attempt, so that a
+    /// release that cannot be placed yet costs little).
+    release_wait: u32,
 }
 
 impl OnlineGuard {
@@ -365,12 +369,13 @@ impl OnlineGuard {
             dt_ns: 0,
             base: 0,
             len: 0,
-            patches: Spans::new(),
             failed: Spans::new(),
             total_corrections: 0,
-            pending: None,
-            dirty: None,
-            clipped_at: None,
+            total_releases: 0,
+            phase: Phase::Idle,
+            release_after: i64::MIN,
+            release_min: 0,
+            release_wait: 0,
         })
     }
 
@@ -389,9 +394,14 @@ impl OnlineGuard {
         &self.opts
     }
 
-    /// Corrections made since start.
+    /// Corrections (reaches) made since start.
     pub fn total_corrections(&self) -> u64 {
         self.total_corrections
+    }
+
+    /// Releases of held offsets made since start (reverted ones included).
+    pub fn total_releases(&self) -> u64 {
+        self.total_releases
     }
 
     /// The current horizon: time of sample 0 (ns), spacing (ns), samples. `None` before the
@@ -401,8 +411,12 @@ impl OnlineGuard {
     }
 
     fn t_ns(&self, i: usize) -> u64 {
-        let abs = self.base.saturating_add(i as i64).max(0) as u64;
-        self.epoch_ns.saturating_add(abs.saturating_mul(self.dt_ns))
+        self.t_abs(self.base.saturating_add(i as i64))
+    }
+
+    fn t_abs(&self, abs: i64) -> u64 {
+        self.epoch_ns
+            .saturating_add((abs.max(0) as u64).saturating_mul(self.dt_ns))
     }
 
     /// The slot of horizon sample `i`.
@@ -411,10 +425,15 @@ impl OnlineGuard {
         idx(self.base + i as i64)
     }
 
+    /// Samples in `secs` seconds (rounded).
+    fn samples(&self, secs: f64) -> usize {
+        (secs / (self.dt_ns.max(1) as f64 * 1e-9)).round() as usize
+    }
+
     /// Whether absolute sample `abs` awaits re-prediction.
     #[inline]
     fn is_dirty(&self, abs: i64) -> bool {
-        self.dirty.is_some_and(|(lo, hi)| lo <= abs && abs <= hi)
+        matches!(self.phase, Phase::Repredict { lo, hi, .. } if lo <= abs && abs <= hi)
     }
 
     /// The margin of horizon sample `i`.
@@ -438,6 +457,23 @@ impl OnlineGuard {
         usize::try_from(i).unwrap_or(usize::MAX).min(self.len)
     }
 
+    /// Predicts slot `k`'s input's margin: the output's when it is not modified, else its
+    /// own prediction.
+    fn predict_input(&mut self, k: usize) {
+        let r = &mut self.ring;
+        r.in_margin[k] = if r.modified[k] {
+            match self
+                .predictor
+                .predict(&r.in_q[k], &r.in_dq[k], &r.in_ddq[k])
+            {
+                Ok(p) => self.gsfs.margin(&p.wrench),
+                Err(_) => f64::INFINITY,
+            }
+        } else {
+            r.margin[k]
+        };
+    }
+
     /// Predicts slot `k`'s output and its margin.
     fn predict_into(&mut self, k: usize) {
         let r = &mut self.ring;
@@ -454,13 +490,13 @@ impl OnlineGuard {
     }
 
     /// Takes a new lookahead: validates it (nothing changes when it is rejected), then
-    /// predicts the samples that are new or changed and reuses the rest. `now_ns` (ns,
-    /// CLOCK_MONOTONIC) places the commit window for dropping corrections a replan made
-    /// obsolete. Allocation-free.
+    /// predicts the samples that are new or changed and reuses the rest. A new sample right
+    /// after a held offset inherits it; a changed sample keeps the offset it carried.
+    /// `now_ns` (ns, CLOCK_MONOTONIC) is the time of the cycle. Allocation-free.
     pub fn ingest(
         &mut self,
         la: &LookaheadRef<'_>,
-        now_ns: u64,
+        _now_ns: u64,
     ) -> Result<IngestReport, InputFault> {
         if la.len() > CAPACITY {
             return Err(InputFault::Length {
@@ -525,10 +561,10 @@ impl OnlineGuard {
         if !on_grid {
             self.ring.abs.fill(-1);
             self.ring.modified.fill(false);
-            self.patches.clear();
             self.failed.clear();
-            self.pending = None;
-            self.dirty = None;
+            self.phase = Phase::Idle;
+            self.release_after = i64::MIN;
+            self.release_min = 0;
             self.epoch_ns = la.t0_ns;
             self.dt_ns = la.dt_ns;
             self.retimer.set_dt(la.dt_ns as f64 * 1e-9);
@@ -540,6 +576,7 @@ impl OnlineGuard {
                 let k = idx(base + i as i64);
                 if self.ring.abs[k] == base + i as i64 {
                     self.predict_into(k);
+                    self.predict_input(k);
                 }
             }
         }
@@ -550,55 +587,46 @@ impl OnlineGuard {
             };
             let abs = base + i as i64;
             let k = idx(abs);
-            if self.ring.abs[k] == abs {
+            let kp = idx(abs - 1);
+            // The offset this sample carries on: its own (a replan), or the hold of the
+            // sample before it (a new sample at the horizon's end).
+            let offset = if self.ring.holds(k, abs) {
                 report.replanned += 1;
                 replan_from.get_or_insert(abs);
-            }
+                self.ring.modified[k].then(|| self.ring.offset(k))
+            } else if self.ring.holds(kp, abs - 1) && self.ring.modified[kp] {
+                Some([self.ring.offset(kp)[0], [0.0; DOF], [0.0; DOF]])
+            } else {
+                None
+            };
             let r = &mut self.ring;
             r.abs[k] = abs;
             (r.in_q[k], r.in_dq[k], r.in_ddq[k]) = (*q, *dq, *ddq);
-            (r.out_q[k], r.out_dq[k], r.out_ddq[k]) = (*q, *dq, *ddq);
-            r.modified[k] = false;
+            match offset {
+                Some([d, dd, ddd]) => {
+                    let add =
+                        |x: &Joints, o: &Joints| -> Joints { std::array::from_fn(|j| x[j] + o[j]) };
+                    r.out_q[k] = add(q, &d);
+                    r.out_dq[k] = add(dq, &dd);
+                    r.out_ddq[k] = add(ddq, &ddd);
+                    r.modified[k] = true;
+                }
+                None => r.revert(k),
+            }
             self.predict_into(k);
+            self.predict_input(k);
             report.predicted += 1;
         }
         self.base = base;
         self.len = la.len();
-        self.patches.expire(base);
         self.failed.expire(base);
         if let Some(from) = replan_from {
-            self.pending = None;
-            self.drop_corrections_after(from, now_ns);
+            if matches!(self.phase, Phase::Targeted(_)) {
+                self.phase = Phase::Idle;
+            }
+            self.failed.drop_from(from);
         }
         Ok(report)
-    }
-
-    /// A replan changed samples from `from` on: corrections that reach it are undone from
-    /// the commit window on, and failed ranges are tried again.
-    fn drop_corrections_after(&mut self, from: i64, now_ns: u64) {
-        let first = self.base + self.boundary(now_ns) as i64;
-        let last = self.base + self.len as i64 - 1;
-        let mut items = self.patches.items;
-        for p in items.iter_mut() {
-            let Some(span) = *p else { continue };
-            if span.end < from {
-                continue;
-            }
-            for abs in span.start.max(first)..=span.end.min(last) {
-                let k = idx(abs);
-                if self.ring.abs[k] == abs && self.ring.modified[k] {
-                    self.ring.revert(k);
-                    self.predict_into(k);
-                }
-            }
-            *p = None;
-        }
-        self.patches.items = items;
-        for f in self.failed.items.iter_mut() {
-            if f.is_some_and(|s| s.end >= from) {
-                *f = None;
-            }
-        }
     }
 
     /// The first run of samples at or after `from` whose margin is above `−safety`:
@@ -616,9 +644,31 @@ impl OnlineGuard {
         Some((start, worst, end))
     }
 
-    /// Runs the correction part of a cycle at time `now_ns` (ns, CLOCK_MONOTONIC): corrects
-    /// up to `corrections_per_cycle` violations past the commit window, then summarises the
-    /// horizon. Allocation-free.
+    /// The first unsafe run at or after `from` that has not failed before; sets `unresolved`
+    /// for each failed one passed over.
+    fn first_open_run(
+        &self,
+        from: usize,
+        safety: f64,
+        unresolved: &mut bool,
+    ) -> Option<(usize, usize, usize)> {
+        let mut from = from;
+        while let Some((rs, k, re)) = self.first_unsafe(from, safety) {
+            // A run is known by its start: its end and worst sample move while it grows
+            // at the horizon's end.
+            let _ = k;
+            if !self.failed.covers(self.base + rs as i64) {
+                return Some((rs, k, re));
+            }
+            *unresolved = true;
+            from = re + 1;
+        }
+        None
+    }
+
+    /// Runs the correction part of a cycle at time `now_ns` (ns, CLOCK_MONOTONIC): one step
+    /// of the scheduler past the commit window, then a summary of the horizon.
+    /// Allocation-free.
     pub fn step(&mut self, now_ns: u64) -> CycleReport {
         let mut report = CycleReport {
             work: Work::None,
@@ -632,98 +682,103 @@ impl OnlineGuard {
             return report;
         }
         let safety = self.opts.guard.reorient.safety;
-        let dt = self.dt_ns as f64 * 1e-9;
         let ib = self.boundary(now_ns);
-        let w = (self.opts.guard.retime.half_window / dt).round() as usize;
-        let mut from = ib;
         let mut unresolved = false;
-        if let Some((lo, hi)) = self.dirty {
-            let end = hi.min(lo + self.opts.repredict_per_cycle.max(1) as i64 - 1);
-            for abs in lo..=end {
-                let k = idx(abs);
-                if self.ring.abs[k] == abs {
-                    self.predict_into(k);
+        match self.phase {
+            Phase::Repredict { lo, hi, release } => {
+                report.work = Work::Repredict;
+                let end = hi.min(lo + self.opts.repredict_per_cycle.max(1) as i64 - 1);
+                for abs in lo..=end {
+                    let k = idx(abs);
+                    if self.ring.holds(k, abs) {
+                        self.predict_into(k);
+                    }
+                }
+                self.phase = if end < hi {
+                    Phase::Repredict {
+                        lo: end + 1,
+                        hi,
+                        release,
+                    }
+                } else {
+                    Phase::Idle
+                };
+                if self.phase == Phase::Idle
+                    && let Some(rel) = release
+                {
+                    report.last_correction = self.check_release(&rel, ib, safety);
                 }
             }
-            self.dirty = (end < hi).then_some((end + 1, hi));
-            report.work = Work::Repredict;
-        }
-        while self.dirty.is_none()
-            && report.work == Work::None
-            && report.corrections < self.opts.corrections_per_cycle
-        {
-            let Some((rs, k, re)) = self.first_unsafe(from, safety) else {
-                break;
-            };
-            let base = self.base;
-            let abs = |i: usize| base + i as i64;
-            if self.failed.covers(abs(k)) {
-                unresolved = true;
-                from = re + 1;
-                continue;
-            }
-            // While there is time (the run starts more than `half_window` past the commit
-            // window), wait until the run's end is inside the horizon: the lookahead grows at
-            // its far end every cycle.
-            let urgent = rs <= ib + w;
-            if !urgent && re + 1 >= self.len {
-                break;
-            }
-            let fail = |g: &mut Self| {
-                g.failed.push(Span {
-                    start: abs(rs),
-                    end: abs(re),
-                });
-                g.pending = None;
-            };
-            let target = match self.pending {
-                Some(p) if abs(rs) <= p.k_abs && p.k_abs <= abs(re) => p,
-                _ => {
-                    report.work = Work::Target;
-                    match self.target(ib, k) {
-                        // Applied next cycle: one heavy step per cycle.
-                        Some(p) => self.pending = Some(p),
+            Phase::Targeted(target) => {
+                self.phase = Phase::Idle;
+                report.work = Work::Apply;
+                let base = self.base;
+                if let Some((rs, _, re)) = self.first_open_run(ib, safety, &mut unresolved)
+                    && base + rs as i64 <= target.k_abs
+                    && target.k_abs <= base + re as i64
+                {
+                    match self.reach(ib, rs, &target) {
+                        Some(window_ns) => {
+                            report.corrections = 1;
+                            self.total_corrections += 1;
+                            report.last_correction = Some(OnlineCorrection {
+                                kind: CorrectionKind::Reach,
+                                t_ns: self.t_abs(target.k_abs),
+                                angle_deg: target.angle_deg,
+                                margin_before: target.margin_before,
+                                margin_after: target.margin_after,
+                                window_ns,
+                            });
+                        }
                         None => {
-                            fail(self);
+                            self.fail(rs, re);
                             unresolved = true;
                         }
                     }
-                    break;
                 }
-            };
-            // A window cut short by the horizon's end is tried again only once the horizon
-            // has grown by `RETRY_SAMPLES` (a lookahead that reaches the plan's end never
-            // grows; then the run is corrected or given up when it becomes urgent).
-            let end_abs = self.base + self.len as i64;
-            if !urgent && self.clipped_at.is_some_and(|c| end_abs < c + RETRY_SAMPLES) {
-                break;
+                // Otherwise the run moved since it was targeted: targeted afresh next cycle.
             }
-            report.work = Work::Apply;
-            match self.apply(ib, rs, re, &target) {
-                Ok(window_ns) => {
-                    self.pending = None;
-                    report.corrections += 1;
-                    self.total_corrections += 1;
-                    report.last_correction = Some(OnlineCorrection {
-                        t_ns: self.epoch_ns.saturating_add(
-                            (target.k_abs.max(0) as u64).saturating_mul(self.dt_ns),
-                        ),
-                        angle_deg: target.angle_deg,
-                        margin_before: target.margin_before,
-                        margin_after: target.margin_after,
-                        window_ns,
-                    });
-                }
-                // The window needed samples beyond the horizon: try again next cycle, when
-                // one more has arrived.
-                Err(Fail::Clipped) if !urgent => {
-                    self.clipped_at = Some(end_abs);
-                    break;
-                }
-                Err(_) => {
-                    fail(self);
-                    unresolved = true;
-                    from = re + 1;
+            Phase::Idle => {
+                let run = self.first_open_run(ib, safety, &mut unresolved);
+                // A run where the plan is safe and the output is not is the held offset's
+                // doing: releasing it before the run is the cure, not another reach —
+                // unless the run is too near for a release to be placed first.
+                let urgent_within = (self.opts.guard.retime.half_window
+                    / (self.dt_ns.max(1) as f64 * 1e-9))
+                    .round() as usize;
+                let held_at_end = self.ring.modified[self.k(self.len - 1)];
+                let induced = run.is_some_and(|(rs, k, _)| {
+                    let kk = self.k(k);
+                    held_at_end
+                        && self.ring.modified[kk]
+                        && self.ring.in_margin[kk] <= -safety
+                        && rs > ib + urgent_within
+                });
+                if induced {
+                    // Released when it can be; else waits for the horizon to make room
+                    // (until the run becomes urgent and is corrected like any other).
+                    if let Some(c) = self.release(ib) {
+                        report.work = Work::Release;
+                        report.last_correction = Some(c);
+                    }
+                } else if let Some((rs, k, re)) = run
+                    && (re + 1 < self.len || rs <= ib + self.samples(self.opts.wait_s))
+                {
+                    // A run still growing at the horizon's end waits for its end while
+                    // its start is more than `wait_s` past the commit window.
+                    report.work = Work::Target;
+                    match self.target(ib, k) {
+                        Some(t) => self.phase = Phase::Targeted(t),
+                        None => {
+                            self.fail(rs, re);
+                            unresolved = true;
+                        }
+                    }
+                } else if run.is_none()
+                    && let Some(c) = self.release(ib)
+                {
+                    report.work = Work::Release;
+                    report.last_correction = Some(c);
                 }
             }
         }
@@ -755,10 +810,18 @@ impl OnlineGuard {
         report
     }
 
+    /// Remembers that the run `rs..=re` could not be corrected.
+    fn fail(&mut self, rs: usize, re: usize) {
+        self.failed.push(Span {
+            start: self.base + rs as i64,
+            end: self.base + re as i64,
+        });
+    }
+
     /// The reorientation of the object at sample `k` (paper eq. 10) and its joint offset by
     /// IK; `None` when no rotation within the limits is safe or IK fails.
     fn target(&mut self, ib: usize, k: usize) -> Option<Target> {
-        if k == 0 || k <= ib || k + 1 >= self.len {
+        if k == 0 || k <= ib || k >= self.len {
             return None;
         }
         let (prev, cur) = (self.ring.pred[self.k(k - 1)], self.ring.pred[self.k(k)]);
@@ -788,53 +851,65 @@ impl OnlineGuard {
         })
     }
 
-    /// Adds `target`'s joint offset over the run `rs..=re`, reached and left by jerk-limited
-    /// segments: the offline guard's windows, from `half_window` on each side of the run,
-    /// widened by 1.5× up to `max_half_window`, starting no earlier than the commit window
-    /// and ending no later than the horizon. Returns the window's first and last sample
-    /// times (ns); nothing changes on error ([`Fail::Clipped`] when a window needed samples
-    /// past the horizon).
-    fn apply(
-        &mut self,
-        ib: usize,
-        rs: usize,
-        re: usize,
-        target: &Target,
-    ) -> Result<(u64, u64), Fail> {
-        let dt = self.dt_ns as f64 * 1e-9;
-        let rt = self.opts.guard.retime;
-        let wmax = (rt.max_half_window / dt).round() as usize;
-        let last = self.len - 1;
-        // The widest window's samples, copied once into the linear buffers.
-        let lo = ib.max(rs.saturating_sub(wmax));
-        let hi = (re + wmax).min(last);
-        let m = hi - lo + 1;
+    /// Copies the outputs of horizon samples `lo..=last` into the linear buffers; the number
+    /// of values copied.
+    fn copy_window(&mut self, lo: usize, last: usize) -> usize {
+        let m = last + 1 - lo;
         for j in 0..m {
             let k = self.k(lo + j);
             let r = j * DOF..(j + 1) * DOF;
-            let (Some(a), Some(b), Some(c)) = (
+            if let (Some(a), Some(b), Some(c)) = (
                 self.wq.get_mut(r.clone()),
                 self.wdq.get_mut(r.clone()),
                 self.wddq.get_mut(r),
-            ) else {
-                return Err(Fail::Other);
-            };
-            a.copy_from_slice(&self.ring.out_q[k]);
-            b.copy_from_slice(&self.ring.out_dq[k]);
-            c.copy_from_slice(&self.ring.out_ddq[k]);
+            ) {
+                a.copy_from_slice(&self.ring.out_q[k]);
+                b.copy_from_slice(&self.ring.out_dq[k]);
+                c.copy_from_slice(&self.ring.out_ddq[k]);
+            }
         }
-        let n = m * DOF;
-        let mut clipped = false;
+        m * DOF
+    }
+
+    /// Writes linear-buffer sample `j` (horizon sample `lo + j`) back as an output.
+    fn write_back(&mut self, lo: usize, j: usize) {
+        let r = j * DOF..(j + 1) * DOF;
+        let k = self.k(lo + j);
+        if let (Some(a), Some(b), Some(c)) = (
+            self.wq.get(r.clone()),
+            self.wdq.get(r.clone()),
+            self.wddq.get(r),
+        ) {
+            let ring = &mut self.ring;
+            ring.out_q[k].copy_from_slice(a);
+            ring.out_dq[k].copy_from_slice(b);
+            ring.out_ddq[k].copy_from_slice(c);
+            ring.modified[k] = true;
+        }
+    }
+
+    /// Moves the offset by `target.delta`, arriving at the run's start `rs` (or just past
+    /// the commit window) and held to the horizon's end: the move starts `half_window`
+    /// before, widened by 1.5× up to `max_half_window`, and never inside the commit window.
+    /// Returns the move's first and last sample times (ns); nothing changes on failure.
+    fn reach(&mut self, ib: usize, rs: usize, target: &Target) -> Option<(u64, u64)> {
+        let dt = self.dt_ns as f64 * 1e-9;
+        let rt = self.opts.guard.retime;
+        let last = self.len.checked_sub(1)?;
+        let hs = rs.max(ib + 1);
+        if hs > last {
+            return None;
+        }
+        let wmax = (rt.max_half_window / dt).round() as usize;
+        let lo = ib.max(hs.saturating_sub(wmax));
+        let n = self.copy_window(lo, last);
         let mut half = rt.half_window;
         let mut found = None;
         while half <= rt.max_half_window + 1e-12 {
             let w = (half / dt).round() as usize;
             half *= 1.5;
-            let start = ib.max(rs.saturating_sub(w));
-            let end = (re + w).min(last);
-            clipped |= re + w > last;
-            let hs = rs.max(start + 1);
-            if !(start < hs && hs <= re && re < end) {
+            let start = ib.max(hs.saturating_sub(w));
+            if start >= hs {
                 continue;
             }
             let (Some(wq), Some(wdq), Some(wddq)) = (
@@ -842,51 +917,202 @@ impl OnlineGuard {
                 self.wdq.get_mut(..n),
                 self.wddq.get_mut(..n),
             ) else {
-                return Err(Fail::Other);
-            };
-            let win = HoldWindow {
-                start: start - lo,
-                hold_start: hs - lo,
-                hold_end: re - lo,
-                end: end - lo,
+                return None;
             };
             if self
                 .retimer
-                .retime_hold(wq, wdq, wddq, win, &target.delta)
+                .retime_move(wq, wdq, wddq, start - lo, hs - lo, &target.delta)
                 .is_ok()
             {
-                found = Some((start, end));
+                found = Some(start);
                 break;
             }
+            if start == ib {
+                break; // wider windows start at the commit window too
+            }
         }
-        let Some((start, end)) = found else {
-            return Err(if clipped { Fail::Clipped } else { Fail::Other });
+        let start = found?;
+        for i in start + 1..=last {
+            self.write_back(lo, i - lo);
+        }
+        self.phase = Phase::Repredict {
+            lo: self.base + start as i64 + 1,
+            hi: self.base + last as i64,
+            release: None,
         };
-        for i in start + 1..end {
-            let j = i - lo;
-            let r = j * DOF..(j + 1) * DOF;
-            let (Some(a), Some(b), Some(c)) = (
-                self.wq.get(r.clone()),
-                self.wdq.get(r.clone()),
-                self.wddq.get(r),
-            ) else {
-                return Err(Fail::Other);
+        Some((self.t_ns(start), self.t_ns(hs)))
+    }
+
+    /// Whether horizon sample `i` holds the constant offset `d` (at rest).
+    fn holds_offset(&self, i: usize, d: &Joints) -> bool {
+        let k = self.k(i);
+        let [oq, odq, oddq] = self.ring.offset(k);
+        self.ring.modified[k]
+            && (0..DOF).all(|j| {
+                (oq[j] - d[j]).abs() <= HOLD_TOL
+                    && odq[j].abs() <= HOLD_TOL
+                    && oddq[j].abs() <= HOLD_TOL
+            })
+    }
+
+    /// Releases the offset held at the horizon's end, when nothing unsafe is left to
+    /// correct: from the first sample of the hold (no earlier than the commit window plus
+    /// the cycles its check takes, nor than `release_after`), over `release_s` or what the
+    /// horizon holds (at least `min_release_s`). `None` when there is nothing to release or
+    /// it cannot be placed yet.
+    fn release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+        if self.release_wait > 0 {
+            self.release_wait -= 1;
+            return None;
+        }
+        let placed = self.try_release(ib);
+        if placed.is_none() {
+            self.release_wait = RELEASE_RETRY_CYCLES;
+        }
+        placed
+    }
+
+    /// One release attempt (see [`OnlineGuard::release`]).
+    fn try_release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+        let last = self.len.checked_sub(1)?;
+        let kl = self.k(last);
+        if !self.ring.modified[kl] {
+            return None;
+        }
+        let d = self.ring.offset(kl)[0];
+        let mut from = last;
+        while from > 0 && self.holds_offset(from - 1, &d) {
+            from -= 1;
+        }
+        // The check re-predicts up to `len` samples, `repredict_per_cycle` a cycle; the
+        // release must still be outside the commit window when it may be reverted.
+        let cycles = self.len.div_ceil(self.opts.repredict_per_cycle.max(1)) as u64 + 2;
+        let lead = (cycles * self.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
+        let after = usize::try_from(self.release_after.saturating_sub(self.base)).unwrap_or(0);
+        // Not before the end of the first run the hold protects (where the plan itself is
+        // unsafe).
+        let safety = self.opts.guard.reorient.safety;
+        let plan_unsafe = |g: &Self, i: usize| g.ring.in_margin[g.k(i)] > -safety;
+        if let Some(i0) = (from..=last).find(|&i| plan_unsafe(self, i)) {
+            let i1 = (i0..=last).find(|&i| !plan_unsafe(self, i))?;
+            // From the run's worst sample on, the offset may already wane (the offline
+            // guard's window does the same); the check decides.
+            let worst = (i0..i1)
+                .max_by(|&a, &b| {
+                    let m = |i: usize| self.ring.in_margin[self.k(i)];
+                    m(a).total_cmp(&m(b))
+                })
+                .unwrap_or(i0);
+            from = if self.opts.release_from_worst {
+                worst + 1
+            } else {
+                i1
             };
-            let k = idx(self.base + i as i64);
-            let ring = &mut self.ring;
-            ring.out_q[k].copy_from_slice(a);
-            ring.out_dq[k].copy_from_slice(b);
-            ring.out_ddq[k].copy_from_slice(c);
-            ring.modified[k] = true;
         }
-        if start + 1 < end {
-            self.dirty = Some((self.base + start as i64 + 1, self.base + end as i64 - 1));
+        let r = from.max(ib + lead).max(after);
+        let dt = self.dt_ns as f64 * 1e-9;
+        let want = ((self.opts.release_s / dt).round() as usize).max(self.release_min);
+        let min = ((self.opts.min_release_s / dt).round() as usize).max(1);
+        let w = want.min(last.saturating_sub(r));
+        // A shorter move than wanted only when waiting longer would let the commit window
+        // push the start later.
+        if w < min || (w < want && r > ib + lead) {
+            return None;
         }
-        self.patches.push(Span {
-            start: self.base + start as i64,
-            end: self.base + end as i64,
-        });
-        Ok((self.t_ns(start), self.t_ns(end)))
+        let worst_before = (r..=last)
+            .map(|i| self.margin_at(i))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let n = self.copy_window(r, last);
+        let minus: Joints = std::array::from_fn(|j| -d[j]);
+        // One Ruckig call per attempt: when it needs more time, the next attempt asks for
+        // 1.5× as long (up to `max_half_window`).
+        let wmax = self.samples(self.opts.guard.retime.max_half_window).max(w);
+        let (Some(wq), Some(wdq), Some(wddq)) = (
+            self.wq.get_mut(..n),
+            self.wdq.get_mut(..n),
+            self.wddq.get_mut(..n),
+        ) else {
+            return None;
+        };
+        if self
+            .retimer
+            .retime_move(wq, wdq, wddq, 0, w, &minus)
+            .is_err()
+        {
+            self.release_min = (w + w / 2).min(wmax);
+            return None;
+        }
+        for j in 1..w {
+            self.write_back(r, j);
+        }
+        // From the move's end on, the output is the plan again, exactly.
+        for i in r + w..=last {
+            let k = self.k(i);
+            self.ring.revert(k);
+        }
+        self.total_releases += 1;
+        let start = self.base + r as i64;
+        self.phase = Phase::Repredict {
+            lo: start + 1,
+            hi: self.base + last as i64,
+            release: Some(Release {
+                start,
+                offset: d,
+                worst_before,
+                len: last + 1 - r,
+                len_move: w,
+            }),
+        };
+        let m = self.margin_at(r);
+        Some(OnlineCorrection {
+            kind: CorrectionKind::Release,
+            t_ns: self.t_ns(r),
+            angle_deg: 0.0,
+            margin_before: m,
+            margin_after: m,
+            window_ns: (self.t_ns(r), self.t_ns(r + w)),
+        })
+    }
+
+    /// After a release's re-prediction: when the release made the worst of the samples it
+    /// changed unsafe and worse than the hold had it, the hold is restored (if the release is
+    /// still outside the commit window) and the next release starts after that sample.
+    fn check_release(&mut self, rel: &Release, ib: usize, safety: f64) -> Option<OnlineCorrection> {
+        let from = usize::try_from(rel.start - self.base).ok()?;
+        let end = (from + rel.len).min(self.len);
+        let u = (from..end).max_by(|&a, &b| self.margin_at(a).total_cmp(&self.margin_at(b)))?;
+        let m = self.margin_at(u);
+        if m <= -safety || m <= rel.worst_before || from < ib {
+            // Kept: safe, or better than the hold. (Too late to undo otherwise: what is
+            // unsafe is corrected like any other run.)
+            return None;
+        }
+        for i in from + 1..self.len {
+            let k = self.k(i);
+            self.ring.hold(k, &rel.offset);
+        }
+        // Next, a slower release from the same start; when even the slowest one fails,
+        // one that starts after the sample this one made unsafe.
+        let wmax = self.samples(self.opts.guard.retime.max_half_window);
+        if rel.len_move < wmax {
+            self.release_min = (rel.len_move + rel.len_move / 2).min(wmax);
+        } else {
+            self.release_min = 0;
+            self.release_after = self.base + u as i64 + 1;
+        }
+        self.phase = Phase::Repredict {
+            lo: rel.start + 1,
+            hi: self.base + self.len as i64 - 1,
+            release: None,
+        };
+        Some(OnlineCorrection {
+            kind: CorrectionKind::Revert,
+            t_ns: self.t_ns(u),
+            angle_deg: 0.0,
+            margin_before: rel.worst_before,
+            margin_after: m,
+            window_ns: (self.t_ns(from), self.t_ns(u)),
+        })
     }
 
     /// Writes the corrected horizon into `q`, `dq`, `ddq` (rad, rad/s, rad/s²) and `flags`

@@ -4,11 +4,13 @@
 
 pub mod guard;
 pub mod input;
+pub mod ring;
 
 pub use guard::{
-    CAPACITY, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
+    CorrectionKind, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
     OnlineOptions, Work, flags,
 };
 pub use input::{
     DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead, check_shape,
 };
+pub use ring::CAPACITY;

@@ -39,15 +39,17 @@ pub fn grid(p: &Plan, step: usize) -> Plan {
 }
 
 /// Plays `plan` (1 kHz) from `t_start` (ns): each tick publishes the lookahead — every
-/// `step`-th plan sample from the next one on — runs a guard cycle, and executes the current
-/// sample, interpolated from the last corrected output. Returns the executed samples and
-/// the states seen.
+/// `step`-th plan sample from the next one on, `horizon` samples at most — runs a guard
+/// cycle, and executes the current sample, interpolated from the last corrected output.
+/// Returns the executed samples and the states seen. With `SLIPGUARD_TRACE` set, prints
+/// each cycle that corrected, released or targeted (times from the plan's start).
 pub fn play(
     g: &mut OnlineGuard,
     plan: &Plan,
     t_start: u64,
     preroll: usize,
     step: usize,
+    horizon: usize,
 ) -> (Plan, Vec<HorizonState>) {
     let n = plan.q.len();
     let mut exec = Plan {
@@ -94,7 +96,7 @@ pub fn play(
         gq.clear();
         gdq.clear();
         gddq.clear();
-        for k in (first..n).step_by(step).take(CAPACITY) {
+        for k in (first..n).step_by(step).take(horizon.min(CAPACITY)) {
             gq.push(plan.q[k]);
             gdq.push(plan.dq[k]);
             gddq.push(plan.ddq[k]);
@@ -109,6 +111,32 @@ pub fn play(
             };
             g.ingest(&la, now).unwrap();
             let r = g.step(now);
+            if std::env::var_os("SLIPGUARD_TRACE").is_some()
+                && (r.last_correction.is_some()
+                    || matches!(
+                        r.work,
+                        slipguard::online::Work::Target | slipguard::online::Work::Apply
+                    ))
+            {
+                println!(
+                    "t {:.3} work {:?} state {:?} max margin {:.4} fv {:?} {:?}",
+                    (now as f64 - t_plan as f64) * 1e-9,
+                    r.work,
+                    r.state,
+                    r.min_margin,
+                    r.first_violation_ns
+                        .map(|t| (t as f64 - t_plan as f64) * 1e-9),
+                    r.last_correction.map(|c| (
+                        c.kind,
+                        (c.t_ns as f64 - t_plan as f64) * 1e-9,
+                        c.angle_deg,
+                        c.margin_before,
+                        c.margin_after,
+                        (c.window_ns.0 as f64 - t_plan as f64) * 1e-9,
+                        (c.window_ns.1 as f64 - t_plan as f64) * 1e-9
+                    ))
+                );
+            }
             states.push(r.state);
             out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
             out_t0 = la.t0_ns;

@@ -1,0 +1,127 @@
+//! The online guard's sample cache: a ring of [`CAPACITY`] slots, structure of arrays, keyed
+//! by each sample's absolute index on the lookahead's time grid (`slot = abs mod CAPACITY`).
+//! A slot holds the sample as received (the plan), the sample as output (plan + the guard's
+//! joint offset), the output's prediction and its margin. The per-cycle comparison touches
+//! only the inputs, the output copy only the outputs.
+
+use crate::online::input::{DOF, Joints};
+use crate::predict::Prediction;
+
+/// Lookahead capacity of the guard (samples), `H` of the shared-memory payloads.
+pub const CAPACITY: usize = 1024;
+
+/// The slot of absolute sample `abs`.
+#[inline]
+pub(crate) fn idx(abs: i64) -> usize {
+    abs.rem_euclid(CAPACITY as i64) as usize
+}
+
+/// The cache (see the module documentation). Every vector has [`CAPACITY`] entries.
+#[derive(Debug, Clone)]
+pub(crate) struct Ring {
+    /// Absolute index on the time grid; −1 when empty.
+    pub abs: Vec<i64>,
+    /// The plan as received: positions (rad), velocities (rad/s), accelerations (rad/s²).
+    pub in_q: Vec<Joints>,
+    pub in_dq: Vec<Joints>,
+    pub in_ddq: Vec<Joints>,
+    /// The output: the plan plus the guard's offset, same units.
+    pub out_q: Vec<Joints>,
+    pub out_dq: Vec<Joints>,
+    pub out_ddq: Vec<Joints>,
+    /// Whether the output differs from the input.
+    pub modified: Vec<bool>,
+    /// Prediction of the output.
+    pub pred: Vec<Prediction>,
+    /// Margin of the output (`+∞` when it could not be predicted).
+    pub margin: Vec<f64>,
+    /// Margin of the input, the plan without the guard's offset (`+∞` likewise): where the
+    /// plan is safe and the output is not, the offset is what makes it unsafe.
+    pub in_margin: Vec<f64>,
+}
+
+impl Ring {
+    /// An empty ring; `pred` fills the prediction slots.
+    pub fn new(pred: Prediction) -> Self {
+        let z = vec![[0.0; DOF]; CAPACITY];
+        Self {
+            abs: vec![-1; CAPACITY],
+            in_q: z.clone(),
+            in_dq: z.clone(),
+            in_ddq: z.clone(),
+            out_q: z.clone(),
+            out_dq: z.clone(),
+            out_ddq: z,
+            modified: vec![false; CAPACITY],
+            pred: vec![pred; CAPACITY],
+            margin: vec![f64::INFINITY; CAPACITY],
+            in_margin: vec![f64::INFINITY; CAPACITY],
+        }
+    }
+
+    /// Whether slot `k` holds absolute sample `abs`.
+    #[inline]
+    pub fn holds(&self, k: usize, abs: i64) -> bool {
+        self.abs.get(k).is_some_and(|&a| a == abs)
+    }
+
+    /// Slot `k`'s output reset to its input.
+    pub fn revert(&mut self, k: usize) {
+        self.out_q[k] = self.in_q[k];
+        self.out_dq[k] = self.in_dq[k];
+        self.out_ddq[k] = self.in_ddq[k];
+        self.modified[k] = false;
+    }
+
+    /// Slot `k`'s output set to its input plus the constant joint offset `d` (rad), at rest.
+    pub fn hold(&mut self, k: usize, d: &Joints) {
+        self.out_q[k] = std::array::from_fn(|j| self.in_q[k][j] + d[j]);
+        self.out_dq[k] = self.in_dq[k];
+        self.out_ddq[k] = self.in_ddq[k];
+        self.modified[k] = d.iter().any(|&x| x != 0.0);
+    }
+
+    /// The joint offset of slot `k`'s output: (position, velocity, acceleration).
+    pub fn offset(&self, k: usize) -> [Joints; 3] {
+        let d = |o: &Joints, i: &Joints| -> Joints { std::array::from_fn(|j| o[j] - i[j]) };
+        [
+            d(&self.out_q[k], &self.in_q[k]),
+            d(&self.out_dq[k], &self.in_dq[k]),
+            d(&self.out_ddq[k], &self.in_ddq[k]),
+        ]
+    }
+}
+
+/// Whether two samples are bit for bit the same (branch-free over the 21 values, so that it
+/// vectorises).
+#[inline]
+pub(crate) fn same_bits(
+    q: &Joints,
+    cq: &Joints,
+    dq: &Joints,
+    cdq: &Joints,
+    ddq: &Joints,
+    cddq: &Joints,
+) -> bool {
+    let mut diff = 0u64;
+    for j in 0..DOF {
+        diff |= (q[j].to_bits() ^ cq[j].to_bits())
+            | (dq[j].to_bits() ^ cdq[j].to_bits())
+            | (ddq[j].to_bits() ^ cddq[j].to_bits());
+    }
+    diff == 0
+}
+
+/// Copies the ring's `len` samples from slot `k0` on (wrapping) into `dst`, as two
+/// contiguous copies; returns how many were copied (`len`, capped by `dst`).
+pub(crate) fn copy_ring(src: &[Joints], k0: usize, len: usize, dst: &mut [Joints]) -> usize {
+    let len = len.min(dst.len()).min(src.len());
+    let first = len.min(src.len() - k0.min(src.len()));
+    if let (Some(d), Some(s)) = (dst.get_mut(..first), src.get(k0..k0 + first)) {
+        d.copy_from_slice(s);
+    }
+    if let (Some(d), Some(s)) = (dst.get_mut(first..len), src.get(..len - first)) {
+        d.copy_from_slice(s);
+    }
+    len
+}
