@@ -179,7 +179,7 @@ pub fn run(task: &str) -> Result<bool, InputError> {
         gstats.facets
     );
     println!(
-        "  plan             {} samples at {} ms ({} s); lookahead 1024 samples at 2 ms",
+        "  plan             {} samples at {} ms ({} s); lookahead 1024 samples at 1 ms (sim's defaults)",
         s.trajectory.len(),
         s.trajectory.dt() * 1e3,
         s.trajectory.duration()
@@ -193,15 +193,28 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     }
     for c in &stats.correction_log {
         let rel = |ns: u64| (ns as f64 - sum.t_plan_ns as f64) * 1e-9;
-        println!(
-            "  corrected        t = {:.3} s: reoriented {:.1}°, re-timed {:.3}–{:.3} s (margin {:+.4} → {:+.4})",
-            rel(c.t_ns),
-            c.angle_deg,
-            rel(c.window_ns.0),
-            rel(c.window_ns.1),
-            c.margin_before,
-            c.margin_after
-        );
+        match c.kind.as_str() {
+            "reach" => println!(
+                "  corrected        t = {:.3} s: reoriented {:.1}°, offset reached over {:.3}–{:.3} s and held (margin {:+.4} → {:+.4})",
+                rel(c.t_ns),
+                c.angle_deg,
+                rel(c.window_ns.0),
+                rel(c.window_ns.1),
+                c.margin_before,
+                c.margin_after
+            ),
+            "release" => println!(
+                "  released         the held offset over {:.3}–{:.3} s",
+                rel(c.window_ns.0),
+                rel(c.window_ns.1)
+            ),
+            _ => println!(
+                "  release undone   it left t = {:.3} s at margin {:+.4} (the hold had {:+.4}); held again",
+                rel(c.t_ns),
+                c.margin_after,
+                c.margin_before
+            ),
+        }
     }
     println!(
         "  executed         {} samples: {} from the guard's stream ({} modified), {} from the plan",

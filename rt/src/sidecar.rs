@@ -123,8 +123,11 @@ pub struct SidecarStats {
 }
 
 /// One correction, for the report.
-#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CorrectionRecord {
+    /// `reach` (an offset moved to a reorientation and held), `release` (a held offset
+    /// moved back to zero) or `revert` (a release undone because it left a sample unsafe).
+    pub kind: String,
     /// Time of the corrected sample (ns, CLOCK_MONOTONIC).
     pub t_ns: u64,
     /// Reorientation (degrees).
@@ -133,7 +136,7 @@ pub struct CorrectionRecord {
     pub margin_before: f64,
     /// Margin of the rotated wrench.
     pub margin_after: f64,
-    /// Re-timed window (ns).
+    /// The move: its first (unchanged) sample and the sample where it arrives (ns).
     pub window_ns: (u64, u64),
 }
 
@@ -319,6 +322,12 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         correction_log: cycle
             .corrections()
             .map(|c| CorrectionRecord {
+                kind: match c.kind {
+                    slipguard::online::CorrectionKind::Reach => "reach",
+                    slipguard::online::CorrectionKind::Release => "release",
+                    slipguard::online::CorrectionKind::Revert => "revert",
+                }
+                .to_string(),
                 t_ns: c.t_ns,
                 angle_deg: c.angle_deg,
                 margin_before: c.margin_before,

@@ -6,9 +6,9 @@
 //! publishes the executed state as its `JointState` and a sliding window of the *plan* as
 //! its `Lookahead`. It logs what it executed, as a joint trajectory file that `analyze` reads.
 //!
-//! The lookahead samples every `lookahead_step`-th plan sample (default 2: 1024 samples at
-//! 2 ms reach 2.048 s ahead; at 1 ms the window is 1.024 s, shorter than Task 1's correction
-//! needs — see the README).
+//! The lookahead holds `horizon` samples (default 1024, the payload's capacity), every
+//! `lookahead_step`-th plan sample (default 1: the 1 kHz plan as a robot loop sends it, 1.024 s
+//! ahead; 2 sends 2.048 s at 2 ms).
 
 use std::path::PathBuf;
 
@@ -32,8 +32,11 @@ pub struct SimArgs {
     #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Plan samples per lookahead sample.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 1)]
     pub lookahead_step: usize,
+    /// Lookahead samples sent (at most the payload's capacity, 1024).
+    #[arg(long, default_value_t = H)]
+    pub horizon: usize,
     /// Time at the start pose before playing (ms), with the lookahead already published.
     #[arg(long, default_value_t = 300)]
     pub preroll_ms: u64,
@@ -140,6 +143,14 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
             None,
             "--lookahead-step",
             "expected at least 1, found 0",
+        ));
+    }
+    if !(2..=H).contains(&args.horizon) {
+        return Err(InputError::field(
+            std::path::Path::new("command line"),
+            None,
+            "--horizon",
+            format!("expected 2 to {H} samples, found {}", args.horizon),
         ));
     }
     let chain = panda::chain();
@@ -255,7 +266,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         // The plan ahead, from the grid sample at or before the next one.
         let next = (tick + 1).saturating_sub(preroll);
         let first = next / step * step;
-        let len = ((n.saturating_sub(first)).div_ceil(step)).min(H);
+        let len = ((n.saturating_sub(first)).div_ceil(step)).min(args.horizon);
         if len >= 2 {
             la_seq += 1;
             let _ = ipc::publish(&ports.lookahead, |m: &mut Lookahead| {
