@@ -74,20 +74,23 @@ fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usiz
     let executed = to_traj(&exec);
     let after = evaluate(g.gsfs(), &p.predict_joint_trajectory(&executed).unwrap());
     println!(
-        "{task:?}, lookahead {horizon} samples {step} ms apart: plan min margin {} (first violation {:?}); executed {} after {} corrections, {} releases",
+        "{task:?}, lookahead {horizon} samples {step} ms apart: plan min margin {} (first violation {:?}); executed {} after {} corrections, {} releases, {} slow-downs",
         before.min_margin,
         before.first_violation,
         after.min_margin,
         g.total_corrections(),
-        g.total_releases()
+        g.total_releases(),
+        g.total_slowdowns()
     );
     assert!(after.first_violation.is_none(), "{:?}", after.violations);
-    assert!(g.total_corrections() >= 1);
+    assert!(g.total_corrections() + g.total_slowdowns() >= 1);
     assert!(states.contains(&HorizonState::Corrected));
     assert!(!strict || !states.contains(&HorizonState::Unresolved));
     assert_continuous(&exec);
-    // Same duration, same end state.
-    assert_eq!(exec.q.len(), plan.q.len());
+    // The same end state, as much later as the slow-downs' lag (none without one).
+    let lag_samples = (g.lag_ns(u64::MAX / 2) as u64 / DT_NS) as usize;
+    assert_eq!(exec.q.len(), plan.q.len() + lag_samples);
+    assert_eq!(g.total_slowdowns() == 0, lag_samples == 0);
     assert_eq!(exec.q.last(), plan.q.last());
 }
 
@@ -100,14 +103,27 @@ fn task1_with_a_1_ms_lookahead_of_1024_samples_is_clean_while_the_plan_is_not() 
 }
 
 #[test]
+fn task1_with_a_1_ms_lookahead_of_512_samples_is_clean_by_slowing_down() {
+    // The slip is in view 0.5 s ahead only: too late for a reorientation; the plan is
+    // slowed down around it instead.
+    executed_online_is_clean(Task::Task1, true, 1, 512);
+}
+
+#[test]
+fn task2_with_a_1_ms_lookahead_is_clean_by_slowing_down() {
+    // The 55.6° reorientation would need ≥ 0.64 s of reach; slowing down holds the cube.
+    for horizon in [512, CAPACITY] {
+        executed_online_is_clean(Task::Task2, false, 1, horizon);
+    }
+}
+
+#[test]
 fn task1_with_a_2_ms_lookahead_is_clean_while_the_plan_is_not() {
     executed_online_is_clean(Task::Task1, true, 2, CAPACITY);
 }
 
 #[test]
 fn task2_with_a_2_ms_lookahead_is_clean_while_the_plan_is_not() {
-    // Task 2's 55.6° reorientation needs its reach to start ~0.64 s before the slip: the
-    // 1 ms lookahead shows the slip's end too late for it (see the README's table).
     executed_online_is_clean(Task::Task2, true, 2, CAPACITY);
 }
 
@@ -298,8 +314,11 @@ fn nothing_inside_the_commit_window_is_modified() {
 }
 
 /// One in-process play of `task` with a lookahead of `horizon` samples `step` ms apart:
-/// (corrections, releases, executed worst margin, continuity ratios, end state kept).
-fn receding(task: Task, step: usize, horizon: usize) -> (u64, u64, f64, [f64; 3], bool) {
+/// (reaches, releases, executed worst margin, continuity ratios, end state kept, slow-downs,
+/// samples added to the duration).
+type Receding = (u64, u64, f64, [f64; 3], bool, u64, usize);
+
+fn receding(task: Task, step: usize, horizon: usize) -> Receding {
     let (mut g, traj) = guard(task, OnlineOptions::default());
     let plan = plan_of(&traj);
     let mut p = Predictor::new(panda::chain(), {
@@ -322,6 +341,9 @@ fn receding(task: Task, step: usize, horizon: usize) -> (u64, u64, f64, [f64; 3]
                 (exec.dq[k][j] - exec.dq[k - 1][j]).abs() / (l.ddq_max[j] * 1e-3),
                 (exec.ddq[k][j] - exec.ddq[k - 1][j]).abs() / (l.dddq_max[j] * 1e-3),
             ];
+            if r[0] > 1.0 && std::env::var_os("SLIPGUARD_TRACE").is_some() {
+                println!("jump at executed sample {k} joint {j}: {r:?}");
+            }
             for (w, r) in worst.iter_mut().zip(r) {
                 *w = w.max(r);
             }
@@ -334,6 +356,8 @@ fn receding(task: Task, step: usize, horizon: usize) -> (u64, u64, f64, [f64; 3]
         after.min_margin,
         worst,
         end_kept,
+        g.total_slowdowns(),
+        exec.q.len() - plan.q.len(),
     )
 }
 
@@ -343,9 +367,9 @@ fn receding(task: Task, step: usize, horizon: usize) -> (u64, u64, f64, [f64; 3]
 fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
     for task in [Task::Task1, Task::Task2] {
         for (step, horizon) in [(1, 256), (1, 512), (1, 1024), (2, 1024)] {
-            let (c, r, m, cont, end) = receding(task, step, horizon);
+            let (c, r, m, cont, end, slow, lag) = receding(task, step, horizon);
             println!(
-                "{task:?} | {horizon} samples at {step} ms | {c} reaches, {r} releases | executed worst margin {m:+.4} | steps/limit·dt {:.2} {:.2} {:.3} | end kept {end}",
+                "| {task:?} | {horizon} × {step} ms | {c} | {r} | {slow} | +{lag} ms | {m:+.4} | {:.2}, {:.2}, {:.3} | end kept {end}",
                 cont[0], cont[1], cont[2]
             );
             assert!(
@@ -355,4 +379,17 @@ fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
             assert!(end, "{task:?} {step} {horizon}: the end state moved");
         }
     }
+}
+
+#[test]
+#[ignore = "diagnostic: SLIPGUARD_TRACE=1 TASK=2 STEP=1 HORIZON=1024 prints each correction"]
+fn trace_one_play() {
+    let task = if std::env::var("TASK").as_deref() == Ok("2") {
+        Task::Task2
+    } else {
+        Task::Task1
+    };
+    let step = std::env::var("STEP").map_or(1, |v| v.parse().unwrap());
+    let horizon = std::env::var("HORIZON").map_or(CAPACITY, |v| v.parse().unwrap());
+    println!("{:?}", receding(task, step, horizon));
 }

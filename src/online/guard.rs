@@ -35,9 +35,11 @@ use crate::guard::reorient::reorient;
 use crate::guard::retime::Retimer;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
+use crate::online::speed::{SlowDown, SpeedProfile};
 use crate::predict::Predictor;
 use crate::robot::Chain;
 use crate::robot::ik::IkSolver;
+use crate::trajectory::hermite5_joints;
 
 /// Per-sample output flags (the bits of the `Corrected` payload's `flags`).
 pub mod flags {
@@ -73,6 +75,14 @@ pub struct OnlineOptions {
     pub release_s: f64,
     /// Shortest release move (s, default 0.1): a release waits until the horizon holds it.
     pub min_release_s: f64,
+    /// Slow down (time-scale the uncommitted plan) when no reorientation can be in place
+    /// before a predicted slip (default true).
+    pub slow_down: bool,
+    /// Ramp of the speed factor down to its hold value and back up (s, default 0.25; the
+    /// ramp down is shortened to what the time before the slip allows, down to 0.05 s).
+    pub slow_ramp_s: f64,
+    /// The speed factors tried, largest first (default 0.9 to 0.4 in steps of 0.1).
+    pub slow_factors: [f64; 6],
     /// How long before the commit window reaches it a run that is still growing at the
     /// horizon's end is corrected anyway (s, default 0.45); before, it waits for its end.
     pub wait_s: f64,
@@ -93,6 +103,9 @@ impl Default for OnlineOptions {
             min_release_s: 0.1,
             release_from_worst: true,
             wait_s: 0.45,
+            slow_down: true,
+            slow_ramp_s: 0.25,
+            slow_factors: [0.9, 0.8, 0.7, 0.6, 0.5, 0.4],
         }
     }
 }
@@ -129,6 +142,9 @@ pub enum CorrectionKind {
     Release,
     /// Restored a hold whose release left an unsafe sample.
     Revert,
+    /// Planned a slow-down of the plan: `angle_deg` holds the speed factor (0–1), the
+    /// window the event's start and end (wall time).
+    SlowDown,
 }
 
 /// One correction made.
@@ -235,6 +251,24 @@ impl Spans {
             }
         }
     }
+    /// The span that covers `abs`, if any.
+    fn find(&self, abs: i64) -> Option<Span> {
+        self.items
+            .iter()
+            .flatten()
+            .find(|s| s.start <= abs && abs <= s.end)
+            .copied()
+    }
+
+    /// Sets the end of the span that starts at `start`.
+    fn set_end(&mut self, start: i64, end: i64) {
+        for s in self.items.iter_mut().flatten() {
+            if s.start == start {
+                s.end = end;
+            }
+        }
+    }
+
     /// Drops the spans that reach `abs` or later.
     fn drop_from(&mut self, abs: i64) {
         for s in self.items.iter_mut() {
@@ -286,7 +320,17 @@ enum Phase {
         hi: i64,
         release: Option<Release>,
     },
+    /// The slow-down just planned is checked: absolute plan samples `next..=end` are
+    /// predicted as the robot will execute them (time-scaled), `repredict_per_cycle` a cycle.
+    SlowCheck { next: i64, end: i64, worst: f64 },
 }
+
+/// How far below `−safety` the worst sample of a slowed run must be at the chosen speed
+/// factor (the ramps and the run's other samples are checked afterwards).
+const SLOW_MARGIN: f64 = 0.002;
+
+/// Shortest ramp of the speed factor (s): a slip nearer than that is not slowed down.
+const MIN_SLOW_RAMP_S: f64 = 0.05;
 
 /// Cycles between two release attempts that could not be placed.
 const RELEASE_RETRY_CYCLES: u32 = 10;
@@ -320,6 +364,7 @@ pub struct OnlineGuard {
     failed: Spans,
     total_corrections: u64,
     total_releases: u64,
+    total_slowdowns: u64,
     phase: Phase,
     /// A release starts no earlier than this absolute sample (after the unsafe sample that
     /// reverted the last one).
@@ -327,6 +372,14 @@ pub struct OnlineGuard {
     /// The shortest release tried next (samples): grown when a release is reverted or
     /// Ruckig finds none that short.
     release_min: usize,
+    /// The speed profile (the lag behind the plan clock).
+    speed: SpeedProfile,
+    /// Runs a slow-down takes care of (their unscaled margins stay above `−safety`).
+    slowed: Spans,
+    /// The largest speed factor the next slow-down may use (lowered when a check fails).
+    slow_cap: f64,
+    /// Worst margin of the last slow-down check (`−∞` when none).
+    slow_worst: f64,
     /// Cycles until the next release attempt (one Ruckig call per attempt, so that a
     /// release that cannot be placed yet costs little).
     release_wait: u32,
@@ -372,10 +425,15 @@ impl OnlineGuard {
             failed: Spans::new(),
             total_corrections: 0,
             total_releases: 0,
+            total_slowdowns: 0,
             phase: Phase::Idle,
             release_after: i64::MIN,
             release_min: 0,
             release_wait: 0,
+            speed: SpeedProfile::default(),
+            slowed: Spans::new(),
+            slow_cap: 1.0,
+            slow_worst: f64::NEG_INFINITY,
         })
     }
 
@@ -402,6 +460,11 @@ impl OnlineGuard {
     /// Releases of held offsets made since start (reverted ones included).
     pub fn total_releases(&self) -> u64 {
         self.total_releases
+    }
+
+    /// Slow-downs planned since start (replanned slower ones included).
+    pub fn total_slowdowns(&self) -> u64 {
+        self.total_slowdowns
     }
 
     /// The current horizon: time of sample 0 (ns), spacing (ns), samples. `None` before the
@@ -447,14 +510,30 @@ impl OnlineGuard {
         if self.len == 0 || self.dt_ns == 0 {
             return 0;
         }
+        // The commit window is wall time; the horizon is plan time.
         let limit = now_ns.saturating_add(self.opts.commit_ns);
-        let t0 = self.t_ns(0);
-        if limit <= t0 {
+        let tau = self.speed.plan_time(limit);
+        let t0 = self.t_ns(0) as f64;
+        if tau <= t0 {
             return 0;
         }
-        let d = limit - t0;
-        let i = d.div_ceil(self.dt_ns);
-        usize::try_from(i).unwrap_or(usize::MAX).min(self.len)
+        let i = ((tau - t0) / self.dt_ns as f64 - 1e-9).ceil();
+        if i >= self.len as f64 {
+            self.len
+        } else {
+            i as usize
+        }
+    }
+
+    /// The lag of the robot behind the plan clock at wall time `now_ns` (ns): what the
+    /// planner subtracts from its clock to know where in its plan the robot is.
+    pub fn lag_ns(&self, now_ns: u64) -> i64 {
+        self.speed.lag_at(now_ns).round() as i64
+    }
+
+    /// The slow-down in progress or planned, if any.
+    pub fn slow_down_event(&self) -> Option<SlowDown> {
+        self.speed.event
     }
 
     /// Predicts slot `k`'s input's margin: the output's when it is not modified, else its
@@ -656,8 +735,12 @@ impl OnlineGuard {
         while let Some((rs, k, re)) = self.first_unsafe(from, safety) {
             // A run is known by its start: its end and worst sample move while it grows
             // at the horizon's end.
-            let _ = k;
-            if !self.failed.covers(self.base + rs as i64) {
+            let start = self.base + rs as i64;
+            if self.slowed.covers(start) {
+                from = re + 1; // a slow-down takes care of it
+                continue;
+            }
+            if !self.failed.covers(start) {
                 return Some((rs, k, re));
             }
             *unresolved = true;
@@ -682,9 +765,45 @@ impl OnlineGuard {
             return report;
         }
         let safety = self.opts.guard.reorient.safety;
+        if self.speed.event.is_some_and(|e| e.end_ns() < now_ns) {
+            self.speed.settle(now_ns);
+            self.slow_worst = f64::NEG_INFINITY;
+            self.slow_cap = 1.0;
+        }
         let ib = self.boundary(now_ns);
         let mut unresolved = false;
         match self.phase {
+            Phase::SlowCheck { next, end, worst } => {
+                report.work = Work::Repredict;
+                let stop = end.min(next + self.opts.repredict_per_cycle.max(1) as i64 - 1);
+                let mut worst = worst;
+                for abs in next..=stop {
+                    if self.ring.holds(idx(abs), abs) {
+                        worst = worst.max(self.scaled_margin(abs));
+                    }
+                }
+                if stop < end {
+                    self.phase = Phase::SlowCheck {
+                        next: stop + 1,
+                        end,
+                        worst,
+                    };
+                } else {
+                    self.phase = Phase::Idle;
+                    self.slow_worst = worst;
+                    let limit = now_ns.saturating_add(self.opts.commit_ns);
+                    if worst > -safety
+                        && let Some(e) = self.speed.event
+                        && e.start_ns > limit
+                    {
+                        // Not slow enough, and not yet begun: planned again, slower.
+                        self.speed.event = None;
+                        self.slow_cap = e.s_min;
+                        self.slowed.clear();
+                        self.slow_worst = f64::NEG_INFINITY;
+                    }
+                }
+            }
             Phase::Repredict { lo, hi, release } => {
                 report.work = Work::Repredict;
                 let end = hi.min(lo + self.opts.repredict_per_cycle.max(1) as i64 - 1);
@@ -731,14 +850,21 @@ impl OnlineGuard {
                             });
                         }
                         None => {
-                            self.fail(rs, re);
-                            unresolved = true;
+                            let k = usize::try_from(target.k_abs - base).unwrap_or(rs);
+                            if !self.try_slow(now_ns, rs, k, re, &mut report) {
+                                self.fail(rs, re);
+                                unresolved = true;
+                            }
                         }
                     }
                 }
                 // Otherwise the run moved since it was targeted: targeted afresh next cycle.
             }
             Phase::Idle => {
+                if self.extend_slow(now_ns, safety) {
+                    report.work = Work::Repredict;
+                    return self.summarise(report, ib, unresolved);
+                }
                 let run = self.first_open_run(ib, safety, &mut unresolved);
                 // A run where the plan is safe and the output is not is the held offset's
                 // doing: releasing it before the run is the cure, not another reach —
@@ -770,8 +896,10 @@ impl OnlineGuard {
                     match self.target(ib, k) {
                         Some(t) => self.phase = Phase::Targeted(t),
                         None => {
-                            self.fail(rs, re);
-                            unresolved = true;
+                            if !self.try_slow(now_ns, rs, k, re, &mut report) {
+                                self.fail(rs, re);
+                                unresolved = true;
+                            }
                         }
                     }
                 } else if run.is_none()
@@ -782,12 +910,20 @@ impl OnlineGuard {
                 }
             }
         }
-        let mut modified = false;
+        self.summarise(report, ib, unresolved)
+    }
+
+    /// The horizon's state after a cycle's work: margins, first violation, state.
+    fn summarise(&self, mut report: CycleReport, ib: usize, unresolved: bool) -> CycleReport {
+        let safety = self.opts.guard.reorient.safety;
+        let mut unresolved = unresolved;
+        let mut modified = self.speed.event.is_some();
         for i in 0..self.len {
             let k = self.k(i);
             modified |= self.ring.modified[k];
-            if self.is_dirty(self.base + i as i64) {
-                continue; // not known until re-predicted
+            let abs = self.base + i as i64;
+            if self.is_dirty(abs) || self.slowed.covers(abs) {
+                continue; // not known until re-predicted; or checked as slowed down
             }
             let m = self.ring.margin[k];
             if m > report.min_margin {
@@ -800,6 +936,10 @@ impl OnlineGuard {
                 unresolved = true;
             }
         }
+        if self.speed.event.is_some() {
+            report.min_margin = report.min_margin.max(self.slow_worst);
+            unresolved |= self.slow_worst > -safety;
+        }
         report.state = if unresolved {
             HorizonState::Unresolved
         } else if modified {
@@ -808,6 +948,152 @@ impl OnlineGuard {
             HorizonState::Ok
         };
         report
+    }
+
+    /// The margin of absolute plan sample `abs` as the robot will execute it under the speed
+    /// profile: `q̇ = p′·s`, `q̈ = p″·s² + p′·ṡ` at the wall time it is reached; `+∞` when
+    /// that acceleration is past a limit or the prediction fails.
+    fn scaled_margin(&mut self, abs: i64) -> f64 {
+        let k = idx(abs);
+        let w = self.speed.wall_time(self.t_abs(abs) as f64).max(0.0) as u64;
+        let (sp, ds) = self.speed.speed(w);
+        let r = &self.ring;
+        let q = r.out_q[k];
+        let dq: Joints = std::array::from_fn(|j| r.out_dq[k][j] * sp);
+        let ddq: Joints = std::array::from_fn(|j| r.out_ddq[k][j] * sp * sp + r.out_dq[k][j] * ds);
+        if self.chain.limits().check_acceleration(&ddq).is_some() {
+            return f64::INFINITY;
+        }
+        self.scaled_predict(&q, &dq, &ddq)
+    }
+
+    fn scaled_predict(&mut self, q: &Joints, dq: &Joints, ddq: &Joints) -> f64 {
+        match self.predictor.predict(q, dq, ddq) {
+            Ok(p) => self.gsfs.margin(&p.wrench),
+            Err(_) => f64::INFINITY,
+        }
+    }
+
+    /// The last resort for the run `rs..=re` (worst sample `k`) when no reorientation can be
+    /// in place in time: slows the plan down from the commit window on — the largest speed
+    /// factor (of `slow_factors`, below any that failed its check) at which the worst sample
+    /// is safe, reached before the run starts, held until it ends, then back to full speed —
+    /// and checks it over the next cycles. `false` when none fits (or one is already
+    /// planned).
+    fn try_slow(
+        &mut self,
+        now_ns: u64,
+        rs: usize,
+        k: usize,
+        re: usize,
+        report: &mut CycleReport,
+    ) -> bool {
+        if !self.opts.slow_down || self.speed.event.is_some() || k >= self.len {
+            return false;
+        }
+        let safety = self.opts.guard.reorient.safety;
+        let kk = self.k(k);
+        let (q, dq, ddq) = (
+            self.ring.out_q[kk],
+            self.ring.out_dq[kk],
+            self.ring.out_ddq[kk],
+        );
+        let mut chosen = None;
+        for c in self.opts.slow_factors {
+            if !(c > 0.0 && c < self.slow_cap - 1e-9) {
+                continue;
+            }
+            let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
+            let ddqs: Joints = std::array::from_fn(|j| ddq[j] * c * c);
+            if self.scaled_predict(&q, &dqs, &ddqs) <= -safety - SLOW_MARGIN {
+                chosen = Some(c);
+                break;
+            }
+        }
+        let Some(c) = chosen else { return false };
+        let w_s = now_ns.saturating_add(self.opts.commit_ns);
+        let tau_s = self.speed.plan_time(w_s);
+        let tau_rs = self.t_ns(rs) as f64;
+        let avail = (tau_rs - tau_s) * 1e-9;
+        let t_down = self.opts.slow_ramp_s.min(2.0 * avail / (1.0 + c));
+        if t_down < MIN_SLOW_RAMP_S {
+            return false;
+        }
+        let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
+        let tau_re = self.t_ns(re) as f64 + self.dt_ns as f64;
+        let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
+        let ev = SlowDown::quantized(w_s, c, t_down, hold, self.opts.slow_ramp_s, self.dt_ns);
+        self.speed.event = Some(ev);
+        self.total_slowdowns += 1;
+        self.slowed.push(Span {
+            start: self.base + rs as i64,
+            end: self.base + re as i64,
+        });
+        // Check every plan sample the event touches that the horizon holds.
+        let first = self.base + ((tau_s - self.t_ns(0) as f64) / self.dt_ns as f64).floor() as i64;
+        let tau_end = self.speed.plan_time(ev.end_ns());
+        let last = self.base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
+        self.phase = Phase::SlowCheck {
+            next: first.max(self.base),
+            end: last.min(self.base + self.len as i64 - 1),
+            worst: f64::NEG_INFINITY,
+        };
+        report.last_correction = Some(OnlineCorrection {
+            kind: CorrectionKind::SlowDown,
+            t_ns: self.t_ns(k),
+            angle_deg: c,
+            margin_before: self.ring.margin[kk],
+            margin_after: self.ring.margin[kk],
+            window_ns: (ev.start_ns, ev.end_ns()),
+        });
+        true
+    }
+
+    /// A slowed run that was still growing at the horizon's end when its slow-down was
+    /// planned, and has grown since: the slow-down's hold is lengthened to cover it (while
+    /// its ramp back up is still outside the commit window) and the new part is checked.
+    /// Whether it did so.
+    fn extend_slow(&mut self, now_ns: u64, safety: f64) -> bool {
+        let Some(e) = self.speed.event else {
+            return false;
+        };
+        let base = self.base;
+        let Some(span) = (0..self.len)
+            .map(|i| base + i as i64)
+            .find_map(|abs| self.slowed.find(abs))
+        else {
+            return false;
+        };
+        let Ok(mut i) = usize::try_from(span.end - base) else {
+            return false;
+        };
+        while i + 1 < self.len && self.margin_at(i + 1) > -safety {
+            i += 1;
+        }
+        let new_end = base + i as i64;
+        let up_ns = e.start_ns + ((e.ramp_down + e.hold) * 1e9) as u64;
+        if new_end <= span.end || up_ns <= now_ns.saturating_add(self.opts.commit_ns) {
+            return false;
+        }
+        let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
+        let ev = SlowDown::quantized(
+            e.start_ns,
+            e.s_min,
+            e.ramp_down,
+            e.hold + grow,
+            e.ramp_up,
+            self.dt_ns,
+        );
+        self.speed.event = Some(ev);
+        self.slowed.set_end(span.start, new_end);
+        let tau_end = self.speed.plan_time(ev.end_ns());
+        let last = base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
+        self.phase = Phase::SlowCheck {
+            next: span.end.max(base),
+            end: last.min(base + self.len as i64 - 1),
+            worst: self.slow_worst,
+        };
+        true
     }
 
     /// Remembers that the run `rs..=re` could not be corrected.
@@ -929,6 +1215,35 @@ impl OnlineGuard {
             }
             if start == ib {
                 break; // wider windows start at the commit window too
+            }
+        }
+        // No time to arrive by the run's start: arrive later, at most at the worst sample
+        // (the offline guard's choice), from the commit window; the run's first samples then
+        // carry part of the offset, and the re-prediction tells whether that is enough.
+        let mut hs = hs;
+        let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
+        if found.is_none() && k > hs && k <= last {
+            for arrive in [hs + (k - hs) / 2, k] {
+                let (Some(wq), Some(wdq), Some(wddq)) = (
+                    self.wq.get_mut(..n),
+                    self.wdq.get_mut(..n),
+                    self.wddq.get_mut(..n),
+                ) else {
+                    return None;
+                };
+                let res = self.retimer.retime_move(
+                    wq,
+                    wdq,
+                    wddq,
+                    lo.max(ib) - lo,
+                    arrive - lo,
+                    &target.delta,
+                );
+                if res.is_ok() {
+                    found = Some(lo.max(ib));
+                    hs = arrive;
+                    break;
+                }
             }
         }
         let start = found?;
@@ -1115,8 +1430,24 @@ impl OnlineGuard {
         })
     }
 
-    /// Writes the corrected horizon into `q`, `dq`, `ddq` (rad, rad/s, rad/s²) and `flags`
-    /// ([`flags`] bits), as many samples as fit; returns how many were written.
+    /// Wall time of the first output sample (ns): the first time on the horizon's grid at
+    /// which the robot reaches the horizon's first plan sample, given the speed profile
+    /// (equal to the plan's own time until a slow-down has added lag).
+    pub fn output_t0_ns(&self) -> u64 {
+        let t0p = self.t_ns(0);
+        if self.dt_ns == 0 {
+            return t0p;
+        }
+        let w = self.speed.wall_time(t0p as f64) - t0p as f64;
+        let steps = (w / self.dt_ns as f64 - 1e-6).ceil().max(0.0) as u64;
+        t0p.saturating_add(steps.saturating_mul(self.dt_ns))
+    }
+
+    /// Writes the corrected horizon as the robot is to execute it into `q`, `dq`, `ddq`
+    /// (rad, rad/s, rad/s²) and `flags` ([`flags`] bits): sample `j` is for wall time
+    /// [`OnlineGuard::output_t0_ns`]` + j·dt`, the corrected plan at the plan time the
+    /// speed profile maps it to (time-scaled during a slow-down). As many samples as fit
+    /// (at most the plan samples the horizon holds); returns how many were written.
     pub fn write_output(
         &self,
         q: &mut [Joints],
@@ -1124,35 +1455,111 @@ impl OnlineGuard {
         ddq: &mut [Joints],
         flags: &mut [u8],
     ) -> usize {
-        let k0 = self.k(0);
-        let n = copy_ring(&self.ring.out_q, k0, self.len, q)
-            .min(copy_ring(&self.ring.out_dq, k0, self.len, dq))
-            .min(copy_ring(&self.ring.out_ddq, k0, self.len, ddq));
+        self.write_mapped(true, q, dq, ddq, Some(flags))
+    }
+
+    /// Writes the horizon's *input* (the plan as received, without the guard's offset, but
+    /// on the robot's wall-time grid like [`OnlineGuard::write_output`]) into `q`, `dq`,
+    /// `ddq` (rad, rad/s, rad/s²); returns how many samples were written. For passing the
+    /// plan through when the guard cannot vouch for it.
+    pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
+        self.write_mapped(false, q, dq, ddq, None)
+    }
+
+    fn write_mapped(
+        &self,
+        output: bool,
+        q: &mut [Joints],
+        dq: &mut [Joints],
+        ddq: &mut [Joints],
+        mut flags: Option<&mut [u8]>,
+    ) -> usize {
+        if self.len == 0 || self.dt_ns == 0 {
+            return 0;
+        }
+        let r = &self.ring;
+        let (sq, sdq, sddq) = if output {
+            (&r.out_q, &r.out_dq, &r.out_ddq)
+        } else {
+            (&r.in_q, &r.in_dq, &r.in_ddq)
+        };
         let safety = self.opts.guard.reorient.safety;
-        let mut written = 0;
-        for (i, f) in flags.iter_mut().take(n).enumerate() {
+        let flag = |i: usize| -> u8 {
             let k = self.k(i);
-            *f = if self.ring.modified[k] {
+            let abs = self.base + i as i64;
+            (if self.ring.modified[k] && output {
                 flags::MODIFIED
             } else {
                 0
-            } | if self.ring.margin[k] > -safety && !self.is_dirty(self.base + i as i64) {
+            }) | if output
+                && self.ring.margin[k] > -safety
+                && !self.is_dirty(abs)
+                && !self.slowed.covers(abs)
+            {
                 flags::UNSAFE
             } else {
                 0
-            };
-            written += 1;
+            }
+        };
+        let t0p = self.t_ns(0);
+        let w0 = self.output_t0_ns();
+        let cap = q.len().min(dq.len()).min(ddq.len()).min(CAPACITY);
+        let w_end = w0.saturating_add((cap as u64).saturating_mul(self.dt_ns));
+        let steady = self
+            .speed
+            .event
+            .is_none_or(|e| e.end_ns() <= w0 || e.start_ns >= w_end);
+        if steady {
+            // A whole number of steps behind the plan: copies.
+            let lag = self.speed.steady_lag_ns(w0);
+            let skip = (w0.saturating_sub(lag).saturating_sub(t0p) / self.dt_ns) as usize;
+            let n = self.len.saturating_sub(skip);
+            let k0 = self.k(skip.min(self.len));
+            let n = copy_ring(sq, k0, n, q)
+                .min(copy_ring(sdq, k0, n, dq))
+                .min(copy_ring(sddq, k0, n, ddq));
+            if let Some(f) = flags.as_deref_mut() {
+                for (j, f) in f.iter_mut().take(n).enumerate() {
+                    *f = flag(skip + j);
+                }
+            }
+            return n;
         }
-        written
-    }
-
-    /// Writes the horizon's *input* (the plan as received, unchanged) into `q`, `dq`, `ddq`
-    /// (rad, rad/s, rad/s²), as many samples as fit; returns how many were written. For
-    /// passing the plan through when the guard cannot vouch for it.
-    pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
-        let k0 = self.k(0);
-        copy_ring(&self.ring.in_q, k0, self.len, q)
-            .min(copy_ring(&self.ring.in_dq, k0, self.len, dq))
-            .min(copy_ring(&self.ring.in_ddq, k0, self.len, ddq))
+        let dt = self.dt_ns as f64 * 1e-9;
+        let mut n = 0;
+        for j in 0..cap {
+            let w = w0 + j as u64 * self.dt_ns;
+            let x = ((self.speed.plan_time(w) - t0p as f64) / self.dt_ns as f64).max(0.0);
+            let i = x.floor() as usize;
+            if i >= self.len {
+                break;
+            }
+            let f = x - i as f64;
+            let (ka, kb) = (self.k(i), self.k((i + 1).min(self.len - 1)));
+            let a = [sq[ka], sdq[ka], sddq[ka]];
+            let [pq, pdq, pddq] = if f < 1e-9 || i + 1 >= self.len {
+                a
+            } else {
+                hermite5_joints(&a, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
+            };
+            let (sp, ds) = self.speed.speed(w);
+            let (Some(oq), Some(odq), Some(oddq)) = (q.get_mut(j), dq.get_mut(j), ddq.get_mut(j))
+            else {
+                break;
+            };
+            *oq = pq;
+            *odq = std::array::from_fn(|m| pdq[m] * sp);
+            *oddq = std::array::from_fn(|m| pddq[m] * sp * sp + pdq[m] * ds);
+            if let Some(fl) = flags.as_deref_mut().and_then(|fl| fl.get_mut(j)) {
+                let slowed = if sp < 1.0 && output {
+                    flags::MODIFIED
+                } else {
+                    0
+                };
+                *fl = flag(i) | flag((i + 1).min(self.len - 1)) | slowed;
+            }
+            n += 1;
+        }
+        n
     }
 }

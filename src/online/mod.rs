@@ -5,6 +5,7 @@
 pub mod guard;
 pub mod input;
 pub mod ring;
+pub mod speed;
 
 pub use guard::{
     CorrectionKind, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,

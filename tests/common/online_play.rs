@@ -7,6 +7,9 @@ use slipguard::trajectory::JointTrajectory;
 
 pub const DT_NS: u64 = 1_000_000;
 
+/// Samples the lookahead starts before the robot's plan position (see `play`).
+pub const LAG_SLACK: u64 = 4;
+
 /// A joint trajectory as rows.
 pub struct Plan {
     pub q: Vec<Joints>,
@@ -39,8 +42,10 @@ pub fn grid(p: &Plan, step: usize) -> Plan {
 }
 
 /// Plays `plan` (1 kHz) from `t_start` (ns): each tick publishes the lookahead — every
-/// `step`-th plan sample from the next one on, `horizon` samples at most — runs a guard
-/// cycle, and executes the current sample, interpolated from the last corrected output.
+/// `step`-th plan sample from the one the robot reaches next on (the plan clock runs the
+/// guard's lag behind the wall clock), `horizon` samples at most — runs a guard cycle, and
+/// executes the current sample, interpolated from the last corrected output; until the
+/// plan's last sample has been executed.
 /// Returns the executed samples and the states seen. With `SLIPGUARD_TRACE` set, prints
 /// each cycle that corrected, released or targeted (times from the plan's start).
 pub fn play(
@@ -68,10 +73,15 @@ pub fn play(
     let out_dt = step as u64 * DT_NS;
     let (mut gq, mut gdq, mut gddq) = (vec![], vec![], vec![]);
     let t_plan = t_start + preroll as u64 * DT_NS;
-    for tick in 0..preroll + n {
+    let mut lag = 0u64;
+    for tick in 0.. {
         let now = t_start + tick as u64 * DT_NS;
+        if now >= t_plan + lag + n as u64 * DT_NS {
+            break; // the plan's last sample was executed
+        }
         if tick >= preroll {
-            let k = tick - preroll;
+            // The plan sample due now (the plan's own, when no output covers it).
+            let k = (((now - t_plan).saturating_sub(lag)) / DT_NS).min(n as u64 - 1) as usize;
             let (mut q, mut dq, mut ddq) = (plan.q[k], plan.dq[k], plan.ddq[k]);
             if out_len > 0 && now >= out_t0 {
                 let i = ((now - out_t0) / out_dt) as usize;
@@ -91,7 +101,10 @@ pub fn play(
             exec.dq.push(dq);
             exec.ddq.push(ddq);
         }
-        let next = (tick + 1).saturating_sub(preroll);
+        // From a few samples before the robot's plan position: during a slow-down the lag
+        // grows between two ticks, and the output must still cover the next one.
+        let next =
+            ((now + DT_NS).saturating_sub(t_plan + lag) / DT_NS).saturating_sub(LAG_SLACK) as usize;
         let first = next / step * step;
         gq.clear();
         gdq.clear();
@@ -139,7 +152,8 @@ pub fn play(
             }
             states.push(r.state);
             out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
-            out_t0 = la.t0_ns;
+            out_t0 = g.output_t0_ns();
+            lag = u64::try_from(g.lag_ns(now)).unwrap_or(0);
         }
     }
     (exec, states)
