@@ -7,7 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SLIPGUARD_VERSION 1u
+#define SLIPGUARD_VERSION 2u
 #define SLIPGUARD_DOF 7
 #define SLIPGUARD_H 1024
 
@@ -58,13 +58,14 @@ typedef struct slipguard_corrected {
     uint64_t dt_ns;
     uint32_t state;
     uint32_t _pad;
+    int64_t lag_ns; /* robot behind the plan clock at t0_ns (slow-down), >= 0; version 2 */
     double q[SLIPGUARD_H][SLIPGUARD_DOF];
     double dq[SLIPGUARD_H][SLIPGUARD_DOF];
     double ddq[SLIPGUARD_H][SLIPGUARD_DOF];
     uint8_t flags[SLIPGUARD_H];
 } slipguard_corrected;
 
-/* "slipguard::Status", guard -> anyone, every cycle (88 bytes). */
+/* "slipguard::Status", guard -> anyone, every cycle (96 bytes). */
 typedef struct slipguard_status {
     uint32_t version;
     uint32_t state;
@@ -78,10 +79,11 @@ typedef struct slipguard_status {
     int64_t first_violation_ns; /* -1 when there is none */
     uint64_t corrections;
     uint64_t rejected_inputs;
+    int64_t lag_ns; /* robot behind the plan clock now (slow-down), >= 0; version 2 */
 } slipguard_status;
 
 _Static_assert(sizeof(slipguard_joint_state) == 192, "JointState size");
-_Static_assert(sizeof(slipguard_status) == 88, "Status size");
-_Static_assert(offsetof(slipguard_corrected, flags) == 48 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
+_Static_assert(sizeof(slipguard_status) == 96, "Status size");
+_Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
 
 #endif

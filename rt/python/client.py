@@ -5,7 +5,9 @@ guard's Corrected setpoints and Status back.
     python rt/python/client.py --prefix slipguard --cycles 400
 
 Needs the `iceoryx2` package from PyPI (0.10) and a running `slipguard sidecar` with the
-same prefix. Prints a JSON summary; exits 0 when the guard answered with an OK status and a
+same prefix. Like any planner it follows the guard's lag (`Corrected.lag_ns`, layout
+version 2): once the guard has slowed the plan down, the robot runs that far behind the
+plan clock, so the lookahead starts at plan time `now - lag`. Prints a JSON summary; exits 0 when the guard answered with an OK status and a
 corrected stream equal to the (safe) plan, 1 otherwise.
 """
 import argparse
@@ -65,11 +67,13 @@ def main():
     matches = 0
     last_status = None
     last_corrected = None
+    lag_ns = 0
     for k in range(args.cycles):
         now = monotonic_ns()
         js.seq, js.t_ns = k + 1, now
         js_pub.loan_uninit().write_payload(js).send()
-        la.seq, la.t0_ns = k + 1, now - now % DT_NS
+        plan_now = now - lag_ns
+        la.seq, la.t0_ns = k + 1, plan_now - plan_now % DT_NS
         la_pub.loan_uninit().write_payload(la).send()
 
         while True:
@@ -86,6 +90,8 @@ def main():
                 break
             cp = c.payload().contents
             corrected_seen += 1
+            if cp.version == VERSION and 0 <= cp.lag_ns < 10_000_000_000:
+                lag_ns = max(lag_ns, cp.lag_ns)
             n = cp.len
             same = n == LEN and all(
                 cp.q[i][j] == Q_READY[j] and cp.flags[i] & FLAG_UNCHECKED == 0
@@ -93,7 +99,7 @@ def main():
             matches += bool(same and cp.state == OK)
             last_corrected = {"seq": cp.seq, "source_seq": cp.source_seq, "len": n,
                               "state": STATE_NAMES.get(cp.state, str(cp.state)),
-                              "t0_ns": cp.t0_ns, "dt_ns": cp.dt_ns}
+                              "t0_ns": cp.t0_ns, "dt_ns": cp.dt_ns, "lag_ns": cp.lag_ns}
         time.sleep(args.period_ms / 1e3)
 
     ok = states.get("OK", 0) > 0 and matches > 0

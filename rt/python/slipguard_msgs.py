@@ -5,7 +5,7 @@ rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, r
 """
 import ctypes
 
-VERSION = 1
+VERSION = 2
 DOF = 7
 H = 1024
 
@@ -72,6 +72,7 @@ class Corrected(ctypes.Structure):
         ("dt_ns", ctypes.c_uint64),
         ("state", ctypes.c_uint32),
         ("_pad", ctypes.c_uint32),
+        ("lag_ns", ctypes.c_int64),  # robot behind the plan clock at t0_ns; version 2
         ("q", _Horizon),
         ("dq", _Horizon),
         ("ddq", _Horizon),
@@ -80,7 +81,7 @@ class Corrected(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """slipguard::Status, guard -> anyone, every cycle (88 bytes)."""
+    """slipguard::Status, guard -> anyone, every cycle (96 bytes)."""
 
     @staticmethod
     def type_name():
@@ -100,6 +101,7 @@ class Status(ctypes.Structure):
         ("first_violation_ns", ctypes.c_int64),
         ("corrections", ctypes.c_uint64),
         ("rejected_inputs", ctypes.c_uint64),
+        ("lag_ns", ctypes.c_int64),  # robot behind the plan clock now; version 2
     ]
 
 

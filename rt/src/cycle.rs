@@ -320,10 +320,7 @@ impl GuardCycle {
             bad = true;
             bad_lookahead = Some(la);
         }
-        let reaches = self.guard.horizon().is_some_and(|(t0, dt, len)| {
-            let end = t0.saturating_add(dt.saturating_mul(len as u64));
-            end > now.saturating_add(self.guard.options().commit_ns)
-        });
+        let reaches = self.guard.reaches_past_commit(now);
         let stale =
             self.stale(&self.js, true) || self.stale(&self.la, self.cfg.lookahead_ages) || !reaches;
         let mut report = None;
@@ -341,11 +338,15 @@ impl GuardCycle {
                 *f = if i < n { flags::UNCHECKED } else { 0 };
             }
             corrected.len = n as u32;
-            corrected.t0_ns = la.t0_ns;
+            // The plan clock runs the guard's lag behind the robot's.
+            let lag = self.guard.lag_ns(now);
+            corrected.t0_ns = la.t0_ns.saturating_add(u64::try_from(lag).unwrap_or(0));
+            corrected.lag_ns = lag;
             corrected.dt_ns = la.dt_ns;
             corrected.source_seq = la.seq;
             written = true;
-        } else if let Some((t0, dt, _)) = self.guard.horizon() {
+        } else if let Some((_, dt, _)) = self.guard.horizon() {
+            let t0 = self.guard.output_t0_ns();
             let n = if stale {
                 let n =
                     self.guard
@@ -387,6 +388,7 @@ impl GuardCycle {
             corrected.flags.iter_mut().skip(n).for_each(|f| *f = 0);
             corrected.len = n as u32;
             corrected.t0_ns = t0;
+            corrected.lag_ns = self.guard.lag_ns(t0);
             corrected.dt_ns = dt;
             written = true;
         }
@@ -423,6 +425,7 @@ impl GuardCycle {
                 .map_or(-1, |t| i64::try_from(t).unwrap_or(i64::MAX)),
             corrections: self.guard.total_corrections(),
             rejected_inputs: self.rejected,
+            lag_ns: self.guard.lag_ns(input.now_ns),
         };
         CycleOutcome {
             state: st,

@@ -165,8 +165,10 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     let after = margins(&gsfs, &mut p, &executed)?;
     let cont = continuity(&executed);
     let continuous = cont.iter().all(|&c| c <= 1.0 + 1e-9);
-    let clean =
-        after.first_violation.is_none() && continuous && executed.len() == s.trajectory.len();
+    // The executed trajectory is the plan's length plus what the slow-downs added.
+    let added = executed.len() as i64 - s.trajectory.len() as i64;
+    let lag_samples = (sum.lag_ns as f64 * 1e-9 / s.trajectory.dt()).round() as i64;
+    let clean = after.first_violation.is_none() && continuous && added == lag_samples;
 
     println!(
         "slipguard demo {task} — the online guard: sidecar and simulated robot as two processes on shared memory"
@@ -207,6 +209,13 @@ pub fn run(task: &str) -> Result<bool, InputError> {
                 "  released         the held offset over {:.3}–{:.3} s",
                 rel(c.window_ns.0),
                 rel(c.window_ns.1)
+            ),
+            "slow_down" => println!(
+                "  slowed down      to {:.0}% of the plan's speed over {:.3}–{:.3} s (wall time), for the slip at plan time {:.3} s that no reorientation could reach in time",
+                c.angle_deg * 100.0,
+                rel(c.window_ns.0),
+                rel(c.window_ns.1),
+                rel(c.t_ns)
             ),
             _ => println!(
                 "  release undone   it left t = {:.3} s at margin {:+.4} (the hold had {:+.4}); held again",
@@ -265,12 +274,22 @@ pub fn run(task: &str) -> Result<bool, InputError> {
             "SLIP"
         }
     );
+    println!(
+        "  duration         {:.3} s executed for a {:.3} s plan ({})",
+        executed.duration(),
+        s.trajectory.duration(),
+        if added == 0 {
+            "kept".to_string()
+        } else {
+            format!("+{:.0} ms by slowing down", sum.lag_ns as f64 * 1e-6)
+        }
+    );
     println!("  files            {}", dir.display());
     println!();
     println!(
         "  result           {}",
         if clean {
-            "clean: the executed trajectory keeps the object in the grasp, continuous, duration kept"
+            "clean: the executed trajectory keeps the object in the grasp and is continuous"
         } else {
             "NOT clean"
         }

@@ -9,7 +9,7 @@ use std::mem::{offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of every payload.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// Joints of the Panda.
 pub const DOF: usize = slipguard::online::DOF;
 /// Lookahead capacity (samples).
@@ -99,7 +99,7 @@ pub struct Corrected {
     pub seq: u64,
     /// `seq` of the lookahead it corrects.
     pub source_seq: u64,
-    /// Time of sample 0 (ns).
+    /// Wall time of sample 0 (ns): the robot executes sample `i` at `t0_ns + i·dt_ns`.
     pub t0_ns: u64,
     /// Sample spacing (ns).
     pub dt_ns: u64,
@@ -107,6 +107,10 @@ pub struct Corrected {
     pub state: u32,
     /// Padding, 0.
     pub _pad: u32,
+    /// How far the robot runs behind the plan clock at `t0_ns` because the guard slowed the
+    /// plan down (ns, ≥ 0; 0 until a slow-down): the planner sends its lookahead from plan
+    /// time `now − lag_ns` on (layout version 2).
+    pub lag_ns: i64,
     /// Positions (rad).
     pub q: [[f64; DOF]; H],
     /// Velocities (rad/s).
@@ -117,7 +121,7 @@ pub struct Corrected {
     pub flags: [u8; H],
 }
 
-/// `slipguard::Status`, guard → anyone, every cycle (88 bytes).
+/// `slipguard::Status`, guard → anyone, every cycle (96 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("slipguard::Status")]
@@ -146,6 +150,9 @@ pub struct Status {
     pub corrections: u64,
     /// Inputs rejected so far.
     pub rejected_inputs: u64,
+    /// How far the robot runs behind the plan clock now because the guard slowed the plan
+    /// down (ns, ≥ 0), as in [`Corrected::lag_ns`] (layout version 2).
+    pub lag_ns: i64,
 }
 
 /// One field's name and byte offset, for layout checks.
@@ -171,12 +178,12 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
         (
             "Corrected",
             size_of::<Corrected>(),
-            fields!(Corrected; version, len, seq, source_seq, t0_ns, dt_ns, state, _pad, q, dq, ddq, flags),
+            fields!(Corrected; version, len, seq, source_seq, t0_ns, dt_ns, state, _pad, lag_ns, q, dq, ddq, flags),
         ),
         (
             "Status",
             size_of::<Status>(),
-            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs),
+            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns),
         ),
     ]
 }
@@ -185,7 +192,7 @@ const _: () = assert!(size_of::<JointState>() == 192);
 const _: () = assert!(offset_of!(JointState, q) == 24);
 const _: () = assert!(size_of::<Lookahead>() == 32 + 3 * H * DOF * 8);
 const _: () = assert!(offset_of!(Lookahead, q) == 32);
-const _: () = assert!(size_of::<Corrected>() == 48 + 3 * H * DOF * 8 + H);
-const _: () = assert!(offset_of!(Corrected, flags) == 48 + 3 * H * DOF * 8);
-const _: () = assert!(size_of::<Status>() == 88);
+const _: () = assert!(size_of::<Corrected>() == 56 + 3 * H * DOF * 8 + H);
+const _: () = assert!(offset_of!(Corrected, flags) == 56 + 3 * H * DOF * 8);
+const _: () = assert!(size_of::<Status>() == 96);
 const _: () = assert!(offset_of!(Status, min_margin) == 56);

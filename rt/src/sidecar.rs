@@ -126,7 +126,9 @@ pub struct SidecarStats {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CorrectionRecord {
     /// `reach` (an offset moved to a reorientation and held), `release` (a held offset
-    /// moved back to zero) or `revert` (a release undone because it left a sample unsafe).
+    /// moved back to zero), `revert` (a release undone because it left a sample unsafe) or
+    /// `slow_down` (the plan time-scaled: `angle_deg` holds the speed factor, `window_ns`
+    /// the event's wall-time start and end).
     pub kind: String,
     /// Time of the corrected sample (ns, CLOCK_MONOTONIC).
     pub t_ns: u64,
@@ -326,6 +328,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
                     slipguard::online::CorrectionKind::Reach => "reach",
                     slipguard::online::CorrectionKind::Release => "release",
                     slipguard::online::CorrectionKind::Revert => "revert",
+                    slipguard::online::CorrectionKind::SlowDown => "slow_down",
                 }
                 .to_string(),
                 t_ns: c.t_ns,

@@ -4,7 +4,9 @@
 //! interpolation between the guard's samples, which may be coarser than the tick), or from
 //! its own plan when none does or the guard flagged the samples `UNCHECKED` — then
 //! publishes the executed state as its `JointState` and a sliding window of the *plan* as
-//! its `Lookahead`. It logs what it executed, as a joint trajectory file that `analyze` reads.
+//! its `Lookahead`, on the plan's own clock: once the guard has slowed the plan down, the
+//! robot runs `Corrected.lag_ns` behind it, and the window starts where the robot is in
+//! the plan. It logs what it executed, as a joint trajectory file that `analyze` reads.
 //!
 //! The lookahead holds `horizon` samples (default 1024, the payload's capacity), every
 //! `lookahead_step`-th plan sample (default 1: the 1 kHz plan as a robot loop sends it, 1.024 s
@@ -91,7 +93,17 @@ pub struct SimSummary {
     pub guard_corrections: u64,
     /// When the plan's first sample was due (ns, CLOCK_MONOTONIC): the plan's t = 0.
     pub t_plan_ns: u64,
+    /// How far behind its plan clock the robot finished (ns): the duration the guard's
+    /// slow-downs added.
+    #[serde(default)]
+    pub lag_ns: u64,
 }
+
+/// Samples the lookahead starts before the robot's plan position.
+const LAG_SLACK: u64 = 4;
+
+/// The largest lag followed (ns): a guard reporting more is not believed.
+const MAX_LAG_NS: u64 = 10_000_000_000;
 
 struct Plan {
     q: Vec<Joints>,
@@ -215,17 +227,30 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     };
     let mut held: Option<Received<Corrected>> = None;
     let (mut js_seq, mut la_seq) = (0u64, 0u64);
-    for tick in 0..preroll + n {
+    // The plan clock runs `lag` behind the wall clock once the guard has slowed the plan
+    // down (Corrected.lag_ns); the plan is done when its last sample has been executed.
+    let mut lag = 0u64;
+    let mut last_first = 0usize;
+    let max_ticks = preroll + n + (MAX_LAG_NS / dt_ns) as usize;
+    for tick in 0..max_ticks {
         if realtime::stop_requested() {
             break;
         }
         let t = t_begin + tick as u64 * dt_ns;
+        if t >= t_plan + lag + n as u64 * dt_ns {
+            break;
+        }
         realtime::sleep_until(t);
         let late = realtime::now_ns().saturating_sub(t);
         sum.max_late_ns = sum.max_late_ns.max(late);
         sum.late_ticks += u64::from(late > dt_ns / 2);
         if let Some(c) = ipc::newest(&ports.corrected) {
             sum.corrected_received += 1;
+            if c.payload().version == VERSION {
+                lag = u64::try_from(c.payload().lag_ns)
+                    .unwrap_or(0)
+                    .min(MAX_LAG_NS);
+            }
             held = Some(c);
         }
         if let Some(s) = ipc::newest(&ports.status) {
@@ -234,7 +259,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         }
         // The state executed now.
         let now_state = if tick >= preroll {
-            let k = tick - preroll;
+            let k = ((t - t_plan).saturating_sub(lag) / dt_ns).min(n as u64 - 1) as usize;
             let got = held.as_ref().and_then(|c| from_corrected(c.payload(), t));
             let st = match got {
                 Some((s, modified)) => {
@@ -263,9 +288,13 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
             m.dq = now_state[1];
             m.ddq = now_state[2];
         });
-        // The plan ahead, from the grid sample at or before the next one.
-        let next = (tick + 1).saturating_sub(preroll);
-        let first = next / step * step;
+        // The plan ahead, from the grid sample at or before the one the robot reaches next
+        // (a few samples earlier: during a slow-down the lag grows between two ticks).
+        let next =
+            ((t + dt_ns).saturating_sub(t_plan + lag) / dt_ns).saturating_sub(LAG_SLACK) as usize;
+        // Never back: the lag is read from the newest `Corrected`, which may lag a cycle.
+        let first = (next / step * step).max(last_first);
+        last_first = first;
         let len = ((n.saturating_sub(first)).div_ceil(step)).min(args.horizon);
         if len >= 2 {
             la_seq += 1;
@@ -284,6 +313,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         }
     }
     sum.samples = exec.q.len();
+    sum.lag_ns = lag;
     if !args.quiet {
         eprintln!(
             "slipguard sim: executed {} samples, {} from the guard's stream ({} modified), {} from the plan; {} late ticks (max {:.0} µs late)",

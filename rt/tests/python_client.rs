@@ -64,5 +64,10 @@ fn python_client_talks_to_the_rust_sidecar() {
     assert!(v["states"]["OK"].as_u64().unwrap() > 0, "{v}");
     assert!(v["corrected_matching_plan"].as_u64().unwrap() > 0, "{v}");
     assert_eq!(v["last_status"]["rejected_inputs"], 0, "{v}");
+    // Layout version 2's field, read through the Python module: a robot holding still is
+    // never slowed down, so it runs on the plan clock.
+    assert_eq!(v["last_status"]["lag_ns"], 0, "{v}");
+    assert_eq!(v["last_status"]["version"], 2, "{v}");
+    assert_eq!(v["last_corrected"]["lag_ns"], 0, "{v}");
     println!("{text}");
 }

@@ -531,6 +531,19 @@ impl OnlineGuard {
         self.speed.lag_at(now_ns).round() as i64
     }
 
+    /// Whether the horizon reaches past the commit window of `now_ns` (wall time, ns): its
+    /// end (plan time, one step past the last sample) is later than the plan time the
+    /// robot reaches `commit_ns` from now.
+    pub fn reaches_past_commit(&self, now_ns: u64) -> bool {
+        self.len > 0 && {
+            let end = self.t_ns(self.len - 1).saturating_add(self.dt_ns);
+            end as f64
+                > self
+                    .speed
+                    .plan_time(now_ns.saturating_add(self.opts.commit_ns))
+        }
+    }
+
     /// The slow-down in progress or planned, if any.
     pub fn slow_down_event(&self) -> Option<SlowDown> {
         self.speed.event

@@ -74,6 +74,7 @@ pub fn play(
     let (mut gq, mut gdq, mut gddq) = (vec![], vec![], vec![]);
     let t_plan = t_start + preroll as u64 * DT_NS;
     let mut lag = 0u64;
+    let mut last_first = 0usize;
     for tick in 0.. {
         let now = t_start + tick as u64 * DT_NS;
         if now >= t_plan + lag + n as u64 * DT_NS {
@@ -105,7 +106,8 @@ pub fn play(
         // grows between two ticks, and the output must still cover the next one.
         let next =
             ((now + DT_NS).saturating_sub(t_plan + lag) / DT_NS).saturating_sub(LAG_SLACK) as usize;
-        let first = next / step * step;
+        let first = (next / step * step).max(last_first);
+        last_first = first;
         gq.clear();
         gdq.clear();
         gddq.clear();
