@@ -1,6 +1,6 @@
 //! The online guard as two processes: `slipguard sidecar` and `slipguard sim` on a private
-//! service prefix. The executed Task 1 trajectory is clean while the plan is not, and the
-//! executed stream is continuous.
+//! service prefix. The executed trajectories of both paper tasks are clean while the plans
+//! are not, and the executed streams are continuous.
 
 mod common;
 
@@ -17,18 +17,22 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::Trajectory;
 
-#[test]
-fn sidecar_and_sim_processes_make_task1_clean_and_continuous() {
-    let s = scenario(Task::Task1).unwrap();
+/// One run of `sidecar` and `sim` as processes on `task` with `horizon` lookahead samples 1 ms
+/// apart (sim's default spacing): the executed trajectory re-analysed from scratch has every
+/// margin ≤ 0, every step within v·dt, a·dt and j·dt of the Panda's limits, the plan's end
+/// state, and the plan's duration plus exactly the lag the guard reported.
+fn run_case(task: Task, horizon: usize) {
+    let s = scenario(task).unwrap();
+    let tag = format!("online-{task:?}-{horizon}");
     let (grasp, plan, log) = (
-        tmp("online", "grasp.toml"),
-        tmp("online", "plan.csv"),
-        tmp("online", "executed.csv"),
+        tmp(&tag, "grasp.toml"),
+        tmp(&tag, "plan.csv"),
+        tmp(&tag, "executed.csv"),
     );
-    let stats = tmp("online", "sidecar.json");
+    let (stats, summary) = (tmp(&tag, "sidecar.json"), tmp(&tag, "sim.json"));
     write_text(&grasp, s.grasp_toml).unwrap();
     write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
-    let prefix = format!("slipguard_test_online_{}", std::process::id());
+    let prefix = format!("slipguard_test_online_{}_{horizon}", std::process::id());
     let mut sidecar = bin()
         .args(["sidecar", "--quiet", "--prefix", &prefix, "--grasp"])
         .arg(&grasp)
@@ -38,10 +42,14 @@ fn sidecar_and_sim_processes_make_task1_clean_and_continuous() {
         .spawn()
         .unwrap();
     let sim = bin()
-        .args(["sim", "--quiet", "--prefix", &prefix, "--trajectory"])
+        .args(["sim", "--quiet", "--prefix", &prefix, "--horizon"])
+        .arg(horizon.to_string())
+        .arg("--trajectory")
         .arg(&plan)
         .arg("--log")
         .arg(&log)
+        .arg("--summary")
+        .arg(&summary)
         .status()
         .unwrap();
     assert!(sim.success());
@@ -72,17 +80,30 @@ fn sidecar_and_sim_processes_make_task1_clean_and_continuous() {
         panic!("the log is not a joint trajectory")
     };
     let after = evaluate(&gs, &p.predict_joint_trajectory(&exec).unwrap());
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let lag_ns = sum["lag_ns"].as_u64().unwrap();
     println!(
-        "plan min margin {:+.4} ({} violations), executed {:+.4}",
+        "{task:?}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
         before.min_margin,
-        before.violations.len(),
-        after.min_margin
+        after.min_margin,
+        lag_ns / 1_000_000
     );
     assert!(before.first_violation.is_some(), "the plan should slip");
     assert!(after.first_violation.is_none(), "{:?}", after.violations);
-    assert_eq!(exec.len(), s.trajectory.len(), "duration kept");
-    // Continuity: no jump between consecutive executed samples beyond what the limits allow
-    // in one step (jerk limit × dt for the acceleration, and so on).
+    assert!(after.min_margin <= 0.0);
+    assert_eq!(
+        exec.len(),
+        s.trajectory.len() + (lag_ns / 1_000_000) as usize,
+        "the plan's duration plus the reported lag"
+    );
+    let n = exec.len();
+    assert_eq!(
+        exec.positions()[(n - 1) * 7..],
+        s.trajectory.positions()[(s.trajectory.len() - 1) * 7..],
+        "ends where the plan ends"
+    );
+    // Continuity: every executed step within what the limits allow in one step.
     let l = panda::limits();
     let (q, dq, ddq, dt) = (
         exec.positions(),
@@ -109,6 +130,20 @@ fn sidecar_and_sim_processes_make_task1_clean_and_continuous() {
     }
     let stats: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert!(stats["corrections"].as_u64().unwrap() >= 1);
+    assert!(
+        !stats["correction_log"].as_array().unwrap().is_empty(),
+        "the guard did something"
+    );
     assert_eq!(stats["rejected_inputs"].as_u64(), Some(0));
+}
+
+/// Both paper tasks, with 1024 and with 512 samples 1 ms apart, one after the other (each
+/// pair of processes has the machine's two cores to itself).
+#[test]
+fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
+    for task in [Task::Task1, Task::Task2] {
+        for horizon in [1024, 512] {
+            run_case(task, horizon);
+        }
+    }
 }
