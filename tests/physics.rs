@@ -233,23 +233,32 @@ fn task1_as_the_online_guard_executed_it_keeps_the_cube_in_rapier() {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut guard =
-        OnlineGuard::new(panda::chain(), g.object(), gs, OnlineOptions::default()).unwrap();
-    let (exec, _) = play(
-        &mut guard,
-        &plan_of(&s.trajectory),
-        1_000_000_000,
-        50,
-        1,
-        1024,
-    );
-    let executed = to_traj(&exec);
-    let d = slide(&object_poses(&executed, &g.mount), 0.35, 1e-3);
-    println!(
-        "task 1 in rapier: as the online guard executed it, the cube slides {:.2} mm",
-        d * 1e3
-    );
-    assert!(d < 1e-3, "online: {d}");
+    // A 1 kHz loop's lookahead, 1 ms apart: 1024 samples (corrected by reorientation) and
+    // 512 (slowed down).
+    for horizon in [1024, 512] {
+        let mut guard = OnlineGuard::new(
+            panda::chain(),
+            g.object(),
+            gs.clone(),
+            OnlineOptions::default(),
+        )
+        .unwrap();
+        let (exec, _) = play(
+            &mut guard,
+            &plan_of(&s.trajectory),
+            1_000_000_000,
+            50,
+            1,
+            horizon,
+        );
+        let executed = to_traj(&exec);
+        let d = slide(&object_poses(&executed, &g.mount), 0.35, 1e-3);
+        println!(
+            "task 1 in rapier: as the online guard executed it with {horizon} samples 1 ms apart, the cube slides {:.2} mm",
+            d * 1e3
+        );
+        assert!(d < 1e-3, "online, {horizon} samples: {d}");
+    }
 }
 
 #[test]
