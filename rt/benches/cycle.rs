@@ -1,7 +1,8 @@
 //! The online guard's cycle, measured: a whole `GuardCycle::run` (validation, incremental
 //! prediction, margins, correction search, output) on a sliding lookahead with no violation
-//! (256 and 1024 samples, incremental and full re-prediction), a cycle that makes a
-//! correction (Task 1's first), and an iceoryx2 publish + receive of a `Lookahead`.
+//! (256 and 1024 samples, incremental and full re-prediction), the cycles of a correction
+//! (Task 1's first) and of a slow-down (Task 2's with a 1 ms lookahead), and an iceoryx2
+//! publish + receive of a `Lookahead`.
 //!
 //! Each sample of criterion is the mean of its iterations; `benches/table.py` turns the
 //! samples into median / p99 / max. The cycle benches also time every single cycle into a
@@ -200,19 +201,33 @@ fn nominal(c: &mut Criterion) {
     grp.finish();
 }
 
-fn correcting(c: &mut Criterion) {
-    let (g, gs, traj) = task1();
-    // Task 1's plan on the 2 ms grid the simulated robot sends: 1001 samples, 2 s.
-    let plan = plan_of(&traj, 2);
-    let n = plan.q.len();
+/// The phases of a first correction, one cycle each, each phase's cycle timed: the guard
+/// has already predicted the horizon (`first` is the plan sample at `t0`, every `step`-th
+/// sample, `now` the guard's clock), then the cycles of `expect` run in turn.
+#[allow(clippy::too_many_arguments)]
+fn phases(
+    c: &mut Criterion,
+    group: &str,
+    task: Task,
+    step: usize,
+    first: usize,
+    now_ns: u64,
+    expect: &[(Work, &str)],
+) {
+    let s = scenario(task).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let plan = plan_of(&s.trajectory, step);
+    let n = (plan.q.len() - first / step).min(H);
     let mut la: Box<Lookahead> = Box::new(zeroed());
     la.version = VERSION;
     la.len = n as u32;
     la.t0_ns = 1_000_000_000;
-    la.dt_ns = 2 * DT_NS;
-    la.q[..n].copy_from_slice(&plan.q);
-    la.dq[..n].copy_from_slice(&plan.dq);
-    la.ddq[..n].copy_from_slice(&plan.ddq);
+    la.dt_ns = step as u64 * DT_NS;
+    let o = first / step;
+    la.q[..n].copy_from_slice(&plan.q[o..o + n]);
+    la.dq[..n].copy_from_slice(&plan.dq[o..o + n]);
+    la.ddq[..n].copy_from_slice(&plan.ddq[o..o + n]);
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut status: Status = zeroed();
     let mut js = JointState {
@@ -220,19 +235,14 @@ fn correcting(c: &mut Criterion) {
         _pad: 0,
         seq: 0,
         t_ns: 0,
-        q: plan.q[0],
-        dq: plan.dq[0],
-        ddq: plan.ddq[0],
+        q: plan.q[o],
+        dq: plan.dq[o],
+        ddq: plan.ddq[o],
     };
-    // A correction is spread over cycles: the reorientation (+ IK), the re-timing, then
-    // the re-prediction of what it changed, 128 samples per cycle. Each phase's cycle:
-    for (phase, name) in [
-        (0usize, "guard_cycle_correcting_task1/reorient_ik"),
-        (1, "guard_cycle_correcting_task1/retime"),
-        (2, "guard_cycle_correcting_task1/repredict"),
-    ] {
+    for (phase, (work, name)) in expect.iter().enumerate() {
+        let name = format!("{group}/{name}");
         let mut hist = Histogram::new();
-        c.bench_function(name, |b| {
+        c.bench_function(&name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
@@ -241,38 +251,72 @@ fn correcting(c: &mut Criterion) {
                     let mut cy = guard_cycle(&g, &gs, true);
                     la.seq = 1;
                     let input = CycleInput {
-                        now_ns: 900_000_000,
+                        now_ns,
                         joint_state: None,
                         lookahead: Some((&la, 2)),
                     };
                     cy.run(input, &mut corrected, &mut status);
-                    // The same plan and a joint state 0.1 s before it starts: the phases of
-                    // the first correction, one cycle each; only `phase` is timed.
-                    for p in 0..=phase {
+                    for (p, (w, _)) in expect.iter().enumerate().take(phase + 1) {
                         la.seq = 2 + p as u64;
                         js.seq = 1 + p as u64;
-                        js.t_ns = 900_000_000;
+                        js.t_ns = now_ns;
                         let input = CycleInput {
-                            now_ns: 900_000_000,
+                            now_ns,
                             joint_state: Some((&js, 1)),
                             lookahead: Some((&la, 2)),
                         };
                         let t = Instant::now();
-                        let o = cy.run(input, &mut corrected, &mut status);
+                        let out = cy.run(input, &mut corrected, &mut status);
                         if p == phase {
                             let e = t.elapsed();
                             hist.record(e.as_nanos() as u64);
                             total += e;
                         }
-                        let expect = [Work::Target, Work::Apply, Work::Repredict][p];
-                        assert_eq!(o.report.map(|r| r.work), Some(expect));
+                        assert_eq!(out.report.map(|r| r.work), Some(*w), "{name}");
                     }
                 }
                 total
             })
         });
-        report(name, &hist);
+        report(&name, &hist);
+        let _ = work;
     }
+}
+
+fn correcting(c: &mut Criterion) {
+    // Task 1's plan on the 2 ms grid, the guard 0.1 s before it starts: reorientation (+ IK),
+    // the reach, then the re-prediction of what it changed, 128 samples per cycle.
+    phases(
+        c,
+        "guard_cycle_correcting_task1",
+        Task::Task1,
+        2,
+        0,
+        900_000_000,
+        &[
+            (Work::Target, "reorient_ik"),
+            (Work::Apply, "retime"),
+            (Work::Repredict, "repredict"),
+        ],
+    );
+    // Task 2 at 1 ms, 1024 samples from plan t = 0.42 s: the slip's end has just come into
+    // view, 0.58 s before the slip starts — too late for the 55.6° reorientation. The
+    // reorientation (+ IK); the reach that fails at every window and arrival; the slow-down
+    // planned instead; a cycle of its check (32 time-scaled predictions).
+    phases(
+        c,
+        "guard_cycle_slowing_task2",
+        Task::Task2,
+        1,
+        420,
+        1_000_000_000,
+        &[
+            (Work::Target, "reorient_ik"),
+            (Work::Apply, "failed_reach"),
+            (Work::Apply, "slow_down_plan"),
+            (Work::Repredict, "slow_down_check"),
+        ],
+    );
 }
 
 fn ipc_lookahead(c: &mut Criterion) {

@@ -32,7 +32,7 @@ use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::reorient::reorient;
-use crate::guard::retime::Retimer;
+use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
 use crate::online::speed::{SlowDown, SpeedProfile};
@@ -243,6 +243,9 @@ impl Spans {
     fn clear(&mut self) {
         self.items = [None; FAILED_RUNS];
     }
+    fn is_empty(&self) -> bool {
+        self.items.iter().all(Option::is_none)
+    }
     /// Drops the spans that end before `abs`.
     fn expire(&mut self, abs: i64) {
         for s in self.items.iter_mut() {
@@ -320,6 +323,9 @@ enum Phase {
         hi: i64,
         release: Option<Release>,
     },
+    /// No reorientation could be placed for the run `rs..=re` (absolute, worst sample `k`):
+    /// a slow-down is planned for it in this cycle.
+    SlowPlan { rs: i64, k: i64, re: i64 },
     /// The slow-down just planned is checked: absolute plan samples `next..=end` are
     /// predicted as the robot will execute them (time-scaled), `repredict_per_cycle` a cycle.
     SlowCheck { next: i64, end: i64, worst: f64 },
@@ -786,9 +792,28 @@ impl OnlineGuard {
         let ib = self.boundary(now_ns);
         let mut unresolved = false;
         match self.phase {
+            Phase::SlowPlan { rs, k, re } => {
+                self.phase = Phase::Idle;
+                report.work = Work::Apply;
+                let base = self.base;
+                let rel = |abs: i64| usize::try_from(abs - base).ok();
+                let planned = match (rel(rs), rel(k), rel(re)) {
+                    (Some(rs), Some(k), Some(re)) if rs >= ib && re < self.len => {
+                        self.try_slow(now_ns, rs, k, re, &mut report)
+                    }
+                    _ => false,
+                };
+                if !planned && let (Some(rs), Some(re)) = (rel(rs), rel(re)) {
+                    self.fail(rs, re);
+                    unresolved = true;
+                }
+            }
             Phase::SlowCheck { next, end, worst } => {
                 report.work = Work::Repredict;
-                let stop = end.min(next + self.opts.repredict_per_cycle.max(1) as i64 - 1);
+                // A quarter as many as a re-prediction: each also maps its plan time to the
+                // robot's, and the cycle writes a time-scaled output.
+                let per = (self.opts.repredict_per_cycle / 4).max(1) as i64;
+                let stop = end.min(next + per - 1);
                 let mut worst = worst;
                 for abs in next..=stop {
                     if self.ring.holds(idx(abs), abs) {
@@ -862,13 +887,7 @@ impl OnlineGuard {
                                 window_ns,
                             });
                         }
-                        None => {
-                            let k = usize::try_from(target.k_abs - base).unwrap_or(rs);
-                            if !self.try_slow(now_ns, rs, k, re, &mut report) {
-                                self.fail(rs, re);
-                                unresolved = true;
-                            }
-                        }
+                        None => self.slow_next(rs, target.k_abs - base, re),
                     }
                 }
                 // Otherwise the run moved since it was targeted: targeted afresh next cycle.
@@ -908,12 +927,7 @@ impl OnlineGuard {
                     report.work = Work::Target;
                     match self.target(ib, k) {
                         Some(t) => self.phase = Phase::Targeted(t),
-                        None => {
-                            if !self.try_slow(now_ns, rs, k, re, &mut report) {
-                                self.fail(rs, re);
-                                unresolved = true;
-                            }
-                        }
+                        None => self.slow_next(rs, k as i64, re),
                     }
                 } else if run.is_none()
                     && let Some(c) = self.release(ib)
@@ -931,11 +945,12 @@ impl OnlineGuard {
         let safety = self.opts.guard.reorient.safety;
         let mut unresolved = unresolved;
         let mut modified = self.speed.event.is_some();
+        let any_slowed = !self.slowed.is_empty();
         for i in 0..self.len {
             let k = self.k(i);
             modified |= self.ring.modified[k];
             let abs = self.base + i as i64;
-            if self.is_dirty(abs) || self.slowed.covers(abs) {
+            if self.is_dirty(abs) || (any_slowed && self.slowed.covers(abs)) {
                 continue; // not known until re-predicted; or checked as slowed down
             }
             let m = self.ring.margin[k];
@@ -1109,6 +1124,21 @@ impl OnlineGuard {
         true
     }
 
+    /// No reorientation for the run `rs..=re` (horizon indices, worst `k`): its slow-down is
+    /// planned next cycle (one heavy step per cycle), or it fails now when slowing down is
+    /// off or one is already planned.
+    fn slow_next(&mut self, rs: usize, k: i64, re: usize) {
+        if self.opts.slow_down && self.speed.event.is_none() {
+            self.phase = Phase::SlowPlan {
+                rs: self.base + rs as i64,
+                k: self.base + k.max(rs as i64),
+                re: self.base + re as i64,
+            };
+        } else {
+            self.fail(rs, re);
+        }
+    }
+
     /// Remembers that the run `rs..=re` could not be corrected.
     fn fail(&mut self, rs: usize, re: usize) {
         self.failed.push(Span {
@@ -1204,9 +1234,20 @@ impl OnlineGuard {
         let n = self.copy_window(lo, last);
         let mut half = rt.half_window;
         let mut found = None;
+        // The shortest move Ruckig has said it needs (s): shorter windows are not tried.
+        let mut need = 0.0f64;
+        let note = |e: RetimeError, need: &mut f64| {
+            if let RetimeError::Infeasible {
+                reason: Infeasibility::Slower(t),
+                ..
+            } = e
+            {
+                *need = need.max(t);
+            }
+        };
         while half <= rt.max_half_window + 1e-12 {
-            let w = (half / dt).round() as usize;
-            half *= 1.5;
+            let w = (half.max(need) / dt).round() as usize;
+            half = half.max(need) * 1.5;
             let start = ib.max(hs.saturating_sub(w));
             if start >= hs {
                 continue;
@@ -1218,13 +1259,15 @@ impl OnlineGuard {
             ) else {
                 return None;
             };
-            if self
+            match self
                 .retimer
                 .retime_move(wq, wdq, wddq, start - lo, hs - lo, &target.delta)
-                .is_ok()
             {
-                found = Some(start);
-                break;
+                Ok(()) => {
+                    found = Some(start);
+                    break;
+                }
+                Err(e) => note(e, &mut need),
             }
             if start == ib {
                 break; // wider windows start at the commit window too
@@ -1235,8 +1278,12 @@ impl OnlineGuard {
         // carry part of the offset, and the re-prediction tells whether that is enough.
         let mut hs = hs;
         let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
+        let from = lo.max(ib);
         if found.is_none() && k > hs && k <= last {
             for arrive in [hs + (k - hs) / 2, k] {
+                if ((arrive - from) as f64 * dt) < need * 0.99 {
+                    continue; // shorter than Ruckig said it needs
+                }
                 let (Some(wq), Some(wdq), Some(wddq)) = (
                     self.wq.get_mut(..n),
                     self.wdq.get_mut(..n),
@@ -1244,18 +1291,16 @@ impl OnlineGuard {
                 ) else {
                     return None;
                 };
-                let res = self.retimer.retime_move(
-                    wq,
-                    wdq,
-                    wddq,
-                    lo.max(ib) - lo,
-                    arrive - lo,
-                    &target.delta,
-                );
-                if res.is_ok() {
-                    found = Some(lo.max(ib));
-                    hs = arrive;
-                    break;
+                match self
+                    .retimer
+                    .retime_move(wq, wdq, wddq, from - lo, arrive - lo, &target.delta)
+                {
+                    Ok(()) => {
+                        found = Some(from);
+                        hs = arrive;
+                        break;
+                    }
+                    Err(e) => note(e, &mut need),
                 }
             }
         }
@@ -1497,6 +1542,7 @@ impl OnlineGuard {
             (&r.in_q, &r.in_dq, &r.in_ddq)
         };
         let safety = self.opts.guard.reorient.safety;
+        let any_slowed = !self.slowed.is_empty();
         let flag = |i: usize| -> u8 {
             let k = self.k(i);
             let abs = self.base + i as i64;
@@ -1507,7 +1553,7 @@ impl OnlineGuard {
             }) | if output
                 && self.ring.margin[k] > -safety
                 && !self.is_dirty(abs)
-                && !self.slowed.covers(abs)
+                && !(any_slowed && self.slowed.covers(abs))
             {
                 flags::UNSAFE
             } else {
@@ -1516,6 +1562,7 @@ impl OnlineGuard {
         };
         let t0p = self.t_ns(0);
         let w0 = self.output_t0_ns();
+
         let cap = q.len().min(dq.len()).min(ddq.len()).min(CAPACITY);
         let w_end = w0.saturating_add((cap as u64).saturating_mul(self.dt_ns));
         let steady = self
