@@ -5,3 +5,4 @@
 pub mod plan;
 pub mod reorient;
 pub mod retime;
+pub mod step;

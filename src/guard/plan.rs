@@ -16,8 +16,9 @@
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
-use crate::guard::reorient::{ReorientOptions, reorient};
+use crate::guard::reorient::ReorientOptions;
 use crate::guard::retime::{DOF, RetimeError, RetimeOptions, Retimer, Window};
+use crate::guard::step::{TargetError, first_unsafe, reorientation_target, window_halves};
 use crate::margin::{MarginSeries, evaluate};
 use crate::predict::{PredictedSeries, Predictor};
 use crate::robot::Chain;
@@ -117,20 +118,6 @@ fn predict(
     Ok((s, m))
 }
 
-/// The first run of samples whose margin is above `−safety`: (start, worst, end) indices.
-fn first_unsafe(m: &[f64], safety: f64) -> Option<(usize, usize, usize)> {
-    let start = m.iter().position(|&x| x > -safety)?;
-    let len = m[start..]
-        .iter()
-        .position(|&x| x <= -safety)
-        .unwrap_or(m.len() - start);
-    let end = start + len - 1;
-    let worst = (start..=end)
-        .max_by(|&a, &b| m[a].total_cmp(&m[b]))
-        .unwrap_or(start);
-    Some((start, worst, end))
-}
-
 /// Checks every limit of `t` for `chain` (jerks as finite differences of the accelerations).
 pub fn within_limits(chain: &Chain, t: &JointTrajectory) -> bool {
     let l = chain.limits();
@@ -186,10 +173,11 @@ pub fn optimize(
     let mut unresolved = Vec::new();
     let mut iterations = 0;
     let mut current = traj.clone();
-    let mut q_new = [0.0; DOF];
     loop {
         let (series, m) = predict(&mut predictor, gsfs, &current)?;
-        let Some((run_start, k, run_end)) = first_unsafe(&m.margins, safety) else {
+        let Some((run_start, k, run_end)) =
+            first_unsafe(|i| m.margins[i], 0, m.margins.len(), safety)
+        else {
             break;
         };
         if iterations >= max_iter {
@@ -210,36 +198,34 @@ pub fn optimize(
             unresolved.push(fail("the first or last sample cannot be re-timed".into()));
             break;
         }
-        let (prev, cur) = (
+        let target = match reorientation_target(
+            gsfs,
+            chain,
+            &mut ik,
+            &object.mount,
+            &opts.reorient,
             &series.samples[k - 1].state.pose,
             &series.samples[k].state.pose,
-        );
-        let r = reorient(
-            gsfs,
             &series.samples[k].wrench,
-            &(prev.rotation.inverse() * cur.rotation),
-            &opts.reorient,
-        );
-        if !r.success {
-            unresolved.push(fail(format!(
-                "no reorientation within {:.0}° reaches margin −{safety} (best {:.4} at {:.1}°)",
-                opts.reorient.max_angle.to_degrees(),
-                r.margin_after,
-                r.angle.to_degrees()
-            )));
-            break;
-        }
-        let mut new_b = *cur;
-        new_b.rotation = cur.rotation * r.rotation;
-        let target = new_b * object.mount.inverse();
-        let qk = &q[k * DOF..(k + 1) * DOF];
-        if let Err(e) = ik.solve(chain, &target, qk, qk, &mut q_new) {
-            unresolved.push(fail(format!("the reoriented pose is unreachable: {e}")));
-            break;
-        }
-        let mut half = opts.retime.half_window;
+            &q[k * DOF..(k + 1) * DOF],
+        ) {
+            Ok(t) => t,
+            Err(TargetError::NoRotation { margin, angle }) => {
+                unresolved.push(fail(format!(
+                    "no reorientation within {:.0}° reaches margin −{safety} (best {:.4} at {:.1}°)",
+                    opts.reorient.max_angle.to_degrees(),
+                    margin,
+                    angle.to_degrees()
+                )));
+                break;
+            }
+            Err(TargetError::Unreachable(e)) => {
+                unresolved.push(fail(format!("the reoriented pose is unreachable: {e}")));
+                break;
+            }
+        };
         let mut done: Result<Window, RetimeError> = Err(RetimeError::Shape);
-        while half <= opts.retime.max_half_window + 1e-12 {
+        for half in window_halves(&opts.retime) {
             let w = (half / dt).round() as usize;
             let window = Window {
                 start: run_start.saturating_sub(w),
@@ -247,7 +233,7 @@ pub fn optimize(
                 end: (run_end + w).min(n - 1),
             };
             if window.start < window.slip && window.slip < window.end && window.end < n {
-                match retimer.retime(&mut q, &mut dq, &mut ddq, window, &q_new) {
+                match retimer.retime(&mut q, &mut dq, &mut ddq, window, &target.q) {
                     Ok(()) => {
                         done = Ok(window);
                         break;
@@ -255,15 +241,14 @@ pub fn optimize(
                     Err(e) => done = Err(e),
                 }
             }
-            half *= 1.5;
         }
         match done {
             Ok(w) => {
                 corrections.push(Correction {
                     t: current.time(k),
-                    angle_deg: r.angle.to_degrees(),
-                    margin_before: r.margin_before,
-                    margin_after: r.margin_after,
+                    angle_deg: target.angle.to_degrees(),
+                    margin_before: target.margin_before,
+                    margin_after: target.margin_after,
                     window_start: current.time(w.start),
                     window_end: current.time(w.end),
                 });

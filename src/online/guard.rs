@@ -31,8 +31,8 @@
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
-use crate::guard::reorient::reorient;
 use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
+use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
 use crate::online::speed::{SlowDown, SpeedProfile};
@@ -727,21 +727,6 @@ impl OnlineGuard {
         Ok(report)
     }
 
-    /// The first run of samples at or after `from` whose margin is above `−safety`:
-    /// (start, worst, end) indices.
-    fn first_unsafe(&self, from: usize, safety: f64) -> Option<(usize, usize, usize)> {
-        let start = (from..self.len).find(|&i| self.margin_at(i) > -safety)?;
-        let mut end = start;
-        let mut worst = start;
-        while end + 1 < self.len && self.margin_at(end + 1) > -safety {
-            end += 1;
-            if self.margin_at(end) > self.margin_at(worst) {
-                worst = end;
-            }
-        }
-        Some((start, worst, end))
-    }
-
     /// The first unsafe run at or after `from` that has not failed before; sets `unresolved`
     /// for each failed one passed over.
     fn first_open_run(
@@ -751,7 +736,7 @@ impl OnlineGuard {
         unresolved: &mut bool,
     ) -> Option<(usize, usize, usize)> {
         let mut from = from;
-        while let Some((rs, k, re)) = self.first_unsafe(from, safety) {
+        while let Some((rs, k, re)) = first_unsafe(|i| self.margin_at(i), from, self.len, safety) {
             // A run is known by its start: its end and worst sample move while it grows
             // at the horizon's end.
             let start = self.base + rs as i64;
@@ -1154,29 +1139,25 @@ impl OnlineGuard {
             return None;
         }
         let (prev, cur) = (self.ring.pred[self.k(k - 1)], self.ring.pred[self.k(k)]);
-        let r = reorient(
-            &self.gsfs,
-            &cur.wrench,
-            &(prev.state.pose.rotation.inverse() * cur.state.pose.rotation),
-            &self.opts.guard.reorient,
-        );
-        if !r.success {
-            return None;
-        }
-        let mut new_b = cur.state.pose;
-        new_b.rotation = cur.state.pose.rotation * r.rotation;
-        let flange = new_b * self.object.mount.inverse();
         let qk = self.ring.out_q[self.k(k)];
-        let mut q_new = [0.0; DOF];
-        self.ik
-            .solve(&self.chain, &flange, &qk, &qk, &mut q_new)
-            .ok()?;
+        let t = reorientation_target(
+            &self.gsfs,
+            &self.chain,
+            &mut self.ik,
+            &self.object.mount,
+            &self.opts.guard.reorient,
+            &prev.state.pose,
+            &cur.state.pose,
+            &cur.wrench,
+            &qk,
+        )
+        .ok()?;
         Some(Target {
             k_abs: self.base + k as i64,
-            delta: std::array::from_fn(|j| q_new[j] - qk[j]),
-            angle_deg: r.angle.to_degrees(),
-            margin_before: r.margin_before,
-            margin_after: r.margin_after,
+            delta: std::array::from_fn(|j| t.q[j] - qk[j]),
+            angle_deg: t.angle.to_degrees(),
+            margin_before: t.margin_before,
+            margin_after: t.margin_after,
         })
     }
 
@@ -1232,7 +1213,6 @@ impl OnlineGuard {
         let wmax = (rt.max_half_window / dt).round() as usize;
         let lo = ib.max(hs.saturating_sub(wmax));
         let n = self.copy_window(lo, last);
-        let mut half = rt.half_window;
         let mut found = None;
         // The shortest move Ruckig has said it needs (s): shorter windows are not tried.
         let mut need = 0.0f64;
@@ -1245,9 +1225,11 @@ impl OnlineGuard {
                 *need = need.max(t);
             }
         };
-        while half <= rt.max_half_window + 1e-12 {
+        for half in window_halves(&rt) {
+            if half * 1.5 <= need {
+                continue; // the next window is still shorter than needed
+            }
             let w = (half.max(need) / dt).round() as usize;
-            half = half.max(need) * 1.5;
             let start = ib.max(hs.saturating_sub(w));
             if start >= hs {
                 continue;
