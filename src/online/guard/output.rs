@@ -1,0 +1,141 @@
+//! The output: the corrected plan on the robot's wall-time grid, time-scaled where a
+//! slow-down runs (copies elsewhere).
+
+use super::*;
+
+impl OnlineGuard {
+    /// Wall time of the first output sample (ns): the first time on the horizon's grid at
+    /// which the robot reaches the horizon's first plan sample, given the speed profile
+    /// (equal to the plan's own time until a slow-down has added lag).
+    pub fn output_t0_ns(&self) -> u64 {
+        let t0p = self.t_ns(0);
+        if self.dt_ns == 0 {
+            return t0p;
+        }
+        let w = self.speed.wall_time(t0p as f64) - t0p as f64;
+        let steps = (w / self.dt_ns as f64 - 1e-6).ceil().max(0.0) as u64;
+        t0p.saturating_add(steps.saturating_mul(self.dt_ns))
+    }
+
+    /// Writes the corrected horizon as the robot is to execute it into `q`, `dq`, `ddq`
+    /// (rad, rad/s, rad/s²) and `flags` ([`flags`] bits): sample `j` is for wall time
+    /// [`OnlineGuard::output_t0_ns`]` + j·dt`, the corrected plan at the plan time the
+    /// speed profile maps it to (time-scaled during a slow-down). As many samples as fit
+    /// (at most the plan samples the horizon holds); returns how many were written.
+    pub fn write_output(
+        &self,
+        q: &mut [Joints],
+        dq: &mut [Joints],
+        ddq: &mut [Joints],
+        flags: &mut [u8],
+    ) -> usize {
+        self.write_mapped(true, q, dq, ddq, Some(flags))
+    }
+
+    /// Writes the horizon's *input* (the plan as received, without the guard's offset, but
+    /// on the robot's wall-time grid like [`OnlineGuard::write_output`]) into `q`, `dq`,
+    /// `ddq` (rad, rad/s, rad/s²); returns how many samples were written. For passing the
+    /// plan through when the guard cannot vouch for it.
+    pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
+        self.write_mapped(false, q, dq, ddq, None)
+    }
+
+    pub(super) fn write_mapped(
+        &self,
+        output: bool,
+        q: &mut [Joints],
+        dq: &mut [Joints],
+        ddq: &mut [Joints],
+        mut flags: Option<&mut [u8]>,
+    ) -> usize {
+        if self.len == 0 || self.dt_ns == 0 {
+            return 0;
+        }
+        let r = &self.ring;
+        let (sq, sdq, sddq) = if output {
+            (&r.out_q, &r.out_dq, &r.out_ddq)
+        } else {
+            (&r.in_q, &r.in_dq, &r.in_ddq)
+        };
+        let safety = self.opts.guard.reorient.safety;
+        let any_slowed = !self.slowed.is_empty();
+        let flag = |i: usize| -> u8 {
+            let k = self.k(i);
+            let abs = self.base + i as i64;
+            (if self.ring.modified[k] && output {
+                flags::MODIFIED
+            } else {
+                0
+            }) | if output
+                && self.ring.margin[k] > -safety
+                && !self.is_dirty(abs)
+                && !(any_slowed && self.slowed.covers(abs))
+            {
+                flags::UNSAFE
+            } else {
+                0
+            }
+        };
+        let t0p = self.t_ns(0);
+        let w0 = self.output_t0_ns();
+
+        let cap = q.len().min(dq.len()).min(ddq.len()).min(CAPACITY);
+        let w_end = w0.saturating_add((cap as u64).saturating_mul(self.dt_ns));
+        let steady = self
+            .speed
+            .event
+            .is_none_or(|e| e.end_ns() <= w0 || e.start_ns >= w_end);
+        if steady {
+            // A whole number of steps behind the plan: copies.
+            let lag = self.speed.steady_lag_ns(w0);
+            let skip = (w0.saturating_sub(lag).saturating_sub(t0p) / self.dt_ns) as usize;
+            let n = self.len.saturating_sub(skip);
+            let k0 = self.k(skip.min(self.len));
+            let n = copy_ring(sq, k0, n, q)
+                .min(copy_ring(sdq, k0, n, dq))
+                .min(copy_ring(sddq, k0, n, ddq));
+            if let Some(f) = flags.as_deref_mut() {
+                for (j, f) in f.iter_mut().take(n).enumerate() {
+                    *f = flag(skip + j);
+                }
+            }
+            return n;
+        }
+        let dt = self.dt_ns as f64 * 1e-9;
+        let mut n = 0;
+        for j in 0..cap {
+            let w = w0 + j as u64 * self.dt_ns;
+            let x = ((self.speed.plan_time(w) - t0p as f64) / self.dt_ns as f64).max(0.0);
+            let i = x.floor() as usize;
+            if i >= self.len {
+                break;
+            }
+            let f = x - i as f64;
+            let (ka, kb) = (self.k(i), self.k((i + 1).min(self.len - 1)));
+            let a = [sq[ka], sdq[ka], sddq[ka]];
+            let [pq, pdq, pddq] = if f < 1e-9 || i + 1 >= self.len {
+                a
+            } else {
+                hermite5_joints(&a, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
+            };
+            let (sp, ds) = self.speed.speed(w);
+            let (Some(oq), Some(odq), Some(oddq)) = (q.get_mut(j), dq.get_mut(j), ddq.get_mut(j))
+            else {
+                break;
+            };
+            *oq = pq;
+            *odq = std::array::from_fn(|m| pdq[m] * sp);
+            *oddq = std::array::from_fn(|m| pddq[m] * sp * sp + pdq[m] * ds);
+            if let Some(fl) = flags.as_deref_mut().and_then(|fl| fl.get_mut(j)) {
+                let slowed = if sp < 1.0 && output {
+                    flags::MODIFIED
+                } else {
+                    0
+                };
+                *fl = flag(i) | flag((i + 1).min(self.len - 1)) | slowed;
+            }
+            n += 1;
+        }
+        n
+    }
+}

@@ -1,0 +1,172 @@
+//! Reaches: the reorientation target of a run's worst sample and the jerk-limited move of
+//! the output's joint offset to it, held to the horizon's end.
+
+use super::*;
+
+impl OnlineGuard {
+    /// The reorientation of the object at sample `k` (paper eq. 10) and its joint offset by
+    /// IK; `None` when no rotation within the limits is safe or IK fails.
+    pub(super) fn target(&mut self, ib: usize, k: usize) -> Option<Target> {
+        if k == 0 || k <= ib || k >= self.len {
+            return None;
+        }
+        let (prev, cur) = (self.ring.pred[self.k(k - 1)], self.ring.pred[self.k(k)]);
+        let qk = self.ring.out_q[self.k(k)];
+        let t = reorientation_target(
+            &self.gsfs,
+            &self.chain,
+            &mut self.ik,
+            &self.object.mount,
+            &self.opts.guard.reorient,
+            &prev.state.pose,
+            &cur.state.pose,
+            &cur.wrench,
+            &qk,
+        )
+        .ok()?;
+        Some(Target {
+            k_abs: self.base + k as i64,
+            delta: std::array::from_fn(|j| t.q[j] - qk[j]),
+            angle_deg: t.angle.to_degrees(),
+            margin_before: t.margin_before,
+            margin_after: t.margin_after,
+        })
+    }
+
+    /// Copies the outputs of horizon samples `lo..=last` into the linear buffers; the number
+    /// of values copied.
+    pub(super) fn copy_window(&mut self, lo: usize, last: usize) -> usize {
+        let m = last + 1 - lo;
+        for j in 0..m {
+            let k = self.k(lo + j);
+            let r = j * DOF..(j + 1) * DOF;
+            if let (Some(a), Some(b), Some(c)) = (
+                self.wq.get_mut(r.clone()),
+                self.wdq.get_mut(r.clone()),
+                self.wddq.get_mut(r),
+            ) {
+                a.copy_from_slice(&self.ring.out_q[k]);
+                b.copy_from_slice(&self.ring.out_dq[k]);
+                c.copy_from_slice(&self.ring.out_ddq[k]);
+            }
+        }
+        m * DOF
+    }
+
+    /// Writes linear-buffer sample `j` (horizon sample `lo + j`) back as an output.
+    pub(super) fn write_back(&mut self, lo: usize, j: usize) {
+        let r = j * DOF..(j + 1) * DOF;
+        let k = self.k(lo + j);
+        if let (Some(a), Some(b), Some(c)) = (
+            self.wq.get(r.clone()),
+            self.wdq.get(r.clone()),
+            self.wddq.get(r),
+        ) {
+            let ring = &mut self.ring;
+            ring.out_q[k].copy_from_slice(a);
+            ring.out_dq[k].copy_from_slice(b);
+            ring.out_ddq[k].copy_from_slice(c);
+            ring.modified[k] = true;
+        }
+    }
+
+    /// Moves the offset by `target.delta`, arriving at the run's start `rs` (or just past
+    /// the commit window) and held to the horizon's end: the move starts `half_window`
+    /// before, widened by 1.5× up to `max_half_window`, and never inside the commit window.
+    /// Returns the move's first and last sample times (ns); nothing changes on failure.
+    pub(super) fn reach(&mut self, ib: usize, rs: usize, target: &Target) -> Option<(u64, u64)> {
+        let dt = self.dt_ns as f64 * 1e-9;
+        let rt = self.opts.guard.retime;
+        let last = self.len.checked_sub(1)?;
+        let hs = rs.max(ib + 1);
+        if hs > last {
+            return None;
+        }
+        let wmax = (rt.max_half_window / dt).round() as usize;
+        let lo = ib.max(hs.saturating_sub(wmax));
+        let n = self.copy_window(lo, last);
+        let mut found = None;
+        // The shortest move Ruckig has said it needs (s): shorter windows are not tried.
+        let mut need = 0.0f64;
+        let note = |e: RetimeError, need: &mut f64| {
+            if let RetimeError::Infeasible {
+                reason: Infeasibility::Slower(t),
+                ..
+            } = e
+            {
+                *need = need.max(t);
+            }
+        };
+        for half in window_halves(&rt) {
+            if half * 1.5 <= need {
+                continue; // the next window is still shorter than needed
+            }
+            let w = (half.max(need) / dt).round() as usize;
+            let start = ib.max(hs.saturating_sub(w));
+            if start >= hs {
+                continue;
+            }
+            let (Some(wq), Some(wdq), Some(wddq)) = (
+                self.wq.get_mut(..n),
+                self.wdq.get_mut(..n),
+                self.wddq.get_mut(..n),
+            ) else {
+                return None;
+            };
+            match self
+                .retimer
+                .retime_move(wq, wdq, wddq, start - lo, hs - lo, &target.delta)
+            {
+                Ok(()) => {
+                    found = Some(start);
+                    break;
+                }
+                Err(e) => note(e, &mut need),
+            }
+            if start == ib {
+                break; // wider windows start at the commit window too
+            }
+        }
+        // No time to arrive by the run's start: arrive later, at most at the worst sample
+        // (the offline guard's choice), from the commit window; the run's first samples then
+        // carry part of the offset, and the re-prediction tells whether that is enough.
+        let mut hs = hs;
+        let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
+        let from = lo.max(ib);
+        if found.is_none() && k > hs && k <= last {
+            for arrive in [hs + (k - hs) / 2, k] {
+                if ((arrive - from) as f64 * dt) < need * 0.99 {
+                    continue; // shorter than Ruckig said it needs
+                }
+                let (Some(wq), Some(wdq), Some(wddq)) = (
+                    self.wq.get_mut(..n),
+                    self.wdq.get_mut(..n),
+                    self.wddq.get_mut(..n),
+                ) else {
+                    return None;
+                };
+                match self
+                    .retimer
+                    .retime_move(wq, wdq, wddq, from - lo, arrive - lo, &target.delta)
+                {
+                    Ok(()) => {
+                        found = Some(from);
+                        hs = arrive;
+                        break;
+                    }
+                    Err(e) => note(e, &mut need),
+                }
+            }
+        }
+        let start = found?;
+        for i in start + 1..=last {
+            self.write_back(lo, i - lo);
+        }
+        self.phase = Phase::Repredict {
+            lo: self.base + start as i64 + 1,
+            hi: self.base + last as i64,
+            release: None,
+        };
+        Some((self.t_ns(start), self.t_ns(hs)))
+    }
+}

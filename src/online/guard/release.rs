@@ -1,0 +1,183 @@
+//! Releases: moving a held offset back to zero once nothing it protects is left ahead,
+//! checked, and undone when it leaves a sample worse than the hold did.
+
+use super::*;
+
+impl OnlineGuard {
+    /// Whether horizon sample `i` holds the constant offset `d` (at rest).
+    pub(super) fn holds_offset(&self, i: usize, d: &Joints) -> bool {
+        let k = self.k(i);
+        let [oq, odq, oddq] = self.ring.offset(k);
+        self.ring.modified[k]
+            && (0..DOF).all(|j| {
+                (oq[j] - d[j]).abs() <= HOLD_TOL
+                    && odq[j].abs() <= HOLD_TOL
+                    && oddq[j].abs() <= HOLD_TOL
+            })
+    }
+
+    /// Releases the offset held at the horizon's end, when nothing unsafe is left to
+    /// correct: from the first sample of the hold (no earlier than the commit window plus
+    /// the cycles its check takes, nor than `release_after`), over `release_s` or what the
+    /// horizon holds (at least `min_release_s`). `None` when there is nothing to release or
+    /// it cannot be placed yet.
+    pub(super) fn release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+        if self.release_wait > 0 {
+            self.release_wait -= 1;
+            return None;
+        }
+        let placed = self.try_release(ib);
+        if placed.is_none() {
+            self.release_wait = RELEASE_RETRY_CYCLES;
+        }
+        placed
+    }
+
+    /// One release attempt (see [`OnlineGuard::release`]).
+    pub(super) fn try_release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+        let last = self.len.checked_sub(1)?;
+        let kl = self.k(last);
+        if !self.ring.modified[kl] {
+            return None;
+        }
+        let d = self.ring.offset(kl)[0];
+        let mut from = last;
+        while from > 0 && self.holds_offset(from - 1, &d) {
+            from -= 1;
+        }
+        // The check re-predicts up to `len` samples, `repredict_per_cycle` a cycle; the
+        // release must still be outside the commit window when it may be reverted.
+        let cycles = self.len.div_ceil(self.opts.repredict_per_cycle.max(1)) as u64 + 2;
+        let lead = (cycles * self.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
+        let after = usize::try_from(self.release_after.saturating_sub(self.base)).unwrap_or(0);
+        // Not before the end of the first run the hold protects (where the plan itself is
+        // unsafe).
+        let safety = self.opts.guard.reorient.safety;
+        let plan_unsafe = |g: &Self, i: usize| g.ring.in_margin[g.k(i)] > -safety;
+        if let Some(i0) = (from..=last).find(|&i| plan_unsafe(self, i)) {
+            let i1 = (i0..=last).find(|&i| !plan_unsafe(self, i))?;
+            // From the run's worst sample on, the offset may already wane (the offline
+            // guard's window does the same); the check decides.
+            let worst = (i0..i1)
+                .max_by(|&a, &b| {
+                    let m = |i: usize| self.ring.in_margin[self.k(i)];
+                    m(a).total_cmp(&m(b))
+                })
+                .unwrap_or(i0);
+            from = if self.opts.release_from_worst {
+                worst + 1
+            } else {
+                i1
+            };
+        }
+        let r = from.max(ib + lead).max(after);
+        let dt = self.dt_ns as f64 * 1e-9;
+        let want = ((self.opts.release_s / dt).round() as usize).max(self.release_min);
+        let min = ((self.opts.min_release_s / dt).round() as usize).max(1);
+        let w = want.min(last.saturating_sub(r));
+        // A shorter move than wanted only when waiting longer would let the commit window
+        // push the start later.
+        if w < min || (w < want && r > ib + lead) {
+            return None;
+        }
+        let worst_before = (r..=last)
+            .map(|i| self.margin_at(i))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let n = self.copy_window(r, last);
+        let minus: Joints = std::array::from_fn(|j| -d[j]);
+        // One Ruckig call per attempt: when it needs more time, the next attempt asks for
+        // 1.5× as long (up to `max_half_window`).
+        let wmax = self.samples(self.opts.guard.retime.max_half_window).max(w);
+        let (Some(wq), Some(wdq), Some(wddq)) = (
+            self.wq.get_mut(..n),
+            self.wdq.get_mut(..n),
+            self.wddq.get_mut(..n),
+        ) else {
+            return None;
+        };
+        if self
+            .retimer
+            .retime_move(wq, wdq, wddq, 0, w, &minus)
+            .is_err()
+        {
+            self.release_min = (w + w / 2).min(wmax);
+            return None;
+        }
+        for j in 1..w {
+            self.write_back(r, j);
+        }
+        // From the move's end on, the output is the plan again, exactly.
+        for i in r + w..=last {
+            let k = self.k(i);
+            self.ring.revert(k);
+        }
+        self.total_releases += 1;
+        let start = self.base + r as i64;
+        self.phase = Phase::Repredict {
+            lo: start + 1,
+            hi: self.base + last as i64,
+            release: Some(Release {
+                start,
+                offset: d,
+                worst_before,
+                len: last + 1 - r,
+                len_move: w,
+            }),
+        };
+        let m = self.margin_at(r);
+        Some(OnlineCorrection {
+            kind: CorrectionKind::Release,
+            t_ns: self.t_ns(r),
+            angle_deg: 0.0,
+            margin_before: m,
+            margin_after: m,
+            window_ns: (self.t_ns(r), self.t_ns(r + w)),
+        })
+    }
+
+    /// After a release's re-prediction: when the release made the worst of the samples it
+    /// changed unsafe and worse than the hold had it, the hold is restored (if the release is
+    /// still outside the commit window) and the next release starts after that sample.
+    pub(super) fn check_release(
+        &mut self,
+        rel: &Release,
+        ib: usize,
+        safety: f64,
+    ) -> Option<OnlineCorrection> {
+        let from = usize::try_from(rel.start - self.base).ok()?;
+        let end = (from + rel.len).min(self.len);
+        let u = (from..end).max_by(|&a, &b| self.margin_at(a).total_cmp(&self.margin_at(b)))?;
+        let m = self.margin_at(u);
+        if m <= -safety || m <= rel.worst_before || from < ib {
+            // Kept: safe, or better than the hold. (Too late to undo otherwise: what is
+            // unsafe is corrected like any other run.)
+            return None;
+        }
+        for i in from + 1..self.len {
+            let k = self.k(i);
+            self.ring.hold(k, &rel.offset);
+        }
+        // Next, a slower release from the same start; when even the slowest one fails,
+        // one that starts after the sample this one made unsafe.
+        let wmax = self.samples(self.opts.guard.retime.max_half_window);
+        if rel.len_move < wmax {
+            self.release_min = (rel.len_move + rel.len_move / 2).min(wmax);
+        } else {
+            self.release_min = 0;
+            self.release_after = self.base + u as i64 + 1;
+        }
+        self.phase = Phase::Repredict {
+            lo: rel.start + 1,
+            hi: self.base + self.len as i64 - 1,
+            release: None,
+        };
+        Some(OnlineCorrection {
+            kind: CorrectionKind::Revert,
+            t_ns: self.t_ns(u),
+            angle_deg: 0.0,
+            margin_before: rel.worst_before,
+            margin_after: m,
+            window_ns: (self.t_ns(from), self.t_ns(u)),
+        })
+    }
+}

@@ -1,0 +1,168 @@
+//! The online slow-down's scheduling: planning it for a run no reorientation can reach in
+//! time, lengthening it while the run grows, and checking it as the robot will execute it
+//! (see [`crate::online::speed`] for the speed factor itself).
+
+use super::*;
+
+impl OnlineGuard {
+    /// The margin of absolute plan sample `abs` as the robot will execute it under the speed
+    /// profile: `q̇ = p′·s`, `q̈ = p″·s² + p′·ṡ` at the wall time it is reached; `+∞` when
+    /// that acceleration is past a limit or the prediction fails.
+    pub(super) fn scaled_margin(&mut self, abs: i64) -> f64 {
+        let k = idx(abs);
+        let w = self.speed.wall_time(self.t_abs(abs) as f64).max(0.0) as u64;
+        let (sp, ds) = self.speed.speed(w);
+        let r = &self.ring;
+        let q = r.out_q[k];
+        let dq: Joints = std::array::from_fn(|j| r.out_dq[k][j] * sp);
+        let ddq: Joints = std::array::from_fn(|j| r.out_ddq[k][j] * sp * sp + r.out_dq[k][j] * ds);
+        if self.chain.limits().check_acceleration(&ddq).is_some() {
+            return f64::INFINITY;
+        }
+        self.scaled_predict(&q, &dq, &ddq)
+    }
+
+    pub(super) fn scaled_predict(&mut self, q: &Joints, dq: &Joints, ddq: &Joints) -> f64 {
+        match self.predictor.predict(q, dq, ddq) {
+            Ok(p) => self.gsfs.margin(&p.wrench),
+            Err(_) => f64::INFINITY,
+        }
+    }
+
+    /// The last resort for the run `rs..=re` (worst sample `k`) when no reorientation can be
+    /// in place in time: slows the plan down from the commit window on — the largest speed
+    /// factor (of `slow_factors`, below any that failed its check) at which the worst sample
+    /// is safe, reached before the run starts, held until it ends, then back to full speed —
+    /// and checks it over the next cycles. `false` when none fits (or one is already
+    /// planned).
+    pub(super) fn try_slow(
+        &mut self,
+        now_ns: u64,
+        rs: usize,
+        k: usize,
+        re: usize,
+        report: &mut CycleReport,
+    ) -> bool {
+        if !self.opts.slow_down || self.speed.event.is_some() || k >= self.len {
+            return false;
+        }
+        let safety = self.opts.guard.reorient.safety;
+        let kk = self.k(k);
+        let (q, dq, ddq) = (
+            self.ring.out_q[kk],
+            self.ring.out_dq[kk],
+            self.ring.out_ddq[kk],
+        );
+        let mut chosen = None;
+        for c in self.opts.slow_factors {
+            if !(c > 0.0 && c < self.slow_cap - 1e-9) {
+                continue;
+            }
+            let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
+            let ddqs: Joints = std::array::from_fn(|j| ddq[j] * c * c);
+            if self.scaled_predict(&q, &dqs, &ddqs) <= -safety - SLOW_MARGIN {
+                chosen = Some(c);
+                break;
+            }
+        }
+        let Some(c) = chosen else { return false };
+        let w_s = now_ns.saturating_add(self.opts.commit_ns);
+        let tau_s = self.speed.plan_time(w_s);
+        let tau_rs = self.t_ns(rs) as f64;
+        let avail = (tau_rs - tau_s) * 1e-9;
+        let t_down = self.opts.slow_ramp_s.min(2.0 * avail / (1.0 + c));
+        if t_down < MIN_SLOW_RAMP_S {
+            return false;
+        }
+        let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
+        let tau_re = self.t_ns(re) as f64 + self.dt_ns as f64;
+        let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
+        let ev = SlowDown::quantized(w_s, c, t_down, hold, self.opts.slow_ramp_s, self.dt_ns);
+        self.speed.event = Some(ev);
+        self.total_slowdowns += 1;
+        self.slowed.push(Span {
+            start: self.base + rs as i64,
+            end: self.base + re as i64,
+        });
+        // Check every plan sample the event touches that the horizon holds.
+        let first = self.base + ((tau_s - self.t_ns(0) as f64) / self.dt_ns as f64).floor() as i64;
+        let tau_end = self.speed.plan_time(ev.end_ns());
+        let last = self.base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
+        self.phase = Phase::SlowCheck {
+            next: first.max(self.base),
+            end: last.min(self.base + self.len as i64 - 1),
+            worst: f64::NEG_INFINITY,
+        };
+        report.last_correction = Some(OnlineCorrection {
+            kind: CorrectionKind::SlowDown,
+            t_ns: self.t_ns(k),
+            angle_deg: c,
+            margin_before: self.ring.margin[kk],
+            margin_after: self.ring.margin[kk],
+            window_ns: (ev.start_ns, ev.end_ns()),
+        });
+        true
+    }
+
+    /// A slowed run that was still growing at the horizon's end when its slow-down was
+    /// planned, and has grown since: the slow-down's hold is lengthened to cover it (while
+    /// its ramp back up is still outside the commit window) and the new part is checked.
+    /// Whether it did so.
+    pub(super) fn extend_slow(&mut self, now_ns: u64, safety: f64) -> bool {
+        let Some(e) = self.speed.event else {
+            return false;
+        };
+        let base = self.base;
+        let Some(span) = (0..self.len)
+            .map(|i| base + i as i64)
+            .find_map(|abs| self.slowed.find(abs))
+        else {
+            return false;
+        };
+        let Ok(mut i) = usize::try_from(span.end - base) else {
+            return false;
+        };
+        while i + 1 < self.len && self.margin_at(i + 1) > -safety {
+            i += 1;
+        }
+        let new_end = base + i as i64;
+        let up_ns = e.start_ns + ((e.ramp_down + e.hold) * 1e9) as u64;
+        if new_end <= span.end || up_ns <= now_ns.saturating_add(self.opts.commit_ns) {
+            return false;
+        }
+        let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
+        let ev = SlowDown::quantized(
+            e.start_ns,
+            e.s_min,
+            e.ramp_down,
+            e.hold + grow,
+            e.ramp_up,
+            self.dt_ns,
+        );
+        self.speed.event = Some(ev);
+        self.slowed.set_end(span.start, new_end);
+        let tau_end = self.speed.plan_time(ev.end_ns());
+        let last = base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
+        self.phase = Phase::SlowCheck {
+            next: span.end.max(base),
+            end: last.min(base + self.len as i64 - 1),
+            worst: self.slow_worst,
+        };
+        true
+    }
+
+    /// No reorientation for the run `rs..=re` (horizon indices, worst `k`): its slow-down is
+    /// planned next cycle (one heavy step per cycle), or it fails now when slowing down is
+    /// off or one is already planned.
+    pub(super) fn slow_next(&mut self, rs: usize, k: i64, re: usize) {
+        if self.opts.slow_down && self.speed.event.is_none() {
+            self.phase = Phase::SlowPlan {
+                rs: self.base + rs as i64,
+                k: self.base + k.max(rs as i64),
+                re: self.base + re as i64,
+            };
+        } else {
+            self.fail(rs, re);
+        }
+    }
+}
