@@ -1,7 +1,7 @@
 //! The correction loop of paper Fig. 3 on a joint trajectory.
 //!
 //! Each iteration predicts every sample, takes the first run of samples whose margin is
-//! above `−safety`, and corrects its worst sample: [`reorient`] finds the rotation of the
+//! above `−safety`, and corrects its worst sample: [`reorient`](crate::guard::reorient::reorient) finds the rotation of the
 //! object about its centre of mass, IK maps the rotated object pose to joints (seeded and
 //! pulled toward the current configuration), and [`Retimer`] replaces the window from
 //! `half_window` before the run to `half_window` after it by two jerk-limited segments of the
