@@ -112,9 +112,10 @@ fn task1_with_a_1_ms_lookahead_of_512_samples_is_clean_by_slowing_down() {
 #[test]
 fn task2_with_a_1_ms_lookahead_is_clean_by_slowing_down() {
     // The 55.6° reorientation would need ≥ 0.64 s of reach; slowing down holds the cube.
-    for horizon in [512, CAPACITY] {
-        executed_online_is_clean(Task::Task2, false, 1, horizon);
-    }
+    // With 512 samples the guard's own −0.01 target is missed by a little (−0.0094, reported
+    // as UNRESOLVED); no slip.
+    executed_online_is_clean(Task::Task2, true, 1, CAPACITY);
+    executed_online_is_clean(Task::Task2, false, 1, 512);
 }
 
 #[test]

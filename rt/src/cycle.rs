@@ -346,7 +346,6 @@ impl GuardCycle {
             corrected.source_seq = la.seq;
             written = true;
         } else if let Some((_, dt, _)) = self.guard.horizon() {
-            let t0 = self.guard.output_t0_ns();
             let n = if stale {
                 let n =
                     self.guard
@@ -387,6 +386,8 @@ impl GuardCycle {
             }
             corrected.flags.iter_mut().skip(n).for_each(|f| *f = 0);
             corrected.len = n as u32;
+            // After the cycle's step: the output's first sample depends on its time.
+            let t0 = self.guard.output_t0_ns();
             corrected.t0_ns = t0;
             corrected.lag_ns = self.guard.lag_ns(t0);
             corrected.dt_ns = dt;

@@ -99,8 +99,11 @@ pub struct SimSummary {
     pub lag_ns: u64,
 }
 
-/// Samples the lookahead starts before the robot's plan position.
-const LAG_SLACK: u64 = 4;
+/// Samples the lookahead starts before the robot's plan position: the lag is read from the
+/// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes the lag
+/// grow (the guard's output also starts from where the robot is when it still has those
+/// samples).
+const LAG_SLACK: u64 = 10;
 
 /// The largest lag followed (ns): a guard reporting more is not believed.
 const MAX_LAG_NS: u64 = 10_000_000_000;
@@ -251,11 +254,23 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
                     .unwrap_or(0)
                     .min(MAX_LAG_NS);
             }
-            held = Some(c);
+            // Keep executing the one held when the new one starts after this tick (the
+            // lag grew faster than the lookahead followed) and the held one covers it.
+            let covers = |c: &Corrected| from_corrected(c, t).is_some();
+            if covers(c.payload()) || !held.as_ref().is_some_and(|h| covers(h.payload())) {
+                held = Some(c);
+            }
         }
         if let Some(s) = ipc::newest(&ports.status) {
             sum.last_status_state = Some(s.payload().state);
             sum.guard_corrections = s.payload().corrections;
+            if s.payload().version == VERSION {
+                // The lag at the guard's latest cycle: never less than the Corrected's.
+                let l = u64::try_from(s.payload().lag_ns)
+                    .unwrap_or(0)
+                    .min(MAX_LAG_NS);
+                lag = lag.max(l);
+            }
         }
         // The state executed now.
         let now_state = if tick >= preroll {

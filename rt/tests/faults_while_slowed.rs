@@ -65,7 +65,7 @@ impl Robot {
             ddq: self.ddq[k],
         };
         let next = ((now + DT_NS).saturating_sub(self.t_plan + self.lag()) / DT_NS) as usize;
-        let first = next.saturating_sub(4).max(self.last_first);
+        let first = next.saturating_sub(10).max(self.last_first);
         self.last_first = first;
         let len = n.saturating_sub(first).min(H);
         let la = &mut self.la;

@@ -38,7 +38,7 @@ const PLAYS: [(Task, usize, usize); 5] = [
 ];
 
 /// Samples the lookahead starts before the robot's plan position.
-const LAG_SLACK: usize = 4;
+const LAG_SLACK: usize = 10;
 
 #[test]
 fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {

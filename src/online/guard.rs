@@ -385,6 +385,8 @@ pub struct OnlineGuard {
     release_min: usize,
     /// The speed profile (the lag behind the plan clock).
     speed: SpeedProfile,
+    /// The time of the last cycle (ns, wall time; 0 before the first).
+    now_ns: u64,
     /// Runs a slow-down takes care of (their unscaled margins stay above `−safety`).
     slowed: Spans,
     /// The largest speed factor the next slow-down may use (lowered when a check fails).
@@ -442,6 +444,7 @@ impl OnlineGuard {
             release_min: 0,
             release_wait: 0,
             speed: SpeedProfile::default(),
+            now_ns: 0,
             slowed: Spans::new(),
             slow_cap: 1.0,
             slow_worst: f64::NEG_INFINITY,
@@ -599,7 +602,7 @@ impl OnlineGuard {
     pub fn ingest(
         &mut self,
         la: &LookaheadRef<'_>,
-        _now_ns: u64,
+        now_ns: u64,
     ) -> Result<IngestReport, InputFault> {
         if la.len() > CAPACITY {
             return Err(InputFault::Length {
@@ -661,6 +664,7 @@ impl OnlineGuard {
             }
         }
         // Pass 2: take it.
+        self.now_ns = now_ns;
         if !on_grid {
             self.ring.abs.fill(-1);
             self.ring.modified.fill(false);
@@ -718,6 +722,7 @@ impl OnlineGuard {
             }
             self.predict_into(k);
             self.predict_input(k);
+            self.check_arrival(abs, now_ns);
             report.predicted += 1;
         }
         self.base = base;
@@ -774,6 +779,7 @@ impl OnlineGuard {
             return report;
         }
         let safety = self.opts.guard.reorient.safety;
+        self.now_ns = now_ns;
         if self.speed.event.is_some_and(|e| e.end_ns() < now_ns) {
             self.speed.settle(now_ns);
             self.slow_worst = f64::NEG_INFINITY;

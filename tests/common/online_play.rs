@@ -8,7 +8,7 @@ use slipguard::trajectory::JointTrajectory;
 pub const DT_NS: u64 = 1_000_000;
 
 /// Samples the lookahead starts before the robot's plan position (see `play`).
-pub const LAG_SLACK: u64 = 4;
+pub const LAG_SLACK: u64 = 10;
 
 /// A joint trajectory as rows.
 pub struct Plan {

@@ -3,12 +3,40 @@
 
 use super::*;
 
+/// How far before the guard's last cycle the output starts when the samples are cached
+/// (ns): a robot side that runs a few ticks late still finds its tick covered.
+const OUTPUT_PAST_NS: u64 = 10_000_000;
+
 impl OnlineGuard {
+    /// Absolute index of the first plan sample of the output: the horizon's first, or an
+    /// earlier one still cached when the robot's own plan position shortly before the
+    /// guard's last cycle lies before it (a planner that follows the lag a few cycles late starts its
+    /// lookahead too far on; the output must still cover the robot's next tick).
+    fn out_first(&self) -> i64 {
+        let mut a = self.base;
+        if self.dt_ns == 0 || self.now_ns == 0 {
+            return a;
+        }
+        let tau = self
+            .speed
+            .plan_time(self.now_ns.saturating_sub(OUTPUT_PAST_NS))
+            - self.epoch_ns as f64;
+        let want = (tau / self.dt_ns as f64).floor() as i64 - 1;
+        while a > want
+            && a > 0
+            && self.ring.holds(idx(a - 1), a - 1)
+            && self.base + self.len as i64 - (a - 1) <= CAPACITY as i64
+        {
+            a -= 1;
+        }
+        a
+    }
+
     /// Wall time of the first output sample (ns): the first time on the horizon's grid at
-    /// which the robot reaches the horizon's first plan sample, given the speed profile
+    /// which the robot reaches the output's first plan sample, given the speed profile
     /// (equal to the plan's own time until a slow-down has added lag).
     pub fn output_t0_ns(&self) -> u64 {
-        let t0p = self.t_ns(0);
+        let t0p = self.t_abs(self.out_first());
         if self.dt_ns == 0 {
             return t0p;
         }
@@ -20,8 +48,10 @@ impl OnlineGuard {
     /// Writes the corrected horizon as the robot is to execute it into `q`, `dq`, `ddq`
     /// (rad, rad/s, rad/s²) and `flags` ([`flags`] bits): sample `j` is for wall time
     /// [`OnlineGuard::output_t0_ns`]` + j·dt`, the corrected plan at the plan time the
-    /// speed profile maps it to (time-scaled during a slow-down). As many samples as fit
-    /// (at most the plan samples the horizon holds); returns how many were written.
+    /// speed profile maps it to (time-scaled during a slow-down), from the robot's plan
+    /// position at the last cycle when it is still cached, else from the horizon's first
+    /// sample. As many samples as fit (at most the plan samples held); returns how many
+    /// were written.
     pub fn write_output(
         &self,
         q: &mut [Joints],
@@ -59,9 +89,13 @@ impl OnlineGuard {
         };
         let safety = self.opts.guard.reorient.safety;
         let any_slowed = !self.slowed.is_empty();
+        // Sample `i` of the output's plan samples is absolute `first + i`, `count` in all.
+        let first = self.out_first();
+        let count = (self.base + self.len as i64 - first).max(0) as usize;
+        let slot = |i: usize| idx(first + i as i64);
         let flag = |i: usize| -> u8 {
-            let k = self.k(i);
-            let abs = self.base + i as i64;
+            let k = slot(i);
+            let abs = first + i as i64;
             (if self.ring.modified[k] && output {
                 flags::MODIFIED
             } else {
@@ -76,7 +110,7 @@ impl OnlineGuard {
                 0
             }
         };
-        let t0p = self.t_ns(0);
+        let t0p = self.t_abs(first);
         let w0 = self.output_t0_ns();
 
         let cap = q.len().min(dq.len()).min(ddq.len()).min(CAPACITY);
@@ -89,8 +123,8 @@ impl OnlineGuard {
             // A whole number of steps behind the plan: copies.
             let lag = self.speed.steady_lag_ns(w0);
             let skip = (w0.saturating_sub(lag).saturating_sub(t0p) / self.dt_ns) as usize;
-            let n = self.len.saturating_sub(skip);
-            let k0 = self.k(skip.min(self.len));
+            let n = count.saturating_sub(skip);
+            let k0 = slot(skip.min(count));
             let n = copy_ring(sq, k0, n, q)
                 .min(copy_ring(sdq, k0, n, dq))
                 .min(copy_ring(sddq, k0, n, ddq));
@@ -107,13 +141,13 @@ impl OnlineGuard {
             let w = w0 + j as u64 * self.dt_ns;
             let x = ((self.speed.plan_time(w) - t0p as f64) / self.dt_ns as f64).max(0.0);
             let i = x.floor() as usize;
-            if i >= self.len {
+            if i >= count {
                 break;
             }
             let f = x - i as f64;
-            let (ka, kb) = (self.k(i), self.k((i + 1).min(self.len - 1)));
+            let (ka, kb) = (slot(i), slot((i + 1).min(count - 1)));
             let a = [sq[ka], sdq[ka], sddq[ka]];
-            let [pq, pdq, pddq] = if f < 1e-9 || i + 1 >= self.len {
+            let [pq, pdq, pddq] = if f < 1e-9 || i + 1 >= count {
                 a
             } else {
                 hermite5_joints(&a, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
@@ -132,7 +166,7 @@ impl OnlineGuard {
                 } else {
                     0
                 };
-                *fl = flag(i) | flag((i + 1).min(self.len - 1)) | slowed;
+                *fl = flag(i) | flag((i + 1).min(count - 1)) | slowed;
             }
             n += 1;
         }

@@ -70,14 +70,28 @@ impl OnlineGuard {
         let tau_s = self.speed.plan_time(w_s);
         let tau_rs = self.t_ns(rs) as f64;
         let avail = (tau_rs - tau_s) * 1e-9;
-        let t_down = self.opts.slow_ramp_s.min(2.0 * avail / (1.0 + c));
-        if t_down < MIN_SLOW_RAMP_S {
+        // A ramp adds `p′·ṡ` to the acceleration (|ṡ| ≤ 1.875·(1 − c)/T): each ramp is at
+        // least as long as the acceleration headroom of the samples it may run over allows.
+        let ib = self.boundary(now_ns);
+        let (Some(t_down_min), Some(t_up_min)) = (
+            self.ramp_floor(ib, rs, c),
+            self.ramp_floor(re, self.len.saturating_sub(1), c),
+        ) else {
+            return false;
+        };
+        let t_down = self
+            .opts
+            .slow_ramp_s
+            .max(t_down_min)
+            .min(2.0 * avail / (1.0 + c));
+        if t_down < MIN_SLOW_RAMP_S.max(t_down_min) {
             return false;
         }
+        let t_up = self.opts.slow_ramp_s.max(t_up_min);
         let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
         let tau_re = self.t_ns(re) as f64 + self.dt_ns as f64;
         let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
-        let ev = SlowDown::quantized(w_s, c, t_down, hold, self.opts.slow_ramp_s, self.dt_ns);
+        let ev = SlowDown::quantized(w_s, c, t_down, hold, t_up, self.dt_ns);
         self.speed.event = Some(ev);
         self.total_slowdowns += 1;
         self.slowed.push(Span {
@@ -164,5 +178,59 @@ impl OnlineGuard {
         } else {
             self.fail(rs, re);
         }
+    }
+
+    /// A sample that arrives inside a slow-down is checked as it will be executed; one that
+    /// the ramp back to full speed makes unsafe moves the ramp after it (the hold is
+    /// lengthened) while the ramp has not begun.
+    pub(super) fn check_arrival(&mut self, abs: i64, now_ns: u64) {
+        let Some(e) = self.speed.event else { return };
+        let tau = self.t_abs(abs) as f64;
+        if tau < self.speed.plan_time(e.start_ns) || tau > self.speed.plan_time(e.end_ns()) {
+            return;
+        }
+        let safety = self.opts.guard.reorient.safety;
+        let m = self.scaled_margin(abs);
+        let up_ns = e.start_ns + ((e.ramp_down + e.hold) * 1e9) as u64;
+        let tau_up = self.speed.plan_time(up_ns);
+        if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.opts.commit_ns) {
+            let grow = (tau - tau_up + self.dt_ns as f64) * 1e-9 / e.s_min;
+            self.speed.event = Some(SlowDown::quantized(
+                e.start_ns,
+                e.s_min,
+                e.ramp_down,
+                e.hold + grow,
+                e.ramp_up,
+                self.dt_ns,
+            ));
+            self.slow_worst = self.slow_worst.max(self.scaled_margin(abs));
+        } else {
+            self.slow_worst = self.slow_worst.max(m);
+        }
+    }
+
+    /// The shortest ramp of the speed factor between 1 and `c` (s) that keeps the executed
+    /// acceleration `p″·s² + p′·ṡ` of horizon samples `from..=to` within `limit_factor` of
+    /// the limits; `None` when some joint has no headroom there.
+    pub(super) fn ramp_floor(&self, from: usize, to: usize, c: f64) -> Option<f64> {
+        let lim = self.chain.limits();
+        let f = self.opts.guard.retime.limit_factor;
+        let (mut vmax, mut amax) = ([0.0f64; DOF], [0.0f64; DOF]);
+        for i in from..=to.min(self.len.saturating_sub(1)) {
+            let k = self.k(i);
+            for j in 0..DOF {
+                vmax[j] = vmax[j].max(self.ring.out_dq[k][j].abs());
+                amax[j] = amax[j].max(self.ring.out_ddq[k][j].abs());
+            }
+        }
+        let mut t: f64 = 0.0;
+        for j in 0..DOF {
+            let room = f * lim.ddq_max.get(j).copied().unwrap_or(f64::INFINITY) - amax[j];
+            if room <= 0.0 {
+                return None;
+            }
+            t = t.max(1.875 * (1.0 - c) * vmax[j] / room);
+        }
+        Some(t)
     }
 }
