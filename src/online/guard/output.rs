@@ -3,25 +3,18 @@
 
 use super::*;
 
-/// How far before the guard's last cycle the output starts when the samples are cached
-/// (ns): a robot side that runs a few ticks late still finds its tick covered.
-const OUTPUT_PAST_NS: u64 = 10_000_000;
-
 impl OnlineGuard {
     /// Absolute index of the first plan sample of the output: the horizon's first, or an
-    /// earlier one still cached when the robot's own plan position shortly before the
-    /// guard's last cycle lies before it (a planner that follows the lag a few cycles late starts its
+    /// earlier one still cached when the robot's own plan position at the guard's last
+    /// cycle lies before it (a planner that follows the lag a few cycles late starts its
     /// lookahead too far on; the output must still cover the robot's next tick).
     fn out_first(&self) -> i64 {
         let mut a = self.base;
         if self.dt_ns == 0 || self.now_ns == 0 {
             return a;
         }
-        let tau = self
-            .speed
-            .plan_time(self.now_ns.saturating_sub(OUTPUT_PAST_NS))
-            - self.epoch_ns as f64;
-        let want = (tau / self.dt_ns as f64).floor() as i64 - 1;
+        let tau = self.speed.plan_time(self.now_ns) - self.epoch_ns as f64;
+        let want = (tau / self.dt_ns as f64).floor() as i64;
         while a > want
             && a > 0
             && self.ring.holds(idx(a - 1), a - 1)
