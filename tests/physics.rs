@@ -233,9 +233,9 @@ fn task1_as_the_online_guard_executed_it_keeps_the_cube_in_rapier() {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    // A 1 kHz loop's lookahead, 1 ms apart: 1024 samples (corrected by reorientation) and
-    // 512 (slowed down).
-    for horizon in [1024, 512] {
+    // A 1 kHz loop's lookahead, 1 ms apart: 1024 samples (corrected by reorientation), 512
+    // and 256 (slowed down); and 1024 samples 2 ms apart.
+    for (step, horizon) in [(1, 1024), (1, 512), (1, 256), (2, 1024)] {
         let mut guard = OnlineGuard::new(
             panda::chain(),
             g.object(),
@@ -248,16 +248,16 @@ fn task1_as_the_online_guard_executed_it_keeps_the_cube_in_rapier() {
             &plan_of(&s.trajectory),
             1_000_000_000,
             50,
-            1,
+            step,
             horizon,
         );
         let executed = to_traj(&exec);
         let d = slide(&object_poses(&executed, &g.mount), 0.35, 1e-3);
         println!(
-            "task 1 in rapier: as the online guard executed it with {horizon} samples 1 ms apart, the cube slides {:.2} mm",
+            "task 1 in rapier: as the online guard executed it with {horizon} samples {step} ms apart, the cube slides {:.2} mm",
             d * 1e3
         );
-        assert!(d < 1e-3, "online, {horizon} samples: {d}");
+        assert!(d < 1e-3, "online, {horizon} samples {step} ms apart: {d}");
     }
 }
 
