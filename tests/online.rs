@@ -27,6 +27,20 @@ fn guard(task: Task, opts: OnlineOptions) -> (OnlineGuard, JointTrajectory) {
     )
 }
 
+/// The guard's output for `n` samples: positions, velocities, accelerations, flags.
+type Output = (Vec<Joints>, Vec<Joints>, Vec<Joints>, Vec<u8>);
+
+fn output(g: &OnlineGuard, n: usize) -> Output {
+    let mut o = (
+        vec![[0.0; 7]; n],
+        vec![[0.0; 7]; n],
+        vec![[0.0; 7]; n],
+        vec![0; n],
+    );
+    g.write_output(&mut o.0, &mut o.1, &mut o.2, &mut o.3);
+    o
+}
+
 /// Runs cycles at `now` until the guard has no correction work left; the last report.
 fn settle(g: &mut OnlineGuard, now: u64) -> slipguard::online::CycleReport {
     for _ in 0..1000 {
@@ -161,13 +175,7 @@ fn a_rejected_lookahead_changes_nothing() {
     let first = g.ingest(&la(&plan.q, &plan), 0).unwrap();
     assert_eq!(first.predicted, 1001);
     settle(&mut g, 0);
-    let mut out1 = (
-        vec![[0.0; 7]; 1001],
-        vec![[0.0; 7]; 1001],
-        vec![[0.0; 7]; 1001],
-        vec![0; 1001],
-    );
-    g.write_output(&mut out1.0, &mut out1.1, &mut out1.2, &mut out1.3);
+    let out1 = output(&g, 1001);
     assert!(
         out1.3.iter().any(|f| f & flags::MODIFIED != 0),
         "a correction was made"
@@ -205,9 +213,7 @@ fn a_rejected_lookahead_changes_nothing() {
     // The same good lookahead again: everything reused, output unchanged.
     let again = g.ingest(&la(&plan.q, &plan), 0).unwrap();
     assert_eq!((again.predicted, again.reused), (0, 1001));
-    let mut out2 = out1.clone();
-    g.write_output(&mut out2.0, &mut out2.1, &mut out2.2, &mut out2.3);
-    assert_eq!(out1, out2);
+    assert_eq!(out1, output(&g, 1001));
 }
 
 #[test]
@@ -226,16 +232,7 @@ fn a_replan_keeps_the_offset_continuous_and_releases_it_when_it_is_not_needed() 
     g.ingest(&la(&plan), 0).unwrap();
     let r = settle(&mut g, 0);
     assert_eq!(r.state, HorizonState::Corrected);
-    let out = |g: &OnlineGuard| {
-        let mut o = (
-            vec![[0.0; 7]; 1001],
-            vec![[0.0; 7]; 1001],
-            vec![[0.0; 7]; 1001],
-            vec![0; 1001],
-        );
-        g.write_output(&mut o.0, &mut o.1, &mut o.2, &mut o.3);
-        o
-    };
+    let out = |g: &OnlineGuard| output(g, 1001);
     let before = out(&g);
     // Replan: from 0.6 s on, the plan holds still (safe: at rest the cube stays), reached
     // smoothly from the original (a quintic from sample 250 to 300).
@@ -300,13 +297,7 @@ fn nothing_inside_the_commit_window_is_modified() {
     g.ingest(&la, now).unwrap();
     let r = settle(&mut g, now);
     assert_eq!(r.state, HorizonState::Unresolved);
-    let mut out = (
-        vec![[0.0; 7]; 1024],
-        vec![[0.0; 7]; 1024],
-        vec![[0.0; 7]; 1024],
-        vec![0; 1024],
-    );
-    g.write_output(&mut out.0, &mut out.1, &mut out.2, &mut out.3);
+    let out = output(&g, 1024);
     for i in 0..920 {
         assert_eq!(out.3[i] & flags::MODIFIED, 0, "sample {i}");
         assert_eq!(out.0[i], plan.q[i]);
@@ -342,9 +333,6 @@ fn receding(task: Task, step: usize, horizon: usize) -> Receding {
                 (exec.dq[k][j] - exec.dq[k - 1][j]).abs() / (l.ddq_max[j] * 1e-3),
                 (exec.ddq[k][j] - exec.ddq[k - 1][j]).abs() / (l.dddq_max[j] * 1e-3),
             ];
-            if r[0] > 1.0 && std::env::var_os("SLIPGUARD_TRACE").is_some() {
-                println!("jump at executed sample {k} joint {j}: {r:?}");
-            }
             for (w, r) in worst.iter_mut().zip(r) {
                 *w = w.max(r);
             }
@@ -380,17 +368,4 @@ fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
             assert!(end, "{task:?} {step} {horizon}: the end state moved");
         }
     }
-}
-
-#[test]
-#[ignore = "diagnostic: SLIPGUARD_TRACE=1 TASK=2 STEP=1 HORIZON=1024 prints each correction"]
-fn trace_one_play() {
-    let task = if std::env::var("TASK").as_deref() == Ok("2") {
-        Task::Task2
-    } else {
-        Task::Task1
-    };
-    let step = std::env::var("STEP").map_or(1, |v| v.parse().unwrap());
-    let horizon = std::env::var("HORIZON").map_or(CAPACITY, |v| v.parse().unwrap());
-    println!("{:?}", receding(task, step, horizon));
 }

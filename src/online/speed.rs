@@ -64,6 +64,18 @@ impl SlowDown {
         e
     }
 
+    /// The same event with its hold lengthened by `more` seconds (and quantized again).
+    pub fn held_longer(&self, more: f64, dt_ns: u64) -> Self {
+        Self::quantized(
+            self.start_ns,
+            self.s_min,
+            self.ramp_down,
+            self.hold + more,
+            self.ramp_up,
+            dt_ns,
+        )
+    }
+
     /// The lag the whole event adds (s).
     pub fn lag_s(&self) -> f64 {
         (1.0 - self.s_min) * (0.5 * self.ramp_down + self.hold + 0.5 * self.ramp_up)

@@ -70,6 +70,25 @@ impl OnlineGuard {
         }
     }
 
+    /// [`Retimer::retime_move`] on the first `n` values of the linear buffers (samples
+    /// `start` and `reach` of the window copied there).
+    pub(super) fn move_window(
+        &mut self,
+        n: usize,
+        start: usize,
+        reach: usize,
+        delta: &Joints,
+    ) -> Result<(), RetimeError> {
+        let (Some(wq), Some(wdq), Some(wddq)) = (
+            self.wq.get_mut(..n),
+            self.wdq.get_mut(..n),
+            self.wddq.get_mut(..n),
+        ) else {
+            return Err(RetimeError::Shape);
+        };
+        self.retimer.retime_move(wq, wdq, wddq, start, reach, delta)
+    }
+
     /// Moves the offset by `target.delta`, arriving at the run's start `rs` (or just past
     /// the commit window) and held to the horizon's end: the move starts `half_window`
     /// before, widened by 1.5× up to `max_half_window`, and never inside the commit window.
@@ -106,17 +125,7 @@ impl OnlineGuard {
             if start >= hs {
                 continue;
             }
-            let (Some(wq), Some(wdq), Some(wddq)) = (
-                self.wq.get_mut(..n),
-                self.wdq.get_mut(..n),
-                self.wddq.get_mut(..n),
-            ) else {
-                return None;
-            };
-            match self
-                .retimer
-                .retime_move(wq, wdq, wddq, start - lo, hs - lo, &target.delta)
-            {
+            match self.move_window(n, start - lo, hs - lo, &target.delta) {
                 Ok(()) => {
                     found = Some(start);
                     break;
@@ -138,17 +147,7 @@ impl OnlineGuard {
                 if ((arrive - from) as f64 * dt) < need * 0.99 {
                     continue; // shorter than Ruckig said it needs
                 }
-                let (Some(wq), Some(wdq), Some(wddq)) = (
-                    self.wq.get_mut(..n),
-                    self.wdq.get_mut(..n),
-                    self.wddq.get_mut(..n),
-                ) else {
-                    return None;
-                };
-                match self
-                    .retimer
-                    .retime_move(wq, wdq, wddq, from - lo, arrive - lo, &target.delta)
-                {
+                match self.move_window(n, from - lo, arrive - lo, &target.delta) {
                     Ok(()) => {
                         found = Some(from);
                         hs = arrive;

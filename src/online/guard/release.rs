@@ -88,18 +88,7 @@ impl OnlineGuard {
         // One Ruckig call per attempt: when it needs more time, the next attempt asks for
         // 1.5× as long (up to `max_half_window`).
         let wmax = self.samples(self.opts.guard.retime.max_half_window).max(w);
-        let (Some(wq), Some(wdq), Some(wddq)) = (
-            self.wq.get_mut(..n),
-            self.wdq.get_mut(..n),
-            self.wddq.get_mut(..n),
-        ) else {
-            return None;
-        };
-        if self
-            .retimer
-            .retime_move(wq, wdq, wddq, 0, w, &minus)
-            .is_err()
-        {
+        if self.move_window(n, 0, w, &minus).is_err() {
             self.release_min = (w + w / 2).min(wmax);
             return None;
         }

@@ -145,14 +145,7 @@ impl OnlineGuard {
             return false;
         }
         let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
-        let ev = SlowDown::quantized(
-            e.start_ns,
-            e.s_min,
-            e.ramp_down,
-            e.hold + grow,
-            e.ramp_up,
-            self.dt_ns,
-        );
+        let ev = e.held_longer(grow, self.dt_ns);
         self.speed.event = Some(ev);
         self.slowed.set_end(span.start, new_end);
         let tau_end = self.speed.plan_time(ev.end_ns());
@@ -195,14 +188,7 @@ impl OnlineGuard {
         let tau_up = self.speed.plan_time(up_ns);
         if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.opts.commit_ns) {
             let grow = (tau - tau_up + self.dt_ns as f64) * 1e-9 / e.s_min;
-            self.speed.event = Some(SlowDown::quantized(
-                e.start_ns,
-                e.s_min,
-                e.ramp_down,
-                e.hold + grow,
-                e.ramp_up,
-                self.dt_ns,
-            ));
+            self.speed.event = Some(e.held_longer(grow, self.dt_ns));
             self.slow_worst = self.slow_worst.max(self.scaled_margin(abs));
         } else {
             self.slow_worst = self.slow_worst.max(m);
