@@ -172,10 +172,10 @@ impl SpeedProfile {
 
     /// The whole-ns lag at `w_ns` outside an event.
     pub fn steady_lag_ns(&self, w_ns: u64) -> u64 {
-        self.lag_done_ns
-            + self
-                .event
-                .map_or(0, |e| if w_ns >= e.end_ns() { e.lag_ns() } else { 0 })
+        self.lag_done_ns.saturating_add(
+            self.event
+                .map_or(0, |e| if w_ns >= e.end_ns() { e.lag_ns() } else { 0 }),
+        )
     }
 
     /// Plan time at wall time `w_ns` (ns, fractional during an event).

@@ -131,7 +131,7 @@ impl OnlineGuard {
         let dt = self.dt_ns as f64 * 1e-9;
         let mut n = 0;
         for j in 0..cap {
-            let w = w0 + j as u64 * self.dt_ns;
+            let w = w0.saturating_add((j as u64).saturating_mul(self.dt_ns));
             let x = ((self.speed.plan_time(w) - t0p as f64) / self.dt_ns as f64).max(0.0);
             let i = x.floor() as usize;
             if i >= count {

@@ -140,7 +140,9 @@ impl OnlineGuard {
             i += 1;
         }
         let new_end = base + i as i64;
-        let up_ns = e.start_ns + ((e.ramp_down + e.hold) * 1e9) as u64;
+        let up_ns = e
+            .start_ns
+            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
         if new_end <= span.end || up_ns <= now_ns.saturating_add(self.opts.commit_ns) {
             return false;
         }
@@ -184,7 +186,9 @@ impl OnlineGuard {
         }
         let safety = self.opts.guard.reorient.safety;
         let m = self.scaled_margin(abs);
-        let up_ns = e.start_ns + ((e.ramp_down + e.hold) * 1e9) as u64;
+        let up_ns = e
+            .start_ns
+            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
         let tau_up = self.speed.plan_time(up_ns);
         if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.opts.commit_ns) {
             let grow = (tau - tau_up + self.dt_ns as f64) * 1e-9 / e.s_min;
