@@ -259,12 +259,13 @@ impl Spans {
             }
         }
     }
-    /// The span that covers `abs`, if any.
-    fn find(&self, abs: i64) -> Option<Span> {
+    /// The span overlapping `lo..=hi` that reaches into it first, if any.
+    fn first_overlapping(&self, lo: i64, hi: i64) -> Option<Span> {
         self.items
             .iter()
             .flatten()
-            .find(|s| s.start <= abs && abs <= s.end)
+            .filter(|s| s.end >= lo && s.start <= hi)
+            .min_by_key(|s| s.start.max(lo))
             .copied()
     }
 

@@ -127,9 +127,9 @@ impl OnlineGuard {
             return false;
         };
         let base = self.base;
-        let Some(span) = (0..self.len)
-            .map(|i| base + i as i64)
-            .find_map(|abs| self.slowed.find(abs))
+        let Some(span) = self
+            .slowed
+            .first_overlapping(base, base + self.len as i64 - 1)
         else {
             return false;
         };
