@@ -54,26 +54,43 @@ fn settle(g: &mut OnlineGuard, now: u64) -> slipguard::online::CycleReport {
 
 /// No jumps between consecutive executed samples beyond what the limits allow in one step.
 fn assert_continuous(p: &Plan) {
-    let l = panda::limits();
-    let dt = 1e-3;
-    for k in 1..p.q.len() {
-        for j in 0..7 {
-            let dq = (p.q[k][j] - p.q[k - 1][j]).abs();
-            let ddq = (p.dq[k][j] - p.dq[k - 1][j]).abs();
-            let dddq = (p.ddq[k][j] - p.ddq[k - 1][j]).abs();
-            assert!(dq <= l.dq_max[j] * dt, "sample {k} joint {j}: Δq {dq}");
-            assert!(ddq <= l.ddq_max[j] * dt, "sample {k} joint {j}: Δdq {ddq}");
-            assert!(
-                dddq <= l.dddq_max[j] * dt,
-                "sample {k} joint {j}: Δddq {dddq}"
-            );
-        }
-    }
+    let c = continuity(p);
+    assert!(c.iter().all(|&x| x <= 1.0), "steps / limit·dt: {c:?}");
 }
 
-/// `strict`: the guard's own target (margin ≤ −safety everywhere) is met, not only
-/// "no slip" (margin ≤ 0).
-fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usize) {
+/// The largest step between consecutive samples of `p` (1 ms apart) relative to what the
+/// Panda's limits allow in one step: Δq / (q̇_max·dt), Δq̇ / (q̈_max·dt), Δq̈ / (jerk_max·dt).
+fn continuity(p: &Plan) -> [f64; 3] {
+    let l = panda::limits();
+    let dt = 1e-3;
+    let mut worst = [0.0f64; 3];
+    for k in 1..p.q.len() {
+        for j in 0..7 {
+            let r = [
+                (p.q[k][j] - p.q[k - 1][j]).abs() / (l.dq_max[j] * dt),
+                (p.dq[k][j] - p.dq[k - 1][j]).abs() / (l.ddq_max[j] * dt),
+                (p.ddq[k][j] - p.ddq[k - 1][j]).abs() / (l.dddq_max[j] * dt),
+            ];
+            for (w, r) in worst.iter_mut().zip(r) {
+                *w = w.max(r);
+            }
+        }
+    }
+    worst
+}
+
+/// One in-process play of `task` with a lookahead of `horizon` samples `step` ms apart
+/// (300 ms at rest first), and the plan and the executed trajectory analysed from scratch.
+struct Played {
+    g: OnlineGuard,
+    plan: Plan,
+    exec: Plan,
+    states: Vec<HorizonState>,
+    before: slipguard::margin::MarginSeries,
+    after: slipguard::margin::MarginSeries,
+}
+
+fn play_task(task: Task, step: usize, horizon: usize) -> Played {
     let (mut g, traj) = guard(task, OnlineOptions::default());
     let plan = plan_of(&traj);
     let mut p = Predictor::new(panda::chain(), {
@@ -83,10 +100,33 @@ fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usiz
             .object()
     });
     let before = evaluate(g.gsfs(), &p.predict_joint_trajectory(&traj).unwrap());
-    assert!(before.first_violation.is_some());
     let (exec, states) = play(&mut g, &plan, 5_000_000_000, 300, step, horizon);
-    let executed = to_traj(&exec);
-    let after = evaluate(g.gsfs(), &p.predict_joint_trajectory(&executed).unwrap());
+    let after = evaluate(
+        g.gsfs(),
+        &p.predict_joint_trajectory(&to_traj(&exec)).unwrap(),
+    );
+    Played {
+        g,
+        plan,
+        exec,
+        states,
+        before,
+        after,
+    }
+}
+
+/// `strict`: the guard's own target (margin ≤ −safety everywhere) is met, not only
+/// "no slip" (margin ≤ 0).
+fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usize) {
+    let Played {
+        g,
+        plan,
+        exec,
+        states,
+        before,
+        after,
+    } = play_task(task, step, horizon);
+    assert!(before.first_violation.is_some());
     println!(
         "{task:?}, lookahead {horizon} samples {step} ms apart: plan min margin {} (first violation {:?}); executed {} after {} corrections, {} releases, {} slow-downs",
         before.min_margin,
@@ -305,48 +345,20 @@ fn nothing_inside_the_commit_window_is_modified() {
     assert!(out.3[..920].iter().any(|f| f & flags::UNSAFE != 0));
 }
 
-/// One in-process play of `task` with a lookahead of `horizon` samples `step` ms apart:
 /// (reaches, releases, executed worst margin, continuity ratios, end state kept, slow-downs,
-/// samples added to the duration).
+/// samples added to the duration) of one play.
 type Receding = (u64, u64, f64, [f64; 3], bool, u64, usize);
 
 fn receding(task: Task, step: usize, horizon: usize) -> Receding {
-    let (mut g, traj) = guard(task, OnlineOptions::default());
-    let plan = plan_of(&traj);
-    let mut p = Predictor::new(panda::chain(), {
-        let s = scenario(task).unwrap();
-        parse_grasp(s.grasp_toml, std::path::Path::new("g.toml"))
-            .unwrap()
-            .object()
-    });
-    let (exec, _) = play(&mut g, &plan, 5_000_000_000, 300, step, horizon);
-    let after = evaluate(
-        g.gsfs(),
-        &p.predict_joint_trajectory(&to_traj(&exec)).unwrap(),
-    );
-    let l = panda::limits();
-    let mut worst = [0.0f64; 3];
-    for k in 1..exec.q.len() {
-        for j in 0..7 {
-            let r = [
-                (exec.q[k][j] - exec.q[k - 1][j]).abs() / (l.dq_max[j] * 1e-3),
-                (exec.dq[k][j] - exec.dq[k - 1][j]).abs() / (l.ddq_max[j] * 1e-3),
-                (exec.ddq[k][j] - exec.ddq[k - 1][j]).abs() / (l.dddq_max[j] * 1e-3),
-            ];
-            for (w, r) in worst.iter_mut().zip(r) {
-                *w = w.max(r);
-            }
-        }
-    }
-    let end_kept = exec.q.last() == plan.q.last();
+    let r = play_task(task, step, horizon);
     (
-        g.total_corrections(),
-        g.total_releases(),
-        after.min_margin,
-        worst,
-        end_kept,
-        g.total_slowdowns(),
-        exec.q.len() - plan.q.len(),
+        r.g.total_corrections(),
+        r.g.total_releases(),
+        r.after.min_margin,
+        continuity(&r.exec),
+        r.exec.q.last() == r.plan.q.last(),
+        r.g.total_slowdowns(),
+        r.exec.q.len() - r.plan.q.len(),
     )
 }
 

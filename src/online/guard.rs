@@ -91,9 +91,6 @@ pub struct OnlineOptions {
     /// How long before the commit window reaches it a run that is still growing at the
     /// horizon's end is corrected anyway (s, default 0.45); before, it waits for its end.
     pub wait_s: f64,
-    /// Let a release start right after the worst sample of the run the hold protects
-    /// (default true) instead of after the run's end.
-    pub release_from_worst: bool,
 }
 
 impl Default for OnlineOptions {
@@ -106,7 +103,6 @@ impl Default for OnlineOptions {
             cycle_ns: 1_000_000,
             release_s: 0.5,
             min_release_s: 0.1,
-            release_from_worst: true,
             wait_s: 0.45,
             slow_down: true,
             slow_ramp_s: 0.25,
@@ -177,11 +173,13 @@ pub enum Work {
     None,
     /// Reoriented the object at a violation and solved IK for it.
     Target,
-    /// Applied a reach (a correction made).
+    /// Tried a reach (a correction made when it fits), or planned the slow-down for a run
+    /// no reach fits.
     Apply,
     /// Applied a release of a held offset, or reverted one.
     Release,
-    /// Re-predicted samples a correction changed.
+    /// Re-predicted samples a correction changed, or checked a slow-down as it will be
+    /// executed.
     Repredict,
 }
 

@@ -55,20 +55,16 @@ impl OnlineGuard {
         let safety = self.opts.guard.reorient.safety;
         let plan_unsafe = |g: &Self, i: usize| g.ring.in_margin[g.k(i)] > -safety;
         if let Some(i0) = (from..=last).find(|&i| plan_unsafe(self, i)) {
+            // Its end must be in view; from its worst sample on, the offset may already wane
+            // (the offline guard's window does the same); the check decides.
             let i1 = (i0..=last).find(|&i| !plan_unsafe(self, i))?;
-            // From the run's worst sample on, the offset may already wane (the offline
-            // guard's window does the same); the check decides.
             let worst = (i0..i1)
                 .max_by(|&a, &b| {
                     let m = |i: usize| self.ring.in_margin[self.k(i)];
                     m(a).total_cmp(&m(b))
                 })
                 .unwrap_or(i0);
-            from = if self.opts.release_from_worst {
-                worst + 1
-            } else {
-                i1
-            };
+            from = worst + 1;
         }
         let r = from.max(ib + lead).max(after);
         let dt = self.dt_ns as f64 * 1e-9;
