@@ -4,40 +4,61 @@
 //! the corrected stream carries. The 1 kHz loop ([`crate::sidecar`]) feeds it from shared
 //! memory; tests feed it from plain memory. Allocation-free, lock-free, panic-free.
 //!
-//! Failure behaviour (the state written to `Status` and `Corrected`, worst first):
+//! Failure behaviour (the state written to `Status` and `Corrected`, worst first). Whatever
+//! the input, the guard keeps its word: the horizon it holds — the last accepted plan with
+//! its corrections — goes on being checked, corrected and published on the robot's clock,
+//! as long as any of it is ahead; nothing inside the commit window ever changes, so a robot
+//! that executes the newest `Corrected` never sees a step from a fault.
 //! - `BAD_INPUT`: a message of this cycle was rejected (wrong version, `len` past capacity,
-//!   sequence or time going backwards on the same publisher, a non-finite value or one past a
-//!   joint limit). A rejected lookahead is passed through as received (at most `H` samples)
-//!   with every sample flagged `UNCHECKED`; the guard's state is untouched, so the next good
-//!   message continues where the last good one left off. A rejected joint state changes only
-//!   the status.
+//!   a moving one-sample lookahead, `seq` or time going backwards or jumping forward on the
+//!   followed publisher, a second publisher while the first is alive, a non-finite value or
+//!   one past a joint limit). The guard's state is untouched; `Corrected` carries the held
+//!   horizon, every sample flagged `HELD`.
 //! - `STALE_INPUT`: no accepted joint state or no accepted lookahead for `stale_cycles`
-//!   cycles, or the lookahead no longer reaches past the commit window. The last accepted
-//!   plan is passed through unchanged, flagged `UNCHECKED`.
+//!   cycles, or the held lookahead no longer reaches past the commit window. `Corrected`
+//!   carries what is left of the held horizon, flagged `HELD`, until none of it is ahead;
+//!   then none is written (the robot side returns to its plan with a jerk-limited blend).
 //! - `UNRESOLVED`: a sample stays unsafe (inside the commit window, or no correction found);
 //!   such samples are flagged `UNSAFE` and otherwise passed as the guard has them.
 //! - `CORRECTED` / `OK`: the horizon holds corrections / is clean.
 //!
-//! A publisher is recognised by its iceoryx2 id: one that restarts (a new id) starts a new
-//! sequence, so a restarted robot or planner is picked up at once.
+//! Sequence and time: per service, one publisher is followed (by its iceoryx2 id). A second
+//! one is rejected until the followed one has been silent for `stale_cycles` cycles; then it
+//! is followed (a restarted robot or planner is picked up that way). `seq` must increase and
+//! the time must not go back. A forward jump larger than the allowances
+//! ([`CycleConfig::max_seq_jump`], [`CycleConfig::max_time_jump_ns`]) is rejected once and
+//! reported; when the next message continues from it, the jump is followed, and when it
+//! continues from before, the jump was a glitch.
+//!
+//! A one-sample lookahead is a hold (velocity and acceleration zero): the guard holds that
+//! pose past its commit window.
 
 use slipguard::online::{
-    CycleReport, HorizonState, InputFault, LookaheadRef, OnlineCorrection, OnlineGuard,
+    CycleReport, HorizonState, InputFault, Joints, LookaheadRef, OnlineCorrection, OnlineGuard,
     check_joints,
 };
 
-use crate::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags, state};
+use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
 
 /// Settings of the cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleConfig {
     /// Cycles without an accepted joint state or lookahead after which the input is stale
-    /// (default 20).
+    /// (default 20). Also how long a second publisher waits before it is followed instead
+    /// of the first.
     pub stale_cycles: u64,
     /// Whether an old lookahead goes stale by age (default true); `false` for planners that
     /// publish only when the plan changes (the lookahead then goes stale only when it no
     /// longer reaches past the commit window).
     pub lookahead_ages: bool,
+    /// The largest forward step of `seq` taken as normal (default 100), plus 2 per cycle
+    /// since the last accepted message (a guard that missed cycles sees larger gaps).
+    pub max_seq_jump: u64,
+    /// The largest forward step of a message's time taken as normal (ns, default 1 s),
+    /// plus 2 cycles' worth per cycle since the last accepted message.
+    pub max_time_jump_ns: u64,
+    /// The guard's cycle period (ns, default 1 ms): scales the allowances above.
+    pub cycle_ns: u64,
 }
 
 impl Default for CycleConfig {
@@ -45,6 +66,9 @@ impl Default for CycleConfig {
         Self {
             stale_cycles: 20,
             lookahead_ages: true,
+            max_seq_jump: 100,
+            max_time_jump_ns: 1_000_000_000,
+            cycle_ns: 1_000_000,
         }
     }
 }
@@ -88,12 +112,13 @@ pub struct CycleInput<'a> {
 pub struct CycleOutcome {
     /// The state written.
     pub state: u32,
-    /// Whether `Corrected` was written (there is a plan to pass on).
+    /// Whether `Corrected` was written (there is a horizon to pass on).
     pub corrected: bool,
     /// The core's report, when the guard ran.
     pub report: Option<CycleReport>,
 }
 
+/// The sequence and time of the messages followed on one service.
 #[derive(Debug, Clone, Copy, Default)]
 struct Track {
     publisher: Option<u128>,
@@ -101,27 +126,98 @@ struct Track {
     t_ns: u64,
     /// Cycle of the last accepted message (0 = never).
     cycle: u64,
+    /// A forward jump seen once: (seq, time). A next message that continues from it is
+    /// followed; one that continues from the last accepted drops it.
+    jump: Option<(u64, u64)>,
+}
+
+/// What the track makes of a message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Verdict {
+    /// Take it (a new publisher, or the next one of the followed).
+    Take,
+    /// Reject it; a jump is remembered so that the next message may follow it.
+    Reject(InputFault, Option<(u64, u64)>),
 }
 
 impl Track {
-    /// Sequence and time checks for a message from `publisher`; a new publisher starts over.
-    fn check(&self, publisher: u128, seq: u64, t_ns: u64) -> Result<(), InputFault> {
-        if self.publisher != Some(publisher) {
-            return Ok(());
+    /// Checks a message from `publisher` at `cycle`: a new publisher is followed when none
+    /// is, or when the followed one has been silent for `stale_cycles`; the followed one's
+    /// `seq` and time must increase, by no more than the allowances (a jump is rejected once
+    /// and followed when the next message continues from it). `time_field` names the time.
+    fn check(
+        &self,
+        cfg: &CycleConfig,
+        cycle: u64,
+        publisher: u128,
+        seq: u64,
+        t_ns: u64,
+        time_field: &'static str,
+    ) -> Verdict {
+        match self.publisher {
+            None => return Verdict::Take,
+            Some(p) if p != publisher => {
+                return if cycle.saturating_sub(self.cycle) >= cfg.stale_cycles {
+                    Verdict::Take
+                } else {
+                    Verdict::Reject(InputFault::Publisher, None)
+                };
+            }
+            Some(_) => {}
         }
         if seq <= self.seq {
-            return Err(InputFault::Sequence {
-                last: self.seq,
-                found: seq,
-            });
+            return Verdict::Reject(
+                InputFault::Sequence {
+                    last: self.seq,
+                    found: seq,
+                },
+                self.jump,
+            );
         }
         if t_ns < self.t_ns {
-            return Err(InputFault::Time {
+            return Verdict::Reject(
+                InputFault::Time {
+                    last: self.t_ns,
+                    found: t_ns,
+                },
+                self.jump,
+            );
+        }
+        let since = cycle.saturating_sub(self.cycle);
+        let seq_ok =
+            |from: u64| seq.saturating_sub(from) <= cfg.max_seq_jump.saturating_add(2 * since);
+        let t_ok = |from: u64| {
+            t_ns.saturating_sub(from)
+                <= cfg
+                    .max_time_jump_ns
+                    .saturating_add(since.saturating_mul(2 * cfg.cycle_ns))
+        };
+        if seq_ok(self.seq) && t_ok(self.t_ns) {
+            return Verdict::Take;
+        }
+        // Continues from a jump seen before: the publisher's counter or clock really moved.
+        if let Some((js, jt)) = self.jump
+            && seq > js
+            && t_ns >= jt
+            && seq_ok(js)
+            && t_ok(jt)
+        {
+            return Verdict::Take;
+        }
+        let fault = if seq_ok(self.seq) {
+            InputFault::Jump {
+                field: time_field,
                 last: self.t_ns,
                 found: t_ns,
-            });
-        }
-        Ok(())
+            }
+        } else {
+            InputFault::Jump {
+                field: "seq",
+                last: self.seq,
+                found: seq,
+            }
+        };
+        Verdict::Reject(fault, Some((seq, t_ns)))
     }
 
     fn accept(&mut self, publisher: u128, seq: u64, t_ns: u64, cycle: u64) {
@@ -130,7 +226,21 @@ impl Track {
             seq,
             t_ns,
             cycle,
+            jump: None,
         };
+    }
+
+    /// Applies a verdict: `Ok` to go on, the fault otherwise (remembering a jump).
+    fn verdict(&mut self, v: Verdict) -> Result<(), InputFault> {
+        match v {
+            Verdict::Take => Ok(()),
+            Verdict::Reject(f, jump) => {
+                if matches!(f, InputFault::Jump { .. }) {
+                    self.jump = jump;
+                }
+                Err(f)
+            }
+        }
     }
 }
 
@@ -152,6 +262,8 @@ pub struct GuardCycle {
     max_cycle_ns: u64,
     overruns: u64,
     robot_now_ns: u64,
+    /// A one-sample lookahead expanded to a hold (allocated once, `H` samples each).
+    hold: (Vec<Joints>, Vec<Joints>, Vec<Joints>),
     rejections: [Option<Rejection>; REJECTIONS_KEPT],
     corrections: [Option<OnlineCorrection>; REJECTIONS_KEPT],
     corrections_made: usize,
@@ -184,6 +296,11 @@ impl GuardCycle {
             max_cycle_ns: 0,
             overruns: 0,
             robot_now_ns: 0,
+            hold: (
+                vec![[0.0; DOF]; H],
+                vec![[0.0; DOF]; H],
+                vec![[0.0; DOF]; H],
+            ),
             rejections: [None; REJECTIONS_KEPT],
             corrections: [None; REJECTIONS_KEPT],
             corrections_made: 0,
@@ -253,7 +370,10 @@ impl GuardCycle {
 
     fn take_joint_state(&mut self, js: &JointState, publisher: u128) -> Result<(), InputFault> {
         version(js.version)?;
-        self.js.check(publisher, js.seq, js.t_ns)?;
+        let v = self
+            .js
+            .check(&self.cfg, self.cycle, publisher, js.seq, js.t_ns, "t_ns");
+        self.js.verdict(v)?;
         check_joints(self.guard.chain().limits(), 0, &js.q, &js.dq, &js.ddq)?;
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
@@ -274,21 +394,73 @@ impl GuardCycle {
                 capacity: H,
             });
         }
-        self.la.check(publisher, la.seq, la.t0_ns)?;
+        let v = self
+            .la
+            .check(&self.cfg, self.cycle, publisher, la.seq, la.t0_ns, "t0_ns");
+        self.la.verdict(v)?;
         let (Some(q), Some(dq), Some(ddq)) = (la.q.get(..len), la.dq.get(..len), la.ddq.get(..len))
         else {
             return Err(InputFault::TooShort(len));
         };
-        let view = LookaheadRef {
-            t0_ns: la.t0_ns,
-            dt_ns: la.dt_ns,
-            q,
-            dq,
-            ddq,
-        };
-        self.guard.ingest(&view, now_ns)?;
+        if len == 1 {
+            let (t0_ns, dt_ns, n) = self.fill_hold(la)?;
+            let (Some(q), Some(dq), Some(ddq)) = (
+                self.hold.0.get(..n),
+                self.hold.1.get(..n),
+                self.hold.2.get(..n),
+            ) else {
+                return Err(InputFault::TooShort(len));
+            };
+            let view = LookaheadRef {
+                t0_ns,
+                dt_ns,
+                q,
+                dq,
+                ddq,
+            };
+            self.guard.ingest(&view, now_ns)?;
+        } else {
+            let view = LookaheadRef {
+                t0_ns: la.t0_ns,
+                dt_ns: la.dt_ns,
+                q,
+                dq,
+                ddq,
+            };
+            self.guard.ingest(&view, now_ns)?;
+        }
         self.la.accept(publisher, la.seq, la.t0_ns, self.cycle);
         Ok(())
+    }
+
+    /// A one-sample lookahead is a hold: fills `self.hold` with the sample repeated on its
+    /// step (the guard's cycle when `dt_ns` is 0) until past the commit window and
+    /// `stale_cycles` more cycles; returns the hold's first time, step and samples.
+    fn fill_hold(&mut self, la: &Lookahead) -> Result<(u64, u64, usize), InputFault> {
+        let (Some(q), Some(dq), Some(ddq)) = (la.q.first(), la.dq.first(), la.ddq.first()) else {
+            return Err(InputFault::TooShort(0));
+        };
+        check_joints(self.guard.chain().limits(), 0, q, dq, ddq)?;
+        for (field, v) in [("dq", dq), ("ddq", ddq)] {
+            if let Some(joint) = v.iter().position(|x| *x != 0.0) {
+                return Err(InputFault::NotAHold { field, joint });
+            }
+        }
+        let dt = if la.dt_ns > 0 {
+            la.dt_ns
+        } else {
+            self.cfg.cycle_ns.max(1)
+        };
+        let reach = self
+            .guard
+            .options()
+            .commit_ns
+            .saturating_add(self.cfg.stale_cycles.saturating_mul(self.cfg.cycle_ns));
+        let n = usize::try_from(reach / dt + 2).unwrap_or(H).clamp(2, H);
+        self.hold.0.iter_mut().take(n).for_each(|v| *v = *q);
+        self.hold.1.iter_mut().take(n).for_each(|v| *v = [0.0; DOF]);
+        self.hold.2.iter_mut().take(n).for_each(|v| *v = [0.0; DOF]);
+        Ok((la.t0_ns, dt, n))
     }
 
     fn stale(&self, track: &Track, ages: bool) -> bool {
@@ -312,13 +484,11 @@ impl GuardCycle {
             bad = true;
         }
         let now = input.now_ns.max(self.robot_now_ns);
-        let mut bad_lookahead = None;
         if let Some((la, publisher)) = input.lookahead
             && let Err(f) = self.take_lookahead(la, publisher, now)
         {
             self.reject(Source::Lookahead, la.seq, f);
             bad = true;
-            bad_lookahead = Some(la);
         }
         let reaches = self.guard.reaches_past_commit(now);
         let stale =
@@ -328,50 +498,32 @@ impl GuardCycle {
         corrected.version = VERSION;
         corrected._pad = 0;
         corrected.source_seq = self.la.seq;
-        if let Some(la) = bad_lookahead {
-            // Pass the rejected plan through as received, unchecked.
-            let n = (la.len as usize).min(H);
-            corrected.q = la.q;
-            corrected.dq = la.dq;
-            corrected.ddq = la.ddq;
-            for (i, f) in corrected.flags.iter_mut().enumerate() {
-                *f = if i < n { flags::UNCHECKED } else { 0 };
+        // The guard keeps its word: whatever this cycle's input, the horizon it holds (the
+        // last accepted plan with its corrections) goes on being checked, corrected and
+        // published; nothing inside the commit window changes. After a bad or stale input
+        // its samples are flagged HELD.
+        if let Some((_, dt, _)) = self.guard.horizon() {
+            let r = self.guard.step(now);
+            if let Some(c) = r.last_correction
+                && let Some(slot) = self
+                    .corrections
+                    .get_mut(self.corrections_made % REJECTIONS_KEPT)
+            {
+                *slot = Some(c);
+                self.corrections_made += 1;
             }
-            corrected.len = n as u32;
-            // The plan clock runs the guard's lag behind the robot's.
-            let lag = self.guard.lag_ns(now);
-            corrected.t0_ns = la.t0_ns.saturating_add(u64::try_from(lag).unwrap_or(0));
-            corrected.lag_ns = lag;
-            corrected.dt_ns = la.dt_ns;
-            corrected.source_seq = la.seq;
-            written = true;
-        } else if let Some((_, dt, _)) = self.guard.horizon() {
-            let n = if stale {
-                let n =
-                    self.guard
-                        .write_input(&mut corrected.q, &mut corrected.dq, &mut corrected.ddq);
+            report = Some(r);
+            let n = self.guard.write_output(
+                &mut corrected.q,
+                &mut corrected.dq,
+                &mut corrected.ddq,
+                &mut corrected.flags,
+            );
+            if bad || stale {
                 for f in corrected.flags.iter_mut().take(n) {
-                    *f = flags::UNCHECKED;
+                    *f |= flags::HELD;
                 }
-                n
-            } else {
-                let r = self.guard.step(now);
-                if let Some(c) = r.last_correction
-                    && let Some(slot) = self
-                        .corrections
-                        .get_mut(self.corrections_made % REJECTIONS_KEPT)
-                {
-                    *slot = Some(c);
-                    self.corrections_made += 1;
-                }
-                report = Some(r);
-                self.guard.write_output(
-                    &mut corrected.q,
-                    &mut corrected.dq,
-                    &mut corrected.ddq,
-                    &mut corrected.flags,
-                )
-            };
+            }
             // Samples past `len` are zero.
             for ((q, dq), ddq) in corrected
                 .q
@@ -380,9 +532,9 @@ impl GuardCycle {
                 .zip(corrected.ddq.iter_mut())
                 .skip(n)
             {
-                *q = [0.0; 7];
-                *dq = [0.0; 7];
-                *ddq = [0.0; 7];
+                *q = [0.0; DOF];
+                *dq = [0.0; DOF];
+                *ddq = [0.0; DOF];
             }
             corrected.flags.iter_mut().skip(n).for_each(|f| *f = 0);
             corrected.len = n as u32;
@@ -391,7 +543,7 @@ impl GuardCycle {
             corrected.t0_ns = t0;
             corrected.lag_ns = self.guard.lag_ns(t0);
             corrected.dt_ns = dt;
-            written = true;
+            written = n > 0;
         }
         let horizon_state = report.map(|r| match r.state {
             HorizonState::Ok => state::OK,

@@ -7,6 +7,7 @@ pub mod cycle;
 pub mod ipc;
 pub mod messages;
 pub mod realtime;
+pub mod robot;
 pub mod sidecar;
 pub mod sim;
 pub mod stats;

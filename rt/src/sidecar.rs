@@ -178,6 +178,8 @@ pub fn build_cycle(args: &SidecarArgs) -> Result<GuardCycle, InputError> {
         CycleConfig {
             stale_cycles: args.stale_cycles,
             lookahead_ages: !args.lookahead_on_change,
+            cycle_ns: args.period_us.saturating_mul(1000).max(1),
+            ..CycleConfig::default()
         },
     ))
 }

@@ -16,13 +16,14 @@ use std::path::PathBuf;
 
 use slipguard::io::InputError;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
-use slipguard::online::Joints;
+use slipguard::online::{FollowOptions, Joints};
 use slipguard::robot::panda;
-use slipguard::trajectory::{JointTrajectory, Trajectory, hermite5_joints};
+use slipguard::trajectory::{JointTrajectory, Trajectory};
 
-use crate::ipc::{self, IpcError, Received, RobotPorts};
-use crate::messages::{Corrected, H, JointState, Lookahead, VERSION, flags, state};
+use crate::ipc::{self, IpcError};
+use crate::messages::H;
 use crate::realtime;
+use crate::robot::{MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
 
 /// Arguments of `slipguard sim`.
 #[derive(clap::Args, Debug, Clone)]
@@ -51,6 +52,10 @@ pub struct SimArgs {
     /// Write the run's summary (JSON) here.
     #[arg(long)]
     pub summary: Option<PathBuf>,
+    /// Ticks without a fresh valid `Corrected` after which the guard counts as silent
+    /// and the robot blends back to its plan.
+    #[arg(long, default_value_t = 20)]
+    pub silent_ticks: u64,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -74,9 +79,21 @@ pub struct SimSummary {
     pub samples: usize,
     /// Samples taken from the guard's corrected stream.
     pub from_corrected: usize,
-    /// Samples taken from the plan (no corrected stream covering them, or flagged
-    /// unchecked).
+    /// Samples taken from the plan (no live guard stream covering them).
     pub from_plan: usize,
+    /// Samples of a jerk-limited blend between the guard's stream and the plan.
+    #[serde(default)]
+    pub blended: usize,
+    /// Blends started (the guard went silent, came back, or its stream differed from what
+    /// was executed).
+    #[serde(default)]
+    pub blends: u64,
+    /// Times the guard went silent (no fresh valid `Corrected` for `--silent-ticks`).
+    #[serde(default)]
+    pub guard_lost: u64,
+    /// `Corrected` messages refused (version, `len`, `seq`, values).
+    #[serde(default)]
+    pub corrected_refused: u64,
     /// Executed samples the guard had modified.
     pub modified: usize,
     /// Whether a guard status was seen before playing.
@@ -99,56 +116,10 @@ pub struct SimSummary {
     pub lag_ns: u64,
 }
 
-/// Samples the lookahead starts before the robot's plan position: the lag is read from the
-/// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes the lag
-/// grow (the guard's output also starts from where the robot is when it still has those
-/// samples).
-const LAG_SLACK: u64 = 10;
-
-/// The largest lag followed (ns): a guard reporting more is not believed.
-const MAX_LAG_NS: u64 = 10_000_000_000;
-
-struct Plan {
-    q: Vec<Joints>,
-    dq: Vec<Joints>,
-    ddq: Vec<Joints>,
-}
-
 fn rows(v: &[f64]) -> Vec<Joints> {
     v.chunks_exact(7)
         .map(|c| std::array::from_fn(|k| c[k]))
         .collect()
-}
-
-/// The sample at `t_ns` from `c`, interpolated; `None` when `c` does not cover it with
-/// checked samples. Also says whether the guard modified it.
-fn from_corrected(c: &Corrected, t_ns: u64) -> Option<([Joints; 3], bool)> {
-    if c.state == state::STALE_INPUT || t_ns < c.t0_ns || c.dt_ns == 0 {
-        return None;
-    }
-    let len = (c.len as usize).min(H);
-    let off = t_ns - c.t0_ns;
-    let i = (off / c.dt_ns) as usize;
-    let rem = off % c.dt_ns;
-    let ok = |i: usize| c.flags.get(i).is_some_and(|f| f & flags::UNCHECKED == 0);
-    if rem == 0 && i < len && ok(i) {
-        return Some((
-            [c.q[i], c.dq[i], c.ddq[i]],
-            c.flags[i] & flags::MODIFIED != 0,
-        ));
-    }
-    if i + 1 >= len || !ok(i) || !ok(i + 1) {
-        return None;
-    }
-    let s = rem as f64 / c.dt_ns as f64;
-    let out = hermite5_joints(
-        &[c.q[i], c.dq[i], c.ddq[i]],
-        &[c.q[i + 1], c.dq[i + 1], c.ddq[i + 1]],
-        c.dt_ns as f64 * 1e-9,
-        s,
-    );
-    let modified = (c.flags[i] | c.flags[i + 1]) & flags::MODIFIED != 0;
-    Some((out, modified))
 }
 
 fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
@@ -194,20 +165,38 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
 /// Runs the simulated robot; returns what it did.
 pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     let (traj, dt_ns) = load(args)?;
-    let plan = Plan {
-        q: rows(traj.positions()),
-        dq: rows(traj.velocities()),
-        ddq: rows(traj.accelerations()),
+    let chain = panda::chain();
+    let opts = RobotOptions {
+        lookahead_step: args.lookahead_step,
+        horizon: args.horizon,
+        follow: FollowOptions {
+            silent_ticks: args.silent_ticks,
+            ..FollowOptions::default()
+        },
     };
-    let n = plan.q.len();
-    let step = args.lookahead_step;
-    let ports = RobotPorts::open(&args.prefix, "slipguard-sim")?;
+    let side = RobotSide::new(
+        rows(traj.positions()),
+        rows(traj.velocities()),
+        rows(traj.accelerations()),
+        dt_ns,
+        chain.limits(),
+        opts,
+    )
+    .map_err(|e| match e {
+        RobotError::Ipc(e) => SimError::Ipc(e),
+        RobotError::Plan(m) => SimError::Input(InputError::file(&args.trajectory, m)),
+    })?;
+    let n = side.len();
+    let mut node = RobotNode::open(side, &args.prefix, "slipguard-sim").map_err(|e| match e {
+        RobotError::Ipc(e) => SimError::Ipc(e),
+        RobotError::Plan(m) => SimError::Input(InputError::file(&args.trajectory, m)),
+    })?;
     realtime::install_stop_handler();
     let mut sum = SimSummary::default();
     // Wait for the guard.
     let wait_until = realtime::now_ns() + args.wait_guard_ms * 1_000_000;
     while realtime::now_ns() < wait_until && !realtime::stop_requested() {
-        if ipc::newest(&ports.status).is_some() {
+        if node.guard_seen() {
             sum.guard_seen = true;
             break;
         }
@@ -219,123 +208,52 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
             args.wait_guard_ms
         );
     }
-    let preroll = (args.preroll_ms * 1_000_000).div_ceil(dt_ns) as usize;
+    let preroll = (args.preroll_ms * 1_000_000).div_ceil(dt_ns);
     let t_begin = realtime::now_ns() + dt_ns;
-    let t_plan = t_begin + preroll as u64 * dt_ns;
+    let t_plan = t_begin + preroll * dt_ns;
     sum.t_plan_ns = t_plan;
-    let mut exec = Plan {
-        q: Vec::with_capacity(n),
-        dq: Vec::with_capacity(n),
-        ddq: Vec::with_capacity(n),
-    };
-    let mut held: Option<Received<Corrected>> = None;
-    let (mut js_seq, mut la_seq) = (0u64, 0u64);
-    // The plan clock runs `lag` behind the wall clock once the guard has slowed the plan
-    // down (Corrected.lag_ns); the plan is done when its last sample has been executed.
-    let mut lag = 0u64;
-    let mut last_first = 0usize;
-    let max_ticks = preroll + n + (MAX_LAG_NS / dt_ns) as usize;
+    node.side.set_plan_start(t_plan);
+    let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(n + (n >> 1));
+    let max_ticks = preroll + n as u64 + MAX_LAG_NS / dt_ns;
     for tick in 0..max_ticks {
         if realtime::stop_requested() {
             break;
         }
-        let t = t_begin + tick as u64 * dt_ns;
-        if t >= t_plan + lag + n as u64 * dt_ns {
+        let t = t_begin + tick * dt_ns;
+        if node.side.done(t) {
             break;
         }
         realtime::sleep_until(t);
         let late = realtime::now_ns().saturating_sub(t);
         sum.max_late_ns = sum.max_late_ns.max(late);
         sum.late_ticks += u64::from(late > dt_ns / 2);
-        if let Some(c) = ipc::newest(&ports.corrected) {
-            sum.corrected_received += 1;
-            if c.payload().version == VERSION {
-                lag = u64::try_from(c.payload().lag_ns)
-                    .unwrap_or(0)
-                    .min(MAX_LAG_NS);
-            }
-            // Keep executing the one held when the new one starts after this tick (the
-            // lag grew faster than the lookahead followed) and the held one covers it.
-            let covers = |c: &Corrected| from_corrected(c, t).is_some();
-            if covers(c.payload()) || !held.as_ref().is_some_and(|h| covers(h.payload())) {
-                held = Some(c);
-            }
-        }
-        if let Some(s) = ipc::newest(&ports.status) {
-            sum.last_status_state = Some(s.payload().state);
-            sum.guard_corrections = s.payload().corrections;
-            if s.payload().version == VERSION {
-                // The lag at the guard's latest cycle: never less than the Corrected's.
-                let l = u64::try_from(s.payload().lag_ns)
-                    .unwrap_or(0)
-                    .min(MAX_LAG_NS);
-                lag = lag.max(l);
-            }
-        }
-        // The state executed now.
-        let now_state = if tick >= preroll {
-            let k = ((t - t_plan).saturating_sub(lag) / dt_ns).min(n as u64 - 1) as usize;
-            let got = held.as_ref().and_then(|c| from_corrected(c.payload(), t));
-            let st = match got {
-                Some((s, modified)) => {
-                    sum.from_corrected += 1;
-                    sum.modified += usize::from(modified);
-                    s
-                }
-                None => {
-                    sum.from_plan += 1;
-                    [plan.q[k], plan.dq[k], plan.ddq[k]]
-                }
-            };
-            exec.q.push(st[0]);
-            exec.dq.push(st[1]);
-            exec.ddq.push(st[2]);
-            st
-        } else {
-            [plan.q[0], [0.0; 7], [0.0; 7]]
-        };
-        js_seq += 1;
-        let _ = ipc::publish(&ports.joint_state, |m: &mut JointState| {
-            m.version = VERSION;
-            m.seq = js_seq;
-            m.t_ns = t;
-            m.q = now_state[0];
-            m.dq = now_state[1];
-            m.ddq = now_state[2];
-        });
-        // The plan ahead, from the grid sample at or before the one the robot reaches next
-        // (a few samples earlier: during a slow-down the lag grows between two ticks).
-        let next =
-            ((t + dt_ns).saturating_sub(t_plan + lag) / dt_ns).saturating_sub(LAG_SLACK) as usize;
-        // Never back: the lag is read from the newest `Corrected`, which may lag a cycle.
-        let first = (next / step * step).max(last_first);
-        last_first = first;
-        let len = ((n.saturating_sub(first)).div_ceil(step)).min(args.horizon);
-        if len >= 2 {
-            la_seq += 1;
-            let _ = ipc::publish(&ports.lookahead, |m: &mut Lookahead| {
-                m.version = VERSION;
-                m.len = len as u32;
-                m.seq = la_seq;
-                m.t0_ns = t_plan + first as u64 * dt_ns;
-                m.dt_ns = step as u64 * dt_ns;
-                for (i, k) in (first..n).step_by(step).take(len).enumerate() {
-                    m.q[i] = plan.q[k];
-                    m.dq[i] = plan.dq[k];
-                    m.ddq[i] = plan.ddq[k];
-                }
-            });
+        let sp = node.tick(t);
+        if t >= t_plan {
+            exec.push([sp.q, sp.dq, sp.ddq]);
         }
     }
-    sum.samples = exec.q.len();
-    sum.lag_ns = lag;
+    let st = node.side.stats();
+    sum.samples = exec.len();
+    sum.from_corrected = st.from_guard as usize;
+    sum.from_plan = st.from_plan as usize;
+    sum.blended = st.blended as usize;
+    sum.blends = st.blends;
+    sum.guard_lost = st.guard_lost;
+    sum.corrected_refused = st.corrected_refused;
+    sum.modified = st.modified as usize;
+    sum.corrected_received = node.corrected_received;
+    sum.last_status_state = node.last_status.map(|s| s.state);
+    sum.guard_corrections = node.last_status.map_or(0, |s| s.corrections);
+    sum.lag_ns = node.side.lag_ns();
     if !args.quiet {
         eprintln!(
-            "slipguard sim: executed {} samples, {} from the guard's stream ({} modified), {} from the plan; {} late ticks (max {:.0} µs late)",
+            "slipguard sim: executed {} samples, {} from the guard's stream ({} modified), {} from the plan, {} in {} blends; {} late ticks (max {:.0} µs late)",
             sum.samples,
             sum.from_corrected,
             sum.modified,
             sum.from_plan,
+            sum.blended,
+            sum.blends,
             sum.late_ticks,
             sum.max_late_ns as f64 / 1e3
         );
@@ -343,16 +261,9 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     if let Some(p) = &args.log
         && sum.samples >= 4
     {
-        let flat = |v: &[Joints]| v.iter().flatten().copied().collect::<Vec<_>>();
-        let t = JointTrajectory::new(
-            0.0,
-            traj.dt(),
-            7,
-            flat(&exec.q),
-            Some(flat(&exec.dq)),
-            Some(flat(&exec.ddq)),
-        )
-        .map_err(|e| InputError::file(p, e.to_string()))?;
+        let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
+        let t = JointTrajectory::new(0.0, traj.dt(), 7, flat(0), Some(flat(1)), Some(flat(2)))
+            .map_err(|e| InputError::file(p, e.to_string()))?;
         write_text(p, &joint_csv(&t, true))?;
     }
     if let Some(p) = &args.summary {

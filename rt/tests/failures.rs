@@ -154,10 +154,11 @@ fn nan_in_a_joint_state_is_rejected_and_reported() {
 }
 
 #[test]
-fn len_past_capacity_is_rejected_and_the_plan_passed_through_unchecked() {
+fn len_past_capacity_is_rejected_and_the_held_horizon_published() {
     let (mut sidecar, mut robot) = setup("len");
     // The robot keeps sending the bad lookahead (with good joint states): every cycle that
-    // sees one is BAD_INPUT and passes it through unchecked.
+    // sees one is BAD_INPUT and publishes the horizon the guard holds from the last good
+    // one (512 samples at the ready pose), checked and flagged HELD.
     let t = Instant::now();
     let c = loop {
         robot.joint_state(|_| {});
@@ -170,11 +171,17 @@ fn len_past_capacity_is_rejected_and_the_plan_passed_through_unchecked() {
         }
         assert!(
             t.elapsed() < Duration::from_secs(5),
-            "no pass-through Corrected"
+            "no BAD_INPUT Corrected"
         );
     };
-    assert_eq!(c.len as usize, H);
-    assert!(c.flags.iter().all(|&f| f == flags::UNCHECKED));
+    let n = c.len as usize;
+    assert!(n > 400 && n <= 512, "{n} samples held");
+    assert!(
+        c.flags[..n].iter().all(|&f| f == flags::HELD),
+        "{:?}",
+        &c.flags[..n]
+    );
+    assert!(c.q[..n].iter().all(|q| *q == panda::Q_READY));
     let s = robot.until("BAD_INPUT", false, |s| s.state == state::BAD_INPUT);
     assert!(s.rejected_inputs >= 1);
     let rejected = robot
@@ -215,7 +222,7 @@ fn a_sequence_going_backwards_is_rejected() {
 }
 
 #[test]
-fn a_lookahead_stale_for_20_cycles_is_reported_and_passed_through() {
+fn a_lookahead_stale_for_20_cycles_is_reported_and_its_horizon_held() {
     let (mut sidecar, mut robot) = setup("stale");
     // Joint states keep coming, the lookahead stops.
     let t = Instant::now();
@@ -238,11 +245,8 @@ fn a_lookahead_stale_for_20_cycles_is_reported_and_passed_through() {
     );
     let c = robot.corrected().unwrap();
     assert_eq!(c.state, state::STALE_INPUT);
-    assert!(
-        c.flags[..c.len as usize]
-            .iter()
-            .all(|&f| f == flags::UNCHECKED)
-    );
+    assert!(c.len > 0);
+    assert!(c.flags[..c.len as usize].iter().all(|&f| f == flags::HELD));
     recovers(&mut sidecar, &mut robot, 0);
 }
 

@@ -1,9 +1,10 @@
 //! Bad and missing input while the guard is slowing the plan down (Task 2, 1024 samples 1 ms
 //! apart, where no reorientation is in place in time): the lag of layout version 2
-//! (`Status.lag_ns`, `Corrected.lag_ns`) keeps its documented behaviour. A rejected lookahead
-//! is passed through unchecked on the robot's clock (`t0_ns` = the plan's + the lag) and
-//! the lag is neither reset nor lost; a stale lookahead likewise; good input afterwards
-//! carries on with the same slow-down and the lag the robot needs to follow.
+//! (`Status.lag_ns`, `Corrected.lag_ns`) keeps its documented behaviour. On a rejected
+//! lookahead the guard publishes the horizon it holds — slowed, checked, flagged `HELD` — the
+//! same samples it published the cycle before, and the lag is neither reset nor lost; a stale
+//! lookahead likewise; good input afterwards carries on with the same slow-down and the lag
+//! the robot needs to follow.
 
 use slipguard::grasp::Gsfs;
 use slipguard::io::grasp_file::parse_grasp;
@@ -123,31 +124,36 @@ fn the_lag_survives_bad_and_stale_lookaheads_during_a_slow_down() {
         cycle.guard().slow_down_event().is_some(),
         "a slow-down is in progress"
     );
-    // A rejected lookahead: BAD_INPUT, the plan passed through unchecked on the robot's
-    // clock, the lag kept.
+    // A rejected lookahead: BAD_INPUT, the held horizon published with its slow-down, the
+    // lag kept.
     let lag_before = r.status.lag_ns;
+    let before = r.corrected.clone();
     let o = r.cycle(&mut cycle, Send::NanLookahead);
     assert_eq!(o.state, state::BAD_INPUT);
     assert_eq!(r.status.state, state::BAD_INPUT);
     assert!(r.status.lag_ns >= lag_before, "the lag is not reset");
-    assert_eq!(r.corrected.lag_ns, r.status.lag_ns);
-    assert_eq!(
-        r.corrected.t0_ns,
-        r.la.t0_ns + r.corrected.lag_ns as u64,
-        "passed through on the robot's clock"
-    );
+    let c = &r.corrected;
+    let n = c.len as usize;
+    assert!(n > 100, "{n} samples held");
+    assert!(c.flags[..n].iter().all(|f| f & flags::HELD != 0));
+    assert!(c.flags[..n].iter().all(|f| f & flags::UNCHECKED == 0));
     assert!(
-        r.corrected.flags[..r.corrected.len as usize]
-            .iter()
-            .all(|f| f & flags::UNCHECKED != 0)
+        c.flags[..n].iter().any(|f| f & flags::MODIFIED != 0),
+        "the slow-down is in the held horizon"
     );
+    // The samples the robot executes next are the ones it had (on the same wall-time grid).
+    assert_eq!(c.dt_ns, before.dt_ns);
+    let shift = ((c.t0_ns - before.t0_ns) / c.dt_ns) as usize;
+    for i in 0..50 {
+        assert_eq!(c.q[i], before.q[i + shift], "sample {i}");
+    }
     // Good input again: the same slow-down goes on.
     let o = r.cycle(&mut cycle, Send::Good);
     assert_ne!(o.state, state::BAD_INPUT);
     assert!(cycle.guard().slow_down_event().is_some());
     assert!(r.status.lag_ns >= lag_before);
-    // No lookahead for 25 cycles: STALE_INPUT from the 20th on, the plan passed through
-    // unchecked with its lag; the lag still grows with the slow-down the robot executes.
+    // No lookahead for 25 cycles: STALE_INPUT from the 20th on, the held horizon published
+    // with its lag; the lag still grows with the slow-down the robot executes.
     let lag_before = r.status.lag_ns;
     let mut stale_seen = false;
     for _ in 0..25 {
@@ -155,7 +161,8 @@ fn the_lag_survives_bad_and_stale_lookaheads_during_a_slow_down() {
         if o.state == state::STALE_INPUT {
             stale_seen = true;
             assert!(r.corrected.lag_ns > 0);
-            assert!(r.corrected.flags[0] & flags::UNCHECKED != 0);
+            assert!(r.corrected.flags[0] & flags::HELD != 0);
+            assert!(r.corrected.flags[0] & flags::UNCHECKED == 0);
         }
     }
     assert!(stale_seen, "staleness reported");

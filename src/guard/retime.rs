@@ -106,11 +106,27 @@ impl std::fmt::Display for Infeasibility {
     }
 }
 
+/// Ruckig's error handler for the real-time path: reports the failure kind with an empty
+/// message, so that a failing call allocates nothing (with the vendored rsruckig, which
+/// formats a message only when a handler asks; `vendor/rsruckig/README.slipguard.md`).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct QuietErrors;
+
+impl RuckigErrorHandler for QuietErrors {
+    fn handle_validation_error(_message: std::fmt::Arguments<'_>) -> Result<(), RuckigError> {
+        Err(RuckigError::ValidationError(String::new()))
+    }
+
+    fn handle_calculator_error(_message: std::fmt::Arguments<'_>) -> Result<(), RuckigError> {
+        Err(RuckigError::CalculatorError(String::new()))
+    }
+}
+
 /// The Ruckig generator and its buffers.
 pub struct Retimer {
     limits: JointLimits,
     dt: f64,
-    otg: Ruckig<DOF, ThrowErrorHandler>,
+    otg: Ruckig<DOF, QuietErrors>,
     input: InputParameter<DOF>,
     traj: Trajectory<DOF>,
     /// Segment A's samples before they are applied (grown once, then reused).

@@ -52,8 +52,12 @@ pub mod flags {
     pub const MODIFIED: u8 = 1;
     /// The sample is still predicted unsafe (margin above `−safety`).
     pub const UNSAFE: u8 = 2;
-    /// The sample was passed through unchecked (set by the transport, never by the core).
+    /// The sample was passed through unchecked (set by the transport, never by the core;
+    /// the sidecar no longer sets it: it always publishes checked samples, see `HELD`).
     pub const UNCHECKED: u8 = 4;
+    /// The sample comes from the horizon the guard held over a bad or stale input: the last
+    /// accepted plan, with its corrections, still checked (set by the transport).
+    pub const HELD: u8 = 8;
 }
 
 /// Settings, with the defaults of [`OnlineOptions::default`].

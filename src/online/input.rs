@@ -98,6 +98,29 @@ pub enum InputFault {
         /// The rejected one (ns).
         found: u64,
     },
+    /// `seq` or the time jumped forward by more than is plausible (same publisher). The
+    /// message is rejected once; a next one that continues from it is followed.
+    #[error("{field} jumped forward from {last} to {found}")]
+    Jump {
+        /// `seq`, `t_ns` or `t0_ns`.
+        field: &'static str,
+        /// The last accepted value.
+        last: u64,
+        /// The rejected one.
+        found: u64,
+    },
+    /// A second publisher sent while the one being followed is alive.
+    #[error("a second publisher sends on this service; the first one is followed")]
+    Publisher,
+    /// A one-sample lookahead that moves: one sample is a hold, so its velocity and
+    /// acceleration must be zero.
+    #[error("a one-sample lookahead is a hold, but {field}[0][{joint}] is not 0")]
+    NotAHold {
+        /// `dq` or `ddq`.
+        field: &'static str,
+        /// Joint index (0-based).
+        joint: usize,
+    },
 }
 
 /// Checks one joint vector triple: finite, and within the position, velocity and

@@ -2,11 +2,16 @@
 //! by cycle, without allocating. The transport (shared memory, clocks, threads) lives in
 //! `slipguard-rt`; this module only sees borrowed slices and times.
 
+pub mod follow;
 pub mod guard;
 pub mod input;
 pub mod ring;
 pub mod speed;
 
+pub use follow::{
+    CorrectedRef, FollowError, FollowOptions, FollowStats, Follower, Setpoint, SetpointSource,
+    check_corrected,
+};
 pub use guard::{
     CorrectionKind, CycleReport, HorizonState, IngestReport, OnlineCorrection, OnlineGuard,
     OnlineOptions, Work, flags,

@@ -1,0 +1,506 @@
+//! The robot side of the guard's services, one library for every robot loop: `slipguard
+//! sim`, the tests, the C shared library (`rt/capi`) and, through it, the Python client.
+//!
+//! A [`RobotSide`] owns the robot's plan (a joint trajectory at the robot's tick) and runs on
+//! the plan clock: once the guard has slowed the plan down, the robot runs `lag_ns` behind
+//! it. Every tick it
+//! 1. takes the newest `Corrected` and `Status` ([`RobotSide::take_corrected`] checks the
+//!    version, `len`, step, `seq` and every value — finite, inside the joint limits — and
+//!    holds a copy of a valid one; an invalid one is counted and ignored);
+//! 2. picks the setpoint ([`RobotSide::tick`], through the core's
+//!    [`slipguard::online::Follower`]): the guard's sample when the guard is live and
+//!    covers now, else the plan, and a jerk-limited blend wherever the two differ — when the
+//!    guard goes silent (no fresh valid `Corrected` for `silent_ticks`), comes back, or
+//!    restarts;
+//! 3. writes its `JointState` (the setpoint executed) and its `Lookahead` (the plan ahead,
+//!    from a few samples before its plan position) for the guard.
+//!
+//! [`RobotNode`] is the same over iceoryx2: it opens the four services and runs a whole
+//! tick. Allocation-free after construction.
+
+use slipguard::online::{
+    CorrectedRef, FollowOptions, FollowStats, Follower, Joints, Setpoint, SetpointSource,
+    check_corrected,
+};
+use slipguard::robot::JointLimits;
+
+use crate::ipc::{self, IpcError, RobotPorts};
+use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION};
+
+/// Samples the lookahead starts before the robot's plan position: the lag is read from the
+/// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes it grow.
+pub const LAG_SLACK: u64 = 10;
+
+/// The largest lag followed (ns): a guard reporting more is not believed.
+pub const MAX_LAG_NS: u64 = 10_000_000_000;
+
+/// Settings of the robot side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotOptions {
+    /// Plan samples per lookahead sample (default 1).
+    pub lookahead_step: usize,
+    /// Lookahead samples sent (2 ..= 1024, default 1024).
+    pub horizon: usize,
+    /// The setpoint selector's settings (silent guard, blends).
+    pub follow: FollowOptions,
+}
+
+impl Default for RobotOptions {
+    fn default() -> Self {
+        Self {
+            lookahead_step: 1,
+            horizon: H,
+            follow: FollowOptions::default(),
+        }
+    }
+}
+
+/// Why a `Corrected` was not taken.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum CorrectedFault {
+    /// Another layout version.
+    #[error("version is {0}, expected {VERSION}")]
+    Version(u32),
+    /// `len` is 0 or past the capacity.
+    #[error("len is {0}, expected 1 to {H}")]
+    Length(u32),
+    /// `seq` did not increase (the guard's publisher restarted when it is smaller: taken).
+    #[error("seq went from {last} to {found}")]
+    Sequence {
+        /// The last taken.
+        last: u64,
+        /// This one.
+        found: u64,
+    },
+    /// A value fails the checks (non-finite, past a joint limit, zero step).
+    #[error("{0}")]
+    Value(slipguard::online::InputFault),
+    /// `lag_ns` is negative or past [`MAX_LAG_NS`].
+    #[error("lag_ns is {0}, expected 0 to {MAX_LAG_NS}")]
+    Lag(i64),
+}
+
+/// Why a robot side cannot be built.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The plan or the options are unusable.
+    #[error("{0}")]
+    Plan(String),
+    /// Shared memory could not be set up.
+    #[error("shared memory: {0}")]
+    Ipc(#[from] IpcError),
+}
+
+/// What the robot side did so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RobotStats {
+    /// Ticks executed on the plan (after the preroll).
+    pub samples: u64,
+    /// Samples taken from the guard's stream.
+    pub from_guard: u64,
+    /// Samples from the plan.
+    pub from_plan: u64,
+    /// Samples of a blend (toward the guard or the plan).
+    pub blended: u64,
+    /// Executed samples the guard had modified.
+    pub modified: u64,
+    /// Valid `Corrected` messages taken.
+    pub corrected_taken: u64,
+    /// `Corrected` messages refused (version, `len`, `seq`, values).
+    pub corrected_refused: u64,
+    /// Blends started.
+    pub blends: u64,
+    /// Times the guard went silent.
+    pub guard_lost: u64,
+}
+
+/// The plan on the plan clock.
+#[derive(Debug)]
+struct PlanClock {
+    q: Vec<Joints>,
+    dq: Vec<Joints>,
+    ddq: Vec<Joints>,
+    dt_ns: u64,
+    /// Wall time of the plan's t = 0 (ns).
+    t_plan_ns: u64,
+    /// The lag followed (ns).
+    lag_ns: u64,
+}
+
+impl PlanClock {
+    /// The plan sample index the robot is at at wall time `t_ns`.
+    fn index(&self, t_ns: u64) -> usize {
+        let k = t_ns
+            .saturating_sub(self.t_plan_ns)
+            .saturating_sub(self.lag_ns)
+            / self.dt_ns.max(1);
+        usize::try_from(k)
+            .unwrap_or(usize::MAX)
+            .min(self.q.len().saturating_sub(1))
+    }
+
+    /// The plan's state at wall time `t_ns` (its first pose, at rest, before it starts).
+    fn at(&self, t_ns: u64) -> [Joints; 3] {
+        let start = self.t_plan_ns.saturating_add(self.lag_ns);
+        let k = self.index(t_ns);
+        match (self.q.get(k), self.dq.get(k), self.ddq.get(k)) {
+            (Some(q), Some(dq), Some(ddq)) if t_ns >= start => [*q, *dq, *ddq],
+            _ => [
+                self.q.first().copied().unwrap_or([0.0; DOF]),
+                [0.0; DOF],
+                [0.0; DOF],
+            ],
+        }
+    }
+}
+
+/// The samples of a held `Corrected`, when there is one.
+fn view(c: &Corrected) -> Option<CorrectedRef<'_>> {
+    let n = (c.len as usize).min(H);
+    Some(CorrectedRef {
+        t0_ns: c.t0_ns,
+        dt_ns: c.dt_ns,
+        q: c.q.get(..n)?,
+        dq: c.dq.get(..n)?,
+        ddq: c.ddq.get(..n)?,
+        flags: c.flags.get(..n)?,
+    })
+}
+
+/// The robot side of the services. See the module documentation.
+pub struct RobotSide {
+    plan: PlanClock,
+    opts: RobotOptions,
+    limits: JointLimits,
+    follower: Follower,
+    held: Box<Corrected>,
+    held_valid: bool,
+    last_seq: Option<u64>,
+    last_first: usize,
+    fresh: bool,
+    stats: RobotStats,
+    js_seq: u64,
+    la_seq: u64,
+}
+
+impl std::fmt::Debug for RobotSide {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotSide")
+            .field("samples", &self.plan.q.len())
+            .field("dt_ns", &self.plan.dt_ns)
+            .field("opts", &self.opts)
+            .field("stats", &self.stats)
+            .finish()
+    }
+}
+
+impl RobotSide {
+    /// A robot side for the plan `q`, `dq`, `ddq` (one row per tick of `dt_ns` ns; rad,
+    /// rad/s, rad/s²) on a robot with `limits`.
+    pub fn new(
+        q: Vec<Joints>,
+        dq: Vec<Joints>,
+        ddq: Vec<Joints>,
+        dt_ns: u64,
+        limits: &JointLimits,
+        opts: RobotOptions,
+    ) -> Result<Self, RobotError> {
+        let n = q.len();
+        if n < 2 || dq.len() != n || ddq.len() != n {
+            return Err(RobotError::Plan(format!(
+                "the plan needs at least 2 samples with q, dq and ddq of one length (found {}, {}, {})",
+                n,
+                dq.len(),
+                ddq.len()
+            )));
+        }
+        if opts.lookahead_step == 0 {
+            return Err(RobotError::Plan(
+                "lookahead_step: expected at least 1, found 0".into(),
+            ));
+        }
+        if !(2..=H).contains(&opts.horizon) {
+            return Err(RobotError::Plan(format!(
+                "horizon: expected 2 to {H} samples, found {}",
+                opts.horizon
+            )));
+        }
+        let follower = Follower::new(limits, dt_ns, opts.follow)
+            .map_err(|e| RobotError::Plan(e.to_string()))?;
+        Ok(Self {
+            plan: PlanClock {
+                q,
+                dq,
+                ddq,
+                dt_ns,
+                t_plan_ns: 0,
+                lag_ns: 0,
+            },
+            opts,
+            limits: limits.clone(),
+            follower,
+            held: Box::new(crate::sidecar::zeroed()),
+            held_valid: false,
+            last_seq: None,
+            last_first: 0,
+            fresh: false,
+            stats: RobotStats::default(),
+            js_seq: 0,
+            la_seq: 0,
+        })
+    }
+
+    /// Sets when the plan's first sample is due (ns, CLOCK_MONOTONIC): the plan's t = 0.
+    pub fn set_plan_start(&mut self, t_plan_ns: u64) {
+        self.plan.t_plan_ns = t_plan_ns;
+    }
+
+    /// The plan's t = 0 (ns).
+    pub fn plan_start_ns(&self) -> u64 {
+        self.plan.t_plan_ns
+    }
+
+    /// The plan's tick (ns).
+    pub fn dt_ns(&self) -> u64 {
+        self.plan.dt_ns
+    }
+
+    /// The lag followed (ns): the robot executes plan time `t − lag`.
+    pub fn lag_ns(&self) -> u64 {
+        self.plan.lag_ns
+    }
+
+    /// What it did so far.
+    pub fn stats(&self) -> RobotStats {
+        let f: FollowStats = self.follower.stats();
+        RobotStats {
+            blends: f.blends,
+            guard_lost: f.guard_lost,
+            ..self.stats
+        }
+    }
+
+    /// Plan samples.
+    pub fn len(&self) -> usize {
+        self.plan.q.len()
+    }
+
+    /// Always false (a plan has at least two samples).
+    pub fn is_empty(&self) -> bool {
+        self.plan.q.is_empty()
+    }
+
+    /// Whether the plan's last sample has been executed by wall time `t_ns`.
+    pub fn done(&self, t_ns: u64) -> bool {
+        t_ns >= self
+            .plan
+            .t_plan_ns
+            .saturating_add(self.plan.lag_ns)
+            .saturating_add(self.plan.q.len() as u64 * self.plan.dt_ns)
+    }
+
+    /// Starts from the robot's measured state (a robot side restarted mid-motion), so
+    /// that the first setpoint continues from it.
+    pub fn start_from(&mut self, state: [Joints; 3]) {
+        self.follower.start_from(state);
+    }
+
+    /// The last executed state, if any.
+    pub fn last(&self) -> Option<[Joints; 3]> {
+        self.follower.last()
+    }
+
+    fn check(&self, c: &Corrected) -> Result<(), CorrectedFault> {
+        if c.version != VERSION {
+            return Err(CorrectedFault::Version(c.version));
+        }
+        if c.len == 0 || c.len as usize > H {
+            return Err(CorrectedFault::Length(c.len));
+        }
+        if let Some(last) = self.last_seq
+            && c.seq == last
+        {
+            return Err(CorrectedFault::Sequence { last, found: c.seq });
+        }
+        let v = view(c).ok_or(CorrectedFault::Length(c.len))?;
+        check_corrected(&self.limits, &v).map_err(CorrectedFault::Value)?;
+        if !(0..=MAX_LAG_NS as i64).contains(&c.lag_ns) {
+            return Err(CorrectedFault::Lag(c.lag_ns));
+        }
+        Ok(())
+    }
+
+    /// Checks `c` and holds a copy when it is valid; the held one is kept instead when the
+    /// new one does not cover `t_ns` (the robot's next tick) and the held one does (the lag
+    /// grew faster than the lookahead followed). The lag is taken from it, never backwards
+    /// (a restarted guard reporting less is not followed back). A `seq` equal to the last
+    /// one taken is refused (the same message again); a smaller one is a restarted guard.
+    pub fn take_corrected(&mut self, c: &Corrected, t_ns: u64) -> Result<(), CorrectedFault> {
+        if let Err(f) = self.check(c) {
+            self.stats.corrected_refused += 1;
+            return Err(f);
+        }
+        let covers_new = view(c).is_some_and(|v| v.at(t_ns).is_some());
+        let covers_held = self.held_valid && view(&self.held).is_some_and(|h| h.at(t_ns).is_some());
+        if covers_new || !covers_held {
+            *self.held = *c;
+            self.held_valid = true;
+        }
+        self.last_seq = Some(c.seq);
+        self.plan.lag_ns = self.plan.lag_ns.max(c.lag_ns.unsigned_abs());
+        self.fresh = true;
+        self.stats.corrected_taken += 1;
+        Ok(())
+    }
+
+    /// Takes the lag of the guard's latest cycle from its status (never backwards).
+    pub fn take_status(&mut self, s: &Status) {
+        if s.version == VERSION && (0..=MAX_LAG_NS as i64).contains(&s.lag_ns) {
+            self.plan.lag_ns = self.plan.lag_ns.max(s.lag_ns.unsigned_abs());
+        }
+    }
+
+    /// The setpoint to execute at wall time `t_ns` (the robot's tick). Before the plan
+    /// starts, the plan's first pose at rest.
+    pub fn tick(&mut self, t_ns: u64) -> Setpoint {
+        let fresh = std::mem::take(&mut self.fresh);
+        let started = t_ns >= self.plan.t_plan_ns;
+        let held = if self.held_valid {
+            view(&self.held)
+        } else {
+            None
+        };
+        let plan = &self.plan;
+        let sp = self
+            .follower
+            .tick(t_ns, held.as_ref(), fresh, &|t| plan.at(t));
+        if started {
+            self.stats.samples += 1;
+            match sp.source {
+                SetpointSource::Guard => self.stats.from_guard += 1,
+                SetpointSource::Plan => self.stats.from_plan += 1,
+                SetpointSource::BlendToGuard | SetpointSource::BlendToPlan => {
+                    self.stats.blended += 1
+                }
+            }
+            self.stats.modified += u64::from(sp.modified);
+        }
+        sp
+    }
+
+    /// Writes the joint state executed at `t_ns` (the setpoint `sp`) into `m`.
+    pub fn write_joint_state(&mut self, t_ns: u64, sp: &Setpoint, m: &mut JointState) {
+        self.js_seq += 1;
+        m.version = VERSION;
+        m._pad = 0;
+        m.seq = self.js_seq;
+        m.t_ns = t_ns;
+        m.q = sp.q;
+        m.dq = sp.dq;
+        m.ddq = sp.ddq;
+    }
+
+    /// Writes the plan ahead of wall time `t_ns` into `m`: every `lookahead_step`-th plan
+    /// sample from [`LAG_SLACK`] samples before the one the robot reaches next (never
+    /// back), `horizon` at most, on the plan clock; the last sample alone when the plan
+    /// is at its end (a hold). Returns whether there was anything to send.
+    pub fn write_lookahead(&mut self, t_ns: u64, m: &mut Lookahead) -> bool {
+        let p = &self.plan;
+        let n = p.q.len();
+        let step = self.opts.lookahead_step;
+        let next = (t_ns.saturating_add(p.dt_ns))
+            .saturating_sub(p.t_plan_ns.saturating_add(p.lag_ns))
+            / p.dt_ns.max(1);
+        let next = usize::try_from(next.saturating_sub(LAG_SLACK)).unwrap_or(usize::MAX);
+        let first = (next / step * step).max(self.last_first).min(n - 1);
+        self.last_first = first;
+        let len = n
+            .saturating_sub(first)
+            .div_ceil(step)
+            .min(self.opts.horizon);
+        if len == 0 {
+            return false;
+        }
+        self.la_seq += 1;
+        m.version = VERSION;
+        m.len = len as u32;
+        m.seq = self.la_seq;
+        m.t0_ns = p.t_plan_ns.saturating_add(first as u64 * p.dt_ns);
+        m.dt_ns = step as u64 * p.dt_ns;
+        let rows = p.q.iter().zip(&p.dq).zip(&p.ddq).skip(first).step_by(step);
+        let slots = m.q.iter_mut().zip(m.dq.iter_mut()).zip(m.ddq.iter_mut());
+        for (((q, dq), ddq), ((pq, pdq), pddq)) in slots.zip(rows).take(len) {
+            (*q, *dq, *ddq) = (*pq, *pdq, *pddq);
+        }
+        if len == 1 {
+            // The plan's end: a hold of its last pose.
+            m.dq[0] = [0.0; DOF];
+            m.ddq[0] = [0.0; DOF];
+            m.dt_ns = p.dt_ns;
+        }
+        true
+    }
+}
+
+/// A [`RobotSide`] on the guard's iceoryx2 services.
+pub struct RobotNode {
+    /// The robot side.
+    pub side: RobotSide,
+    ports: RobotPorts,
+    /// Received `Corrected` messages.
+    pub corrected_received: u64,
+    /// The guard's last status (state, corrections), if any.
+    pub last_status: Option<Status>,
+}
+
+impl std::fmt::Debug for RobotNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotNode")
+            .field("side", &self.side)
+            .finish()
+    }
+}
+
+impl RobotNode {
+    /// Opens the services under `prefix` as node `node_name` for `side`.
+    pub fn open(side: RobotSide, prefix: &str, node_name: &str) -> Result<Self, RobotError> {
+        Ok(Self {
+            side,
+            ports: RobotPorts::open(prefix, node_name)?,
+            corrected_received: 0,
+            last_status: None,
+        })
+    }
+
+    /// Whether a guard status has arrived (without consuming anything else).
+    pub fn guard_seen(&mut self) -> bool {
+        if let Some(s) = ipc::newest(&self.ports.status) {
+            self.last_status = Some(*s.payload());
+            self.side.take_status(s.payload());
+        }
+        self.last_status.is_some()
+    }
+
+    /// One tick at wall time `t_ns`: takes the newest `Corrected` and `Status`, picks the
+    /// setpoint, publishes the joint state (the setpoint) and the lookahead. Returns the
+    /// setpoint.
+    pub fn tick(&mut self, t_ns: u64) -> Setpoint {
+        if let Some(c) = ipc::newest(&self.ports.corrected) {
+            self.corrected_received += 1;
+            let _ = self.side.take_corrected(c.payload(), t_ns);
+        }
+        if let Some(s) = ipc::newest(&self.ports.status) {
+            self.last_status = Some(*s.payload());
+            self.side.take_status(s.payload());
+        }
+        let sp = self.side.tick(t_ns);
+        let side = &mut self.side;
+        let _ = ipc::publish(&self.ports.joint_state, |m: &mut JointState| {
+            side.write_joint_state(t_ns, &sp, m)
+        });
+        let _ = ipc::publish(&self.ports.lookahead, |m: &mut Lookahead| {
+            side.write_lookahead(t_ns, m);
+        });
+        sp
+    }
+}

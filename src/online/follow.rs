@@ -1,0 +1,510 @@
+//! The robot side of the online guard: which setpoint a robot executes each tick, given the
+//! newest corrected horizon it holds and its own plan — and never a step.
+//!
+//! Each tick the [`Follower`] takes the guard's sample for now (quintic Hermite between the
+//! guard's samples, which may be coarser than the tick) when the guard is live and covers
+//! now with samples it checked, else the robot's own plan. It executes that sample directly
+//! only when the step from the last executed state is one the robot can make: per joint,
+//! `|Δq| ≤ v_max·dt`, `|Δq̇| ≤ a_max·dt`, `|Δq̈| ≤ j_max·dt`, and the position and velocity
+//! consistent with their derivatives over the tick (trapezoid rule, to `j_max·dt³` and
+//! `j_max·dt²`). Otherwise — the guard went silent and the robot returns to its plan, the
+//! guard came back, a restarted guard sends a stream that differs from what the robot
+//! executes — it *blends*: a jerk-limited Ruckig move from the executed state to the
+//! source's state a little later, re-planned every tick toward the moving target, until it
+//! arrives. Allocation-free after [`Follower::new`], on success and on failure.
+//!
+//! The guard is *silent* after [`FollowOptions::silent_ticks`] ticks without a fresh,
+//! valid corrected horizon; the robot then blends back to its plan.
+
+use rsruckig::prelude::*;
+
+use super::input::{DOF, InputFault, Joints, check_joints};
+use crate::guard::retime::QuietErrors;
+use crate::online::flags;
+use crate::robot::JointLimits;
+use crate::trajectory::hermite5_joints;
+
+/// A corrected horizon as the robot holds it (borrowed): sample `i` is for wall time
+/// `t0_ns + i·dt_ns` (ns, CLOCK_MONOTONIC), positions `q[i]` (rad), velocities `dq[i]`
+/// (rad/s), accelerations `ddq[i]` (rad/s²) and [`flags`] bits `flags[i]`.
+#[derive(Debug, Clone, Copy)]
+pub struct CorrectedRef<'a> {
+    /// Wall time of sample 0 (ns).
+    pub t0_ns: u64,
+    /// Sample spacing (ns).
+    pub dt_ns: u64,
+    /// Positions (rad).
+    pub q: &'a [Joints],
+    /// Velocities (rad/s).
+    pub dq: &'a [Joints],
+    /// Accelerations (rad/s²).
+    pub ddq: &'a [Joints],
+    /// Flags per sample.
+    pub flags: &'a [u8],
+}
+
+impl CorrectedRef<'_> {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    /// Wall time just past the last sample (ns): the horizon covers `[t0_ns, end_ns)`.
+    pub fn end_ns(&self) -> u64 {
+        self.t0_ns.saturating_add(
+            (self.len() as u64)
+                .saturating_sub(1)
+                .saturating_mul(self.dt_ns),
+        )
+    }
+
+    fn usable(&self, i: usize) -> bool {
+        self.flags.get(i).is_some_and(|f| f & flags::UNCHECKED == 0)
+    }
+
+    fn sample(&self, i: usize) -> Option<[Joints; 3]> {
+        Some([*self.q.get(i)?, *self.dq.get(i)?, *self.ddq.get(i)?])
+    }
+
+    /// The state at wall time `t_ns` (interpolated) and whether the guard modified it;
+    /// `None` when the horizon does not cover `t_ns` with samples the guard checked.
+    pub fn at(&self, t_ns: u64) -> Option<([Joints; 3], bool)> {
+        if t_ns < self.t0_ns || self.dt_ns == 0 {
+            return None;
+        }
+        let off = t_ns - self.t0_ns;
+        let i = usize::try_from(off / self.dt_ns).ok()?;
+        let rem = off % self.dt_ns;
+        let modified = |i: usize| self.flags.get(i).is_some_and(|f| f & flags::MODIFIED != 0);
+        if rem == 0 {
+            return self
+                .usable(i)
+                .then(|| self.sample(i).map(|s| (s, modified(i))))
+                .flatten();
+        }
+        if !self.usable(i) || !self.usable(i + 1) {
+            return None;
+        }
+        let (a, b) = (self.sample(i)?, self.sample(i + 1)?);
+        let s = rem as f64 / self.dt_ns as f64;
+        Some((
+            hermite5_joints(&a, &b, self.dt_ns as f64 * 1e-9, s),
+            modified(i) || modified(i + 1),
+        ))
+    }
+}
+
+/// Checks a corrected horizon before the robot may hold it: a positive step, the slices of
+/// one length, every value finite and inside the joint limits.
+pub fn check_corrected(limits: &JointLimits, c: &CorrectedRef<'_>) -> Result<(), InputFault> {
+    let n = c.len();
+    if n == 0 {
+        return Err(InputFault::TooShort(0));
+    }
+    if c.dt_ns == 0 {
+        return Err(InputFault::Step);
+    }
+    if c.dq.len() != n || c.ddq.len() != n || c.flags.len() != n {
+        return Err(InputFault::TooShort(
+            n.min(c.dq.len()).min(c.ddq.len()).min(c.flags.len()),
+        ));
+    }
+    for (i, ((q, dq), ddq)) in c.q.iter().zip(c.dq).zip(c.ddq).enumerate() {
+        check_joints(limits, i, q, dq, ddq)?;
+    }
+    Ok(())
+}
+
+/// Settings of the [`Follower`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FollowOptions {
+    /// Ticks without a fresh valid corrected horizon after which the guard is silent and
+    /// the robot returns to its plan (default 20).
+    pub silent_ticks: u64,
+    /// The duration a blend first aims at (s, default 0.2): it arrives then, or as soon
+    /// after as the limits allow.
+    pub blend_s: f64,
+    /// Fraction of the joint limits a blend may use (default 1: the limits are the
+    /// robot's; a target moving near them cannot be joined with less).
+    pub blend_limit_factor: f64,
+}
+
+impl Default for FollowOptions {
+    fn default() -> Self {
+        Self {
+            silent_ticks: 20,
+            blend_s: 0.2,
+            blend_limit_factor: 1.0,
+        }
+    }
+}
+
+/// Where a setpoint came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetpointSource {
+    /// The guard's corrected horizon.
+    Guard,
+    /// The robot's own plan (no live guard covering now).
+    Plan,
+    /// A blend toward the guard's horizon.
+    BlendToGuard,
+    /// A blend toward the plan.
+    BlendToPlan,
+}
+
+/// The setpoint of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Positions (rad).
+    pub q: Joints,
+    /// Velocities (rad/s).
+    pub dq: Joints,
+    /// Accelerations (rad/s²).
+    pub ddq: Joints,
+    /// Where it came from.
+    pub source: SetpointSource,
+    /// Whether the guard modified it (a guard sample, or a blend toward one).
+    pub modified: bool,
+    /// Whether the guard counts as silent this tick.
+    pub guard_silent: bool,
+}
+
+/// What the follower did so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FollowStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Blends started.
+    pub blends: u64,
+    /// Ticks spent blending.
+    pub blend_ticks: u64,
+    /// Times the guard went silent.
+    pub guard_lost: u64,
+    /// Blend ticks on which Ruckig found no move (the state then coasts within the limits).
+    pub blend_failures: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Target {
+    Guard,
+    Plan,
+}
+
+/// The robot-side setpoint selector. See the module documentation.
+pub struct Follower {
+    v: Joints,
+    a: Joints,
+    j: Joints,
+    q_lo: Joints,
+    q_hi: Joints,
+    dt_ns: u64,
+    opts: FollowOptions,
+    otg: Ruckig<DOF, QuietErrors>,
+    input: InputParameter<DOF>,
+    traj: Trajectory<DOF>,
+    last: Option<[Joints; 3]>,
+    target: Target,
+    /// While blending: the time (s) after the last tick at which the blend aims to arrive.
+    blend: Option<f64>,
+    silent: u64,
+    stats: FollowStats,
+}
+
+impl std::fmt::Debug for Follower {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Follower")
+            .field("opts", &self.opts)
+            .field("stats", &self.stats)
+            .finish()
+    }
+}
+
+/// Why a follower cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FollowError {
+    /// The limits are not for 7 joints, or not positive.
+    #[error("the joint limits must give 7 positive velocity, acceleration and jerk limits")]
+    Limits,
+    /// The tick is 0.
+    #[error("the tick must be at least 1 ns")]
+    Tick,
+}
+
+fn arr(v: &[f64]) -> Option<Joints> {
+    (v.len() == DOF).then(|| std::array::from_fn(|k| v[k]))
+}
+
+impl Follower {
+    /// A follower for a robot with `limits` ticking every `dt_ns` (ns).
+    pub fn new(limits: &JointLimits, dt_ns: u64, opts: FollowOptions) -> Result<Self, FollowError> {
+        let (Some(v), Some(a), Some(j), Some(q_lo), Some(q_hi)) = (
+            arr(&limits.dq_max),
+            arr(&limits.ddq_max),
+            arr(&limits.dddq_max),
+            arr(&limits.q_min),
+            arr(&limits.q_max),
+        ) else {
+            return Err(FollowError::Limits);
+        };
+        if !v
+            .iter()
+            .chain(&a)
+            .chain(&j)
+            .all(|x| *x > 0.0 && x.is_finite())
+        {
+            return Err(FollowError::Limits);
+        }
+        if dt_ns == 0 {
+            return Err(FollowError::Tick);
+        }
+        let dt = dt_ns as f64 * 1e-9;
+        let f = opts.blend_limit_factor.clamp(0.1, 1.0);
+        let mut input = InputParameter::<DOF>::new(None);
+        for k in 0..DOF {
+            input.max_velocity[k] = f * v[k];
+            input.max_acceleration[k] = f * a[k];
+            input.max_jerk[k] = f * j[k];
+        }
+        input.min_position = Some(DataArrayOrVec::new(None, 0.0));
+        input.max_position = Some(DataArrayOrVec::new(None, 0.0));
+        if let (Some(lo), Some(hi)) = (&mut input.min_position, &mut input.max_position) {
+            for k in 0..DOF {
+                lo[k] = q_lo[k];
+                hi[k] = q_hi[k];
+            }
+        }
+        Ok(Self {
+            v,
+            a,
+            j,
+            q_lo,
+            q_hi,
+            dt_ns,
+            opts,
+            otg: Ruckig::new(None, dt),
+            input,
+            traj: Trajectory::new(None),
+            last: None,
+            target: Target::Plan,
+            blend: None,
+            silent: u64::MAX / 2,
+            stats: FollowStats::default(),
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &FollowOptions {
+        &self.opts
+    }
+
+    /// What it did so far.
+    pub fn stats(&self) -> FollowStats {
+        self.stats
+    }
+
+    /// The last executed state (positions, velocities, accelerations), if any.
+    pub fn last(&self) -> Option<[Joints; 3]> {
+        self.last
+    }
+
+    /// Starts from the robot's measured state (a robot side that restarts mid-motion
+    /// passes what the robot executes, so that its first setpoint continues from it).
+    pub fn start_from(&mut self, state: [Joints; 3]) {
+        self.last = Some(state);
+        self.blend = None;
+    }
+
+    /// Whether the step from `a` to `b` is one the robot can make in one tick (see the
+    /// module documentation).
+    pub fn continuous(&self, a: &[Joints; 3], b: &[Joints; 3]) -> bool {
+        let dt = self.dt_ns as f64 * 1e-9;
+        (0..DOF).all(|k| {
+            let (dq, ddq, dddq) = (b[0][k] - a[0][k], b[1][k] - a[1][k], b[2][k] - a[2][k]);
+            let q_pred = 0.5 * dt * (a[1][k] + b[1][k]) + dt * dt / 12.0 * (a[2][k] - b[2][k]);
+            let dq_pred = 0.5 * dt * (a[2][k] + b[2][k]);
+            let jt = self.j[k] * dt;
+            dq.abs() <= self.v[k] * dt
+                && ddq.abs() <= self.a[k] * dt
+                && dddq.abs() <= jt
+                && (dq - q_pred).abs() <= jt * dt * dt + 1e-12
+                && (ddq - dq_pred).abs() <= jt * dt + 1e-12
+        })
+    }
+
+    /// One tick at wall time `t_ns` (ns): `guard` is the newest valid corrected horizon the
+    /// robot holds (checked with [`check_corrected`]), `fresh` whether it arrived this tick,
+    /// and `plan(t)` the robot's own plan state at wall time `t` (for `t ≥ t_ns`).
+    pub fn tick(
+        &mut self,
+        t_ns: u64,
+        guard: Option<&CorrectedRef<'_>>,
+        fresh: bool,
+        plan: &dyn Fn(u64) -> [Joints; 3],
+    ) -> Setpoint {
+        self.stats.ticks += 1;
+        let was_silent = self.silent >= self.opts.silent_ticks;
+        self.silent = if fresh {
+            0
+        } else {
+            self.silent.saturating_add(1)
+        };
+        let silent = self.silent >= self.opts.silent_ticks;
+        if silent && !was_silent {
+            self.stats.guard_lost += 1;
+        }
+        let live = if silent { None } else { guard };
+        let from_guard = live.and_then(|g| g.at(t_ns));
+        let (target, now, modified) = match from_guard {
+            Some((s, m)) => (Target::Guard, s, m),
+            None => (Target::Plan, plan(t_ns), false),
+        };
+        let source = |blend: bool| match (target, blend) {
+            (Target::Guard, false) => SetpointSource::Guard,
+            (Target::Plan, false) => SetpointSource::Plan,
+            (Target::Guard, true) => SetpointSource::BlendToGuard,
+            (Target::Plan, true) => SetpointSource::BlendToPlan,
+        };
+        let out = |s: [Joints; 3], blend: bool| Setpoint {
+            q: s[0],
+            dq: s[1],
+            ddq: s[2],
+            source: source(blend),
+            modified: modified || (blend && target == Target::Guard),
+            guard_silent: silent,
+        };
+        let Some(last) = self.last else {
+            self.last = Some(now);
+            self.target = target;
+            return out(now, false);
+        };
+        if target != self.target {
+            self.target = target;
+            if self.blend.is_none() && !self.continuous(&last, &now) {
+                self.blend = Some(self.opts.blend_s);
+                self.stats.blends += 1;
+            }
+        }
+        if self.blend.is_none() && !self.continuous(&last, &now) {
+            self.blend = Some(self.opts.blend_s);
+            self.stats.blends += 1;
+        }
+        let Some(tau) = self.blend else {
+            self.last = Some(now);
+            return out(now, false);
+        };
+        self.stats.blend_ticks += 1;
+        let next = self.blend_step(&last, t_ns, tau, live, plan, &now);
+        self.last = Some(next);
+        out(next, self.blend.is_some())
+    }
+
+    /// The target's state at wall time `t` (ns): the guard's horizon (clamped to what it
+    /// covers) or the plan.
+    fn target_at(
+        &self,
+        t: u64,
+        guard: Option<&CorrectedRef<'_>>,
+        plan: &dyn Fn(u64) -> [Joints; 3],
+    ) -> Option<[Joints; 3]> {
+        match self.target {
+            Target::Plan => Some(plan(t)),
+            Target::Guard => {
+                let g = guard?;
+                let t = t.min(g.end_ns());
+                g.at(t).map(|(s, _)| s)
+            }
+        }
+    }
+
+    /// One blend tick from `last` (executed one tick before `t_ns`), aiming to arrive `tau`
+    /// seconds after that tick; `now` is the target's state at `t_ns`.
+    fn blend_step(
+        &mut self,
+        last: &[Joints; 3],
+        t_ns: u64,
+        tau: f64,
+        guard: Option<&CorrectedRef<'_>>,
+        plan: &dyn Fn(u64) -> [Joints; 3],
+        now: &[Joints; 3],
+    ) -> [Joints; 3] {
+        let dt = self.dt_ns as f64 * 1e-9;
+        let t_last = t_ns.saturating_sub(self.dt_ns);
+        let mut tau = tau.max(dt);
+        for _ in 0..4 {
+            let aim = t_last.saturating_add((tau * 1e9).round() as u64);
+            let Some(target) = self.target_at(aim, guard, plan) else {
+                break;
+            };
+            match self.plan_move(last, &target, tau) {
+                Some(d) if d <= dt * (1.0 + 1e-9) => {
+                    // Arrives this tick: join the target.
+                    self.blend = None;
+                    return *now;
+                }
+                Some(d) => {
+                    let mut p = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+                    let mut v = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+                    let mut a = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+                    self.traj.at_time(
+                        dt,
+                        &mut Some(&mut p),
+                        &mut Some(&mut v),
+                        &mut Some(&mut a),
+                        &mut None,
+                        &mut None,
+                    );
+                    self.blend = Some(d - dt);
+                    return [
+                        std::array::from_fn(|k| p[k]),
+                        std::array::from_fn(|k| v[k]),
+                        std::array::from_fn(|k| a[k]),
+                    ];
+                }
+                None => tau *= 2.0,
+            }
+        }
+        // No move found: coast, the acceleration brought toward zero within the jerk limit.
+        self.stats.blend_failures += 1;
+        self.blend = Some(self.opts.blend_s);
+        let mut s = *last;
+        for k in 0..DOF {
+            let a0 = last[2][k];
+            let a1 = a0 - a0.signum() * (self.j[k] * 0.5 * dt).min(a0.abs());
+            s[2][k] = a1;
+            s[1][k] = (last[1][k] + 0.5 * dt * (a0 + a1)).clamp(-self.v[k], self.v[k]);
+            s[0][k] =
+                (last[0][k] + 0.5 * dt * (last[1][k] + s[1][k])).clamp(self.q_lo[k], self.q_hi[k]);
+        }
+        s
+    }
+
+    /// Plans a move from `from` to `to` taking at least `tau` s; its duration, or `None`
+    /// when Ruckig finds none (or the inputs are ones Ruckig would reject).
+    fn plan_move(&mut self, from: &[Joints; 3], to: &[Joints; 3], tau: f64) -> Option<f64> {
+        // Ruckig validates the rest (limits, states it cannot leave within them) and, with
+        // the vendored rsruckig and `QuietErrors`, fails without allocating.
+        if !from.iter().chain(to).flatten().all(|x| x.is_finite()) {
+            return None;
+        }
+        for k in 0..DOF {
+            self.input.current_position[k] = from[0][k];
+            self.input.current_velocity[k] = from[1][k];
+            self.input.current_acceleration[k] = from[2][k];
+            self.input.target_position[k] = to[0][k];
+            self.input.target_velocity[k] = to[1][k];
+            self.input.target_acceleration[k] = to[2][k];
+        }
+        self.input.minimum_duration = Some(tau);
+        match self.otg.calculate(&self.input, &mut self.traj) {
+            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => {
+                Some(self.traj.get_duration())
+            }
+            _ => None,
+        }
+    }
+}
