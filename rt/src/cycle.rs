@@ -26,9 +26,11 @@
 //! one is rejected until the followed one has been silent for `stale_cycles` cycles; then it
 //! is followed (a restarted robot or planner is picked up that way). `seq` must increase and
 //! the time must not go back. A forward jump larger than the allowances
-//! ([`CycleConfig::max_seq_jump`], [`CycleConfig::max_time_jump_ns`]) is rejected once and
-//! reported; when the next message continues from it, the jump is followed, and when it
-//! continues from before, the jump was a glitch.
+//! ([`CycleConfig::max_seq_jump`], [`CycleConfig::max_time_jump_ns`]) is reported once (one
+//! rejection) and followed once [`CycleConfig::jump_confirm`] messages in a row have
+//! continued from it (those are not taken, so the cycles say `BAD_INPUT`, but not recorded
+//! again); a message that continues from before the jump ends it as a glitch. A joint
+//! state's time moves the guard's clock by at most two cycles.
 //!
 //! A one-sample lookahead is a hold (velocity and acceleration zero): the guard holds that
 //! pose past its commit window.
@@ -57,6 +59,9 @@ pub struct CycleConfig {
     /// The largest forward step of a message's time taken as normal (ns, default 1 s),
     /// plus 2 cycles' worth per cycle since the last accepted message.
     pub max_time_jump_ns: u64,
+    /// Messages in a row that must continue from a forward jump before it is followed
+    /// (default 10): a shorter glitch is rejected, and reported once.
+    pub jump_confirm: u64,
     /// The guard's cycle period (ns, default 1 ms): scales the allowances above.
     pub cycle_ns: u64,
 }
@@ -68,6 +73,7 @@ impl Default for CycleConfig {
             lookahead_ages: true,
             max_seq_jump: 100,
             max_time_jump_ns: 1_000_000_000,
+            jump_confirm: 10,
             cycle_ns: 1_000_000,
         }
     }
@@ -126,27 +132,36 @@ struct Track {
     t_ns: u64,
     /// Cycle of the last accepted message (0 = never).
     cycle: u64,
-    /// A forward jump seen once: (seq, time). A next message that continues from it is
-    /// followed; one that continues from the last accepted drops it.
-    jump: Option<(u64, u64)>,
+    /// A forward jump being confirmed: the newest message continuing from it, and how many.
+    jump: Option<Jump>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Jump {
+    seq: u64,
+    t_ns: u64,
+    count: u64,
 }
 
 /// What the track makes of a message.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Verdict {
-    /// Take it (a new publisher, or the next one of the followed).
+    /// Take it (a new publisher, the next one of the followed, or a confirmed jump).
     Take,
-    /// Reject it; a jump is remembered so that the next message may follow it.
-    Reject(InputFault, Option<(u64, u64)>),
+    /// Reject it, and record the rejection (`true`) or not (a jump still being confirmed:
+    /// it was reported when it began).
+    Reject(InputFault, bool),
 }
 
 impl Track {
     /// Checks a message from `publisher` at `cycle`: a new publisher is followed when none
     /// is, or when the followed one has been silent for `stale_cycles`; the followed one's
-    /// `seq` and time must increase, by no more than the allowances (a jump is rejected once
-    /// and followed when the next message continues from it). `time_field` names the time.
+    /// `seq` and time must increase, by no more than the allowances. A forward jump is
+    /// reported once and followed once `jump_confirm` messages in a row have continued from
+    /// it; a message that continues from before the jump drops it (a glitch). `time_field`
+    /// names the time in the report.
     fn check(
-        &self,
+        &mut self,
         cfg: &CycleConfig,
         cycle: u64,
         publisher: u128,
@@ -160,28 +175,24 @@ impl Track {
                 return if cycle.saturating_sub(self.cycle) >= cfg.stale_cycles {
                     Verdict::Take
                 } else {
-                    Verdict::Reject(InputFault::Publisher, None)
+                    Verdict::Reject(InputFault::Publisher, true)
                 };
             }
             Some(_) => {}
         }
         if seq <= self.seq {
-            return Verdict::Reject(
-                InputFault::Sequence {
-                    last: self.seq,
-                    found: seq,
-                },
-                self.jump,
-            );
+            let f = InputFault::Sequence {
+                last: self.seq,
+                found: seq,
+            };
+            return Verdict::Reject(f, true);
         }
         if t_ns < self.t_ns {
-            return Verdict::Reject(
-                InputFault::Time {
-                    last: self.t_ns,
-                    found: t_ns,
-                },
-                self.jump,
-            );
+            let f = InputFault::Time {
+                last: self.t_ns,
+                found: t_ns,
+            };
+            return Verdict::Reject(f, true);
         }
         let since = cycle.saturating_sub(self.cycle);
         let seq_ok =
@@ -193,18 +204,35 @@ impl Track {
                     .saturating_add(since.saturating_mul(2 * cfg.cycle_ns))
         };
         if seq_ok(self.seq) && t_ok(self.t_ns) {
+            self.jump = None;
             return Verdict::Take;
         }
-        // Continues from a jump seen before: the publisher's counter or clock really moved.
-        if let Some((js, jt)) = self.jump
-            && seq > js
-            && t_ns >= jt
-            && seq_ok(js)
-            && t_ok(jt)
+        // Continues from a jump seen before: the publisher's counter or clock really moved
+        // once it has done so `jump_confirm` times.
+        if let Some(j) = self.jump
+            && seq > j.seq
+            && t_ns >= j.t_ns
+            && seq_ok(j.seq)
+            && t_ok(j.t_ns)
         {
-            return Verdict::Take;
+            let count = j.count + 1;
+            if count >= cfg.jump_confirm {
+                self.jump = None;
+                return Verdict::Take;
+            }
+            self.jump = Some(Jump { seq, t_ns, count });
+            let f = InputFault::Jump {
+                field: if seq_ok(self.seq) { time_field } else { "seq" },
+                last: if seq_ok(self.seq) {
+                    self.t_ns
+                } else {
+                    self.seq
+                },
+                found: if seq_ok(self.seq) { t_ns } else { seq },
+            };
+            return Verdict::Reject(f, false);
         }
-        let fault = if seq_ok(self.seq) {
+        let f = if seq_ok(self.seq) {
             InputFault::Jump {
                 field: time_field,
                 last: self.t_ns,
@@ -217,7 +245,12 @@ impl Track {
                 found: seq,
             }
         };
-        Verdict::Reject(fault, Some((seq, t_ns)))
+        self.jump = Some(Jump {
+            seq,
+            t_ns,
+            count: 1,
+        });
+        Verdict::Reject(f, true)
     }
 
     fn accept(&mut self, publisher: u128, seq: u64, t_ns: u64, cycle: u64) {
@@ -229,20 +262,34 @@ impl Track {
             jump: None,
         };
     }
+}
 
-    /// Applies a verdict: `Ok` to go on, the fault otherwise (remembering a jump).
-    fn verdict(&mut self, v: Verdict) -> Result<(), InputFault> {
-        match v {
-            Verdict::Take => Ok(()),
-            Verdict::Reject(f, jump) => {
-                if matches!(f, InputFault::Jump { .. }) {
-                    self.jump = jump;
-                }
-                Err(f)
-            }
+/// A rejected message, and whether it is recorded (see [`Verdict::Reject`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Refusal {
+    fault: InputFault,
+    record: bool,
+}
+
+impl From<InputFault> for Refusal {
+    fn from(fault: InputFault) -> Self {
+        Self {
+            fault,
+            record: true,
         }
     }
 }
+
+fn verdict(v: Verdict) -> Result<(), Refusal> {
+    match v {
+        Verdict::Take => Ok(()),
+        Verdict::Reject(fault, record) => Err(Refusal { fault, record }),
+    }
+}
+
+/// The robot's deviation from the plan (rad, any joint) above which a starting guard takes
+/// it over as an offset ([`GuardCycle::adopted_offset`]); below, it is tracking error.
+pub const ADOPT_TOL: f64 = 1e-3;
 
 /// Rejections kept for the exit report (the newest overwrite the oldest).
 pub const REJECTIONS_KEPT: usize = 64;
@@ -262,6 +309,12 @@ pub struct GuardCycle {
     max_cycle_ns: u64,
     overruns: u64,
     robot_now_ns: u64,
+    /// The last accepted joint state's positions (rad).
+    robot_q: Joints,
+    /// Whether the robot's offset from the plan is still to be taken over (a fresh guard).
+    adopt_pending: bool,
+    /// The offset taken over at start (rad), if any.
+    adopted: Option<Joints>,
     /// A one-sample lookahead expanded to a hold (allocated once, `H` samples each).
     hold: (Vec<Joints>, Vec<Joints>, Vec<Joints>),
     rejections: [Option<Rejection>; REJECTIONS_KEPT],
@@ -296,6 +349,9 @@ impl GuardCycle {
             max_cycle_ns: 0,
             overruns: 0,
             robot_now_ns: 0,
+            robot_q: [0.0; DOF],
+            adopt_pending: true,
+            adopted: None,
             hold: (
                 vec![[0.0; DOF]; H],
                 vec![[0.0; DOF]; H],
@@ -368,15 +424,16 @@ impl GuardCycle {
         self.rejected += 1;
     }
 
-    fn take_joint_state(&mut self, js: &JointState, publisher: u128) -> Result<(), InputFault> {
+    fn take_joint_state(&mut self, js: &JointState, publisher: u128) -> Result<(), Refusal> {
         version(js.version)?;
         let v = self
             .js
             .check(&self.cfg, self.cycle, publisher, js.seq, js.t_ns, "t_ns");
-        self.js.verdict(v)?;
+        verdict(v)?;
         check_joints(self.guard.chain().limits(), 0, &js.q, &js.dq, &js.ddq)?;
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
+        self.robot_q = js.q;
         Ok(())
     }
 
@@ -385,22 +442,23 @@ impl GuardCycle {
         la: &Lookahead,
         publisher: u128,
         now_ns: u64,
-    ) -> Result<(), InputFault> {
+    ) -> Result<(), Refusal> {
         version(la.version)?;
         let len = la.len as usize;
         if len > H {
             return Err(InputFault::Length {
                 len: u64::from(la.len),
                 capacity: H,
-            });
+            }
+            .into());
         }
         let v = self
             .la
             .check(&self.cfg, self.cycle, publisher, la.seq, la.t0_ns, "t0_ns");
-        self.la.verdict(v)?;
+        verdict(v)?;
         let (Some(q), Some(dq), Some(ddq)) = (la.q.get(..len), la.dq.get(..len), la.ddq.get(..len))
         else {
-            return Err(InputFault::TooShort(len));
+            return Err(InputFault::TooShort(len).into());
         };
         if len == 1 {
             let (t0_ns, dt_ns, n) = self.fill_hold(la)?;
@@ -409,7 +467,7 @@ impl GuardCycle {
                 self.hold.1.get(..n),
                 self.hold.2.get(..n),
             ) else {
-                return Err(InputFault::TooShort(len));
+                return Err(InputFault::TooShort(len).into());
             };
             let view = LookaheadRef {
                 t0_ns,
@@ -463,6 +521,33 @@ impl GuardCycle {
         Ok((la.t0_ns, dt, n))
     }
 
+    /// The offset taken over from the robot when this guard started, if any (rad).
+    pub fn adopted_offset(&self) -> Option<Joints> {
+        self.adopted
+    }
+
+    /// A guard that starts while the robot executes a correction made by an earlier one
+    /// (a restarted sidecar) takes the robot's offset from the plan over, so that its first
+    /// output continues from what the robot does: on the first cycle with a horizon and a
+    /// joint state of this cycle, before any correction of its own, when the robot is more
+    /// than [`ADOPT_TOL`] off the plan at its time (less is tracking error).
+    fn adopt(&mut self) {
+        if !self.adopt_pending || self.guard.horizon().is_none() || self.js.cycle != self.cycle {
+            return;
+        }
+        self.adopt_pending = false;
+        if self.guard.total_corrections() > 0 {
+            return;
+        }
+        let Some(plan) = self.guard.input_at(self.robot_now_ns) else {
+            return;
+        };
+        let d: Joints = std::array::from_fn(|j| self.robot_q[j] - plan[j]);
+        if d.iter().any(|x| x.abs() > ADOPT_TOL) && self.guard.adopt_offset(&d) > 0 {
+            self.adopted = Some(d);
+        }
+    }
+
     fn stale(&self, track: &Track, ages: bool) -> bool {
         track.cycle == 0 || (ages && self.cycle - track.cycle >= self.cfg.stale_cycles)
     }
@@ -478,18 +563,28 @@ impl GuardCycle {
         self.cycle += 1;
         let mut bad = false;
         if let Some((js, publisher)) = input.joint_state
-            && let Err(f) = self.take_joint_state(js, publisher)
+            && let Err(r) = self.take_joint_state(js, publisher)
         {
-            self.reject(Source::JointState, js.seq, f);
+            if r.record {
+                self.reject(Source::JointState, js.seq, r.fault);
+            }
             bad = true;
         }
-        let now = input.now_ns.max(self.robot_now_ns);
+        // The robot's clock may run a little ahead of the guard's wake-up, never more than
+        // two cycles (a joint state's time is only believed that far).
+        let now = input.now_ns.max(
+            self.robot_now_ns
+                .min(input.now_ns.saturating_add(2 * self.cfg.cycle_ns)),
+        );
         if let Some((la, publisher)) = input.lookahead
-            && let Err(f) = self.take_lookahead(la, publisher, now)
+            && let Err(r) = self.take_lookahead(la, publisher, now)
         {
-            self.reject(Source::Lookahead, la.seq, f);
+            if r.record {
+                self.reject(Source::Lookahead, la.seq, r.fault);
+            }
             bad = true;
         }
+        self.adopt();
         let reaches = self.guard.reaches_past_commit(now);
         let stale =
             self.stale(&self.js, true) || self.stale(&self.la, self.cfg.lookahead_ages) || !reaches;

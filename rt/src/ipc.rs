@@ -221,8 +221,10 @@ pub struct GuardPorts {
 }
 
 impl GuardPorts {
-    /// Opens the guard's side of the services under `prefix`.
+    /// Opens the guard's side of the services under `prefix`, after cleaning up what dead
+    /// processes left behind (a sidecar killed before this one holds publisher slots).
     pub fn open(prefix: &str) -> Result<Self, IpcError> {
+        cleanup_dead_nodes();
         let node = node("slipguard-sidecar")?;
         Ok(Self {
             joint_state: subscriber(&node, prefix, "joint_state")?,

@@ -485,9 +485,21 @@ impl RobotNode {
     /// setpoint, publishes the joint state (the setpoint) and the lookahead. Returns the
     /// setpoint.
     pub fn tick(&mut self, t_ns: u64) -> Setpoint {
+        self.tick_with(t_ns, &mut NoFaults)
+    }
+
+    /// [`RobotNode::tick`] with faults injected by `inject` (commissioning and tests: what
+    /// the guard and this library do when a message is corrupted).
+    pub fn tick_with(&mut self, t_ns: u64, inject: &mut dyn Inject) -> Setpoint {
         if let Some(c) = ipc::newest(&self.ports.corrected) {
             self.corrected_received += 1;
-            let _ = self.side.take_corrected(c.payload(), t_ns);
+            if inject.corrupts_corrected(t_ns) {
+                let mut copy = Box::new(*c.payload());
+                inject.corrupt_corrected(&mut copy);
+                let _ = self.side.take_corrected(&copy, t_ns);
+            } else {
+                let _ = self.side.take_corrected(c.payload(), t_ns);
+            }
         }
         if let Some(s) = ipc::newest(&self.ports.status) {
             self.last_status = Some(*s.payload());
@@ -496,11 +508,39 @@ impl RobotNode {
         let sp = self.side.tick(t_ns);
         let side = &mut self.side;
         let _ = ipc::publish(&self.ports.joint_state, |m: &mut JointState| {
-            side.write_joint_state(t_ns, &sp, m)
+            side.write_joint_state(t_ns, &sp, m);
+            inject.joint_state(t_ns, m);
         });
-        let _ = ipc::publish(&self.ports.lookahead, |m: &mut Lookahead| {
-            side.write_lookahead(t_ns, m);
-        });
+        if inject.sends_lookahead(t_ns) {
+            let _ = ipc::publish(&self.ports.lookahead, |m: &mut Lookahead| {
+                side.write_lookahead(t_ns, m);
+                inject.lookahead(t_ns, m);
+            });
+        }
         sp
     }
 }
+
+/// Faults a [`RobotNode`] injects into its messages (every method defaults to none).
+pub trait Inject {
+    /// Whether the `Corrected` received at `t_ns` is to be corrupted (it is then copied).
+    fn corrupts_corrected(&mut self, _t_ns: u64) -> bool {
+        false
+    }
+    /// Corrupts a copy of the received `Corrected`.
+    fn corrupt_corrected(&mut self, _c: &mut Corrected) {}
+    /// Edits the joint state about to be sent at `t_ns`.
+    fn joint_state(&mut self, _t_ns: u64, _m: &mut JointState) {}
+    /// Whether a lookahead is sent at `t_ns`.
+    fn sends_lookahead(&mut self, _t_ns: u64) -> bool {
+        true
+    }
+    /// Edits the lookahead about to be sent at `t_ns`.
+    fn lookahead(&mut self, _t_ns: u64, _m: &mut Lookahead) {}
+}
+
+/// No faults.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoFaults;
+
+impl Inject for NoFaults {}

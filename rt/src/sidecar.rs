@@ -120,6 +120,10 @@ pub struct SidecarStats {
     pub rejections: Vec<String>,
     /// The corrections made (the last 64).
     pub correction_log: Vec<CorrectionRecord>,
+    /// The joint offset (rad) taken over from the robot at start (a restarted sidecar
+    /// while the robot executed an earlier one's correction), if any.
+    #[serde(default)]
+    pub adopted_offset: Option<[f64; 7]>,
 }
 
 /// One correction, for the report.
@@ -314,6 +318,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         wake_latency_ns: wake.summary(),
         publish_failures,
         realtime: rt.to_string(),
+        adopted_offset: cycle.adopted_offset(),
         rejections: cycle
             .rejections()
             .map(|r| {

@@ -21,9 +21,9 @@ use slipguard::robot::panda;
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
 use crate::ipc::{self, IpcError};
-use crate::messages::H;
+use crate::messages::{Corrected, H, JointState, Lookahead};
 use crate::realtime;
-use crate::robot::{MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
+use crate::robot::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
 
 /// Arguments of `slipguard sim`.
 #[derive(clap::Args, Debug, Clone)]
@@ -56,9 +56,102 @@ pub struct SimArgs {
     /// and the robot blends back to its plan.
     #[arg(long, default_value_t = 20)]
     pub silent_ticks: u64,
+    /// Inject a fault into the messages (commissioning and tests): what the guard and the
+    /// robot side do when a message goes bad while the guard is busy.
+    #[arg(long, value_enum)]
+    pub fault: Option<SimFault>,
+    /// When the fault starts (ms on the plan clock, from the plan's t = 0).
+    #[arg(long, default_value_t = 0)]
+    pub fault_at_ms: u64,
+    /// For how many ticks the fault lasts (`seq-forward` jumps once and stays jumped).
+    #[arg(long, default_value_t = 4)]
+    pub fault_ticks: u64,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// A fault `sim` injects (`--fault`).
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimFault {
+    /// A NaN in the lookahead's velocities.
+    NanLookahead,
+    /// A lookahead position past joint 4's upper limit.
+    LimitLookahead,
+    /// A lookahead `len` past the capacity.
+    LenLookahead,
+    /// The lookahead's `seq` 5 back.
+    SeqBack,
+    /// The lookahead's `seq` jumps forward by 1000 and continues from there.
+    SeqForward,
+    /// The joint state's `t_ns` 5 s ahead.
+    TimeJump,
+    /// No lookahead sent.
+    StaleLookahead,
+    /// A NaN in the joint state.
+    NanJointState,
+    /// A NaN in the `Corrected` the robot side receives (memory corruption on its side).
+    CorruptCorrected,
+}
+
+/// The injection of `--fault` over wall times `[from_ns, until_ns)`.
+struct Faults {
+    kind: Option<SimFault>,
+    from_ns: u64,
+    until_ns: u64,
+    /// Ticks at which a fault was injected.
+    injected: u64,
+}
+
+impl Faults {
+    fn on(&mut self, t_ns: u64, kind: SimFault) -> bool {
+        let on = self.kind == Some(kind)
+            && t_ns >= self.from_ns
+            && (t_ns < self.until_ns || kind == SimFault::SeqForward);
+        self.injected += u64::from(on && t_ns < self.until_ns);
+        on
+    }
+}
+
+impl Inject for Faults {
+    fn corrupts_corrected(&mut self, t_ns: u64) -> bool {
+        self.on(t_ns, SimFault::CorruptCorrected)
+    }
+
+    fn corrupt_corrected(&mut self, c: &mut Corrected) {
+        c.q[3][3] = f64::NAN;
+    }
+
+    fn joint_state(&mut self, t_ns: u64, m: &mut JointState) {
+        if self.on(t_ns, SimFault::TimeJump) {
+            m.t_ns += 5_000_000_000;
+        }
+        if self.on(t_ns, SimFault::NanJointState) {
+            m.dq[2] = f64::NAN;
+        }
+    }
+
+    fn sends_lookahead(&mut self, t_ns: u64) -> bool {
+        !self.on(t_ns, SimFault::StaleLookahead)
+    }
+
+    fn lookahead(&mut self, t_ns: u64, m: &mut Lookahead) {
+        if self.on(t_ns, SimFault::NanLookahead) {
+            m.dq[5][1] = f64::NAN;
+        }
+        if self.on(t_ns, SimFault::LimitLookahead) {
+            m.q[7][3] = 0.5;
+        }
+        if self.on(t_ns, SimFault::LenLookahead) {
+            m.len = H as u32 + 1;
+        }
+        if self.on(t_ns, SimFault::SeqBack) {
+            m.seq = m.seq.saturating_sub(5);
+        }
+        if self.on(t_ns, SimFault::SeqForward) {
+            m.seq += 1000;
+        }
+    }
 }
 
 /// Why the simulation could not run.
@@ -94,6 +187,9 @@ pub struct SimSummary {
     /// `Corrected` messages refused (version, `len`, `seq`, values).
     #[serde(default)]
     pub corrected_refused: u64,
+    /// Ticks at which `--fault` was injected.
+    #[serde(default)]
+    pub faults_injected: u64,
     /// Executed samples the guard had modified.
     pub modified: usize,
     /// Whether a guard status was seen before playing.
@@ -213,8 +309,17 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     let t_plan = t_begin + preroll * dt_ns;
     sum.t_plan_ns = t_plan;
     node.side.set_plan_start(t_plan);
+    let mut faults = Faults {
+        kind: args.fault,
+        from_ns: t_plan + args.fault_at_ms * 1_000_000,
+        until_ns: t_plan + args.fault_at_ms * 1_000_000 + args.fault_ticks * dt_ns,
+        injected: 0,
+    };
     let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(n + (n >> 1));
     let max_ticks = preroll + n as u64 + MAX_LAG_NS / dt_ns;
+    // SLIPGUARD_TRACE prints where the setpoints come from whenever that changes.
+    let trace = std::env::var_os("SLIPGUARD_TRACE").is_some();
+    let mut last_source = slipguard::online::SetpointSource::Plan;
     for tick in 0..max_ticks {
         if realtime::stop_requested() {
             break;
@@ -227,7 +332,16 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         let late = realtime::now_ns().saturating_sub(t);
         sum.max_late_ns = sum.max_late_ns.max(late);
         sum.late_ticks += u64::from(late > dt_ns / 2);
-        let sp = node.tick(t);
+        let sp = node.tick_with(t, &mut faults);
+        if trace && sp.source != last_source {
+            eprintln!(
+                "sim trace: t {:.3} s: {:?} (guard silent: {})",
+                (t as f64 - t_plan as f64) * 1e-9,
+                sp.source,
+                sp.guard_silent
+            );
+            last_source = sp.source;
+        }
         if t >= t_plan {
             exec.push([sp.q, sp.dq, sp.ddq]);
         }
@@ -245,6 +359,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     sum.last_status_state = node.last_status.map(|s| s.state);
     sum.guard_corrections = node.last_status.map_or(0, |s| s.corrections);
     sum.lag_ns = node.side.lag_ns();
+    sum.faults_injected = faults.injected;
     if !args.quiet {
         eprintln!(
             "slipguard sim: executed {} samples, {} from the guard's stream ({} modified), {} from the plan, {} in {} blends; {} late ticks (max {:.0} µs late)",

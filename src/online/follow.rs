@@ -14,7 +14,9 @@
 //! arrives. Allocation-free after [`Follower::new`], on success and on failure.
 //!
 //! The guard is *silent* after [`FollowOptions::silent_ticks`] ticks without a fresh,
-//! valid corrected horizon; the robot then blends back to its plan.
+//! valid corrected horizon. Its last horizon is still its word (checked, with its
+//! corrections): the robot executes it while it reaches [`FollowOptions::blend_s`] ahead,
+//! then blends back to its plan. A guard that comes back is joined by a blend too.
 
 use rsruckig::prelude::*;
 
@@ -123,14 +125,15 @@ pub fn check_corrected(limits: &JointLimits, c: &CorrectedRef<'_>) -> Result<(),
 /// Settings of the [`Follower`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowOptions {
-    /// Ticks without a fresh valid corrected horizon after which the guard is silent and
-    /// the robot returns to its plan (default 20).
+    /// Ticks without a fresh valid corrected horizon after which the guard is silent
+    /// (default 20): its last horizon is then executed only while it reaches `blend_s`
+    /// ahead, and the robot returns to its plan.
     pub silent_ticks: u64,
     /// The duration a blend first aims at (s, default 0.2): it arrives then, or as soon
     /// after as the limits allow.
     pub blend_s: f64,
-    /// Fraction of the joint limits a blend may use (default 1: the limits are the
-    /// robot's; a target moving near them cannot be joined with less).
+    /// Fraction of the joint limits a blend may use (default 0.99: strictly inside them,
+    /// with nearly all of the room a target moving near them needs).
     pub blend_limit_factor: f64,
 }
 
@@ -139,7 +142,7 @@ impl Default for FollowOptions {
         Self {
             silent_ticks: 20,
             blend_s: 0.2,
-            blend_limit_factor: 1.0,
+            blend_limit_factor: 0.99,
         }
     }
 }
@@ -357,7 +360,14 @@ impl Follower {
         if silent && !was_silent {
             self.stats.guard_lost += 1;
         }
-        let live = if silent { None } else { guard };
+        // A silent guard's last horizon is still its word: it is executed while it reaches
+        // `blend_s` ahead; then the robot blends back to its plan.
+        let margin_ns = (self.opts.blend_s * 1e9) as u64;
+        let live = if silent {
+            guard.filter(|g| g.end_ns() > t_ns.saturating_add(margin_ns))
+        } else {
+            guard
+        };
         let from_guard = live.and_then(|g| g.at(t_ns));
         let (target, now, modified) = match from_guard {
             Some((s, m)) => (Target::Guard, s, m),

@@ -561,6 +561,25 @@ impl OnlineGuard {
         }
     }
 
+    /// Takes over the joint offset `d` (rad) the robot is executing: every sample of the
+    /// horizon holds it (at rest), as a reach that had arrived would, and is predicted again.
+    /// For a guard that starts (or restarts) while the robot executes a correction an
+    /// earlier guard made: its first output continues from what the robot does, and the
+    /// hold is released, checked, once nothing it protects is ahead. Returns the samples
+    /// changed (0 when `d` is not finite). Allocation-free.
+    pub fn adopt_offset(&mut self, d: &Joints) -> usize {
+        if !d.iter().all(|x| x.is_finite()) {
+            return 0;
+        }
+        for i in 0..self.len {
+            let k = self.k(i);
+            self.ring.hold(k, d);
+            self.predict_into(k);
+            self.predict_input(k);
+        }
+        self.len
+    }
+
     /// The slow-down in progress or planned, if any.
     pub fn slow_down_event(&self) -> Option<SlowDown> {
         self.speed.event

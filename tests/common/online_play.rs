@@ -2,7 +2,10 @@
 //! simulated robot that executes each sample from the guard's last output (shared by
 //! `tests/online.rs` and the rapier check in `tests/physics.rs`).
 
-use slipguard::online::{CAPACITY, HorizonState, Joints, LookaheadRef, OnlineGuard};
+use slipguard::online::{
+    CAPACITY, CorrectedRef, FollowOptions, Follower, HorizonState, Joints, LookaheadRef,
+    OnlineGuard,
+};
 use slipguard::trajectory::JointTrajectory;
 
 pub const DT_NS: u64 = 1_000_000;
@@ -44,8 +47,8 @@ pub fn grid(p: &Plan, step: usize) -> Plan {
 /// Plays `plan` (1 kHz) from `t_start` (ns): each tick publishes the lookahead — every
 /// `step`-th plan sample from the one the robot reaches next on (the plan clock runs the
 /// guard's lag behind the wall clock), `horizon` samples at most — runs a guard cycle, and
-/// executes the current sample, interpolated from the last corrected output; until the
-/// plan's last sample has been executed.
+/// executes the setpoint the robot-side [`Follower`] picks from the last corrected output
+/// (interpolated) and the plan; until the plan's last sample has been executed.
 /// Returns the executed samples and the states seen. With `SLIPGUARD_TRACE` set, prints
 /// each cycle that corrected, released or targeted (times from the plan's start).
 pub fn play(
@@ -75,32 +78,35 @@ pub fn play(
     let t_plan = t_start + preroll as u64 * DT_NS;
     let mut lag = 0u64;
     let mut last_first = 0usize;
+    // The robot side's setpoint selector (the one `slipguard sim` and the C library use).
+    let mut follower = Follower::new(g.chain().limits(), DT_NS, FollowOptions::default()).unwrap();
+    let mut fresh = false;
     for tick in 0.. {
         let now = t_start + tick as u64 * DT_NS;
         if now >= t_plan + lag + n as u64 * DT_NS {
             break; // the plan's last sample was executed
         }
-        if tick >= preroll {
-            // The plan sample due now (the plan's own, when no output covers it).
-            let k = (((now - t_plan).saturating_sub(lag)) / DT_NS).min(n as u64 - 1) as usize;
-            let (mut q, mut dq, mut ddq) = (plan.q[k], plan.dq[k], plan.ddq[k]);
-            if out_len > 0 && now >= out_t0 {
-                let i = ((now - out_t0) / out_dt) as usize;
-                let s = ((now - out_t0) % out_dt) as f64 / out_dt as f64;
-                if i + 1 < out_len {
-                    [q, dq, ddq] = slipguard::trajectory::hermite5_joints(
-                        &[oq[i], odq[i], oddq[i]],
-                        &[oq[i + 1], odq[i + 1], oddq[i + 1]],
-                        out_dt as f64 * 1e-9,
-                        s,
-                    );
-                } else if i < out_len && s == 0.0 {
-                    (q, dq, ddq) = (oq[i], odq[i], oddq[i]);
-                }
+        let plan_at = |t: u64| {
+            if t < t_plan + lag {
+                return [plan.q[0], [0.0; 7], [0.0; 7]];
             }
-            exec.q.push(q);
-            exec.dq.push(dq);
-            exec.ddq.push(ddq);
+            let k = ((t - t_plan - lag) / DT_NS).min(n as u64 - 1) as usize;
+            [plan.q[k], plan.dq[k], plan.ddq[k]]
+        };
+        let held = CorrectedRef {
+            t0_ns: out_t0,
+            dt_ns: out_dt,
+            q: &oq[..out_len],
+            dq: &odq[..out_len],
+            ddq: &oddq[..out_len],
+            flags: &of[..out_len],
+        };
+        let sp = follower.tick(now, (out_len > 0).then_some(&held), fresh, &plan_at);
+        fresh = false;
+        if tick >= preroll {
+            exec.q.push(sp.q);
+            exec.dq.push(sp.dq);
+            exec.ddq.push(sp.ddq);
         }
         // From a few samples before the robot's plan position: during a slow-down the lag
         // grows between two ticks, and the output must still cover the next one.
@@ -155,6 +161,7 @@ pub fn play(
             states.push(r.state);
             out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
             out_t0 = g.output_t0_ns();
+            fresh = out_len > 0;
             lag = u64::try_from(g.lag_ns(now)).unwrap_or(0);
         }
     }

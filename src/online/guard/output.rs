@@ -55,6 +55,37 @@ impl OnlineGuard {
         self.write_mapped(true, q, dq, ddq, Some(flags))
     }
 
+    /// The plan's positions (rad) at wall time `t_ns` (ns), interpolated between the
+    /// horizon's input samples (the plan as received); `None` outside the horizon.
+    pub fn input_at(&self, t_ns: u64) -> Option<Joints> {
+        if self.len == 0 || self.dt_ns == 0 {
+            return None;
+        }
+        let tau = self.speed.plan_time(t_ns) - self.t_ns(0) as f64;
+        if tau < 0.0 {
+            return None;
+        }
+        let x = tau / self.dt_ns as f64;
+        let i = x.floor() as usize;
+        let s = x - i as f64;
+        if i >= self.len {
+            return None;
+        }
+        let r = &self.ring;
+        let a = self.k(i);
+        if i + 1 >= self.len || s == 0.0 {
+            return Some(r.in_q[a]);
+        }
+        let b = self.k(i + 1);
+        let out = crate::trajectory::hermite5_joints(
+            &[r.in_q[a], r.in_dq[a], r.in_ddq[a]],
+            &[r.in_q[b], r.in_dq[b], r.in_ddq[b]],
+            self.dt_ns as f64 * 1e-9,
+            s,
+        );
+        Some(out[0])
+    }
+
     /// Writes the horizon's *input* (the plan as received, without the guard's offset, but
     /// on the robot's wall-time grid like [`OnlineGuard::write_output`]) into `q`, `dq`,
     /// `ddq` (rad, rad/s, rad/s²); returns how many samples were written. For passing the

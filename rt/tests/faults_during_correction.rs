@@ -1,0 +1,433 @@
+//! Faults injected *while the guard is correcting* Task 1 (1024 samples 1 ms apart; its
+//! correction is live from about 0.48 s to the end), as processes: `slipguard sidecar` and
+//! `slipguard sim --fault …`, and the sidecar killed (SIGKILL) and restarted mid-correction.
+//! For each: every executed step within v·dt, a·dt and j·dt of the Panda's limits (the
+//! robot never sees a step), the documented state seen, the guard alive afterwards. For the
+//! message faults the guard keeps its word, so the executed trajectory is also clean in a
+//! re-analysis from scratch.
+//!
+//! Then 50 sidecar and 50 sim kill/restart rounds on a long moving plan: every restarted
+//! process opens its ports (no exhausted publisher slots: dead nodes are cleaned up), the
+//! shared-memory files do not grow, and the robot's executed trajectory has no step.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use std::time::{Duration, Instant};
+
+use common::{bin, tmp};
+use slipguard::grasp::Gsfs;
+use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::margin::evaluate;
+use slipguard::predict::Predictor;
+use slipguard::robot::panda;
+use slipguard::scenario::{Task, scenario};
+use slipguard::trajectory::{JointTrajectory, Trajectory};
+use slipguard_rt::messages::state;
+
+/// When the faults start (ms on the plan clock): inside Task 1's live correction.
+const FAULT_AT_MS: u64 = 700;
+
+struct Files {
+    grasp: PathBuf,
+    plan: PathBuf,
+    log: PathBuf,
+    stats: PathBuf,
+    summary: PathBuf,
+}
+
+fn files(tag: &str, task: Task) -> Files {
+    let s = scenario(task).unwrap();
+    let f = Files {
+        grasp: tmp(tag, "grasp.toml"),
+        plan: tmp(tag, "plan.csv"),
+        log: tmp(tag, "executed.csv"),
+        stats: tmp(tag, "sidecar.json"),
+        summary: tmp(tag, "sim.json"),
+    };
+    write_text(&f.grasp, s.grasp_toml).unwrap();
+    write_text(&f.plan, &joint_csv(&s.trajectory, true)).unwrap();
+    f
+}
+
+/// A child process killed when dropped (a failing test leaves no process behind).
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl std::ops::Deref for Proc {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Proc {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.0
+    }
+}
+
+fn sidecar(prefix: &str, grasp: &Path, stats: &Path) -> Proc {
+    Proc(
+        bin()
+            .args(["sidecar", "--quiet", "--prefix", prefix, "--grasp"])
+            .arg(grasp)
+            .arg("--stats")
+            .arg(stats)
+            .stdin(Stdio::null())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+fn sim(prefix: &str, f: &Files, extra: &[&str]) -> Command {
+    let mut c = bin();
+    c.args(["sim", "--quiet", "--prefix", prefix, "--trajectory"])
+        .arg(&f.plan)
+        .arg("--log")
+        .arg(&f.log)
+        .arg("--summary")
+        .arg(&f.summary)
+        .args(extra)
+        .stdin(Stdio::null());
+    c
+}
+
+/// Stops the sidecar with SIGTERM (it writes its statistics) and checks that it was alive
+/// and exits cleanly.
+fn stop(mut c: Proc) {
+    assert!(c.try_wait().unwrap().is_none(), "the sidecar died");
+    // SAFETY: plain syscall on our own child.
+    unsafe { libc::kill(c.id() as libc::pid_t, libc::SIGTERM) };
+    let t = Instant::now();
+    let st = loop {
+        if let Some(st) = c.try_wait().unwrap() {
+            break st;
+        }
+        assert!(t.elapsed() < Duration::from_secs(10), "no stop");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert!(st.success(), "sidecar exit: {st}");
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// The executed trajectory, read without enforcing the limits (they are measured instead).
+fn executed(p: &Path) -> JointTrajectory {
+    let opts = ReadOptions {
+        enforce_limits: false,
+    };
+    match read_trajectory(p, &panda::chain(), opts)
+        .unwrap()
+        .trajectory
+    {
+        Trajectory::Joint(j) => j,
+        Trajectory::Cartesian(_) => panic!("the log is not a joint trajectory"),
+    }
+}
+
+/// The largest executed step relative to what the Panda's limits allow in one tick:
+/// max |Δq|/(v·dt), |Δq̇|/(a·dt), |Δq̈|/(j·dt) over all joints and steps.
+fn steps(t: &JointTrajectory) -> [f64; 3] {
+    let l = panda::limits();
+    let dt = t.dt();
+    let (q, dq, ddq) = (t.positions(), t.velocities(), t.accelerations());
+    let mut w = [0.0f64; 3];
+    for i in 1..t.len() {
+        for j in 0..7 {
+            let k = i * 7 + j;
+            w[0] = w[0].max((q[k] - q[k - 7]).abs() / (l.dq_max[j] * dt));
+            w[1] = w[1].max((dq[k] - dq[k - 7]).abs() / (l.ddq_max[j] * dt));
+            w[2] = w[2].max((ddq[k] - ddq[k - 7]).abs() / (l.dddq_max[j] * dt));
+        }
+    }
+    w
+}
+
+/// The largest executed velocity and acceleration relative to the Panda's limits.
+fn limits_used(t: &JointTrajectory) -> [f64; 2] {
+    let l = panda::limits();
+    let mut w = [0.0f64; 2];
+    for (i, (v, a)) in t.velocities().iter().zip(t.accelerations()).enumerate() {
+        let j = i % 7;
+        w[0] = w[0].max(v.abs() / l.dq_max[j]);
+        w[1] = w[1].max(a.abs() / l.ddq_max[j]);
+    }
+    w
+}
+
+/// The worst margin of `t` for Task 1's grasp, from scratch.
+fn worst_margin(t: &JointTrajectory) -> (f64, bool) {
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let mut p = Predictor::new(panda::chain(), g.object());
+    let m = evaluate(&gs, &p.predict_joint_trajectory(t).unwrap());
+    (m.min_margin, m.first_violation.is_none())
+}
+
+/// One run of Task 1 with `fault` injected at [`FAULT_AT_MS`] for `ticks` ticks.
+fn run_fault(fault: &str, ticks: u64) -> (JointTrajectory, serde_json::Value, serde_json::Value) {
+    let tag = format!("fault-{fault}");
+    let f = files(&tag, Task::Task1);
+    let prefix = format!(
+        "slipguard_fdc_{}_{}",
+        fault.replace('-', "_"),
+        std::process::id()
+    );
+    let car = sidecar(&prefix, &f.grasp, &f.stats);
+    let at = FAULT_AT_MS.to_string();
+    let n = ticks.to_string();
+    let st = sim(
+        &prefix,
+        &f,
+        &["--fault", fault, "--fault-at-ms", &at, "--fault-ticks", &n],
+    )
+    .status()
+    .unwrap();
+    assert!(st.success(), "{fault}: sim exit {st}");
+    stop(car);
+    (executed(&f.log), json(&f.stats), json(&f.summary))
+}
+
+#[test]
+fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction() {
+    // (fault, ticks, the state the guard reports, rejections recorded: exact or at least)
+    let cases: [(&str, u64, Option<u32>, (u64, bool)); 9] = [
+        // The guard reads the newest message each cycle, so it may miss one of the four.
+        ("nan-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
+        ("limit-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
+        ("len-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
+        ("seq-back", 4, Some(state::BAD_INPUT), (1, false)),
+        // Reported once, then followed.
+        ("seq-forward", 4, Some(state::BAD_INPUT), (1, true)),
+        // A glitch of 4 ticks: reported once, never followed.
+        ("time-jump", 4, Some(state::BAD_INPUT), (1, true)),
+        ("stale-lookahead", 60, Some(state::STALE_INPUT), (0, true)),
+        ("nan-joint-state", 4, Some(state::BAD_INPUT), (1, false)),
+        // Corrupted on the robot's side: the guard sees nothing wrong.
+        ("corrupt-corrected", 30, None, (0, true)),
+    ];
+    for (fault, ticks, st, (rejected, exact)) in cases {
+        let (exec, stats, sum) = run_fault(fault, ticks);
+        let w = steps(&exec);
+        let (m, clean) = worst_margin(&exec);
+        let states = stats["states"].as_array().unwrap();
+        let seen = |s: u32| states[s as usize].as_u64().unwrap();
+        println!(
+            "{fault:>18} × {ticks:>2}: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; worst margin {m:+.4}; rejected {}; BAD {} STALE {}; robot refused {}, blends {}",
+            w[0],
+            w[1],
+            w[2],
+            stats["rejected_inputs"],
+            seen(state::BAD_INPUT),
+            seen(state::STALE_INPUT),
+            sum["corrected_refused"],
+            sum["blends"],
+        );
+        assert!(
+            sum["faults_injected"].as_u64().unwrap() >= 1,
+            "{fault}: injected"
+        );
+        assert!(w.iter().all(|&x| x <= 1.0), "{fault}: a step {w:?}");
+        let u = limits_used(&exec);
+        assert!(u.iter().all(|&x| x <= 1.0), "{fault}: past a limit {u:?}");
+        assert!(clean, "{fault}: the executed trajectory slips ({m:+.4})");
+        assert!(
+            !stats["correction_log"].as_array().unwrap().is_empty(),
+            "{fault}: the guard corrected"
+        );
+        if let Some(s) = st {
+            assert!(seen(s) >= 1, "{fault}: state {s} never reported");
+        }
+        let got = stats["rejected_inputs"].as_u64().unwrap();
+        if exact {
+            assert_eq!(got, rejected, "{fault}: rejections");
+        } else {
+            assert!(got >= rejected, "{fault}: rejections {got}");
+        }
+        if fault == "corrupt-corrected" {
+            assert!(sum["corrected_refused"].as_u64().unwrap() >= 1);
+        }
+        assert_eq!(
+            sum["from_plan"], 0,
+            "{fault}: the robot never fell back to its plan"
+        );
+    }
+}
+
+#[test]
+fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
+    let f = files("fault-kill", Task::Task1);
+    let prefix = format!("slipguard_fdc_kill_{}", std::process::id());
+    let first = sidecar(&prefix, &f.grasp, &tmp("fault-kill", "first.json"));
+    std::thread::sleep(Duration::from_millis(300));
+    let mut robot = Proc(sim(&prefix, &f, &["--preroll-ms", "300"]).spawn().unwrap());
+    // Kill it 0.7 s into the plan (inside the correction), restart it at once.
+    std::thread::sleep(Duration::from_millis(300 + FAULT_AT_MS));
+    let mut first = first;
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let second = sidecar(&prefix, &f.grasp, &f.stats);
+    let st = robot.wait().unwrap();
+    assert!(st.success(), "sim exit {st}");
+    stop(second);
+    let exec = executed(&f.log);
+    let sum = json(&f.summary);
+    let w = steps(&exec);
+    let u = limits_used(&exec);
+    let (m, clean) = worst_margin(&exec);
+    let stats = json(&f.stats);
+    println!(
+        "sidecar SIGKILL + restart at {FAULT_AT_MS} ms: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; |dq|/limit {:.3}, |ddq|/limit {:.3}; worst margin {m:+.4} (clean: {clean}); blends {}, guard lost {}; offset taken over {}",
+        w[0], w[1], w[2], u[0], u[1], sum["blends"], sum["guard_lost"], stats["adopted_offset"]
+    );
+    assert!(w.iter().all(|&x| x <= 1.0), "a step {w:?}");
+    assert!(sum["blends"].as_u64().unwrap() >= 1, "and blended");
+    assert!(
+        !stats["adopted_offset"].is_null(),
+        "the restarted sidecar took the robot's offset over"
+    );
+    assert!(
+        stats["cycles"].as_u64().unwrap() > 100,
+        "the second sidecar ran"
+    );
+}
+
+/// A 40 s plan: joints 1 and 4 swing ±0.3 rad at 0.25 Hz around the ready pose.
+fn swing(path: &Path, secs: f64) {
+    let n = (secs * 1000.0) as usize;
+    let w = 2.0 * std::f64::consts::PI * 0.25;
+    let (mut q, mut dq, mut ddq) = (vec![], vec![], vec![]);
+    for i in 0..n {
+        let t = i as f64 * 1e-3;
+        let (s, c) = ((w * t).sin(), (w * t).cos());
+        for (j, q0) in panda::Q_READY.iter().enumerate() {
+            let a = if j == 0 || j == 3 { 0.3 } else { 0.0 };
+            q.push(q0 + a * s);
+            dq.push(a * w * c);
+            ddq.push(-a * w * w * s);
+        }
+    }
+    let t = JointTrajectory::new(0.0, 1e-3, 7, q, Some(dq), Some(ddq)).unwrap();
+    write_text(path, &joint_csv(&t, true)).unwrap();
+}
+
+fn shm_files() -> usize {
+    ["/dev/shm", "/tmp/iceoryx2"]
+        .iter()
+        .map(|d| walk(Path::new(d)))
+        .sum()
+}
+
+fn walk(d: &Path) -> usize {
+    std::fs::read_dir(d).map_or(0, |r| {
+        r.flatten()
+            .map(|e| {
+                let p = e.path();
+                if p.is_dir() { walk(&p) } else { 1 }
+            })
+            .sum()
+    })
+}
+
+#[test]
+fn fifty_sidecar_and_fifty_sim_kill_restart_rounds() {
+    let tag = "fault-rounds";
+    let f = Files {
+        grasp: tmp(tag, "grasp.toml"),
+        plan: tmp(tag, "swing.csv"),
+        log: tmp(tag, "executed.csv"),
+        stats: tmp(tag, "sidecar.json"),
+        summary: tmp(tag, "sim.json"),
+    };
+    write_text(&f.grasp, scenario(Task::Task1).unwrap().grasp_toml).unwrap();
+    swing(&f.plan, 40.0);
+    let prefix = format!("slipguard_fdc_rounds_{}", std::process::id());
+    let shm_before = shm_files();
+    // 50 sidecar rounds under one robot.
+    let mut car = sidecar(&prefix, &f.grasp, &tmp(tag, "car0.json"));
+    std::thread::sleep(Duration::from_millis(300));
+    let mut robot = Proc(sim(&prefix, &f, &["--preroll-ms", "100"]).spawn().unwrap());
+    std::thread::sleep(Duration::from_millis(500));
+    let t = Instant::now();
+    for round in 0..50 {
+        car.kill().unwrap();
+        car.wait().unwrap();
+        car = sidecar(
+            &prefix,
+            &f.grasp,
+            &tmp(tag, &format!("car{}.json", round + 1)),
+        );
+        std::thread::sleep(Duration::from_millis(150 + 97 * (round % 3)));
+        assert!(
+            car.try_wait().unwrap().is_none(),
+            "round {round}: the sidecar exited"
+        );
+        assert!(
+            robot.try_wait().unwrap().is_none(),
+            "round {round}: the sim exited"
+        );
+    }
+    let sidecar_rounds = t.elapsed();
+    // SIGTERM ends the sim cleanly (it writes its log).
+    unsafe { libc::kill(robot.id() as libc::pid_t, libc::SIGTERM) };
+    assert!(robot.wait().unwrap().success());
+    let exec = executed(&f.log);
+    let w = steps(&exec);
+    let sum = json(&f.summary);
+    println!(
+        "50 sidecar restarts in {sidecar_rounds:?} under one sim: {} samples, steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; blends {}, guard lost {}",
+        exec.len(),
+        w[0],
+        w[1],
+        w[2],
+        sum["blends"],
+        sum["guard_lost"]
+    );
+    assert!(w.iter().all(|&x| x <= 1.0), "a step {w:?}");
+    // 50 sim rounds under one sidecar.
+    for round in 0..50 {
+        let mut r = Proc(sim(&prefix, &f, &["--preroll-ms", "0"]).spawn().unwrap());
+        std::thread::sleep(Duration::from_millis(120 + 53 * (round % 3)));
+        assert!(
+            r.try_wait().unwrap().is_none(),
+            "round {round}: the sim exited (ports?)"
+        );
+        r.kill().unwrap();
+        r.wait().unwrap();
+        assert!(
+            car.try_wait().unwrap().is_none(),
+            "round {round}: the sidecar exited"
+        );
+    }
+    // The last robot plays on to a clean stop.
+    let mut r = Proc(sim(&prefix, &f, &["--preroll-ms", "0"]).spawn().unwrap());
+    std::thread::sleep(Duration::from_millis(1500));
+    unsafe { libc::kill(r.id() as libc::pid_t, libc::SIGTERM) };
+    assert!(r.wait().unwrap().success());
+    let sum = json(&f.summary);
+    assert!(sum["from_corrected"].as_u64().unwrap() > 1000, "{sum}");
+    assert!(
+        matches!(sum["last_status_state"].as_u64(), Some(0 | 1)),
+        "the guard follows the last robot: {sum}"
+    );
+    stop(car);
+    let shm_after = shm_files();
+    println!("shared-memory files: {shm_before} before, {shm_after} after");
+    assert!(
+        shm_after <= shm_before + 16,
+        "shared memory leaks: {shm_before} files before, {shm_after} after"
+    );
+}
