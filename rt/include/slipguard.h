@@ -1,4 +1,5 @@
-/* slipguard shared-memory payloads, layout version 1 (INTERFACES.md).
+/* slipguard shared-memory payloads, layout version 2 (INTERFACES.md), and the robot-side
+ * library libslipguard_robot (rt/capi) at the end of this file.
  * #[repr(C)] in Rust (rt/src/messages.rs); native-endian; times in CLOCK_MONOTONIC ns;
  * joints in rad, rad/s, rad/s². Checked against the Rust layout by rt/tests/layout.rs. */
 #ifndef SLIPGUARD_H_INCLUDED
@@ -22,7 +23,8 @@ enum slipguard_state {
 enum slipguard_flags {
     SLIPGUARD_FLAG_MODIFIED = 1,
     SLIPGUARD_FLAG_UNSAFE = 2,
-    SLIPGUARD_FLAG_UNCHECKED = 4
+    SLIPGUARD_FLAG_UNCHECKED = 4, /* not set by the sidecar any more */
+    SLIPGUARD_FLAG_HELD = 8       /* from the horizon held over a bad or stale input */
 };
 
 /* "slipguard::JointState", robot -> guard, every cycle (192 bytes). */
@@ -85,5 +87,71 @@ typedef struct slipguard_status {
 _Static_assert(sizeof(slipguard_joint_state) == 192, "JointState size");
 _Static_assert(sizeof(slipguard_status) == 96, "Status size");
 _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
+
+/* ---- libslipguard_robot: the robot side of the services (link -lslipguard_robot) ----
+ * The library owns the robot's plan, publishes JointState and Lookahead over iceoryx2,
+ * reads Corrected and Status, and returns the setpoint to command every tick: the guard's
+ * when it is live and valid, the plan's otherwise, and a jerk-limited blend between the
+ * two -- never a step. The same code as `slipguard sim` (rt/src/robot.rs). No function
+ * allocates after slipguard_robot_open; none blocks. */
+
+#define SLIPGUARD_ROBOT_OK 0
+#define SLIPGUARD_ROBOT_BAD_ARGUMENT (-1)
+#define SLIPGUARD_ROBOT_IPC (-2)
+#define SLIPGUARD_ROBOT_PANIC (-3)
+
+typedef struct SlipguardRobot slipguard_robot;
+
+/* Zero fields take the defaults: step 1, horizon 1024, silent after 20 ticks. */
+typedef struct slipguard_robot_options {
+    uint32_t lookahead_step;
+    uint32_t horizon;
+    uint64_t silent_ticks;
+} slipguard_robot_options;
+
+enum slipguard_setpoint_source {
+    SLIPGUARD_FROM_GUARD = 0,
+    SLIPGUARD_FROM_PLAN = 1,
+    SLIPGUARD_BLEND_TO_GUARD = 2,
+    SLIPGUARD_BLEND_TO_PLAN = 3
+};
+
+typedef struct slipguard_setpoint {
+    double q[SLIPGUARD_DOF];   /* rad */
+    double dq[SLIPGUARD_DOF];  /* rad/s */
+    double ddq[SLIPGUARD_DOF]; /* rad/s^2 */
+    uint32_t source;           /* enum slipguard_setpoint_source */
+    uint32_t modified;         /* 1: the guard modified it */
+    uint32_t guard_silent;     /* 1: no fresh valid Corrected for silent_ticks */
+    uint32_t _pad;
+} slipguard_setpoint;
+
+typedef struct slipguard_robot_stats {
+    uint64_t samples, from_guard, from_plan, blended, modified;
+    uint64_t corrected_taken, corrected_refused, blends, guard_lost;
+    uint64_t lag_ns;
+} slipguard_robot_stats;
+
+/* The plan: n rows of 7 doubles each (row-major), one row per tick of dt_ns, on a Panda.
+ * opts may be NULL. Returns NULL with a message in err (err_len bytes) on failure. */
+slipguard_robot *slipguard_robot_open(const char *prefix, const char *node_name,
+                                      const double *q, const double *dq, const double *ddq,
+                                      size_t n, uint64_t dt_ns,
+                                      const slipguard_robot_options *opts, char *err,
+                                      size_t err_len);
+void slipguard_robot_close(slipguard_robot *robot);
+/* When the plan's first row is due (ns, CLOCK_MONOTONIC). */
+int slipguard_robot_set_plan_start(slipguard_robot *robot, uint64_t t_plan_ns);
+/* 1 once a guard status has arrived, 0 before. */
+int slipguard_robot_guard_seen(slipguard_robot *robot);
+/* One tick at t_ns: the setpoint to command now. */
+int slipguard_robot_tick(slipguard_robot *robot, uint64_t t_ns, slipguard_setpoint *out);
+/* 1 when the plan's last row has been executed by t_ns. */
+int slipguard_robot_done(const slipguard_robot *robot, uint64_t t_ns);
+int slipguard_robot_get_stats(const slipguard_robot *robot, slipguard_robot_stats *out);
+/* 1 and the guard's last status in out, or 0 when none has arrived. */
+int slipguard_robot_last_status(const slipguard_robot *robot, slipguard_status *out);
+uint64_t slipguard_now_ns(void);
+void slipguard_sleep_until(uint64_t t_ns);
 
 #endif

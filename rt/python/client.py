@@ -1,14 +1,15 @@
-"""Example slipguard client in Python: a robot that holds still at the Panda's ready pose,
-publishes its joint state and a lookahead on the guard's iceoryx2 services, and reads the
-guard's Corrected setpoints and Status back.
+"""Example slipguard robot in Python, over the robot-side library libslipguard_robot (the
+same code as `slipguard sim` and the C library, through ctypes): a robot that holds still at
+the Panda's ready pose for a while, then swings joint 1 a little, ticking at 1 kHz on
+absolute deadlines. The library publishes its joint state and lookahead, reads the guard's
+Corrected and Status, and returns the setpoint to command (the guard's when it is live and
+valid, the plan's otherwise, blended, never a step).
 
-    python rt/python/client.py --prefix slipguard --cycles 400
+    python rt/python/client.py --lib target/release/libslipguard_robot.so --prefix slipguard
 
-Needs the `iceoryx2` package from PyPI (0.10) and a running `slipguard sidecar` with the
-same prefix. Like any planner it follows the guard's lag (`Corrected.lag_ns`, layout
-version 2): once the guard has slowed the plan down, the robot runs that far behind the
-plan clock, so the lookahead starts at plan time `now - lag`. Prints a JSON summary; exits 0 when the guard answered with an OK status and a
-corrected stream equal to the (safe) plan, 1 otherwise.
+Needs a running `slipguard sidecar` with the same prefix. Prints a JSON summary; exits 0
+when the guard answered with OK and the commanded setpoints came from its stream without a
+step past the Panda's limits, 1 otherwise.
 """
 import argparse
 import ctypes
@@ -16,96 +17,130 @@ import json
 import math
 import os
 import sys
-import time
-
-import iceoryx2 as iox2
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from slipguard_msgs import (  # noqa: E402
-    BAD_INPUT, CORRECTED, DOF, FLAG_UNCHECKED, OK, STALE_INPUT, UNRESOLVED, VERSION,
-    Corrected, JointState, Lookahead, Status,
+    BAD_INPUT, CORRECTED, DOF, OK, STALE_INPUT, UNRESOLVED, Status,
 )
 
 Q_READY = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
+V_MAX = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
+A_MAX = [15, 7.5, 10, 12.5, 15, 20, 20]
+J_MAX = [7500, 3750, 5000, 6250, 7500, 10000, 10000]
 STATE_NAMES = {OK: "OK", CORRECTED: "CORRECTED", UNRESOLVED: "UNRESOLVED",
                STALE_INPUT: "STALE_INPUT", BAD_INPUT: "BAD_INPUT"}
+SOURCES = ["guard", "plan", "blend_to_guard", "blend_to_plan"]
 DT_NS = 1_000_000
-LEN = 512
+
+_Joints = ctypes.c_double * DOF
 
 
-def monotonic_ns():
-    return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+class Setpoint(ctypes.Structure):
+    """slipguard_setpoint (rt/include/slipguard.h)."""
+    _fields_ = [("q", _Joints), ("dq", _Joints), ("ddq", _Joints), ("source", ctypes.c_uint32),
+                ("modified", ctypes.c_uint32), ("guard_silent", ctypes.c_uint32),
+                ("_pad", ctypes.c_uint32)]
+
+
+class RobotStats(ctypes.Structure):
+    """slipguard_robot_stats (rt/include/slipguard.h)."""
+    _fields_ = [(f, ctypes.c_uint64) for f in (
+        "samples", "from_guard", "from_plan", "blended", "modified", "corrected_taken",
+        "corrected_refused", "blends", "guard_lost", "lag_ns")]
+
+
+def load(path):
+    lib = ctypes.CDLL(path)
+    lib.slipguard_robot_open.restype = ctypes.c_void_p
+    lib.slipguard_robot_open.argtypes = [
+        ctypes.c_char_p, ctypes.c_char_p, ctypes.POINTER(ctypes.c_double),
+        ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double), ctypes.c_size_t,
+        ctypes.c_uint64, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t]
+    for name, args in [("set_plan_start", [ctypes.c_uint64]), ("guard_seen", []),
+                       ("tick", [ctypes.c_uint64, ctypes.POINTER(Setpoint)]),
+                       ("done", [ctypes.c_uint64]),
+                       ("get_stats", [ctypes.POINTER(RobotStats)]),
+                       ("last_status", [ctypes.POINTER(Status)])]:
+        f = getattr(lib, "slipguard_robot_" + name)
+        f.restype = ctypes.c_int
+        f.argtypes = [ctypes.c_void_p] + args
+    lib.slipguard_robot_close.argtypes = [ctypes.c_void_p]
+    lib.slipguard_now_ns.restype = ctypes.c_uint64
+    lib.slipguard_sleep_until.argtypes = [ctypes.c_uint64]
+    return lib
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--lib", required=True, help="path of libslipguard_robot.so")
     ap.add_argument("--prefix", default="slipguard")
-    ap.add_argument("--cycles", type=int, default=400)
-    ap.add_argument("--period-ms", type=float, default=2.0)
+    ap.add_argument("--hold-ms", type=int, default=300)
+    ap.add_argument("--swing-ms", type=int, default=1000)
     args = ap.parse_args()
+    lib = load(args.lib)
 
-    iox2.set_log_level(iox2.LogLevel.Error)
-    node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
-
-    def service(name, t):
-        sname = iox2.ServiceName.new(f"{args.prefix}/{name}")
-        return node.service_builder(sname).publish_subscribe(t).open_or_create()
-
-    js_pub = service("joint_state", JointState).publisher_builder().create()
-    la_pub = service("lookahead", Lookahead).publisher_builder().create()
-    c_sub = service("corrected", Corrected).subscriber_builder().create()
-    s_sub = service("status", Status).subscriber_builder().create()
-
-    js = JointState(version=VERSION)
-    js.q[:] = Q_READY
-    la = Lookahead(version=VERSION, len=LEN, dt_ns=DT_NS)
-    for i in range(LEN):
-        la.q[i][:] = Q_READY
-
-    states = {}
-    corrected_seen = 0
-    matches = 0
-    last_status = None
-    last_corrected = None
-    lag_ns = 0
-    for k in range(args.cycles):
-        now = monotonic_ns()
-        js.seq, js.t_ns = k + 1, now
-        js_pub.loan_uninit().write_payload(js).send()
-        plan_now = now - lag_ns
-        la.seq, la.t0_ns = k + 1, plan_now - plan_now % DT_NS
-        la_pub.loan_uninit().write_payload(la).send()
-
-        while True:
-            s = s_sub.receive()
-            if s is None:
-                break
-            st = s.payload().contents
-            states[STATE_NAMES.get(st.state, str(st.state))] = \
-                states.get(STATE_NAMES.get(st.state, str(st.state)), 0) + 1
-            last_status = {f: getattr(st, f) for f, _ in Status._fields_}
-        while True:
-            c = c_sub.receive()
-            if c is None:
-                break
-            cp = c.payload().contents
-            corrected_seen += 1
-            if cp.version == VERSION and 0 <= cp.lag_ns < 10_000_000_000:
-                lag_ns = max(lag_ns, cp.lag_ns)
-            n = cp.len
-            same = n == LEN and all(
-                cp.q[i][j] == Q_READY[j] and cp.flags[i] & FLAG_UNCHECKED == 0
-                for i in (0, n // 2, n - 1) for j in range(DOF))
-            matches += bool(same and cp.state == OK)
-            last_corrected = {"seq": cp.seq, "source_seq": cp.source_seq, "len": n,
-                              "state": STATE_NAMES.get(cp.state, str(cp.state)),
-                              "t0_ns": cp.t0_ns, "dt_ns": cp.dt_ns, "lag_ns": cp.lag_ns}
-        time.sleep(args.period_ms / 1e3)
-
-    ok = states.get("OK", 0) > 0 and matches > 0
-    print(json.dumps({"ok": ok, "cycles": args.cycles, "states": states,
-                      "corrected_received": corrected_seen, "corrected_matching_plan": matches,
-                      "last_status": last_status, "last_corrected": last_corrected}, indent=2))
+    # The plan: at rest, then joint 1 swings 0.05 rad with a smooth (C2) start and end.
+    n = args.hold_ms + args.swing_ms
+    q, dq, ddq = (ctypes.c_double * (7 * n))(), (ctypes.c_double * (7 * n))(), \
+        (ctypes.c_double * (7 * n))()
+    T = args.swing_ms * 1e-3
+    for i in range(n):
+        t = max(0, i - args.hold_ms) * 1e-3
+        # s(u) = u^3 (10 - 15u + 6u^2): zero velocity and acceleration at both ends.
+        u = min(t / T, 1.0)
+        s = u ** 3 * (10 - 15 * u + 6 * u * u)
+        ds = 30 * u * u * (1 - u) ** 2 / T
+        dds = 60 * u * (1 - u) * (1 - 2 * u) / T / T
+        for j in range(7):
+            a = 0.05 if j == 0 else 0.0
+            q[7 * i + j] = Q_READY[j] + a * s
+            dq[7 * i + j] = a * ds
+            ddq[7 * i + j] = a * dds
+    err = ctypes.create_string_buffer(512)
+    robot = lib.slipguard_robot_open(args.prefix.encode(), b"slipguard-python-robot", q, dq,
+                                     ddq, n, DT_NS, None, err, len(err))
+    if not robot:
+        print(json.dumps({"ok": False, "error": err.value.decode()}))
+        return 1
+    t = lib.slipguard_now_ns()
+    for _ in range(5000):
+        if lib.slipguard_robot_guard_seen(robot) == 1:
+            break
+        t += DT_NS
+        lib.slipguard_sleep_until(t)
+    t0 = lib.slipguard_now_ns() + DT_NS
+    lib.slipguard_robot_set_plan_start(robot, t0 + 100 * DT_NS)
+    sp, prev, st = Setpoint(), None, Status()
+    sources, states = {}, {}
+    worst = [0.0, 0.0, 0.0]
+    ticks = 0
+    t = t0
+    while not lib.slipguard_robot_done(robot, t):
+        lib.slipguard_sleep_until(t)
+        if lib.slipguard_robot_tick(robot, t, ctypes.byref(sp)) != 0:
+            print(json.dumps({"ok": False, "error": "tick failed"}))
+            return 1
+        ticks += 1
+        name = SOURCES[sp.source] if sp.source < 4 else str(sp.source)
+        sources[name] = sources.get(name, 0) + 1
+        if lib.slipguard_robot_last_status(robot, ctypes.byref(st)) == 1:
+            k = STATE_NAMES.get(st.state, str(st.state))
+            states[k] = states.get(k, 0) + 1
+        if prev is not None:
+            for j in range(7):
+                worst[0] = max(worst[0], abs(sp.q[j] - prev[0][j]) / (V_MAX[j] * 1e-3))
+                worst[1] = max(worst[1], abs(sp.dq[j] - prev[1][j]) / (A_MAX[j] * 1e-3))
+                worst[2] = max(worst[2], abs(sp.ddq[j] - prev[2][j]) / (J_MAX[j] * 1e-3))
+        prev = (list(sp.q), list(sp.dq), list(sp.ddq))
+        t += DT_NS
+    stats = RobotStats()
+    lib.slipguard_robot_get_stats(robot, ctypes.byref(stats))
+    last = {f: getattr(st, f) for f, _ in Status._fields_}
+    lib.slipguard_robot_close(robot)
+    summary = {f: getattr(stats, f) for f, _ in RobotStats._fields_}
+    ok = states.get("OK", 0) > 0 and sources.get("guard", 0) > 0 and max(worst) <= 1.0
+    print(json.dumps({"ok": ok, "ticks": ticks, "sources": sources, "states": states,
+                      "worst_step": worst, "stats": summary, "last_status": last}, indent=2))
     return 0 if ok else 1
 
 

@@ -1,4 +1,4 @@
-"""slipguard shared-memory payloads (layout version 1, INTERFACES.md) as ctypes structures.
+"""slipguard shared-memory payloads (layout version 2, INTERFACES.md) as ctypes structures.
 
 The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by
 rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, rad/s, rad/s².
@@ -10,7 +10,7 @@ DOF = 7
 H = 1024
 
 OK, CORRECTED, UNRESOLVED, STALE_INPUT, BAD_INPUT = range(5)
-FLAG_MODIFIED, FLAG_UNSAFE, FLAG_UNCHECKED = 1, 2, 4
+FLAG_MODIFIED, FLAG_UNSAFE, FLAG_UNCHECKED, FLAG_HELD = 1, 2, 4, 8
 
 _Joints = ctypes.c_double * DOF
 _Horizon = (ctypes.c_double * DOF) * H

@@ -402,8 +402,8 @@ impl RobotSide {
 
     /// Writes the plan ahead of wall time `t_ns` into `m`: every `lookahead_step`-th plan
     /// sample from [`LAG_SLACK`] samples before the one the robot reaches next (never
-    /// back), `horizon` at most, on the plan clock; the last sample alone when the plan
-    /// is at its end (a hold). Returns whether there was anything to send.
+    /// back), `horizon` samples, on the plan clock; past the plan's end its last pose at
+    /// rest when the plan ends at rest. Returns whether there was anything to send.
     pub fn write_lookahead(&mut self, t_ns: u64, m: &mut Lookahead) -> bool {
         let p = &self.plan;
         let n = p.q.len();
@@ -414,10 +414,21 @@ impl RobotSide {
         let next = usize::try_from(next.saturating_sub(LAG_SLACK)).unwrap_or(usize::MAX);
         let first = (next / step * step).max(self.last_first).min(n - 1);
         self.last_first = first;
-        let len = n
-            .saturating_sub(first)
-            .div_ceil(step)
-            .min(self.opts.horizon);
+        // A plan that ends at rest is held there: the window goes on with its last pose at
+        // rest, so that the guard sees a full horizon to the end (one that does not end at
+        // rest shrinks to its last sample).
+        let (Some(q_end), Some(dq_end), Some(ddq_end)) = (p.q.last(), p.dq.last(), p.ddq.last())
+        else {
+            return false;
+        };
+        let at_rest = dq_end.iter().chain(ddq_end).all(|x| x.abs() < 1e-12);
+        let len = if at_rest {
+            self.opts.horizon
+        } else {
+            n.saturating_sub(first)
+                .div_ceil(step)
+                .min(self.opts.horizon)
+        };
         if len == 0 {
             return false;
         }
@@ -427,16 +438,18 @@ impl RobotSide {
         m.seq = self.la_seq;
         m.t0_ns = p.t_plan_ns.saturating_add(first as u64 * p.dt_ns);
         m.dt_ns = step as u64 * p.dt_ns;
-        let rows = p.q.iter().zip(&p.dq).zip(&p.ddq).skip(first).step_by(step);
+        let last = (*q_end, [0.0; DOF], [0.0; DOF]);
+        let rows =
+            p.q.iter()
+                .zip(&p.dq)
+                .zip(&p.ddq)
+                .map(|((q, dq), ddq)| (*q, *dq, *ddq))
+                .chain(std::iter::repeat(last))
+                .skip(first)
+                .step_by(step);
         let slots = m.q.iter_mut().zip(m.dq.iter_mut()).zip(m.ddq.iter_mut());
-        for (((q, dq), ddq), ((pq, pdq), pddq)) in slots.zip(rows).take(len) {
-            (*q, *dq, *ddq) = (*pq, *pdq, *pddq);
-        }
-        if len == 1 {
-            // The plan's end: a hold of its last pose.
-            m.dq[0] = [0.0; DOF];
-            m.ddq[0] = [0.0; DOF];
-            m.dt_ns = p.dt_ns;
+        for (((q, dq), ddq), (pq, pdq, pddq)) in slots.zip(rows).take(len) {
+            (*q, *dq, *ddq) = (pq, pdq, pddq);
         }
         true
     }

@@ -204,7 +204,8 @@ fn run_fault(fault: &str, ticks: u64) -> (JointTrajectory, serde_json::Value, se
 #[test]
 fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction() {
     // (fault, ticks, the state the guard reports, rejections recorded: exact or at least)
-    let cases: [(&str, u64, Option<u32>, (u64, bool)); 9] = [
+    type Case = (&'static str, u64, Option<u32>, (u64, bool));
+    let cases: [Case; 9] = [
         // The guard reads the newest message each cycle, so it may miss one of the four.
         ("nan-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
         ("limit-lookahead", 4, Some(state::BAD_INPUT), (1, false)),

@@ -1,8 +1,9 @@
 //! The guard's own per-cycle work — `GuardCycle::run`: validation, incremental prediction,
 //! margins, corrections (reorientation, IK, Ruckig re-timing, re-prediction) and writing
 //! `Corrected` and `Status` — allocates nothing, over more than 10 000 cycles that include
-//! corrections and slow-downs. Counted by a global allocator, on the test's own thread only. The robot side
-//! is simulated in the same thread (outside the counted calls) as `slipguard sim` does it.
+//! corrections and slow-downs. Counted by a global allocator, on the test's own thread only.
+//! The robot is the robot-side library (`slipguard_rt::robot::RobotSide`, what `slipguard
+//! sim` and the C library run) in the same thread, and its ticks are counted too.
 
 mod counting;
 
@@ -14,9 +15,10 @@ use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
-use slipguard::trajectory::{JointTrajectory, hermite5_joints};
+use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
-use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags};
+use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
+use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 
 const DT_NS: u64 = 1_000_000;
@@ -37,13 +39,11 @@ const PLAYS: [(Task, usize, usize); 5] = [
     (Task::Task2, 1, 512),
 ];
 
-/// Samples the lookahead starts before the robot's plan position.
-const LAG_SLACK: usize = 10;
-
 #[test]
 fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     let (mut cycles, mut corrections_seen, mut slowdowns) = (0u64, 0u64, 0u64);
     let (mut allocs, mut bytes) = (0usize, 0usize);
+    let (mut robot_allocs, mut robot_bytes) = (0usize, 0usize);
     let mut t_now = 10_000_000_000u64;
     let preroll = 100;
     let mut la: Box<Lookahead> = Box::new(zeroed());
@@ -72,64 +72,36 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         *corrected = zeroed();
         let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(2 * n);
         let t_plan = t_now + preroll as u64 * DT_NS;
-        let (mut lag, mut last_first) = (0u64, 0usize);
-        for tick in 0.. {
-            // The robot: execute the sample due now from the last Corrected (interpolated),
-            // then send its state and the plan ahead, on the plan clock (`lag` behind).
+        // The robot: the robot-side library `slipguard sim` and the C library run.
+        let opts = RobotOptions {
+            lookahead_step: step,
+            horizon,
+            ..RobotOptions::default()
+        };
+        let mut robot = RobotSide::new(pq, pdq, pddq, DT_NS, &panda::limits(), opts).unwrap();
+        robot.set_plan_start(t_plan);
+        let mut js: JointState = zeroed();
+        let mut have_corrected = false;
+        loop {
             let now = t_now;
-            if now >= t_plan + lag + n as u64 * DT_NS {
+            if robot.done(now) {
                 break;
             }
             t_now += DT_NS;
-            let state = if tick >= preroll {
-                let k = ((now - t_plan).saturating_sub(lag) / DT_NS).min(n as u64 - 1) as usize;
-                let c = &*corrected;
-                let off = now.checked_sub(c.t0_ns);
-                let got = off.and_then(|off| {
-                    let i = (off / c.dt_ns.max(1)) as usize;
-                    let u = (off % c.dt_ns.max(1)) as f64 / c.dt_ns.max(1) as f64;
-                    let ok = i + 1 < c.len as usize
-                        && (c.flags[i] | c.flags[i + 1]) & flags::UNCHECKED == 0;
-                    ok.then(|| {
-                        hermite5_joints(
-                            &[c.q[i], c.dq[i], c.ddq[i]],
-                            &[c.q[i + 1], c.dq[i + 1], c.ddq[i + 1]],
-                            c.dt_ns as f64 * 1e-9,
-                            u,
-                        )
-                    })
-                });
-                let st = got.unwrap_or([pq[k], pdq[k], pddq[k]]);
-                exec.push(st);
-                st
-            } else {
-                [pq[0], [0.0; 7], [0.0; 7]]
-            };
-            let js = JointState {
-                version: VERSION,
-                _pad: 0,
-                seq: cycles + 1,
-                t_ns: now,
-                q: state[0],
-                dq: state[1],
-                ddq: state[2],
-            };
-            let next = ((now + DT_NS).saturating_sub(t_plan + lag) / DT_NS) as usize;
-            let first = (next.saturating_sub(LAG_SLACK) / step * step).max(last_first);
-            last_first = first;
-            let len = n.saturating_sub(first).div_ceil(step).min(horizon);
-            let send_la = len >= 2;
-            if send_la {
-                la.version = VERSION;
-                la.len = len as u32;
-                la.seq = cycles + 1;
-                la.t0_ns = t_plan + first as u64 * DT_NS;
-                la.dt_ns = step as u64 * DT_NS;
-                for (i, k) in (first..n).step_by(step).take(len).enumerate() {
-                    la.q[i] = pq[k];
-                    la.dq[i] = pdq[k];
-                    la.ddq[i] = pddq[k];
+            // The robot's tick, counted too: take the last Corrected, pick the setpoint,
+            // write the joint state and the lookahead.
+            let ((sp, send_la), a, b) = counted(|| {
+                if have_corrected {
+                    let _ = robot.take_corrected(&corrected, now);
                 }
+                let sp = robot.tick(now);
+                robot.write_joint_state(now, &sp, &mut js);
+                let send = robot.write_lookahead(now, &mut la);
+                (sp, send)
+            });
+            (robot_allocs, robot_bytes) = (robot_allocs + a, robot_bytes + b);
+            if now >= t_plan {
+                exec.push([sp.q, sp.dq, sp.ddq]);
             }
             let input = CycleInput {
                 now_ns: now,
@@ -139,9 +111,9 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             // The guard's cycle, counted.
             let (o, a, b) = counted(|| cycle.run(input, &mut corrected, &mut status));
             (allocs, bytes) = (allocs + a, bytes + b);
+            have_corrected = o.corrected;
             cycles += 1;
             corrections_seen += o.report.map_or(0, |r| r.corrections as u64);
-            lag = u64::try_from(corrected.lag_ns).unwrap_or(0);
         }
         slowdowns += cycle.guard().total_slowdowns();
         assert_eq!(cycle.rejected(), 0, "play {play}");
@@ -163,4 +135,8 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     assert!(corrections_seen >= 5, "{corrections_seen} corrections");
     assert!(slowdowns >= 3, "{slowdowns} slow-downs");
     assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
+    assert_eq!(
+        robot_allocs, 0,
+        "{robot_bytes} bytes allocated on the robot side"
+    );
 }

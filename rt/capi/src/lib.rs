@@ -316,7 +316,7 @@ pub unsafe extern "C" fn slipguard_robot_done(robot: *const SlipguardRobot, t_ns
 /// # Safety
 /// `robot` is a handle from [`slipguard_robot_open`]; `out` points to the stats.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn slipguard_robot_stats(
+pub unsafe extern "C" fn slipguard_robot_get_stats(
     robot: *const SlipguardRobot,
     out: *mut SlipguardRobotStats,
 ) -> i32 {

@@ -1,0 +1,186 @@
+//! Robot loops outside Rust against a real `slipguard sidecar`, through libslipguard_robot:
+//! the C example (`rt/examples/c/robot_loop.c`, compiled here with the system's `cc`)
+//! running a 1 kHz loop on Task 1 while the guard corrects it, and the Python client
+//! (`rt/python/client.py`, ctypes) holding still and moving a little. Each checks every
+//! commanded step against the Panda's limits itself; here its summary is checked too.
+//!
+//! The sidecar binary and the library are the workspace's (`cargo test --workspace` builds
+//! both before running any test). The Python interpreter is `$SLIPGUARD_PYTHON` (`.ci/run`
+//! sets it, and `SLIPGUARD_REQUIRE_PYTHON=1`, so that in CI the test cannot be skipped),
+//! else `python3`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use slipguard::io::trajectory_csv::{joint_csv, write_text};
+use slipguard::scenario::{Task, scenario};
+
+/// The workspace's target folder for this profile (`target/release`).
+fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
+}
+
+fn sidecar_bin() -> PathBuf {
+    let p = target_dir().join("slipguard");
+    assert!(
+        p.exists(),
+        "{} is missing: run the workspace's tests (cargo test --workspace)",
+        p.display()
+    );
+    p
+}
+
+/// The shared library. `cargo test` builds this package's library only as an rlib, so the
+/// test asks cargo for the cdylib (a no-op when it is up to date).
+fn library() -> PathBuf {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    BUILT.call_once(|| {
+        let release = target_dir().ends_with("release");
+        let mut c = Command::new(env!("CARGO"));
+        c.args(["build", "--quiet", "-p", "slipguard-capi", "--lib"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if release {
+            c.arg("--release");
+        }
+        let st = c.status().unwrap();
+        assert!(st.success(), "cargo build -p slipguard-capi: {st}");
+    });
+    let p = target_dir().join("libslipguard_robot.so");
+    assert!(p.exists(), "{} is missing", p.display());
+    p
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("slipguard-capi-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn sidecar(prefix: &str, grasp: &Path) -> Proc {
+    Proc(
+        Command::new(sidecar_bin())
+            .args(["sidecar", "--quiet", "--prefix", prefix, "--grasp"])
+            .arg(grasp)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+fn task1_files() -> (PathBuf, PathBuf) {
+    let s = scenario(Task::Task1).unwrap();
+    let (g, p) = (tmp("grasp.toml"), tmp("plan.csv"));
+    write_text(&g, s.grasp_toml).unwrap();
+    write_text(&p, &joint_csv(&s.trajectory, true)).unwrap();
+    (g, p)
+}
+
+#[test]
+fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    library();
+    let exe = tmp("robot_loop");
+    let lib_dir = target_dir();
+    let cc = Command::new("cc")
+        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root.join("include"))
+        .arg(root.join("examples/c/robot_loop.c"))
+        .arg("-L")
+        .arg(&lib_dir)
+        .arg("-lslipguard_robot")
+        .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .unwrap();
+    assert!(
+        cc.status.success(),
+        "cc failed:\n{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    assert!(library().exists());
+    let (grasp, plan) = task1_files();
+    let prefix = format!("slipguard_capi_c_{}", std::process::id());
+    let mut car = sidecar(&prefix, &grasp);
+    let out = Command::new(&exe)
+        .args([prefix.as_str(), "0"])
+        .arg(&plan)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "robot_loop: {}\n{text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
+    println!("{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let worst: Vec<f64> = v["worst_step"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(worst.iter().all(|&x| x <= 1.0), "a step: {worst:?}");
+    // 300 ms at rest, then Task 1's 2001 samples, all from the guard's stream.
+    assert_eq!(v["ticks"], 2301, "{v}");
+    assert!(v["from_guard"].as_u64().unwrap() >= 2000, "{v}");
+    assert_eq!(v["corrected_refused"], 0, "{v}");
+    assert_eq!(v["status_version"], 2, "{v}");
+}
+
+#[test]
+fn the_python_client_commands_the_guards_setpoints_through_the_library() {
+    let py = std::env::var("SLIPGUARD_PYTHON").unwrap_or_else(|_| "python3".into());
+    if Command::new(&py).arg("--version").output().is_err() {
+        assert!(
+            std::env::var("SLIPGUARD_REQUIRE_PYTHON").is_err(),
+            "SLIPGUARD_REQUIRE_PYTHON is set but {py} does not run"
+        );
+        eprintln!("skipped: no Python interpreter (set SLIPGUARD_PYTHON)");
+        return;
+    }
+    let (grasp, _) = task1_files();
+    let prefix = format!("slipguard_capi_py_{}", std::process::id());
+    let mut car = sidecar(&prefix, &grasp);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/client.py");
+    let out = Command::new(&py)
+        .arg(&script)
+        .arg("--lib")
+        .arg(library())
+        .args(["--prefix", &prefix])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "client failed: {}\n{text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
+    println!("{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["ok"], true);
+    assert!(v["states"]["OK"].as_u64().unwrap() > 0, "{v}");
+    assert!(v["sources"]["guard"].as_u64().unwrap() > 1000, "{v}");
+    assert_eq!(v["last_status"]["rejected_inputs"], 0, "{v}");
+    assert_eq!(v["last_status"]["version"], 2, "{v}");
+    // A robot holding still and moving gently is never slowed down.
+    assert_eq!(v["last_status"]["lag_ns"], 0, "{v}");
+    assert_eq!(v["stats"]["lag_ns"], 0, "{v}");
+    assert_eq!(v["stats"]["corrected_refused"], 0, "{v}");
+}
