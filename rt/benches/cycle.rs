@@ -123,10 +123,21 @@ fn guard_cycle(
     gs: &Gsfs,
     incremental: bool,
 ) -> GuardCycle {
-    let opts = OnlineOptions {
-        incremental,
-        ..OnlineOptions::default()
-    };
+    guard_cycle_with(
+        g,
+        gs,
+        OnlineOptions {
+            incremental,
+            ..OnlineOptions::default()
+        },
+    )
+}
+
+fn guard_cycle_with(
+    g: &slipguard::io::grasp_file::GraspSpec,
+    gs: &Gsfs,
+    opts: OnlineOptions,
+) -> GuardCycle {
     GuardCycle::new(
         OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
         CycleConfig::default(),
@@ -209,6 +220,7 @@ fn phases(
     c: &mut Criterion,
     group: &str,
     task: Task,
+    opts: OnlineOptions,
     step: usize,
     first: usize,
     now_ns: u64,
@@ -248,7 +260,7 @@ fn phases(
                 for _ in 0..iters {
                     // Untimed: a fresh guard that has already predicted this horizon (a
                     // cycle without a joint state is stale: it ingests, corrects nothing).
-                    let mut cy = guard_cycle(&g, &gs, true);
+                    let mut cy = guard_cycle_with(&g, &gs, opts);
                     la.seq = 1;
                     let input = CycleInput {
                         now_ns,
@@ -290,6 +302,7 @@ fn correcting(c: &mut Criterion) {
         c,
         "guard_cycle_correcting_task1",
         Task::Task1,
+        OnlineOptions::default(),
         2,
         0,
         900_000_000,
@@ -307,6 +320,7 @@ fn correcting(c: &mut Criterion) {
         c,
         "guard_cycle_slowing_task2",
         Task::Task2,
+        OnlineOptions::default(),
         1,
         420,
         1_000_000_000,
@@ -315,6 +329,27 @@ fn correcting(c: &mut Criterion) {
             (Work::Apply, "failed_reach"),
             (Work::Apply, "slow_down_plan"),
             (Work::Repredict, "slow_down_check"),
+        ],
+    );
+}
+
+/// The worst correction cycles, with corrections that fail: Task 2's slip where no rotation
+/// within 1° is safe, so the reorientation runs all 13 LM starts (the full budget, 13 × 60
+/// iterations) and finds nothing, and the slow-down is planned instead.
+fn failing(c: &mut Criterion) {
+    let mut opts = OnlineOptions::default();
+    opts.guard.reorient.max_angle = 1f64.to_radians();
+    phases(
+        c,
+        "guard_cycle_failing_task2",
+        Task::Task2,
+        opts,
+        1,
+        420,
+        1_000_000_000,
+        &[
+            (Work::Target, "reorientation_fails_all_starts"),
+            (Work::Apply, "slow_down_plan"),
         ],
     );
 }
@@ -345,5 +380,5 @@ fn ipc_lookahead(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, nominal, correcting, ipc_lookahead);
+criterion_group!(benches, nominal, correcting, failing, ipc_lookahead);
 criterion_main!(benches);

@@ -1,12 +1,13 @@
-//! `slipguard sim`: a simulated robot on the guard's services. It plays a joint trajectory
-//! at its own rate (absolute deadlines on `CLOCK_MONOTONIC`): every tick it executes the
-//! sample due — taken from the newest `Corrected` that covers it (quintic Hermite
-//! interpolation between the guard's samples, which may be coarser than the tick), or from
-//! its own plan when none does or the guard flagged the samples `UNCHECKED` — then
-//! publishes the executed state as its `JointState` and a sliding window of the *plan* as
-//! its `Lookahead`, on the plan's own clock: once the guard has slowed the plan down, the
-//! robot runs `Corrected.lag_ns` behind it, and the window starts where the robot is in
-//! the plan. It logs what it executed, as a joint trajectory file that `analyze` reads.
+//! `slipguard sim`: a simulated robot on the guard's services, through the robot-side
+//! library ([`crate::robot`], the code the C library and the Python client run too). It
+//! plays a joint trajectory at its own rate (absolute deadlines on `CLOCK_MONOTONIC`): every
+//! tick it executes the setpoint the library picks — the guard's sample when the guard is
+//! live and valid, its own plan otherwise, a jerk-limited blend between the two, never a
+//! step — then publishes the executed state as its `JointState` and a sliding window of the
+//! *plan* as its `Lookahead`, on the plan's own clock (once the guard has slowed the plan
+//! down, the robot runs `Corrected.lag_ns` behind it). It logs what it executed, as a joint
+//! trajectory file that `analyze` reads. `--fault` injects a fault into its messages (or into
+//! the `Corrected` it reads) for commissioning and tests.
 //!
 //! The lookahead holds `horizon` samples (default 1024, the payload's capacity), every
 //! `lookahead_step`-th plan sample (default 1: the 1 kHz plan as a robot loop sends it, 1.024 s

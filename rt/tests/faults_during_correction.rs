@@ -28,6 +28,14 @@ use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 use slipguard_rt::messages::state;
 
+/// The tests of this file run one at a time: each measures its own processes' timing, and
+/// the restart rounds count the shared-memory files, which the others' would change.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// When the faults start (ms on the plan clock): inside Task 1's live correction.
 const FAULT_AT_MS: u64 = 700;
 
@@ -203,6 +211,7 @@ fn run_fault(fault: &str, ticks: u64) -> (JointTrajectory, serde_json::Value, se
 
 #[test]
 fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction() {
+    let _one = one_at_a_time();
     // (fault, ticks, the state the guard reports, rejections recorded: exact or at least)
     type Case = (&'static str, u64, Option<u32>, (u64, bool));
     let cases: [Case; 9] = [
@@ -270,6 +279,7 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
 
 #[test]
 fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
+    let _one = one_at_a_time();
     let f = files("fault-kill", Task::Task1);
     let prefix = format!("slipguard_fdc_kill_{}", std::process::id());
     let first = sidecar(&prefix, &f.grasp, &tmp("fault-kill", "first.json"));
@@ -345,6 +355,7 @@ fn walk(d: &Path) -> usize {
 
 #[test]
 fn fifty_sidecar_and_fifty_sim_kill_restart_rounds() {
+    let _one = one_at_a_time();
     let tag = "fault-rounds";
     let f = Files {
         grasp: tmp(tag, "grasp.toml"),

@@ -39,7 +39,14 @@ pub struct ReorientOptions {
     pub max_angle: f64,
     /// LM iterations per start (default 60).
     pub max_iterations: usize,
+    /// LM starts tried at most (1 ..= 13, default 13): no rotation first, then ±0.3 and
+    /// ±1 rad about each axis. With `max_iterations`, the work budget of one reorientation
+    /// (at most `starts × max_iterations` LM iterations).
+    pub starts: usize,
 }
+
+/// The LM starts there are: no rotation, then ±0.3 and ±1 rad about each axis.
+pub const START_COUNT: usize = 13;
 
 impl Default for ReorientOptions {
     fn default() -> Self {
@@ -50,6 +57,7 @@ impl Default for ReorientOptions {
             hinge: 200.0,
             max_angle: std::f64::consts::FRAC_PI_2,
             max_iterations: 60,
+            starts: START_COUNT,
         }
     }
 }
@@ -178,13 +186,13 @@ pub fn reorient(
     let margin_before = gsfs.margin(w);
     let mut best: Option<(Vector3<f64>, f64)> = None;
     let mut iterations = 0;
-    let mut starts = [Vector3::zeros(); 13];
+    let mut starts = [Vector3::zeros(); START_COUNT];
     for (k, s) in starts.iter_mut().enumerate().skip(1) {
         let axis = (k - 1) % 3;
         let mag = [0.3, -0.3, 1.0, -1.0][(k - 1) / 3];
         s[axis] = mag;
     }
-    for s in starts {
+    for s in starts.into_iter().take(opts.starts.clamp(1, START_COUNT)) {
         let (rho, c, it) = p.lm(s);
         iterations += it;
         if best.is_none_or(|(_, bc)| c < bc) {
