@@ -598,16 +598,20 @@ impl GuardCycle {
         // published; nothing inside the commit window changes. After a bad or stale input
         // its samples are flagged HELD.
         if let Some((_, dt, _)) = self.guard.horizon() {
-            let r = self.guard.step(now);
-            if let Some(c) = r.last_correction
-                && let Some(slot) = self
-                    .corrections
-                    .get_mut(self.corrections_made % REJECTIONS_KEPT)
-            {
-                *slot = Some(c);
-                self.corrections_made += 1;
+            // Before the first joint state no robot executes anything: the guard only
+            // predicts (it corrects from the first cycle a robot is there).
+            if self.js.cycle > 0 {
+                let r = self.guard.step(now);
+                if let Some(c) = r.last_correction
+                    && let Some(slot) = self
+                        .corrections
+                        .get_mut(self.corrections_made % REJECTIONS_KEPT)
+                {
+                    *slot = Some(c);
+                    self.corrections_made += 1;
+                }
+                report = Some(r);
             }
-            report = Some(r);
             let n = self.guard.write_output(
                 &mut corrected.q,
                 &mut corrected.dq,

@@ -97,10 +97,17 @@ pub struct OnlineOptions {
     pub wait_s: f64,
 }
 
+/// LM starts of an online reorientation (a cycle's budget; the offline guard tries all 13).
+pub const ONLINE_LM_STARTS: usize = 5;
+
 impl Default for OnlineOptions {
     fn default() -> Self {
+        let mut guard = GuardOptions::default();
+        // The work budget of a cycle that reorients: 5 LM starts of 60 iterations (no
+        // rotation, then ±0.3 rad about x and y), where the offline guard tries 13.
+        guard.reorient.starts = ONLINE_LM_STARTS;
         Self {
-            guard: GuardOptions::default(),
+            guard,
             commit_ns: 20_000_000,
             incremental: true,
             repredict_per_cycle: 128,
