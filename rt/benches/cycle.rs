@@ -334,8 +334,8 @@ fn correcting(c: &mut Criterion) {
 }
 
 /// The worst correction cycles, with corrections that fail: Task 2's slip where no rotation
-/// within 1° is safe, so the reorientation runs all 13 LM starts (the full budget, 13 × 60
-/// iterations) and finds nothing, and the slow-down is planned instead.
+/// within 1° is safe, so the reorientation runs every LM start of its budget (the online
+/// default, 5 × 60 iterations) and finds nothing, and the slow-down is planned instead.
 fn failing(c: &mut Criterion) {
     let mut opts = OnlineOptions::default();
     opts.guard.reorient.max_angle = 1f64.to_radians();

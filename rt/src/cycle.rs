@@ -315,6 +315,8 @@ pub struct GuardCycle {
     adopt_pending: bool,
     /// The offset taken over at start (rad), if any.
     adopted: Option<Joints>,
+    /// New robots (joint-state publishers) followed after the first.
+    robot_resets: u64,
     /// A one-sample lookahead expanded to a hold (allocated once, `H` samples each).
     hold: (Vec<Joints>, Vec<Joints>, Vec<Joints>),
     rejections: [Option<Rejection>; REJECTIONS_KEPT],
@@ -352,6 +354,7 @@ impl GuardCycle {
             robot_q: [0.0; DOF],
             adopt_pending: true,
             adopted: None,
+            robot_resets: 0,
             hold: (
                 vec![[0.0; DOF]; H],
                 vec![[0.0; DOF]; H],
@@ -431,6 +434,13 @@ impl GuardCycle {
             .check(&self.cfg, self.cycle, publisher, js.seq, js.t_ns, "t_ns");
         verdict(v)?;
         check_joints(self.guard.chain().limits(), 0, &js.q, &js.dq, &js.ddq)?;
+        if self.js.publisher.is_some_and(|p| p != publisher) {
+            // A new robot: it executes nothing of what the old one was given (its horizon,
+            // corrections and lag are dropped; its own first lookahead starts afresh).
+            self.guard.reset();
+            self.adopt_pending = true;
+            self.robot_resets += 1;
+        }
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
         self.robot_q = js.q;
@@ -519,6 +529,11 @@ impl GuardCycle {
         self.hold.1.iter_mut().take(n).for_each(|v| *v = [0.0; DOF]);
         self.hold.2.iter_mut().take(n).for_each(|v| *v = [0.0; DOF]);
         Ok((la.t0_ns, dt, n))
+    }
+
+    /// New robots (joint-state publishers) followed after the first: each drops the horizon.
+    pub fn robot_resets(&self) -> u64 {
+        self.robot_resets
     }
 
     /// The offset taken over from the robot when this guard started, if any (rad).

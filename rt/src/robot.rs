@@ -75,6 +75,15 @@ pub enum CorrectedFault {
     /// A value fails the checks (non-finite, past a joint limit, zero step).
     #[error("{0}")]
     Value(slipguard::online::InputFault),
+    /// It answers a lookahead this robot did not send (`source_seq` outside its own): a
+    /// robot before it, or garbage.
+    #[error("source_seq {source_seq} is not one of this robot's lookaheads (from {first})")]
+    NotOurs {
+        /// What the message says.
+        source_seq: u64,
+        /// This robot's first lookahead `seq`.
+        first: u64,
+    },
     /// `lag_ns` is negative or past [`MAX_LAG_NS`].
     #[error("lag_ns is {0}, expected 0 to {MAX_LAG_NS}")]
     Lag(i64),
@@ -181,6 +190,9 @@ pub struct RobotSide {
     stats: RobotStats,
     js_seq: u64,
     la_seq: u64,
+    /// The first lookahead `seq` this robot sent: a `Corrected` for an earlier one
+    /// (`source_seq` below it) answers another robot.
+    first_la_seq: u64,
 }
 
 impl std::fmt::Debug for RobotSide {
@@ -247,12 +259,18 @@ impl RobotSide {
             stats: RobotStats::default(),
             js_seq: 0,
             la_seq: 0,
+            first_la_seq: 1,
         })
     }
 
     /// Sets when the plan's first sample is due (ns, CLOCK_MONOTONIC): the plan's t = 0.
+    /// The lookahead's `seq` then starts from the plan start in µs, so that a restarted robot
+    /// numbers its lookaheads above any earlier one's and can tell the guard's answers to
+    /// them (`Corrected.source_seq`) from answers to a robot before it.
     pub fn set_plan_start(&mut self, t_plan_ns: u64) {
         self.plan.t_plan_ns = t_plan_ns;
+        self.la_seq = self.la_seq.max(t_plan_ns / 1_000);
+        self.first_la_seq = self.la_seq + 1;
     }
 
     /// The plan's t = 0 (ns).
@@ -316,6 +334,12 @@ impl RobotSide {
         }
         if c.len == 0 || c.len as usize > H {
             return Err(CorrectedFault::Length(c.len));
+        }
+        if c.source_seq < self.first_la_seq {
+            return Err(CorrectedFault::NotOurs {
+                source_seq: c.source_seq,
+                first: self.first_la_seq,
+            });
         }
         if let Some(last) = self.last_seq
             && c.seq == last

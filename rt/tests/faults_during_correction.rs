@@ -316,6 +316,45 @@ fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
     );
 }
 
+#[test]
+fn a_sim_killed_during_a_correction_and_restarted_is_followed_and_corrected_again() {
+    let _one = one_at_a_time();
+    let f = files("fault-simkill", Task::Task1);
+    let prefix = format!("slipguard_fdc_simkill_{}", std::process::id());
+    let car = sidecar(&prefix, &f.grasp, &f.stats);
+    std::thread::sleep(Duration::from_millis(300));
+    // The first robot dies 0.7 s into the plan, inside the correction (SIGKILL: no clean-up).
+    let mut first = Proc(sim(&prefix, &f, &["--preroll-ms", "300"]).spawn().unwrap());
+    std::thread::sleep(Duration::from_millis(300 + FAULT_AT_MS));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // The robot restarts and plays the task again from its start.
+    let st = sim(&prefix, &f, &["--preroll-ms", "300"]).status().unwrap();
+    assert!(st.success(), "the restarted sim: {st}");
+    stop(car);
+    let exec = executed(&f.log);
+    let w = steps(&exec);
+    let u = limits_used(&exec);
+    let (m, clean) = worst_margin(&exec);
+    let stats = json(&f.stats);
+    let states = stats["states"].as_array().unwrap();
+    println!(
+        "sim SIGKILL at {FAULT_AT_MS} ms + restart: the new run's steps/limit·dt q {:.3} dq {:.3} ddq {:.3}, limits used {:.3} {:.3}; worst margin {m:+.4}; sidecar states {states:?}, rejected {}",
+        w[0], w[1], w[2], u[0], u[1], stats["rejected_inputs"]
+    );
+    assert!(w.iter().all(|&x| x <= 1.0), "a step {w:?}");
+    assert!(u.iter().all(|&x| x <= 1.0), "past a limit {u:?}");
+    assert!(clean, "the restarted run is corrected again ({m:+.4})");
+    assert!(
+        states[state::STALE_INPUT as usize].as_u64().unwrap() >= 20,
+        "the dead robot's input went stale"
+    );
+    assert!(
+        stats["corrections"].as_u64().unwrap() >= 2,
+        "both runs corrected"
+    );
+}
+
 /// A 40 s plan: joints 1 and 4 swing ±0.3 rad at 0.25 Hz around the ready pose.
 fn swing(path: &Path, secs: f64) {
     let n = (secs * 1000.0) as usize;

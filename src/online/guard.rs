@@ -568,6 +568,26 @@ impl OnlineGuard {
         }
     }
 
+    /// Forgets the horizon, its corrections and the lag, keeping the totals: for a new
+    /// robot (a restarted robot process), which executes none of what an earlier one was
+    /// given. Allocation-free.
+    pub fn reset(&mut self) {
+        self.ring.abs.fill(-1);
+        self.ring.modified.fill(false);
+        self.failed.clear();
+        self.slowed.clear();
+        self.phase = Phase::Idle;
+        self.release_after = i64::MIN;
+        self.release_min = 0;
+        self.release_wait = 0;
+        self.speed = SpeedProfile::default();
+        self.slow_cap = 1.0;
+        self.slow_worst = f64::NEG_INFINITY;
+        self.base = 0;
+        self.len = 0;
+        self.now_ns = 0;
+    }
+
     /// Takes over the joint offset `d` (rad) the robot is executing: every sample of the
     /// horizon holds it (at rest), as a reach that had arrived would, and is predicted again.
     /// For a guard that starts (or restarts) while the robot executes a correction an
