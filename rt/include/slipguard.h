@@ -92,8 +92,9 @@ _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SL
  * The library owns the robot's plan, publishes JointState and Lookahead over iceoryx2,
  * reads Corrected and Status, and returns the setpoint to command every tick: the guard's
  * when it is live and valid, the plan's otherwise, and a jerk-limited blend between the
- * two -- never a step. The same code as `slipguard sim` (rt/src/robot.rs). No function
- * allocates after slipguard_robot_open; none blocks. */
+ * two -- never a step. The same code as `slipguard sim` (rt/src/robot.rs). None blocks.
+ * After slipguard_robot_open the only allocations are iceoryx2's own, 48 bytes per publish
+ * (two per tick), freed on send; the setpoint selection allocates nothing. */
 
 #define SLIPGUARD_ROBOT_OK 0
 #define SLIPGUARD_ROBOT_BAD_ARGUMENT (-1)

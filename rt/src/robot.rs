@@ -16,7 +16,10 @@
 //!    from a few samples before its plan position) for the guard.
 //!
 //! [`RobotNode`] is the same over iceoryx2: it opens the four services and runs a whole
-//! tick. Allocation-free after construction.
+//! tick. `RobotSide` allocates nothing after construction (counted in
+//! `rt/tests/no_alloc_cycle.rs`); `RobotNode` adds iceoryx2's 48-byte allocation per publish,
+//! as the sidecar does. A valid `Corrected` is copied whole (173 kB) into the held buffer: the
+//! received sample is not kept, because holding two iceoryx2 samples starves the subscriber.
 
 use slipguard::online::{
     CorrectedRef, FollowOptions, FollowStats, Follower, Joints, Setpoint, SetpointSource,
@@ -100,7 +103,8 @@ pub enum RobotError {
     Ipc(#[from] IpcError),
 }
 
-/// What the robot side did so far.
+/// What the robot side did so far (`#[repr(C)]`: `slipguard_robot_stats` in the C header).
+#[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct RobotStats {
     /// Ticks executed on the plan (after the preroll).
@@ -121,6 +125,8 @@ pub struct RobotStats {
     pub blends: u64,
     /// Times the guard went silent.
     pub guard_lost: u64,
+    /// The lag followed (ns).
+    pub lag_ns: u64,
 }
 
 /// The plan on the plan clock.
@@ -294,6 +300,7 @@ impl RobotSide {
         RobotStats {
             blends: f.blends,
             guard_lost: f.guard_lost,
+            lag_ns: self.plan.lag_ns,
             ..self.stats
         }
     }

@@ -6,8 +6,9 @@
 //! command every tick: the guard's when it is live and valid, the plan's otherwise, and a
 //! jerk-limited Ruckig blend between the two — never a step.
 //!
-//! Every function catches panics (none are expected) and reports them as an error code;
-//! none allocates after [`slipguard_robot_open`].
+//! Every function catches panics (none are expected) and reports them as an error code.
+//! After [`slipguard_robot_open`] the only allocations are iceoryx2's own, 48 bytes per
+//! publish (two per tick), freed on send; the setpoint selection allocates nothing.
 
 #![warn(missing_docs)]
 
@@ -17,7 +18,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use slipguard::online::{FollowOptions, Joints, SetpointSource};
 use slipguard::robot::panda;
 use slipguard_rt::messages::{DOF, H, Status};
-use slipguard_rt::robot::{RobotNode, RobotOptions, RobotSide};
+use slipguard_rt::robot::{RobotNode, RobotOptions, RobotSide, RobotStats};
 
 /// Success.
 pub const SLIPGUARD_ROBOT_OK: i32 = 0;
@@ -69,31 +70,12 @@ pub struct SlipguardSetpoint {
     pub _pad: u32,
 }
 
-/// What the robot side did so far (`slipguard_robot_stats` in C).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SlipguardRobotStats {
-    /// Ticks on the plan (after its start).
-    pub samples: u64,
-    /// Samples from the guard's stream.
-    pub from_guard: u64,
-    /// Samples from the plan.
-    pub from_plan: u64,
-    /// Samples of a blend.
-    pub blended: u64,
-    /// Executed samples the guard modified.
-    pub modified: u64,
-    /// Valid `Corrected` messages taken.
-    pub corrected_taken: u64,
-    /// `Corrected` messages refused.
-    pub corrected_refused: u64,
-    /// Blends started.
-    pub blends: u64,
-    /// Times the guard went silent.
-    pub guard_lost: u64,
-    /// The lag followed (ns).
-    pub lag_ns: u64,
-}
+/// What the robot side did so far (`slipguard_robot_stats` in C): the library's own
+/// `#[repr(C)]` statistics.
+pub type SlipguardRobotStats = RobotStats;
+
+// The header's `slipguard_robot_stats`: ten `uint64_t`.
+const _: () = assert!(std::mem::size_of::<RobotStats>() == 10 * 8);
 
 fn guarded(f: impl FnOnce() -> i32) -> i32 {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(SLIPGUARD_ROBOT_PANIC)
@@ -325,19 +307,7 @@ pub unsafe extern "C" fn slipguard_robot_get_stats(
         let (Some(r), Some(out)) = (unsafe { robot.as_ref() }, unsafe { out.as_mut() }) else {
             return SLIPGUARD_ROBOT_BAD_ARGUMENT;
         };
-        let s = r.node.side.stats();
-        *out = SlipguardRobotStats {
-            samples: s.samples,
-            from_guard: s.from_guard,
-            from_plan: s.from_plan,
-            blended: s.blended,
-            modified: s.modified,
-            corrected_taken: s.corrected_taken,
-            corrected_refused: s.corrected_refused,
-            blends: s.blends,
-            guard_lost: s.guard_lost,
-            lag_ns: r.node.side.lag_ns(),
-        };
+        *out = r.node.side.stats();
         SLIPGUARD_ROBOT_OK
     })
 }
