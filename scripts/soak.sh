@@ -44,7 +44,9 @@ while [ $(( $(date +%s) - start )) -lt "$secs" ]; do
   fi
   now=$(date +%s)
   if [ "$now" -ge "$next_sample" ]; then
-    echo "$((now - start)) $(awk '/VmRSS/ {print $2}' /proc/$car/status)" >> "$out/rss.txt"
+    # seconds, VmRSS, RssAnon (heap and stacks), RssShmem (the iceoryx2 segments), kB
+    echo "$((now - start)) $(awk '/^(VmRSS|RssAnon|RssShmem):/ {printf "%s ", $2}' /proc/$car/status)" \
+      >> "$out/rss.txt"
     next_sample=$((now + 10))
   fi
 done
@@ -68,8 +70,16 @@ summary = {
     "corrections": s["corrections"],
     "robot_runs": runs, "robot_runs_failed": failed,
     "runs_clean": verdicts.count("clean"), "runs_slipping": verdicts.count("slips"),
-    "rss_kib_first_last_max": [rss[0][1], rss[-1][1], max(r for _, r in rss)] if rss else None,
+    "rss_kib_first_last_max": [rss[0][1], rss[-1][1], max(r[1] for r in rss)] if rss else None,
+    "rss_anon_kib_first_last_max": [rss[0][2], rss[-1][2], max(r[2] for r in rss)] if rss else None,
+    "rss_shmem_kib_first_last": [rss[0][3], rss[-1][3]] if rss else None,
 }
+# Growth after the first minute (start-up, the first runs touching the guard's buffers):
+# the anonymous memory's slope over the rest, kB per hour.
+late = [r for r in rss if r[0] >= 60]
+if len(late) >= 2 and late[-1][0] > late[0][0]:
+    summary["rss_anon_growth_kib_per_h_after_60s"] = round(
+        (late[-1][2] - late[0][2]) * 3600 / (late[-1][0] - late[0][0]), 1)
 json.dump(summary, open(f"{out}/summary.json", "w"), indent=2)
 print(json.dumps(summary, indent=2))
 PY

@@ -1,5 +1,6 @@
 //! Cycle-time statistics without allocation: a histogram of 100 ns bins up to 20 ms
-//! (allocated once), plus the exact maximum.
+//! (allocated once and written through at start-up, so that recording a duration never
+//! touches a page for the first time), plus the exact maximum.
 
 /// Width of a bin (ns).
 pub const BIN_NS: u64 = 100;
@@ -39,10 +40,19 @@ impl Default for Histogram {
 }
 
 impl Histogram {
-    /// An empty histogram.
+    /// An empty histogram, its 800 kB of bins resident: `vec![0; n]` comes from `calloc`,
+    /// whose zero pages the kernel maps only when first written — a sidecar without
+    /// `--lock-memory` then grew its resident memory by a page each time a cycle took a
+    /// duration it had not taken before (the soak's slow growth), and took a page fault in
+    /// that cycle. Every page is written here, volatile so that the writes are not elided.
     pub fn new() -> Self {
+        let mut bins = vec![0u32; BINS];
+        for b in bins.iter_mut() {
+            // SAFETY: `b` is a valid, aligned, exclusive reference.
+            unsafe { std::ptr::write_volatile(b, 0) };
+        }
         Self {
-            bins: vec![0; BINS],
+            bins,
             count: 0,
             max: 0,
             sum: 0,
