@@ -205,3 +205,77 @@ fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
     assert_eq!(ok, 15);
     assert_eq!(after - before, 0, "{} allocations", after - before);
 }
+
+/// A restarted guard taking the robot's correction over (the executed horizon, or the
+/// robot's offset state settled to rest) allocates nothing: it runs inside a cycle.
+#[test]
+fn taking_a_correction_over_allocates_nothing() {
+    use slipguard::grasp::Gsfs;
+    use slipguard::io::grasp_file::parse_grasp;
+    use slipguard::online::{CorrectedRef, LookaheadRef, OnlineGuard, OnlineOptions, Work};
+    use slipguard::scenario::{Task, scenario};
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let make = || {
+        OnlineGuard::new(
+            panda::chain(),
+            g.object(),
+            gs.clone(),
+            OnlineOptions::default(),
+        )
+        .unwrap()
+    };
+    let t = &s.trajectory;
+    let rows = |v: &[f64]| -> Vec<[f64; 7]> {
+        v.chunks_exact(7)
+            .map(|c| std::array::from_fn(|k| c[k]))
+            .collect()
+    };
+    let (q, dq, ddq) = (
+        rows(t.positions()),
+        rows(t.velocities()),
+        rows(t.accelerations()),
+    );
+    let ms = 1_000_000u64;
+    let la = |from: usize| LookaheadRef {
+        t0_ns: from as u64 * ms,
+        dt_ns: ms,
+        q: &q[from..from + 1024],
+        dq: &dq[from..from + 1024],
+        ddq: &ddq[from..from + 1024],
+    };
+    let mut a = make();
+    a.ingest(&la(400), 400 * ms).unwrap();
+    while a.step(400 * ms).work != Work::None {}
+    let n = 1024;
+    let (mut oq, mut odq, mut oddq, mut of) = (
+        vec![[0.0; 7]; n],
+        vec![[0.0; 7]; n],
+        vec![[0.0; 7]; n],
+        vec![0u8; n],
+    );
+    let n = a.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
+    let view = CorrectedRef {
+        t0_ns: a.output_t0_ns(),
+        dt_ns: ms,
+        q: &oq[..n],
+        dq: &odq[..n],
+        ddq: &oddq[..n],
+        flags: &of[..n],
+    };
+    let (s600, _) = view.at(600 * ms).unwrap();
+    let offset: [[f64; 7]; 3] =
+        std::array::from_fn(|d| std::array::from_fn(|j| s600[d][j] - [&q, &dq, &ddq][d][600][j]));
+    let (mut b, mut c) = (make(), make());
+    b.ingest(&la(590), 600 * ms).unwrap();
+    c.ingest(&la(590), 600 * ms).unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    let took = b.adopt_horizon(&view, 600 * ms, &offset);
+    let settled = c.adopt_state(600 * ms, &offset);
+    COUNTING.with(|c| c.set(false));
+    let allocs = ALLOCS.load(Ordering::SeqCst) - before;
+    assert!(took && settled > 0);
+    assert_eq!(allocs, 0, "{allocs} allocations taking a correction over");
+}

@@ -106,6 +106,7 @@ impl Driver {
             now_ns: self.js.t_ns,
             joint_state: Some((&self.js, 1)),
             lookahead: Some((&self.la, 2)),
+            executing: None,
         };
         black_box(self.cycle.run(input, &mut self.corrected, &mut self.status));
     }
@@ -266,6 +267,7 @@ fn phases(
                         now_ns,
                         joint_state: None,
                         lookahead: Some((&la, 2)),
+                        executing: None,
                     };
                     cy.run(input, &mut corrected, &mut status);
                     for (p, (w, _)) in expect.iter().enumerate().take(phase + 1) {
@@ -276,6 +278,7 @@ fn phases(
                             now_ns,
                             joint_state: Some((&js, 1)),
                             lookahead: Some((&la, 2)),
+                            executing: None,
                         };
                         let t = Instant::now();
                         let out = cy.run(input, &mut corrected, &mut status);

@@ -18,6 +18,9 @@
 //!   cycles, or the held lookahead no longer reaches past the commit window. `Corrected`
 //!   carries what is left of the held horizon, flagged `HELD`, until none of it is ahead;
 //!   then none is written (the robot side returns to its plan with a jerk-limited blend).
+//!   Also a starting guard that finds the robot off its plan (executing an earlier guard's
+//!   correction) and waits, at most [`ADOPT_WAIT_CYCLES`], for the horizon the robot
+//!   executes (`PREFIX/executing`) to take it over: none is written meanwhile.
 //! - `UNRESOLVED`: a sample stays unsafe (inside the commit window, or no correction found);
 //!   such samples are flagged `UNSAFE` and otherwise passed as the guard has them.
 //! - `CORRECTED` / `OK`: the horizon holds corrections / is clean.
@@ -36,8 +39,8 @@
 //! pose past its commit window.
 
 use slipguard::online::{
-    CycleReport, HorizonState, InputFault, Joints, LookaheadRef, OnlineCorrection, OnlineGuard,
-    check_joints,
+    CorrectedRef, CycleReport, HorizonState, InputFault, Joints, LookaheadRef, OnlineCorrection,
+    OnlineGuard, check_corrected, check_joints,
 };
 
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
@@ -111,6 +114,9 @@ pub struct CycleInput<'a> {
     pub joint_state: Option<(&'a JointState, u128)>,
     /// The newest lookahead and its publisher.
     pub lookahead: Option<(&'a Lookahead, u128)>,
+    /// The newest horizon the robot reports executing (`PREFIX/executing`), read only by a
+    /// starting guard.
+    pub executing: Option<&'a Corrected>,
 }
 
 /// What a cycle decided.
@@ -291,6 +297,40 @@ fn verdict(v: Verdict) -> Result<(), Refusal> {
 /// it over as an offset ([`GuardCycle::adopted_offset`]); below, it is tracking error.
 pub const ADOPT_TOL: f64 = 1e-3;
 
+/// The robot's velocity deviation from the plan (rad/s, any joint) above which a starting
+/// guard takes its offset over even when the position is still within [`ADOPT_TOL`] (a
+/// correction that has just begun to move).
+pub const ADOPT_TOL_DQ: f64 = 1e-2;
+
+/// Cycles a starting guard waits for the robot's executed horizon (`PREFIX/executing`,
+/// which the robot side publishes every [`crate::robot::EXECUTING_EVERY_TICKS`] ticks)
+/// before it settles the robot's offset from its joint state alone.
+pub const ADOPT_WAIT_CYCLES: u64 = 30;
+
+/// How a starting guard took the robot's offset over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Adoption {
+    /// The horizon the robot executes (an earlier guard's correction), from
+    /// `PREFIX/executing`.
+    ExecutedHorizon,
+    /// The robot's offset state (position, velocity, acceleration) from its joint state,
+    /// settled to rest.
+    RobotState,
+}
+
+/// The samples of a `Corrected` (its `len` bounded by the capacity).
+pub fn corrected_view(c: &Corrected) -> Option<CorrectedRef<'_>> {
+    let n = (c.len as usize).min(H);
+    Some(CorrectedRef {
+        t0_ns: c.t0_ns,
+        dt_ns: c.dt_ns,
+        q: c.q.get(..n)?,
+        dq: c.dq.get(..n)?,
+        ddq: c.ddq.get(..n)?,
+        flags: c.flags.get(..n)?,
+    })
+}
+
 /// Rejections kept for the exit report (the newest overwrite the oldest).
 pub const REJECTIONS_KEPT: usize = 64;
 
@@ -309,12 +349,19 @@ pub struct GuardCycle {
     max_cycle_ns: u64,
     overruns: u64,
     robot_now_ns: u64,
-    /// The last accepted joint state's positions (rad).
+    /// The last accepted joint state: positions (rad), velocities (rad/s), accelerations
+    /// (rad/s²).
     robot_q: Joints,
+    robot_dq: Joints,
+    robot_ddq: Joints,
     /// Whether the robot's offset from the plan is still to be taken over (a fresh guard).
     adopt_pending: bool,
+    /// Cycles waited for the robot's executed horizon while taking its offset over.
+    adopt_waited: u64,
     /// The offset taken over at start (rad), if any.
     adopted: Option<Joints>,
+    /// How it was taken over.
+    adopted_from: Option<Adoption>,
     /// New robots (joint-state publishers) followed after the first.
     robot_resets: u64,
     /// A one-sample lookahead expanded to a hold (allocated once, `H` samples each).
@@ -352,8 +399,12 @@ impl GuardCycle {
             overruns: 0,
             robot_now_ns: 0,
             robot_q: [0.0; DOF],
+            robot_dq: [0.0; DOF],
+            robot_ddq: [0.0; DOF],
             adopt_pending: true,
+            adopt_waited: 0,
             adopted: None,
+            adopted_from: None,
             robot_resets: 0,
             hold: (
                 vec![[0.0; DOF]; H],
@@ -439,11 +490,14 @@ impl GuardCycle {
             // corrections and lag are dropped; its own first lookahead starts afresh).
             self.guard.reset();
             self.adopt_pending = true;
+            self.adopt_waited = 0;
             self.robot_resets += 1;
         }
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
         self.robot_q = js.q;
+        self.robot_dq = js.dq;
+        self.robot_ddq = js.ddq;
         Ok(())
     }
 
@@ -541,26 +595,69 @@ impl GuardCycle {
         self.adopted
     }
 
+    /// How the offset was taken over at start, if it was.
+    pub fn adopted_from(&self) -> Option<Adoption> {
+        self.adopted_from
+    }
+
     /// A guard that starts while the robot executes a correction made by an earlier one
-    /// (a restarted sidecar) takes the robot's offset from the plan over, so that its first
-    /// output continues from what the robot does: on the first cycle with a horizon and a
-    /// joint state of this cycle, before any correction of its own, when the robot is more
-    /// than [`ADOPT_TOL`] off the plan at its time (less is tracking error).
-    fn adopt(&mut self) {
+    /// (a restarted sidecar) takes it over, so that its first output continues from what
+    /// the robot does: on the first cycle with a horizon and a joint state of this cycle,
+    /// before any correction of its own, when the robot is more than [`ADOPT_TOL`] (or
+    /// [`ADOPT_TOL_DQ`]) off the plan at its time (less is tracking error; the joint state
+    /// is the setpoint the robot executes, as the robot side writes it). What it takes is
+    /// the horizon the robot executes, from `PREFIX/executing`
+    /// ([`OnlineGuard::adopt_horizon`]): the earlier guard's correction itself. While none
+    /// has arrived the cycle publishes no `Corrected` (the robot goes on executing that
+    /// horizon) for up to [`ADOPT_WAIT_CYCLES`]; then, or when it disagrees with the joint
+    /// state, the robot's offset state is settled to rest ([`OnlineGuard::adopt_state`]).
+    /// Returns whether the cycle waits.
+    fn adopt(&mut self, executing: Option<&Corrected>) -> bool {
         if !self.adopt_pending || self.guard.horizon().is_none() || self.js.cycle != self.cycle {
-            return;
+            return false;
         }
-        self.adopt_pending = false;
         if self.guard.total_corrections() > 0 {
-            return;
+            self.adopt_pending = false;
+            return false;
         }
-        let Some(plan) = self.guard.input_at(self.robot_now_ns) else {
-            return;
+        let Some([q, dq, ddq]) = self.guard.input_state_at(self.robot_now_ns) else {
+            self.adopt_pending = false;
+            return false;
         };
-        let d: Joints = std::array::from_fn(|j| self.robot_q[j] - plan[j]);
-        if d.iter().any(|x| x.abs() > ADOPT_TOL) && self.guard.adopt_offset(&d) > 0 {
-            self.adopted = Some(d);
+        let off = |r: &Joints, p: &Joints| -> Joints { std::array::from_fn(|j| r[j] - p[j]) };
+        let d = [
+            off(&self.robot_q, &q),
+            off(&self.robot_dq, &dq),
+            off(&self.robot_ddq, &ddq),
+        ];
+        let off_plan =
+            d[0].iter().any(|x| x.abs() > ADOPT_TOL) || d[1].iter().any(|x| x.abs() > ADOPT_TOL_DQ);
+        if !off_plan {
+            self.adopt_pending = false;
+            return false;
         }
+        let limits = self.guard.chain().limits();
+        let usable = executing
+            .filter(|e| e.version == VERSION)
+            .and_then(corrected_view)
+            .filter(|v| check_corrected(limits, v).is_ok());
+        let from = if let Some(v) = usable {
+            if self.guard.adopt_horizon(&v, self.robot_now_ns, &d) {
+                Adoption::ExecutedHorizon
+            } else {
+                Adoption::RobotState
+            }
+        } else if self.adopt_waited < ADOPT_WAIT_CYCLES {
+            self.adopt_waited += 1;
+            return true;
+        } else {
+            self.guard.adopt_state(self.robot_now_ns, &d);
+            Adoption::RobotState
+        };
+        self.adopt_pending = false;
+        self.adopted = Some(d[0]);
+        self.adopted_from = Some(from);
+        false
     }
 
     fn stale(&self, track: &Track, ages: bool) -> bool {
@@ -599,7 +696,7 @@ impl GuardCycle {
             }
             bad = true;
         }
-        self.adopt();
+        let waiting = self.adopt(input.executing);
         let reaches = self.guard.reaches_past_commit(now);
         let stale =
             self.stale(&self.js, true) || self.stale(&self.la, self.cfg.lookahead_ages) || !reaches;
@@ -612,7 +709,8 @@ impl GuardCycle {
         // last accepted plan with its corrections) goes on being checked, corrected and
         // published; nothing inside the commit window changes. After a bad or stale input
         // its samples are flagged HELD.
-        if let Some((_, dt, _)) = self.guard.horizon() {
+        // A starting guard waiting for what the robot executes publishes nothing yet.
+        if let Some((_, dt, _)) = self.guard.horizon().filter(|_| !waiting) {
             // Before the first joint state no robot executes anything: the guard only
             // predicts (it corrects from the first cycle a robot is there).
             if self.js.cycle > 0 {

@@ -1,6 +1,8 @@
 //! The iceoryx2 publish-subscribe services of INTERFACES.md: `PREFIX/joint_state`,
 //! `PREFIX/lookahead`, `PREFIX/corrected`, `PREFIX/status`, with the payloads of
-//! [`crate::messages`] and no user header. Everything here is set-up or a thin wrapper; the
+//! [`crate::messages`] and no user header; and `PREFIX/executing` (payload `Corrected`,
+//! robot → guard): the corrected horizon the robot is executing, which a restarted guard
+//! takes over (see the README's "Restarts"). Everything here is set-up or a thin wrapper; the
 //! per-cycle calls are [`newest`] (drains a subscriber, keeps the newest sample) and
 //! [`publish`] (loans a sample, zeroes it, lets the caller fill it, sends it).
 //!
@@ -206,6 +208,23 @@ pub fn publish<T: ZeroCopySend + Zeroable + Debug, R>(
     Ok(r)
 }
 
+/// Loans a sample from `publisher`, copies `value` into it (in place in shared memory) and
+/// sends it.
+pub fn publish_copy<T: ZeroCopySend + Zeroable + Copy + Debug>(
+    publisher: &Publisher<ipc::Service, T, ()>,
+    value: &T,
+) -> Result<(), PublishError> {
+    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
+    // SAFETY: `value` is a valid `T` (`Copy`: plain bytes), copied whole into the loaned,
+    // properly aligned payload, which is then initialised.
+    let sample = unsafe {
+        std::ptr::copy_nonoverlapping(value, sample.payload_mut().as_mut_ptr(), 1);
+        sample.assume_init()
+    };
+    sample.send().map_err(|_| PublishError::Send)?;
+    Ok(())
+}
+
 /// The four services' ports as the guard uses them.
 pub struct GuardPorts {
     /// Keeps the ports alive.
@@ -218,6 +237,8 @@ pub struct GuardPorts {
     pub corrected: Publisher<ipc::Service, Corrected, ()>,
     /// Status out.
     pub status: Publisher<ipc::Service, Status, ()>,
+    /// The horizon the robot executes, in.
+    pub executing: Subscriber<ipc::Service, Corrected, ()>,
 }
 
 impl GuardPorts {
@@ -231,6 +252,7 @@ impl GuardPorts {
             lookahead: subscriber(&node, prefix, "lookahead")?,
             corrected: publisher(&node, prefix, "corrected")?,
             status: publisher(&node, prefix, "status")?,
+            executing: subscriber(&node, prefix, "executing")?,
             node,
         })
     }
@@ -248,6 +270,8 @@ pub struct RobotPorts {
     pub corrected: Subscriber<ipc::Service, Corrected, ()>,
     /// Status in.
     pub status: Subscriber<ipc::Service, Status, ()>,
+    /// The horizon the robot executes, out.
+    pub executing: Publisher<ipc::Service, Corrected, ()>,
 }
 
 impl RobotPorts {
@@ -261,6 +285,7 @@ impl RobotPorts {
             lookahead: publisher(&node, prefix, "lookahead")?,
             corrected: subscriber(&node, prefix, "corrected")?,
             status: subscriber(&node, prefix, "status")?,
+            executing: publisher(&node, prefix, "executing")?,
             node,
         })
     }

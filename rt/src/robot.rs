@@ -22,8 +22,7 @@
 //! received sample is not kept, because holding two iceoryx2 samples starves the subscriber.
 
 use slipguard::online::{
-    CorrectedRef, FollowOptions, FollowStats, Follower, Joints, Setpoint, SetpointSource,
-    check_corrected,
+    FollowOptions, FollowStats, Follower, Joints, Setpoint, SetpointSource, check_corrected,
 };
 use slipguard::robot::JointLimits;
 
@@ -33,6 +32,11 @@ use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION}
 /// Samples the lookahead starts before the robot's plan position: the lag is read from the
 /// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes it grow.
 pub const LAG_SLACK: u64 = 10;
+
+/// Every how many ticks [`RobotNode`] publishes the horizon it executes on
+/// `PREFIX/executing` (a 173 kB copy into shared memory): a restarted guard waits for one
+/// ([`crate::cycle::ADOPT_WAIT_CYCLES`]) before it corrects.
+pub const EXECUTING_EVERY_TICKS: u64 = 10;
 
 /// The largest lag followed (ns): a guard reporting more is not believed.
 pub const MAX_LAG_NS: u64 = 10_000_000_000;
@@ -169,18 +173,7 @@ impl PlanClock {
     }
 }
 
-/// The samples of a held `Corrected`, when there is one.
-fn view(c: &Corrected) -> Option<CorrectedRef<'_>> {
-    let n = (c.len as usize).min(H);
-    Some(CorrectedRef {
-        t0_ns: c.t0_ns,
-        dt_ns: c.dt_ns,
-        q: c.q.get(..n)?,
-        dq: c.dq.get(..n)?,
-        ddq: c.ddq.get(..n)?,
-        flags: c.flags.get(..n)?,
-    })
-}
+use crate::cycle::corrected_view as view;
 
 /// The robot side of the services. See the module documentation.
 pub struct RobotSide {
@@ -193,6 +186,8 @@ pub struct RobotSide {
     last_seq: Option<u64>,
     last_first: usize,
     fresh: bool,
+    /// Where the last setpoint came from.
+    last_source: SetpointSource,
     stats: RobotStats,
     js_seq: u64,
     la_seq: u64,
@@ -262,6 +257,7 @@ impl RobotSide {
             last_seq: None,
             last_first: 0,
             fresh: false,
+            last_source: SetpointSource::Plan,
             stats: RobotStats::default(),
             js_seq: 0,
             la_seq: 0,
@@ -405,6 +401,7 @@ impl RobotSide {
         let sp = self
             .follower
             .tick(t_ns, held.as_ref(), fresh, &|t| plan.at(t));
+        self.last_source = sp.source;
         if started {
             self.stats.samples += 1;
             match sp.source {
@@ -417,6 +414,13 @@ impl RobotSide {
             self.stats.modified += u64::from(sp.modified);
         }
         sp
+    }
+
+    /// The corrected horizon the robot is executing — the held `Corrected` while the last
+    /// setpoint came from it (not from the plan or a blend) — for `PREFIX/executing`, from
+    /// which a restarted guard takes over the correction in progress.
+    pub fn executing(&self) -> Option<&Corrected> {
+        (self.held_valid && self.last_source == SetpointSource::Guard).then_some(&*self.held)
     }
 
     /// Writes the joint state executed at `t_ns` (the setpoint `sp`) into `m`.
@@ -495,6 +499,8 @@ pub struct RobotNode {
     pub corrected_received: u64,
     /// The guard's last status (state, corrections), if any.
     pub last_status: Option<Status>,
+    /// Ticks run.
+    ticks: u64,
 }
 
 impl std::fmt::Debug for RobotNode {
@@ -513,6 +519,7 @@ impl RobotNode {
             ports: RobotPorts::open(prefix, node_name)?,
             corrected_received: 0,
             last_status: None,
+            ticks: 0,
         })
     }
 
@@ -560,6 +567,12 @@ impl RobotNode {
                 side.write_lookahead(t_ns, m);
                 inject.lookahead(t_ns, m);
             });
+        }
+        self.ticks += 1;
+        if self.ticks.is_multiple_of(EXECUTING_EVERY_TICKS)
+            && let Some(e) = self.side.executing()
+        {
+            let _ = ipc::publish_copy(&self.ports.executing, e);
         }
         sp
     }

@@ -124,6 +124,10 @@ pub struct SidecarStats {
     /// while the robot executed an earlier one's correction), if any.
     #[serde(default)]
     pub adopted_offset: Option<[f64; 7]>,
+    /// How it was taken over: the horizon the robot executed (`ExecutedHorizon`) or the
+    /// robot's offset state settled to rest (`RobotState`).
+    #[serde(default)]
+    pub adopted_from: Option<crate::cycle::Adoption>,
 }
 
 /// One correction, for the report.
@@ -244,10 +248,12 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             (None, None) => None,
         };
         let la = ipc::newest(&ports.lookahead);
+        let ex = ipc::newest(&ports.executing);
         let input = CycleInput {
             now_ns: woke,
             joint_state: js.as_ref().map(|s| (s.payload(), ipc::origin(s))),
             lookahead: la.as_ref().map(|s| (s.payload(), ipc::origin(s))),
+            executing: ex.as_ref().map(|s| s.payload()),
         };
         let mut status: Status = zeroed();
         let outcome = match ipc::loan_zeroed(&ports.corrected) {
@@ -265,6 +271,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         };
         drop(js);
         drop(la);
+        drop(ex);
         if ipc::publish(&ports.status, |s| *s = status).is_err() {
             publish_failures += 1;
         }
@@ -319,6 +326,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         publish_failures,
         realtime: rt.to_string(),
         adopted_offset: cycle.adopted_offset(),
+        adopted_from: cycle.adopted_from(),
         rejections: cycle
             .rejections()
             .map(|r| {

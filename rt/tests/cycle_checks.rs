@@ -82,6 +82,7 @@ impl Still {
             now_ns: self.now,
             joint_state: Some((&self.js, 1)),
             lookahead: Some((&*self.la, publisher)),
+            executing: None,
         };
         c.run(input, &mut self.corrected, &mut self.status).state
     }

@@ -3,8 +3,9 @@
 //! `slipguard sim --fault …`, and the sidecar killed (SIGKILL) and restarted mid-correction.
 //! For each: every executed step within v·dt, a·dt and j·dt of the Panda's limits (the
 //! robot never sees a step), the documented state seen, the guard alive afterwards. For the
-//! message faults the guard keeps its word, so the executed trajectory is also clean in a
-//! re-analysis from scratch.
+//! message faults the guard keeps its word, and a restarted sidecar takes over the
+//! correction the robot executes, so the executed trajectory is also clean in a re-analysis
+//! from scratch.
 //!
 //! Then 50 sidecar and 50 sim kill/restart rounds on a long moving plan: every restarted
 //! process opens its ports (no exhausted publisher slots: dead nodes are cleaned up), the
@@ -301,15 +302,28 @@ fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
     let (m, clean) = worst_margin(&exec);
     let stats = json(&f.stats);
     println!(
-        "sidecar SIGKILL + restart at {FAULT_AT_MS} ms: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; |dq|/limit {:.3}, |ddq|/limit {:.3}; worst margin {m:+.4} (clean: {clean}); blends {}, guard lost {}; offset taken over {}",
-        w[0], w[1], w[2], u[0], u[1], sum["blends"], sum["guard_lost"], stats["adopted_offset"]
+        "sidecar SIGKILL + restart at {FAULT_AT_MS} ms: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; |dq|/limit {:.3}, |ddq|/limit {:.3}; worst margin {m:+.4} (clean: {clean}); blends {}, guard lost {}; offset taken over {} from {}",
+        w[0],
+        w[1],
+        w[2],
+        u[0],
+        u[1],
+        sum["blends"],
+        sum["guard_lost"],
+        stats["adopted_offset"],
+        stats["adopted_from"]
     );
     assert!(w.iter().all(|&x| x <= 1.0), "a step {w:?}");
-    assert!(sum["blends"].as_u64().unwrap() >= 1, "and blended");
     assert!(
         !stats["adopted_offset"].is_null(),
         "the restarted sidecar took the robot's offset over"
     );
+    assert_eq!(
+        stats["adopted_from"], "ExecutedHorizon",
+        "from the horizon the robot executed"
+    );
+    // It went on with the correction the robot was executing: the object stays put.
+    assert!(clean, "the executed trajectory slips ({m:+.4})");
     assert!(
         stats["cycles"].as_u64().unwrap() > 100,
         "the second sidecar ran"

@@ -87,6 +87,7 @@ impl Robot {
             now_ns: now,
             joint_state: Some((&js, 1)),
             lookahead: (!matches!(send, Send::NoLookahead) && len >= 2).then_some((&*self.la, 2)),
+            executing: None,
         };
         g.run(input, &mut self.corrected, &mut self.status)
     }

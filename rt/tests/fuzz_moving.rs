@@ -186,6 +186,7 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
                 // Each play is a new robot: new publishers, sequences from 1.
                 joint_state: Some((&js_in, u128::from(2 * plays))),
                 lookahead: send.then_some((la_ref, u128::from(2 * plays + 1))),
+                executing: None,
             };
             let o = cycle.run(input, &mut corrected, &mut status);
             sent += 2;

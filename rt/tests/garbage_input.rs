@@ -103,6 +103,7 @@ fn random_garbage_never_panics_and_leaves_no_trace() {
             now_ns: t,
             joint_state: Some((&js, u128::from(1 + rng.next() % 2))),
             lookahead: Some((&la, u128::from(3 + rng.next() % 2))),
+            executing: None,
         };
         let o = cycle.run(input, &mut corrected, &mut status);
         assert!(o.state <= state::BAD_INPUT);
@@ -126,6 +127,7 @@ fn random_garbage_never_panics_and_leaves_no_trace() {
             now_ns: t,
             joint_state: Some((&js, 10)),
             lookahead: Some((&la, 11)),
+            executing: None,
         };
         cycle.run(input, &mut corrected, &mut status);
     }

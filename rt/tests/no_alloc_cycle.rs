@@ -107,6 +107,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
                 now_ns: now,
                 joint_state: Some((&js, 7)),
                 lookahead: send_la.then_some((&*la, 8)),
+                executing: None,
             };
             // The guard's cycle, counted.
             let (o, a, b) = counted(|| cycle.run(input, &mut corrected, &mut status));

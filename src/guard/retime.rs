@@ -421,6 +421,106 @@ impl Retimer {
         Ok(())
     }
 
+    /// Adds to the flat (`n × 7`) arrays a jerk-limited joint offset that starts in motion
+    /// and comes to rest: sample `start + j` (`j ≥ 0`, sample `start` included) gets
+    /// `δ(t0 + j·dt)` added, where `δ` runs from `from` (offset position, velocity and
+    /// acceleration; rad, rad/s, rad/s²) at `δ`'s time 0 to `to` at rest at time
+    /// `t0 + (reach − start)·dt`, and every sample after `reach` gets `to`. `t0` (s, ≥ 0,
+    /// less than a step) places `δ`'s start before sample `start`, for a state measured
+    /// between samples. This is how a guard that starts while the robot executes someone
+    /// else's correction continues from what the robot does. The limits are the headroom
+    /// the arrays' motion leaves over `start..=reach` (scaled by `limit_factor`), made gentle
+    /// for the size of the move like [`Retimer::retime_move`]'s; positions stay inside the
+    /// joint limits. On error nothing is changed; allocation-free on success and failure.
+    #[allow(clippy::too_many_arguments)]
+    pub fn retime_settle(
+        &mut self,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+        start: usize,
+        reach: usize,
+        t0: f64,
+        from: &[[f64; DOF]; 3],
+        to: &[f64; DOF],
+    ) -> Result<(), RetimeError> {
+        let dt = self.dt;
+        let n = q.len() / DOF;
+        if dq.len() != q.len()
+            || ddq.len() != q.len()
+            || !(start < reach && reach < n)
+            || !(t0.is_finite() && (0.0..dt).contains(&t0))
+            || !from
+                .iter()
+                .chain(std::iter::once(to))
+                .flatten()
+                .all(|x| x.is_finite())
+        {
+            return Err(RetimeError::Shape);
+        }
+        let lim = self.limit_arrays();
+        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
+        for i in start..n {
+            for k in 0..DOF {
+                let x = q[i * DOF + k];
+                qlo[k] = qlo[k].min(x);
+                qhi[k] = qhi[k].max(x);
+            }
+        }
+        let room = room_over(&lim, self.opts.limit_factor, dt, dq, ddq, start, reach)?;
+        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        for k in 0..DOF {
+            // The offset's own start is where the robot is: allowed, even where the arrays'
+            // motion plus it is at a limit (not the settle's to fix).
+            lo[k] = (lim.q_min[k] - qlo[k]).min(from[0][k]).min(to[k]);
+            hi[k] = (lim.q_max[k] - qhi[k]).max(from[0][k]).max(to[k]);
+        }
+        self.input.min_position = Some(lo);
+        self.input.max_position = Some(hi);
+        let duration = t0 + (reach - start) as f64 * dt;
+        // Gentle for the largest of the move, the distance the velocity carries over the
+        // move and the acceleration's; never below the start state's own velocity and
+        // acceleration (Ruckig cannot start outside its limits).
+        let size: [f64; DOF] = std::array::from_fn(|k| {
+            (to[k] - from[0][k])
+                .abs()
+                .max(from[1][k].abs() * duration)
+                .max(from[2][k].abs() * duration * duration)
+        });
+        self.gentle(&room, &size, duration);
+        for k in 0..DOF {
+            let (v, a) = (from[1][k].abs(), from[2][k].abs());
+            if v > room.0[k] || a > room.1[k] {
+                return Err(RetimeError::Infeasible {
+                    duration,
+                    reason: Infeasibility::NoHeadroom(k + 1),
+                });
+            }
+            self.input.max_velocity[k] = self.input.max_velocity[k].max(v * 1.01).min(room.0[k]);
+            self.input.max_acceleration[k] =
+                self.input.max_acceleration[k].max(a * 1.01).min(room.1[k]);
+        }
+        let zero = [0.0; DOF];
+        self.segment((&from[0], &from[1], &from[2]), (to, &zero, &zero), duration)?;
+        let mut s = [[0.0; DOF]; 3];
+        for i in start..=reach {
+            let [sp, sv, sa] = &mut s;
+            self.write(t0 + (i - start) as f64 * dt, sp, sv, sa);
+            for k in 0..DOF {
+                q[i * DOF + k] += s[0][k];
+                dq[i * DOF + k] += s[1][k];
+                ddq[i * DOF + k] += s[2][k];
+            }
+        }
+        for i in reach + 1..n {
+            for k in 0..DOF {
+                q[i * DOF + k] += to[k];
+            }
+        }
+        Ok(())
+    }
+
     /// The limits as arrays (a missing position limit is ±∞).
     fn limit_arrays(&self) -> LimitArrays {
         let pick = |v: &[f64], missing: f64| -> [f64; DOF] {

@@ -58,6 +58,14 @@ impl OnlineGuard {
     /// The plan's positions (rad) at wall time `t_ns` (ns), interpolated between the
     /// horizon's input samples (the plan as received); `None` outside the horizon.
     pub fn input_at(&self, t_ns: u64) -> Option<Joints> {
+        self.input_state_at(t_ns).map(|s| s[0])
+    }
+
+    /// The plan's state at wall time `t_ns` (ns): positions, velocities and accelerations
+    /// (rad, rad/s, rad/s², with respect to plan time: the same as wall time unless a
+    /// slow-down is in progress), interpolated between the horizon's input samples (quintic
+    /// Hermite); `None` outside the horizon.
+    pub fn input_state_at(&self, t_ns: u64) -> Option<[Joints; 3]> {
         if self.len == 0 || self.dt_ns == 0 {
             return None;
         }
@@ -74,16 +82,15 @@ impl OnlineGuard {
         let r = &self.ring;
         let a = self.k(i);
         if i + 1 >= self.len || s == 0.0 {
-            return Some(r.in_q[a]);
+            return Some([r.in_q[a], r.in_dq[a], r.in_ddq[a]]);
         }
         let b = self.k(i + 1);
-        let out = crate::trajectory::hermite5_joints(
+        Some(crate::trajectory::hermite5_joints(
             &[r.in_q[a], r.in_dq[a], r.in_ddq[a]],
             &[r.in_q[b], r.in_dq[b], r.in_ddq[b]],
             self.dt_ns as f64 * 1e-9,
             s,
-        );
-        Some(out[0])
+        ))
     }
 
     /// Writes the horizon's *input* (the plan as received, without the guard's offset, but
