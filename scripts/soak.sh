@@ -17,8 +17,14 @@ bin="${SLIPGUARD_BIN:-target/release/slipguard}"
 mkdir -p "$out"
 "$bin" scenario --out "$out/task1" task1 >/dev/null
 prefix="slipguard_soak_$$"
+# SLIPGUARD_SOAK_RT=1: the sidecar with the real-time set-up (memory locked, SCHED_FIFO 80,
+# pinned to the last CPU), as it would run beside a Franka control loop.
+rt_args=()
+if [ "${SLIPGUARD_SOAK_RT:-0}" = 1 ]; then
+  rt_args=(--lock-memory --priority 80 --cpu $(( $(nproc) - 1 )))
+fi
 "$bin" sidecar --quiet --prefix "$prefix" --grasp "$out/task1/grasp.toml" \
-  --stats "$out/sidecar.json" </dev/null &
+  --stats "$out/sidecar.json" "${rt_args[@]}" </dev/null &
 car=$!
 trap 'kill -9 $car 2>/dev/null || true' EXIT
 sleep 1
@@ -62,6 +68,7 @@ verdicts = [l.strip() for l in open(f"{out}/runs.txt")]
 c = s["cycle_ns"]
 summary = {
     "seconds": rss[-1][0] if rss else 0,
+    "realtime": s.get("realtime"),
     "cycles": s["cycles"],
     "overruns": s["overruns"],
     "cycle_us": {k: round(c[k] / 1e3, 1) for k in ("p50", "p99", "p999", "max") if k in c},

@@ -42,36 +42,43 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
         None => crate::gsfs::build(&grasp, &args.grasp)?.0,
     };
     let margins = evaluate(&gsfs, &series);
+    let dt = traj.dt();
+    let ts = |t: f64| crate::text::secs(t, dt);
     let weight = grasp.mass * 9.81;
     println!("trajectory  {}", args.trajectory.display());
     println!(
         "samples     {} at dt = {} s, duration {} s",
         traj.len(),
-        traj.dt(),
-        traj.duration()
+        dt,
+        ts(traj.duration())
     );
     println!("object      {} kg (weight {:.4} N)", grasp.mass, weight);
     println!(
-        "peak force  {f_peak:.4} N ({:.2}× the weight) at t = {f_t} s",
-        f_peak / weight
+        "peak force  {f_peak:.4} N ({:.2}× the weight) at t = {} s",
+        f_peak / weight,
+        ts(f_t)
     );
-    println!("peak moment {n_peak:.6} N·m at t = {n_t} s");
+    println!("peak moment {n_peak:.6} N·m at t = {} s", ts(n_t));
     println!("GSFS        {} facets", gsfs.facets());
     println!(
         "min margin  {} (least safe sample; ≤ 0 inside)",
-        margins.min_margin
+        crate::text::margin(margins.min_margin)
     );
     match margins.first_violation {
         None => println!("slip        none predicted"),
         Some(t) => {
             println!(
-                "slip        predicted first at t = {t} s, {} interval(s):",
+                "slip        predicted first at t = {} s, {} interval(s):",
+                ts(t),
                 margins.violations.len()
             );
             for v in &margins.violations {
                 println!(
                     "            {} s – {} s, worst margin {} at {} s",
-                    v.start, v.end, v.worst_margin, v.worst_t
+                    ts(v.start),
+                    ts(v.end),
+                    crate::text::margin(v.worst_margin),
+                    ts(v.worst_t)
                 );
             }
         }

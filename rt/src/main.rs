@@ -8,6 +8,7 @@ mod gsfs;
 mod optimize;
 mod plot;
 mod scenario;
+mod text;
 
 fn main() -> std::process::ExitCode {
     cli::run()

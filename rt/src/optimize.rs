@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use slipguard::guard::plan::{GuardOptions, GuardResult, optimize};
+use slipguard::guard::plan::{GuardOptions, GuardResult, first_limit_violation, optimize};
 use slipguard::io::InputError;
 use slipguard::io::grasp_file::read_grasp;
 use slipguard::io::report::AnalysisReport;
@@ -132,7 +132,43 @@ fn output_text(chain: &Chain, r: &GuardResult, cartesian: bool) -> String {
     }
 }
 
+/// The input's feasibility for the robot, before any slip is considered: the first joint
+/// limit (position, velocity, acceleration, jerk) its joint trajectory breaks is bad input
+/// (exit 2), naming the joint, the limit and the time — no correction can make a
+/// trajectory the robot cannot follow safe. For a Cartesian file the joint trajectory is
+/// the one IK found through its poses (and the line is the pose's).
+fn check_feasible(
+    chain: &Chain,
+    joint: &JointTrajectory,
+    path: &Path,
+    cartesian: bool,
+) -> Result<(), InputError> {
+    let Some((i, v)) = first_limit_violation(chain, joint) else {
+        return Ok(());
+    };
+    let t = joint.t0() + i as f64 * joint.dt();
+    let through = if cartesian {
+        "the joint trajectory through these poses"
+    } else {
+        "the trajectory"
+    };
+    let msg = format!(
+        "{through} breaks a joint limit of {} at t = {} s: {v}; the input is infeasible for this robot (slip was not analysed, nothing written)",
+        chain.name(),
+        crate::text::secs(t, joint.dt())
+    );
+    let field = format!("{}{}", v.kind.quantity(), v.joint + 1);
+    Err(if cartesian {
+        InputError::field(path, Some(i + 2), field, msg)
+    } else {
+        InputError::field(path, None, field, msg)
+    })
+}
+
 /// Runs `slipguard optimize`; `Ok(true)` when resolved, `Ok(false)` when not (exit 1).
+/// Verdicts, in order: unreadable or infeasible input (joint limits) is an error (exit 2);
+/// an input that is already safe is written back unchanged (exit 0); else the corrected
+/// trajectory (exit 0), or the slowed-down fallback or nothing (exit 1).
 pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
     let opts = options(args)?;
     let grasp = read_grasp(&args.grasp)?;
@@ -145,60 +181,91 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
         Trajectory::Joint(j) => (j.clone(), false),
         Trajectory::Cartesian(c) => (joints_of(&chain, c, &args.trajectory)?, true),
     };
+    check_feasible(&chain, &joint, &args.trajectory, cartesian)?;
     let (gsfs, _) = crate::gsfs::build(&grasp, &args.grasp)?;
     let r = optimize(&chain, &grasp.object(), &gsfs, &joint, &opts)
         .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
     let resolved = r.unresolved.is_empty();
+    let dt = joint.dt();
+    let ts = |t: f64| crate::text::secs(t, dt);
+    let mg = crate::text::margin;
+    // Nothing to correct: the input is the answer, byte for byte.
+    let already_safe = resolved
+        && r.limits_ok
+        && r.corrections.is_empty()
+        && r.slowdown.is_none()
+        && r.duration_after == r.duration_before;
 
     println!(
         "trajectory  {} ({} samples, {} s)",
         args.trajectory.display(),
         joint.len(),
-        r.duration_before
+        ts(r.duration_before)
     );
     match r.margins_before.first_violation {
         Some(t) => println!(
-            "before      slip predicted first at t = {t} s, min margin {}",
-            r.margins_before.min_margin
+            "before      slip predicted first at t = {} s, min margin {}",
+            ts(t),
+            mg(r.margins_before.min_margin)
         ),
         None => println!(
             "before      no slip predicted, min margin {}",
-            r.margins_before.min_margin
+            mg(r.margins_before.min_margin)
         ),
     }
     for c in &r.corrections {
         println!(
-            "correction  t = {} s: reoriented {:.2}°, margin {:.4} → {:.4}, re-timed {} s – {} s",
-            c.t, c.angle_deg, c.margin_before, c.margin_after, c.window_start, c.window_end
+            "correction  t = {} s: reoriented {:.2}°, margin {} → {}, re-timed {} s – {} s",
+            ts(c.t),
+            c.angle_deg,
+            mg(c.margin_before),
+            mg(c.margin_after),
+            ts(c.window_start),
+            ts(c.window_end)
         );
     }
     println!("iterations  {}", r.iterations);
     println!(
         "after       min margin {} (target ≤ −{}), joint limits {}",
-        r.margins.min_margin,
+        mg(r.margins.min_margin),
         opts.reorient.safety,
         if r.limits_ok { "respected" } else { "VIOLATED" }
     );
     println!(
         "duration    {} s → {} s",
-        r.duration_before, r.duration_after
+        ts(r.duration_before),
+        ts(r.duration_after)
     );
     for u in &r.unresolved {
         println!(
             "unresolved  t = {} s (margin {}): {}",
-            u.t, u.margin, u.reason
+            ts(u.t),
+            mg(u.margin),
+            u.reason
         );
     }
     let mut written = None;
-    if resolved && r.limits_ok {
+    if already_safe {
+        std::fs::copy(&args.trajectory, &args.output).map_err(|e| {
+            InputError::file(
+                &args.output,
+                format!("could not write the unchanged input there: {e}"),
+            )
+        })?;
+        println!(
+            "verdict     already safe (every margin ≤ −{}): nothing to correct; the input is written back unchanged",
+            opts.reorient.safety
+        );
+        written = Some(args.output.clone());
+    } else if resolved && r.limits_ok {
         write_text(&args.output, &output_text(&chain, &r, cartesian))?;
         written = Some(args.output.clone());
     } else if let Some(f) = r.slowdown {
         let slowed = args.output.with_extension("slowed.csv");
         write_text(&slowed, &output_text(&chain, &r, cartesian))?;
         println!(
-            "fallback    slowed down ×{f:.2} (duration +{:.3} s) makes every sample safe: {}",
-            r.duration_after - r.duration_before,
+            "fallback    slowed down ×{f:.2} (duration +{} s) makes every sample safe: {}",
+            ts(r.duration_after - r.duration_before),
             slowed.display()
         );
         println!(

@@ -11,8 +11,9 @@ fn tmp(name: &str) -> PathBuf {
     common::tmp("opt", name)
 }
 
-fn scenario(task: &str) -> PathBuf {
-    let dir = tmp(task);
+/// The scenario written into its own folder `tag` (tests run in parallel).
+fn scenario_in(task: &str, tag: &str) -> PathBuf {
+    let dir = tmp(tag);
     let out = bin()
         .args(["scenario", task, "--out"])
         .arg(&dir)
@@ -42,7 +43,7 @@ fn optimize(dir: &Path, extra: &[&str], out: &Path) -> Output {
 
 #[test]
 fn task1_optimizes_and_the_result_analyzes_clean() {
-    let dir = scenario("task1");
+    let dir = scenario_in("task1", "task1_clean");
     let out = tmp("task1_opt.csv");
     let json = tmp("task1_opt.json");
     let o = optimize(&dir, &["--json", json.to_str().unwrap()], &out);
@@ -54,7 +55,7 @@ fn task1_optimizes_and_the_result_analyzes_clean() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(
-        stdout.contains("correction  t = ") && stdout.contains("duration    2 s → 2 s"),
+        stdout.contains("correction  t = ") && stdout.contains("duration    2.000 s → 2.000 s"),
         "{stdout}"
     );
     let r: serde_json::Value =
@@ -85,7 +86,7 @@ fn task1_optimizes_and_the_result_analyzes_clean() {
 
 #[test]
 fn unsaveable_grasp_exits_1_and_writes_no_trajectory() {
-    let dir = scenario("task2");
+    let dir = scenario_in("task2", "task2_unsaveable");
     // A 0.5 kg object in the same weak pinch: no orientation, no speed saves it.
     let g = std::fs::read_to_string(dir.join("grasp.toml"))
         .unwrap()
@@ -104,7 +105,7 @@ fn unsaveable_grasp_exits_1_and_writes_no_trajectory() {
 
 #[test]
 fn orientation_limit_falls_back_to_a_slower_trajectory_and_exits_1() {
-    let dir = scenario("task2");
+    let dir = scenario_in("task2", "task2_fallback");
     let out = tmp("slow_opt.csv");
     let o = optimize(&dir, &["--max-angle-deg", "20"], &out);
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -115,7 +116,7 @@ fn orientation_limit_falls_back_to_a_slower_trajectory_and_exits_1() {
 
 #[test]
 fn bad_optimize_input_exits_2_with_a_clear_message() {
-    let dir = scenario("task1");
+    let dir = scenario_in("task1", "task1_bad");
     // Unknown grasp field.
     let g = std::fs::read_to_string(dir.join("grasp.toml"))
         .unwrap()
@@ -169,7 +170,7 @@ fn bad_optimize_input_exits_2_with_a_clear_message() {
 
 #[test]
 fn plots_are_written_as_png_and_svg() {
-    let dir = scenario("task1");
+    let dir = scenario_in("task1", "task1_plots");
     for ext in ["png", "svg"] {
         let fig = tmp(&format!("fig.{ext}"));
         let o = optimize(
@@ -220,7 +221,7 @@ fn demo_runs_the_main_job_and_reports_clean() {
 
 #[test]
 fn unreachable_cartesian_input_exits_2_naming_the_line() {
-    let dir = scenario("task1");
+    let dir = scenario_in("task1", "task1_far");
     let mut s = String::from("t,x,y,z,qw,qx,qy,qz\n");
     for i in 0..10 {
         let x = if i == 6 { 2.5 } else { 0.4 };
@@ -249,4 +250,116 @@ fn unreachable_cartesian_input_exits_2_naming_the_line() {
             && e.contains("not reachable"),
         "{e}"
     );
+}
+
+/// The optimized Task 1 is already safe: optimizing it again corrects nothing, exits 0 and
+/// writes the input back byte for byte.
+#[test]
+fn an_already_safe_trajectory_is_written_back_unchanged_and_exits_0() {
+    let dir = scenario_in("task1", "task1_safe");
+    let fixed = tmp("safe_in.csv");
+    let o = optimize(&dir, &[], &fixed);
+    assert_eq!(o.status.code(), Some(0));
+    let again = tmp("safe_out.csv");
+    let o = bin()
+        .arg("optimize")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(&fixed)
+        .arg("-o")
+        .arg(&again)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("already safe"), "{stdout}");
+    assert!(!stdout.contains("correction  t"), "{stdout}");
+    assert_eq!(
+        std::fs::read(&fixed).unwrap(),
+        std::fs::read(&again).unwrap(),
+        "written back unchanged"
+    );
+}
+
+/// Task 1's poses three times as fast: IK reaches every one, but the joints then move
+/// faster than the Panda's velocity limits (Task 1 uses 52 % of them) — infeasible input,
+/// exit 2 naming the joint, the limit and the time, before any slip is considered.
+#[test]
+fn a_cartesian_input_too_fast_for_the_joints_exits_2_naming_joint_limit_and_time() {
+    use slipguard::robot::{ChainData, panda};
+    use slipguard::trajectory::CartesianTrajectory;
+    let dir = scenario_in("task1", "task1_fast");
+    let plan = slipguard::io::trajectory_csv::read_trajectory(
+        &dir.join("trajectory.csv"),
+        &panda::chain(),
+        Default::default(),
+    )
+    .unwrap();
+    let slipguard::trajectory::Trajectory::Joint(j) = plan.trajectory else {
+        panic!("a joint file")
+    };
+    let chain = panda::chain();
+    let mut data = ChainData::new(&chain);
+    let poses = j
+        .samples()
+        .map(|s| *chain.forward_kinematics(&mut data, s.q).unwrap())
+        .collect();
+    let fast = CartesianTrajectory::new(0.0, j.dt() / 3.0, poses).unwrap();
+    let path = tmp("too_fast.csv");
+    std::fs::write(&path, slipguard::io::trajectory_csv::cartesian_csv(&fast)).unwrap();
+    let out = tmp("too_fast_out.csv");
+    let _ = std::fs::remove_file(&out);
+    let o = bin()
+        .arg("optimize")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(&path)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    println!("{e}");
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("too_fast.csv")
+            && e.contains("`dq")
+            && e.contains("infeasible")
+            && e.contains("at t = "),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+/// The text output gives times to the sample and margins to 4 decimals (no float noise
+/// such as `0.6900000000000001`); the JSON keeps the round-trip floats.
+#[test]
+fn text_output_is_rounded_for_people() {
+    let dir = scenario_in("task1", "task1_text");
+    let out = tmp("rounded.csv");
+    let o = optimize(&dir, &[], &out);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let a = bin()
+        .arg("analyze")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(dir.join("trajectory.csv"))
+        .output()
+        .unwrap();
+    let text = format!("{stdout}{}", String::from_utf8_lossy(&a.stdout));
+    // No float noise: no number with more than 6 decimals (times at 1 ms have 3, margins
+    // 4, the peak moment in N·m 6).
+    for word in text.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
+        if let Some((_, frac)) = word.split_once('.') {
+            assert!(frac.len() <= 6, "`{word}` in:\n{text}");
+        }
+    }
+    assert!(
+        text.contains("slip predicted first at t = 0.858 s, min margin +0.0834"),
+        "{text}"
+    );
+    assert!(text.contains("worst margin +0.0834 at 1.003 s"), "{text}");
 }

@@ -120,14 +120,32 @@ fn predict(
 
 /// Checks every limit of `t` for `chain` (jerks as finite differences of the accelerations).
 pub fn within_limits(chain: &Chain, t: &JointTrajectory) -> bool {
+    first_limit_violation(chain, t).is_none()
+}
+
+/// The first violation of `chain`'s limits in `t` and the sample where it is: positions
+/// first (the most basic limit), then velocities, accelerations and jerks (finite
+/// differences of the accelerations), each scanned over the whole trajectory; `None` when
+/// `t` is feasible for the robot.
+pub fn first_limit_violation(
+    chain: &Chain,
+    t: &JointTrajectory,
+) -> Option<(usize, crate::robot::LimitViolation)> {
     let l = chain.limits();
+    let first = |f: &dyn Fn(usize) -> Option<crate::robot::LimitViolation>| {
+        (0..t.len()).find_map(|i| f(i).map(|v| (i, v)))
+    };
     let jerk = t.jerks();
-    t.samples().zip(jerk.chunks_exact(t.dof())).all(|(s, j)| {
-        l.check_position(s.q).is_none()
-            && l.check_velocity(s.dq).is_none()
-            && l.check_acceleration(s.ddq).is_none()
-            && l.check_jerk(j).is_none()
-    })
+    let dof = t.dof().max(1);
+    first(&|i| t.sample(i).and_then(|s| l.check_position(s.q)))
+        .or_else(|| first(&|i| t.sample(i).and_then(|s| l.check_velocity(s.dq))))
+        .or_else(|| first(&|i| t.sample(i).and_then(|s| l.check_acceleration(s.ddq))))
+        .or_else(|| {
+            first(&|i| {
+                jerk.get(i * dof..(i + 1) * dof)
+                    .and_then(|j| l.check_jerk(j))
+            })
+        })
 }
 
 /// Runs the loop on `traj` for `object` held by `chain` with grasp space `gsfs`.
