@@ -68,3 +68,98 @@ pub fn evaluate(gsfs: &Gsfs, series: &PredictedSeries) -> MarginSeries {
         first_violation,
     }
 }
+
+/// A sample checked under the exact friction cones ([`exact_checks`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExactCheck {
+    /// Sample index.
+    pub index: usize,
+    /// Its time (s).
+    pub t: f64,
+    /// Its margin on the GSFS (the pyramid model).
+    pub margin: f64,
+    /// The friction factor its wrench needs under the pyramids (`κ ≤ 1`: resisted;
+    /// `null` in JSON: beyond [`crate::grasp::utilisation::KAPPA_MAX`]).
+    pub kappa_pyramid: f64,
+    /// The friction factor it needs under the exact Coulomb cones.
+    pub kappa_exact: f64,
+}
+
+/// Samples within this of the boundary (`margin > −NEAR_BOUNDARY`) are checked with the
+/// flagged ones by [`exact_checks`].
+pub const NEAR_BOUNDARY: f64 = 0.02;
+
+/// The samples [`exact_checks`] looks at: the least safe sample, the worst of each
+/// violating run, and then, evenly spread, the others that are flagged or within
+/// [`NEAR_BOUNDARY`] of the boundary — `max` in all at most, in time order.
+pub fn samples_to_check(m: &MarginSeries, max: usize) -> Vec<usize> {
+    let n = m.margins.len();
+    let mut pick: Vec<usize> = Vec::new();
+    if n == 0 || max == 0 {
+        return pick;
+    }
+    let worst = (0..n)
+        .max_by(|&a, &b| m.margins[a].total_cmp(&m.margins[b]))
+        .unwrap_or(0);
+    pick.push(worst);
+    // The worst sample of each run of violating samples.
+    let mut run: Option<usize> = None;
+    for (i, &x) in m.margins.iter().enumerate() {
+        if x > 0.0 {
+            run = Some(match run {
+                Some(r) if m.margins[r] >= x => r,
+                _ => i,
+            });
+        } else if let Some(r) = run.take() {
+            pick.push(r);
+        }
+    }
+    pick.extend(run);
+    let near: Vec<usize> = (0..n).filter(|&i| m.margins[i] > -NEAR_BOUNDARY).collect();
+    let room = max.saturating_sub(pick.len());
+    if room > 0 && !near.is_empty() {
+        let step = (near.len() as f64 / room as f64).max(1.0);
+        let mut x = 0.0;
+        while (x as usize) < near.len() && pick.len() < max {
+            pick.push(near[x as usize]);
+            x += step;
+        }
+    }
+    pick.sort_unstable();
+    pick.dedup();
+    pick.truncate(max);
+    pick
+}
+
+/// At the samples `indices` of `series` (with margins `m` on `gsfs`), the friction the
+/// required wrench needs under the pyramids and under the exact cones of `contacts`
+/// ([`crate::grasp::utilisation::friction_utilisation`]): how conservative the pyramid
+/// model is on this trajectory. Offline (clarabel; every solve allocates).
+pub fn exact_checks(
+    contacts: &[crate::grasp::Contact],
+    opts: &crate::io::grasp_file::GsfsOptions,
+    gsfs: &Gsfs,
+    series: &PredictedSeries,
+    m: &MarginSeries,
+    indices: &[usize],
+) -> Result<Vec<ExactCheck>, crate::grasp::oracle::OracleError> {
+    use crate::grasp::utilisation::{FrictionModel, friction_utilisation};
+    let mut out = Vec::with_capacity(indices.len());
+    for &i in indices {
+        let (Some(p), Some(&t), Some(&margin)) =
+            (series.samples.get(i), series.t.get(i), m.margins.get(i))
+        else {
+            continue;
+        };
+        let w = gsfs.scale(&p.wrench);
+        let k = |model| friction_utilisation(contacts, opts, &w, model).map(|u| u.factor());
+        out.push(ExactCheck {
+            index: i,
+            t,
+            margin,
+            kappa_pyramid: k(FrictionModel::Pyramid)?,
+            kappa_exact: k(FrictionModel::Exact)?,
+        });
+    }
+    Ok(out)
+}

@@ -84,6 +84,23 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
         }
     }
 
+    let exact = if args.exact {
+        let idx = slipguard::margin::samples_to_check(&margins, args.exact_samples);
+        let checks = slipguard::margin::exact_checks(
+            &grasp.contacts,
+            &grasp.gsfs,
+            &gsfs,
+            &series,
+            &margins,
+            &idx,
+        )
+        .map_err(|e| InputError::file(&args.grasp, format!("exact-cone check: {e}")))?;
+        print_exact(&checks, dt);
+        Some(checks)
+    } else {
+        None
+    };
+
     if let Some(fig) = &args.plot {
         let c = crate::plot::Curve {
             series: &series,
@@ -100,10 +117,52 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
         println!("figure      {}", fig.display());
     }
     if let Some(out) = &args.json {
-        let report = AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
-            .with_margins(gsfs.facets(), &margins);
+        let mut report =
+            AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
+                .with_margins(gsfs.facets(), &margins);
+        report.exact = exact;
         write_text(out, &report.to_json())?;
         println!("report      {}", out.display());
     }
     Ok(())
+}
+
+/// The `--exact` lines: what was checked, the samples that slip under either model, and how
+/// much more friction the pyramid asks for than the exact cones.
+fn print_exact(checks: &[slipguard::margin::ExactCheck], dt: f64) {
+    let ts = |t: f64| crate::text::secs(t, dt);
+    let k = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.3}")
+        } else {
+            format!("> {}", slipguard::grasp::utilisation::KAPPA_MAX)
+        }
+    };
+    let slips_p = checks.iter().filter(|c| c.kappa_pyramid > 1.0).count();
+    let slips_e = checks.iter().filter(|c| c.kappa_exact > 1.0).count();
+    println!(
+        "exact cones {} samples checked (the least safe, each run's worst, others flagged or within {} of the boundary); friction needed κ (≤ 1: held), pyramid → exact:",
+        checks.len(),
+        slipguard::margin::NEAR_BOUNDARY
+    );
+    let mut shown: Vec<&slipguard::margin::ExactCheck> = checks.iter().collect();
+    shown.sort_by(|a, b| b.margin.total_cmp(&a.margin));
+    for c in shown.iter().take(5) {
+        println!(
+            "            t = {} s  margin {}  κ {} → {}",
+            ts(c.t),
+            crate::text::margin(c.margin),
+            k(c.kappa_pyramid),
+            k(c.kappa_exact)
+        );
+    }
+    let extra = checks
+        .iter()
+        .filter(|c| c.kappa_exact > 0.0 && c.kappa_pyramid.is_finite())
+        .map(|c| c.kappa_pyramid / c.kappa_exact - 1.0)
+        .fold(0.0f64, f64::max);
+    println!(
+        "            slip at {slips_p} of them under the pyramid, {slips_e} under the exact cones; the pyramid asks up to {:.1} % more friction",
+        100.0 * extra
+    );
 }

@@ -74,6 +74,14 @@ pub struct AnalyzeArgs {
     /// instead of rejecting the trajectory.
     #[arg(long)]
     pub allow_limit_violations: bool,
+    /// Also check the flagged and near-boundary samples under the exact (second-order)
+    /// friction cones: the friction each needs under the pyramid model and under the exact
+    /// cones, to show how conservative the pyramid is on this trajectory.
+    #[arg(long)]
+    pub exact: bool,
+    /// Samples checked by `--exact` at most.
+    #[arg(long, default_value_t = 64)]
+    pub exact_samples: usize,
 }
 
 /// Parses the command line, runs the command and maps its outcome to an exit code.

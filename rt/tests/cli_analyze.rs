@@ -325,3 +325,54 @@ fn corrupt_gsfs_file_exits_2() {
         .unwrap();
     expect_bad_input(&out, &["bad_gsfs.json", "a[0]", "unit-norm"]);
 }
+
+/// `--exact` on the paper's Task 2: at every checked sample the exact cones need no more
+/// friction than the inscribed pyramids (each pyramid lies inside its cone), and the
+/// pyramid's answer agrees with the GSFS margin (κ > 1 exactly where the margin is > 0:
+/// the LP on the generators against the H-representation, two independent routes).
+#[test]
+fn exact_cone_check_bounds_the_pyramid_and_agrees_with_the_margin() {
+    let dir = tmp("exact");
+    let s = bin()
+        .args(["scenario", "task2", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(s.status.success());
+    let json = dir.join("exact.json");
+    let o = bin()
+        .arg("analyze")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(dir.join("trajectory.csv"))
+        .arg("--exact")
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("exact cones") && stdout.contains("more friction"),
+        "{stdout}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let checks = r["exact"].as_array().unwrap();
+    assert!(checks.len() >= 30, "{} checked", checks.len());
+    let mut flagged = 0;
+    for c in checks {
+        let (m, kp, ke) = (
+            c["margin"].as_f64().unwrap(),
+            c["kappa_pyramid"].as_f64().unwrap(),
+            c["kappa_exact"].as_f64().unwrap(),
+        );
+        assert!(ke <= kp + 1e-6, "exact {ke} > pyramid {kp} at {c}");
+        if m.abs() > 1e-4 {
+            assert_eq!(kp > 1.0, m > 0.0, "margin {m}, κ pyramid {kp}");
+        }
+        flagged += usize::from(m > 0.0);
+    }
+    assert!(flagged > 0, "the slip's samples are among those checked");
+}

@@ -5,6 +5,7 @@ mod contact;
 pub mod gsfs;
 pub mod hull;
 pub mod oracle;
+pub mod utilisation;
 
 pub use contact::{Contact, ScaledWrench};
 pub use gsfs::{BuildStats, Generators, Gsfs, GsfsError, GsfsKind};

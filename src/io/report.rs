@@ -51,6 +51,9 @@ pub struct AnalysisReport {
     /// Runs of violating samples.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub violations: Option<Vec<Violation>>,
+    /// Samples checked under the exact friction cones (`analyze --exact`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exact: Option<Vec<crate::margin::ExactCheck>>,
     /// The series.
     pub series: Series,
 }
@@ -88,6 +91,7 @@ impl AnalysisReport {
             min_margin: None,
             first_violation: None,
             violations: None,
+            exact: None,
             series,
         }
     }
