@@ -1,6 +1,9 @@
 //! Inverse kinematics of the flange pose: damped least squares on the geometric Jacobian,
-//! with a null-space pull toward a rest configuration and the joint position limits
-//! respected. Allocation-free after [`IkSolver::new`].
+//! with a null-space pull toward a rest configuration and a push away from the joint
+//! position limits; a joint that a step would take past its limit is locked there and the
+//! step solved again without it (so that the others finish the task instead of stalling).
+//! Allocation-free after [`IkSolver::new`]. [`joint_trajectory_through`] tries several
+//! seeds for a trajectory's first pose.
 
 use nalgebra::{Matrix6, Vector6};
 
@@ -24,6 +27,12 @@ pub struct IkOptions {
     pub max_step: f64,
     /// Distance kept from the joint position limits (rad, default 1e-3).
     pub limit_margin: f64,
+    /// Width of the band next to each position limit, as a fraction of the joint's range,
+    /// in which the null space pushes the joint back out (default 0.1).
+    pub limit_band: f64,
+    /// Gain of that push per iteration (default 0: off; [`IkOptions::along_trajectory`]
+    /// turns it on).
+    pub limit_gain: f64,
 }
 
 impl Default for IkOptions {
@@ -36,6 +45,20 @@ impl Default for IkOptions {
             null_gain: 0.2,
             max_step: 0.2,
             limit_margin: 1e-3,
+            limit_band: 0.1,
+            limit_gain: 0.0,
+        }
+    }
+}
+
+impl IkOptions {
+    /// The settings for IK along a trajectory ([`joint_trajectory_through`]): the defaults
+    /// with the push out of the limit bands on (gain 0.1), so that the warm-started
+    /// solutions keep room to follow the path instead of drifting onto a limit.
+    pub fn along_trajectory() -> Self {
+        Self {
+            limit_gain: 0.1,
+            ..Self::default()
         }
     }
 }
@@ -82,6 +105,7 @@ pub struct IkSolver {
     q: Vec<f64>,
     step: Vec<f64>,
     pull: Vec<f64>,
+    locked: Vec<bool>,
     opts: IkOptions,
 }
 
@@ -94,6 +118,7 @@ impl IkSolver {
             q: vec![0.0; n],
             step: vec![0.0; n],
             pull: vec![0.0; n],
+            locked: vec![false; n],
             opts,
         }
     }
@@ -148,42 +173,57 @@ impl IkSolver {
             if it == self.opts.max_iterations {
                 break;
             }
-            let j = &self.data.jacobian;
+            // Null-space pull toward `rest`, and out of the bands next to the limits.
+            for (k, ((p, &qr), &qi)) in self.pull.iter_mut().zip(rest).zip(&self.q).enumerate() {
+                let (lo, hi) = (
+                    lim.q_min.get(k).copied().unwrap_or(f64::NEG_INFINITY),
+                    lim.q_max.get(k).copied().unwrap_or(f64::INFINITY),
+                );
+                let band = if (hi - lo).is_finite() {
+                    self.opts.limit_band * (hi - lo)
+                } else {
+                    0.0
+                };
+                let push = if qi > hi - band {
+                    (hi - band) - qi
+                } else if qi < lo + band {
+                    (lo + band) - qi
+                } else {
+                    0.0
+                };
+                *p = self.opts.null_gain * (qr - qi) + self.opts.limit_gain * push;
+            }
             let e = Vector6::new(dr.x, dr.y, dr.z, dp.x, dp.y, dp.z);
-            let mut a = Matrix6::<f64>::zeros();
-            for r in 0..6 {
-                for c in 0..6 {
-                    a[(r, c)] = j.row(r).dot(&j.row(c));
+            self.locked.fill(false);
+            let mut largest = None;
+            // At most one re-solve per joint that locks.
+            for _ in 0..=self.q.len() {
+                let Some(l) = self.step_with_locked(&e, lam2) else {
+                    break;
+                };
+                largest = Some(l);
+                let mut newly = false;
+                for (k, (&q, &s)) in self.q.iter().zip(&self.step).enumerate() {
+                    let (lo, hi) = (
+                        lim.q_min.get(k).copied().unwrap_or(f64::NEG_INFINITY)
+                            + self.opts.limit_margin,
+                        lim.q_max.get(k).copied().unwrap_or(f64::INFINITY) - self.opts.limit_margin,
+                    );
+                    let out = (q >= hi - 1e-12 && s > 0.0) || (q <= lo + 1e-12 && s < 0.0);
+                    if out && let Some(lk) = self.locked.get_mut(k) {
+                        if !*lk {
+                            *lk = true;
+                            newly = true;
+                        }
+                    }
                 }
-                a[(r, r)] += lam2;
+                if !newly {
+                    break;
+                }
             }
-            // The null-space projector uses (almost) no damping: a damped one leaks the pull
-            // into the task and stalls convergence at ~λ²·|z|.
-            let mut a0 = a;
-            for r in 0..6 {
-                a0[(r, r)] += 1e-12 - lam2;
-            }
-            let (Some(chol), Some(chol0)) = (a.cholesky(), a0.cholesky()) else {
+            let Some(largest) = largest else {
                 break;
             };
-            let y = chol.solve(&e);
-            // Null-space pull: z − Jᵀ A⁻¹ J z.
-            for ((p, &qr), &qi) in self.pull.iter_mut().zip(rest).zip(&self.q) {
-                *p = self.opts.null_gain * (qr - qi);
-            }
-            let mut jz = Vector6::<f64>::zeros();
-            for (k, &z) in self.pull.iter().enumerate() {
-                for r in 0..6 {
-                    jz[r] += j[(r, k)] * z;
-                }
-            }
-            let yz = chol0.solve(&jz);
-            let mut largest: f64 = 0.0;
-            for (k, (s, &z)) in self.step.iter_mut().zip(&self.pull).enumerate() {
-                let col = j.column(k);
-                *s = col.dot(&y) + z - col.dot(&yz);
-                largest = largest.max(s.abs());
-            }
             let scale = if largest > self.opts.max_step {
                 self.opts.max_step / largest
             } else {
@@ -208,12 +248,104 @@ impl IkSolver {
             rotation_error: re,
         })
     }
+
+    /// One damped-least-squares step toward the task error `e` (rotation; translation) with
+    /// the null-space pull in `self.pull`, using only the joints not `locked` (a locked
+    /// joint's step is 0); writes `self.step` and returns its largest magnitude, `None` when
+    /// the system cannot be solved.
+    fn step_with_locked(&mut self, e: &Vector6<f64>, lam2: f64) -> Option<f64> {
+        let j = &self.data.jacobian;
+        let free = |k: usize| !self.locked.get(k).copied().unwrap_or(false);
+        let mut a = Matrix6::<f64>::zeros();
+        for k in (0..j.ncols()).filter(|&k| free(k)) {
+            let col = j.column(k);
+            for r in 0..6 {
+                for c in 0..6 {
+                    a[(r, c)] += col[r] * col[c];
+                }
+            }
+        }
+        for r in 0..6 {
+            a[(r, r)] += lam2;
+        }
+        // The null-space projector uses (almost) no damping: a damped one leaks the pull
+        // into the task and stalls convergence at ~λ²·|z|.
+        let mut a0 = a;
+        for r in 0..6 {
+            a0[(r, r)] += 1e-12 - lam2;
+        }
+        let (chol, chol0) = (a.cholesky()?, a0.cholesky()?);
+        let y = chol.solve(e);
+        let mut jz = Vector6::<f64>::zeros();
+        for (k, &z) in self.pull.iter().enumerate() {
+            if free(k) {
+                for r in 0..6 {
+                    jz[r] += j[(r, k)] * z;
+                }
+            }
+        }
+        let yz = chol0.solve(&jz);
+        let mut largest: f64 = 0.0;
+        for (k, (s, &z)) in self.step.iter_mut().zip(&self.pull).enumerate() {
+            *s = if free(k) {
+                let col = j.column(k);
+                col.dot(&y) + z - col.dot(&yz)
+            } else {
+                0.0
+            };
+            largest = largest.max(s.abs());
+        }
+        Some(largest)
+    }
+}
+
+/// Seeds tried for a trajectory's first pose after the caller's: the middle of every joint's
+/// range, then points of a Halton sequence over the ranges (deterministic, spread evenly).
+pub const EXTRA_SEEDS: usize = 24;
+
+/// The `i`-th point of the Halton sequence in base `b` (in `[0, 1)`).
+fn halton(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// Seed `k` (0-based) of [`EXTRA_SEEDS`] for `chain`: 0 is the middle of the ranges; then
+/// Halton points, kept 5 % inside each range (joints without a finite range: 0).
+fn extra_seed(chain: &Chain, k: usize) -> Vec<f64> {
+    const BASES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+    let lim = chain.limits();
+    (0..chain.dof())
+        .map(|j| {
+            let (lo, hi) = (
+                lim.q_min.get(j).copied().unwrap_or(f64::NEG_INFINITY),
+                lim.q_max.get(j).copied().unwrap_or(f64::INFINITY),
+            );
+            if !(hi - lo).is_finite() {
+                return 0.0;
+            }
+            let u = if k == 0 {
+                0.5
+            } else {
+                0.05 + 0.9 * halton(k, BASES[j % BASES.len()])
+            };
+            lo + u * (hi - lo)
+        })
+        .collect()
 }
 
 /// Joint trajectory through flange poses `W_T_F` (one per sample, `dt` s apart from `t0`):
-/// IK at each sample seeded with, and pulled toward, the previous solution (the first with
-/// `seed`); velocities and accelerations are the finite differences of
-/// [`crate::trajectory`]. On failure, the sample index and IK's error.
+/// IK at each sample seeded with, and pulled toward, the previous solution; velocities and
+/// accelerations are the finite differences of [`crate::trajectory`]. The first pose is
+/// solved from `seed` and, when that branch of solutions does not carry through the whole
+/// trajectory (a pose unreachable from it, or a joint limit in its way), from the middle
+/// of the joint ranges and [`EXTRA_SEEDS`] more spread over them — "unreachable" only when
+/// no seed gets through. On failure, the sample index the furthest attempt reached and
+/// IK's error there.
 pub fn joint_trajectory_through(
     chain: &Chain,
     poses: &[Pose],
@@ -224,7 +356,55 @@ pub fn joint_trajectory_through(
     use crate::trajectory::{JointTrajectory, first_derivative, second_derivative};
     let dof = chain.dof();
     chain.check_dof(seed.len()).map_err(|e| (0, e.into()))?;
-    let mut ik = IkSolver::new(chain, IkOptions::default());
+    let mut ik = IkSolver::new(chain, IkOptions::along_trajectory());
+    let mut best_err: Option<(usize, IkError)> = None;
+    let seeds =
+        std::iter::once(seed.to_vec()).chain((0..=EXTRA_SEEDS).map(|k| extra_seed(chain, k)));
+    for first_seed in seeds {
+        match track(chain, &mut ik, poses, &first_seed) {
+            Ok(all) => {
+                let dq = first_derivative(&all, dof, dt);
+                let ddq = second_derivative(&all, dof, dt);
+                return JointTrajectory::new(t0, dt, dof, all, Some(dq), Some(ddq)).map_err(|_| {
+                    (
+                        poses.len(),
+                        IkError::NotReached {
+                            iterations: 0,
+                            position_error: f64::NAN,
+                            rotation_error: f64::NAN,
+                        },
+                    )
+                });
+            }
+            Err((i, e)) => {
+                if matches!(e, IkError::NonFinite | IkError::Chain(_)) {
+                    return Err((i, e));
+                }
+                if best_err.as_ref().is_none_or(|(b, _)| i > *b) {
+                    best_err = Some((i, e));
+                }
+            }
+        }
+    }
+    Err(best_err.unwrap_or((
+        0,
+        IkError::NotReached {
+            iterations: 0,
+            position_error: f64::NAN,
+            rotation_error: f64::NAN,
+        },
+    )))
+}
+
+/// IK along `poses` from `seed`, each sample warm-started at the previous one: the joint
+/// positions, or the first sample that fails and why.
+fn track(
+    chain: &Chain,
+    ik: &mut IkSolver,
+    poses: &[Pose],
+    seed: &[f64],
+) -> Result<Vec<f64>, (usize, IkError)> {
+    let dof = chain.dof();
     let mut prev = seed.to_vec();
     let mut q = vec![0.0; dof];
     let mut all = Vec::with_capacity(poses.len() * dof);
@@ -234,16 +414,5 @@ pub fn joint_trajectory_through(
         all.extend_from_slice(&q);
         prev.copy_from_slice(&q);
     }
-    let dq = first_derivative(&all, dof, dt);
-    let ddq = second_derivative(&all, dof, dt);
-    JointTrajectory::new(t0, dt, dof, all, Some(dq), Some(ddq)).map_err(|_| {
-        (
-            poses.len(),
-            IkError::NotReached {
-                iterations: 0,
-                position_error: f64::NAN,
-                rotation_error: f64::NAN,
-            },
-        )
-    })
+    Ok(all)
 }
