@@ -18,7 +18,6 @@ use std::path::PathBuf;
 use slipguard::io::InputError;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::online::{FollowOptions, Joints};
-use slipguard::robot::panda;
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
 use crate::ipc::{self, IpcError};
@@ -35,6 +34,10 @@ pub struct SimArgs {
     /// Service prefix (as the sidecar's).
     #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
     pub prefix: String,
+    /// The built-in robot whose limits the robot side checks and blends within: `panda`
+    /// or `fr3`.
+    #[arg(long, default_value = "panda")]
+    pub robot: String,
     /// Plan samples per lookahead sample.
     #[arg(long, default_value_t = 1)]
     pub lookahead_step: usize,
@@ -236,7 +239,7 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
             format!("expected 2 to {H} samples, found {}", args.horizon),
         ));
     }
-    let chain = panda::chain();
+    let chain = robot_chain(args)?;
     let traj = match read_trajectory(&args.trajectory, &chain, ReadOptions::default())?.trajectory {
         Trajectory::Joint(j) => j,
         Trajectory::Cartesian(_) => {
@@ -259,10 +262,22 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
     Ok((traj, dt_ns))
 }
 
+/// The chain `--robot` names.
+fn robot_chain(args: &SimArgs) -> Result<slipguard::robot::Chain, InputError> {
+    slipguard::robot::builtin(&args.robot).ok_or_else(|| {
+        InputError::field(
+            std::path::Path::new("command line"),
+            None,
+            "--robot",
+            format!("expected panda or fr3, found `{}`", args.robot),
+        )
+    })
+}
+
 /// Runs the simulated robot; returns what it did.
 pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     let (traj, dt_ns) = load(args)?;
-    let chain = panda::chain();
+    let chain = robot_chain(args)?;
     let opts = RobotOptions {
         lookahead_step: args.lookahead_step,
         horizon: args.horizon,

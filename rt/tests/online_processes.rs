@@ -1,6 +1,7 @@
 //! The online guard as two processes: `slipguard sidecar` and `slipguard sim` on a private
 //! service prefix. The executed trajectories of both paper tasks are clean while the plans
-//! are not, and the executed streams are continuous.
+//! are not, and the executed streams are continuous — on the Panda, and Task 1 on the FR3
+//! (the same kinematics, tighter acceleration and jerk limits).
 
 mod common;
 
@@ -13,26 +14,33 @@ use slipguard::io::grasp_file::parse_grasp;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
-use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::Trajectory;
 
 /// One run of `sidecar` and `sim` as processes on `task` with `horizon` lookahead samples 1 ms
 /// apart (sim's default spacing): the executed trajectory re-analysed from scratch has every
 /// margin ≤ 0, every step within v·dt, a·dt and j·dt of the Panda's limits, the plan's end
-/// state, and the plan's duration plus exactly the lag the guard reported.
-fn run_case(task: Task, horizon: usize) {
+/// state, and the plan's duration plus exactly the lag the guard reported. `robot` is the
+/// built-in robot (`panda`, `fr3`) named in the grasp file and given to `sim`.
+fn run_case(task: Task, horizon: usize, robot: &str) {
     let s = scenario(task).unwrap();
-    let tag = format!("online-{task:?}-{horizon}");
+    let chain = slipguard::robot::builtin(robot).unwrap();
+    let grasp_text = s
+        .grasp_toml
+        .replacen("robot = \"panda\"", &format!("robot = \"{robot}\""), 1);
+    let tag = format!("online-{task:?}-{horizon}-{robot}");
     let (grasp, plan, log) = (
         tmp(&tag, "grasp.toml"),
         tmp(&tag, "plan.csv"),
         tmp(&tag, "executed.csv"),
     );
     let (stats, summary) = (tmp(&tag, "sidecar.json"), tmp(&tag, "sim.json"));
-    write_text(&grasp, s.grasp_toml).unwrap();
+    write_text(&grasp, &grasp_text).unwrap();
     write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
-    let prefix = format!("slipguard_test_online_{}_{horizon}", std::process::id());
+    let prefix = format!(
+        "slipguard_test_online_{}_{horizon}_{robot}",
+        std::process::id()
+    );
     let mut sidecar = bin()
         .args(["sidecar", "--quiet", "--prefix", &prefix, "--grasp"])
         .arg(&grasp)
@@ -42,7 +50,15 @@ fn run_case(task: Task, horizon: usize) {
         .spawn()
         .unwrap();
     let sim = bin()
-        .args(["sim", "--quiet", "--prefix", &prefix, "--horizon"])
+        .args([
+            "sim",
+            "--quiet",
+            "--robot",
+            robot,
+            "--prefix",
+            &prefix,
+            "--horizon",
+        ])
         .arg(horizon.to_string())
         .arg("--trajectory")
         .arg(&plan)
@@ -69,11 +85,12 @@ fn run_case(task: Task, horizon: usize) {
     };
     assert!(st.success(), "sidecar exit: {st}");
 
-    let g = parse_grasp(s.grasp_toml, &grasp).unwrap();
+    let g = parse_grasp(&grasp_text, &grasp).unwrap();
+    assert_eq!(g.chain(&grasp).unwrap().name(), robot);
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let mut p = Predictor::new(chain.clone(), g.object());
     let before = evaluate(&gs, &p.predict_joint_trajectory(&s.trajectory).unwrap());
-    let Trajectory::Joint(exec) = read_trajectory(&log, &panda::chain(), ReadOptions::default())
+    let Trajectory::Joint(exec) = read_trajectory(&log, &chain, ReadOptions::default())
         .unwrap()
         .trajectory
     else {
@@ -84,7 +101,7 @@ fn run_case(task: Task, horizon: usize) {
         serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     let lag_ns = sum["lag_ns"].as_u64().unwrap();
     println!(
-        "{task:?}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
+        "{task:?} on the {robot}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
         before.min_margin,
         after.min_margin,
         lag_ns / 1_000_000
@@ -103,8 +120,8 @@ fn run_case(task: Task, horizon: usize) {
         s.trajectory.positions()[(s.trajectory.len() - 1) * 7..],
         "ends where the plan ends"
     );
-    // Continuity: every executed step within what the limits allow in one step.
-    let l = panda::limits();
+    // Continuity: every executed step within what the robot's limits allow in one step.
+    let l = chain.limits();
     let (q, dq, ddq, dt) = (
         exec.positions(),
         exec.velocities(),
@@ -143,7 +160,11 @@ fn run_case(task: Task, horizon: usize) {
 fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
     for task in [Task::Task1, Task::Task2] {
         for horizon in [1024, 512] {
-            run_case(task, horizon);
+            run_case(task, horizon, "panda");
         }
     }
+    // Task 1 on the FR3: its acceleration (10 rad/s²) and jerk (5000 rad/s³) limits leave
+    // less headroom than the Panda's, and the guard corrects within them (slowing down a
+    // little where reorientation alone cannot).
+    run_case(Task::Task1, 1024, "fr3");
 }

@@ -22,6 +22,9 @@ use crate::spatial::{Inertia, Pose};
 pub enum RobotSpec {
     /// The built-in Franka Panda, flange `panda_link8`.
     Panda,
+    /// The built-in Franka Research 3 (the Panda's kinematics, its own limits), flange
+    /// `fr3_link8`.
+    Fr3,
     /// A chain from a URDF file, from link `base` (default: the root link) to link `tip`.
     Urdf {
         /// The URDF file (relative paths in the grasp file are relative to its folder).
@@ -71,6 +74,7 @@ impl GraspSpec {
     pub fn chain(&self, grasp_file: &Path) -> Result<Chain, InputError> {
         match &self.robot {
             RobotSpec::Panda => Ok(panda::chain()),
+            RobotSpec::Fr3 => Ok(crate::robot::fr3::chain()),
             RobotSpec::Urdf { path, base, tip } => {
                 Chain::from_urdf_file(path, base.as_deref(), tip)
                     .map_err(|e| InputError::field(grasp_file, None, "urdf", e.to_string()))
@@ -162,49 +166,51 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
     })?;
     let cx = Ctx { path, text };
 
-    let robot =
-        match (&raw.robot, &raw.urdf) {
-            (Some(_), Some(u)) => {
-                return Err(cx.err(u.span(), "urdf", "give either `robot` or `urdf`, not both"));
-            }
-            (Some(r), None) => {
-                if r.get_ref() != "panda" {
+    let robot = match (&raw.robot, &raw.urdf) {
+        (Some(_), Some(u)) => {
+            return Err(cx.err(u.span(), "urdf", "give either `robot` or `urdf`, not both"));
+        }
+        (Some(r), None) => {
+            let spec = match r.get_ref().as_str() {
+                "panda" => RobotSpec::Panda,
+                "fr3" => RobotSpec::Fr3,
+                other => {
                     return Err(cx.err(r.span(), "robot", format!(
-                    "expected \"panda\" (the built-in robot) or a `urdf` path, found \"{}\"",
-                    r.get_ref()
-                )));
+                            "expected \"panda\" or \"fr3\" (the built-in robots) or a `urdf` path, found \"{other}\""
+                        )));
                 }
-                if let Some(t) = raw.tip.as_ref().or(raw.base.as_ref()) {
-                    return Err(cx.err(
-                        t.span(),
-                        "tip",
-                        "`base`/`tip` go with `urdf`, not with the built-in robot",
-                    ));
-                }
-                RobotSpec::Panda
+            };
+            if let Some(t) = raw.tip.as_ref().or(raw.base.as_ref()) {
+                return Err(cx.err(
+                    t.span(),
+                    "tip",
+                    "`base`/`tip` go with `urdf`, not with the built-in robot",
+                ));
             }
-            (None, Some(u)) => {
-                let tip = raw.tip.as_ref().ok_or_else(|| {
-                    cx.err(
-                        u.span(),
-                        "tip",
-                        "a `urdf` robot needs `tip = \"<flange link name>\"`",
-                    )
-                })?;
-                let p = PathBuf::from(u.get_ref());
-                let p = if p.is_relative() {
-                    path.parent().map(|d| d.join(&p)).unwrap_or(p)
-                } else {
-                    p
-                };
-                RobotSpec::Urdf {
-                    path: p,
-                    base: raw.base.as_ref().map(|b| b.get_ref().clone()),
-                    tip: tip.get_ref().clone(),
-                }
+            spec
+        }
+        (None, Some(u)) => {
+            let tip = raw.tip.as_ref().ok_or_else(|| {
+                cx.err(
+                    u.span(),
+                    "tip",
+                    "a `urdf` robot needs `tip = \"<flange link name>\"`",
+                )
+            })?;
+            let p = PathBuf::from(u.get_ref());
+            let p = if p.is_relative() {
+                path.parent().map(|d| d.join(&p)).unwrap_or(p)
+            } else {
+                p
+            };
+            RobotSpec::Urdf {
+                path: p,
+                base: raw.base.as_ref().map(|b| b.get_ref().clone()),
+                tip: tip.get_ref().clone(),
             }
-            (None, None) => RobotSpec::Panda,
-        };
+        }
+        (None, None) => RobotSpec::Panda,
+    };
 
     // Object.
     let obj = raw.object.get_ref();

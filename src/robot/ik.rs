@@ -210,11 +210,12 @@ impl IkSolver {
                         lim.q_max.get(k).copied().unwrap_or(f64::INFINITY) - self.opts.limit_margin,
                     );
                     let out = (q >= hi - 1e-12 && s > 0.0) || (q <= lo + 1e-12 && s < 0.0);
-                    if out && let Some(lk) = self.locked.get_mut(k) {
-                        if !*lk {
-                            *lk = true;
-                            newly = true;
-                        }
+                    if out
+                        && let Some(lk) = self.locked.get_mut(k)
+                        && !*lk
+                    {
+                        *lk = true;
+                        newly = true;
                     }
                 }
                 if !newly {

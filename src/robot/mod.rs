@@ -1,4 +1,4 @@
-//! Robot kinematics: a serial chain of revolute joints, the built-in Franka Panda, URDF
+//! Robot kinematics: a serial chain of revolute joints, the built-in Franka Panda and FR3, URDF
 //! loading, and per-sample forward kinematics, spatial velocity and acceleration (one
 //! Featherstone forward recursion) and the geometric Jacobian.
 //!
@@ -7,6 +7,7 @@
 //! accelerations are spatial, in each link's own coordinates, and exclude gravity.
 
 mod chain;
+pub mod fr3;
 pub mod ik;
 mod kinematics;
 mod limits;
@@ -17,3 +18,12 @@ pub use chain::{Chain, ChainError, ModifiedDh, RevoluteJoint};
 pub use kinematics::{ChainData, classical_acceleration};
 pub use limits::{JointLimits, LimitKind, LimitViolation};
 pub use urdf::UrdfError;
+
+/// The built-in robot called `name` (`panda` or `fr3`), as a grasp file's `robot` names it.
+pub fn builtin(name: &str) -> Option<Chain> {
+    match name {
+        "panda" => Some(panda::chain()),
+        "fr3" => Some(fr3::chain()),
+        _ => None,
+    }
+}
