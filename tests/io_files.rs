@@ -289,14 +289,78 @@ fn missing_column_is_named() {
 }
 
 #[test]
-fn non_uniform_time_is_reported_at_its_line() {
+fn time_going_back_is_reported_at_its_line() {
     let mut rows: Vec<String> = ready_rows(10, 0.001).lines().map(String::from).collect();
-    rows[6] = rows[6].replacen("0.006", "0.0065", 1);
+    rows[6] = rows[6].replacen("0.006", "0.0045", 1);
     let e = read_err(&format!("{}\n{}\n", header(false), rows.join("\n")));
     assert!(
-        e.contains("line 8") && e.contains("`t`") && e.contains("non-uniform"),
+        e.contains("line 8") && e.contains("`t`") && e.contains("time must increase"),
         "{e}"
     );
+}
+
+/// Irregular time stamps (steps of 1 and 1.5 ms in turn, as a time-parameterised planner
+/// writes them) on a quintic polynomial per joint, `q(t) = q_ready + c·(t³ − 2t⁴ + t⁵)`:
+/// with its exact velocities and accelerations given, the quintic Hermite reproduces the
+/// polynomial exactly on the 1 ms grid; with positions only, the C2 spline through them is
+/// within 1e-6 rad of it. Both warn that the file was resampled.
+#[test]
+fn irregular_time_is_resampled_to_a_uniform_grid() {
+    let c = [0.3, -0.2, 0.25, 0.1, -0.3, 0.2, 0.4];
+    let f = |t: f64| {
+        (
+            t.powi(3) - 2.0 * t.powi(4) + t.powi(5),
+            3.0 * t * t - 8.0 * t.powi(3) + 5.0 * t.powi(4),
+            6.0 * t - 24.0 * t * t + 20.0 * t.powi(3),
+        )
+    };
+    let mut times: Vec<f64> = vec![0.0];
+    while *times.last().unwrap() < 1.0 - 1e-9 {
+        let step: f64 = if times.len() % 2 == 1 { 0.001 } else { 0.0015 };
+        times.push((times.last().unwrap() + step).min(1.0));
+    }
+    let row = |t: f64, derivs: bool| {
+        let (p, v, a) = f(t);
+        let mut cells = vec![format!("{t}")];
+        cells.extend((0..7).map(|j| format!("{}", panda::Q_READY[j] + c[j] * p)));
+        if derivs {
+            cells.extend((0..7).map(|j| format!("{}", c[j] * v)));
+            cells.extend((0..7).map(|j| format!("{}", c[j] * a)));
+        }
+        cells.join(",")
+    };
+    for (derivs, tol) in [(true, 1e-12), (false, 1e-6)] {
+        let text = format!(
+            "{}\n{}\n",
+            header(derivs),
+            times
+                .iter()
+                .map(|&t| row(t, derivs))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
+        let l = parse_trajectory(&text, p(), &panda::chain(), ReadOptions::default()).unwrap();
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.contains("resampled to dt = 0.001 s")),
+            "{:?}",
+            l.warnings
+        );
+        let Trajectory::Joint(j) = l.trajectory else {
+            panic!("a joint trajectory")
+        };
+        assert!((j.dt() - 0.001).abs() < 1e-15);
+        assert_eq!(j.len(), 1001);
+        let mut worst = 0.0f64;
+        for (k, s) in j.samples().enumerate() {
+            let (pp, _, _) = f(k as f64 * 0.001);
+            for ((q, r), cj) in s.q.iter().zip(panda::Q_READY).zip(c) {
+                worst = worst.max((q - (r + cj * pp)).abs());
+            }
+        }
+        assert!(worst < tol, "derivatives given: {derivs}: {worst:e} rad");
+    }
 }
 
 #[test]
@@ -340,6 +404,7 @@ fn a_joint_past_its_limit_is_reported_not_clamped() {
         &panda::chain(),
         ReadOptions {
             enforce_limits: false,
+            ..ReadOptions::default()
         },
     )
     .unwrap();
@@ -374,5 +439,114 @@ fn given_derivatives_that_disagree_with_positions_raise_a_warning() {
             .any(|w| w.contains("line 7") && w.contains("`dq1`")),
         "{:?}",
         t.warnings
+    );
+}
+
+/// A ROS `JointTrajectory` exported as JSON, its joint names in another order than the
+/// chain's and its points irregularly spaced (ROS 2 `{sec, nanosec}`): mapped by name and
+/// resampled; a missing joint and a short `positions` array are errors naming the field.
+#[test]
+fn a_ros_joint_trajectory_in_json_is_mapped_by_name_and_resampled() {
+    use slipguard::io::trajectory_csv::parse_ros_json;
+    let order = [3usize, 0, 6, 1, 5, 2, 4]; // message column → chain joint
+    let names: Vec<String> = order
+        .iter()
+        .map(|j| format!("\"panda_joint{}\"", j + 1))
+        .collect();
+    // Joint j moves by 0.05·(j+1)·s(t), s a rest-to-rest quintic over 0.5 s.
+    let s = |t: f64| {
+        let x = t / 0.5;
+        (
+            10.0 * x.powi(3) - 15.0 * x.powi(4) + 6.0 * x.powi(5),
+            (30.0 * x * x - 60.0 * x.powi(3) + 30.0 * x.powi(4)) / 0.5,
+            (60.0 * x - 180.0 * x * x + 120.0 * x.powi(3)) / 0.25,
+        )
+    };
+    let mut pts = Vec::new();
+    let mut t_ns: u64 = 0;
+    let mut k = 0;
+    while t_ns <= 500_000_000 {
+        let t = t_ns as f64 * 1e-9;
+        let (p, v, a) = s(t);
+        let vals = |f: f64, base: bool| -> String {
+            order
+                .iter()
+                .map(|&j| {
+                    let b = if base { panda::Q_READY[j] } else { 0.0 };
+                    format!("{}", b + 0.05 * (j + 1) as f64 * f)
+                })
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        pts.push(format!(
+            "{{\"positions\":[{}],\"velocities\":[{}],\"accelerations\":[{}],\"time_from_start\":{{\"sec\":{},\"nanosec\":{}}}}}",
+            vals(p, true),
+            vals(v, false),
+            vals(a, false),
+            t_ns / 1_000_000_000,
+            t_ns % 1_000_000_000
+        ));
+        t_ns += if k % 3 == 2 { 4_000_000 } else { 2_000_000 };
+        k += 1;
+    }
+    let json = format!(
+        "{{\"joint_names\":[{}],\"points\":[{}]}}",
+        names.join(","),
+        pts.join(",")
+    );
+    let l = parse_ros_json(
+        &json,
+        Path::new("plan.json"),
+        &panda::chain(),
+        ReadOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        l.warnings
+            .iter()
+            .any(|w| w.contains("resampled to dt = 0.002 s")),
+        "{:?}",
+        l.warnings
+    );
+    let Trajectory::Joint(j) = l.trajectory else {
+        panic!("a joint trajectory")
+    };
+    assert_eq!(j.len(), 251);
+    for (i, smp) in j.samples().enumerate() {
+        let (p, _, _) = s(i as f64 * 0.002);
+        for (jj, q) in smp.q.iter().enumerate() {
+            let want = panda::Q_READY[jj] + 0.05 * (jj + 1) as f64 * p;
+            assert!(
+                (q - want).abs() < 1e-12,
+                "sample {i} joint {jj}: {q} vs {want}"
+            );
+        }
+    }
+    // A joint missing, a short array.
+    let missing = json.replace("\"panda_joint7\"", "\"gripper\"");
+    let e = parse_ros_json(
+        &missing,
+        Path::new("plan.json"),
+        &panda::chain(),
+        ReadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("panda_joint7") && e.contains("joint_names"),
+        "{e}"
+    );
+    let short = json.replacen("\"positions\":[", "\"positions\":[0.1,", 1);
+    let e = parse_ros_json(
+        &short,
+        Path::new("plan.json"),
+        &panda::chain(),
+        ReadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("points[0].positions") && e.contains("7 numbers"),
+        "{e}"
     );
 }

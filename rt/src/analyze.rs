@@ -16,6 +16,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
     let chain = grasp.chain(&args.grasp)?;
     let opts = ReadOptions {
         enforce_limits: !args.allow_limit_violations,
+        resample_dt: args.dt,
     };
     let loaded = read_trajectory(&args.trajectory, &chain, opts)?;
     for w in &loaded.warnings {

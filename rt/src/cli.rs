@@ -82,6 +82,10 @@ pub struct AnalyzeArgs {
     /// Samples checked by `--exact` at most.
     #[arg(long, default_value_t = 64)]
     pub exact_samples: usize,
+    /// Step (s) a joint file with irregular time stamps is resampled to (default: its
+    /// smallest step).
+    #[arg(long)]
+    pub dt: Option<f64>,
 }
 
 /// Parses the command line, runs the command and maps its outcome to an exit code.

@@ -45,6 +45,10 @@ pub struct OptimizeArgs {
     /// Iteration bound of the correction loop (default 30).
     #[arg(long)]
     pub max_iterations: Option<usize>,
+    /// Step (s) a joint file with irregular time stamps is resampled to (default: its
+    /// smallest step); the result is written on that grid.
+    #[arg(long)]
+    pub dt: Option<f64>,
 }
 
 fn bad(path: &Path, field: &str, msg: String) -> InputError {
@@ -173,7 +177,14 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
     let opts = options(args)?;
     let grasp = read_grasp(&args.grasp)?;
     let chain = grasp.chain(&args.grasp)?;
-    let loaded = read_trajectory(&args.trajectory, &chain, ReadOptions::default())?;
+    let loaded = read_trajectory(
+        &args.trajectory,
+        &chain,
+        ReadOptions {
+            resample_dt: args.dt,
+            ..ReadOptions::default()
+        },
+    )?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

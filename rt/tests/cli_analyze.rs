@@ -140,11 +140,11 @@ fn missing_column_exits_2_naming_it() {
 }
 
 #[test]
-fn non_uniform_time_exits_2_with_the_line() {
-    let text = swing_csv(10, 0.1).replace("\n0.005,", "\n0.0052,");
+fn time_going_back_exits_2_with_the_line() {
+    let text = swing_csv(10, 0.1).replace("\n0.005,", "\n0.0035,");
     expect_bad_input(
         &analyze(&text, "time.csv"),
-        &["time.csv", "line 7", "`t`", "non-uniform"],
+        &["time.csv", "line 7", "`t`", "time must increase"],
     );
 }
 

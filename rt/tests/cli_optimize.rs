@@ -138,10 +138,10 @@ fn bad_optimize_input_exits_2_with_a_clear_message() {
         o.status.code() == Some(2) && e.contains("friction") && e.contains("bad_grasp.toml"),
         "{e}"
     );
-    // Non-uniform time.
+    // Time going back.
     let t = std::fs::read_to_string(dir.join("trajectory.csv"))
         .unwrap()
-        .replacen("\n0.003,", "\n0.0031,", 1);
+        .replacen("\n0.003,", "\n0.0015,", 1);
     let badt = tmp("bad_time.csv");
     std::fs::write(&badt, t).unwrap();
     let o = bin()
@@ -156,7 +156,7 @@ fn bad_optimize_input_exits_2_with_a_clear_message() {
         .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
-        o.status.code() == Some(2) && e.contains("line 5") && e.contains("non-uniform"),
+        o.status.code() == Some(2) && e.contains("line 5") && e.contains("time must increase"),
         "{e}"
     );
     // A bad option value.

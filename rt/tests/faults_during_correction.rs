@@ -136,6 +136,7 @@ fn json(p: &Path) -> serde_json::Value {
 fn executed(p: &Path) -> JointTrajectory {
     let opts = ReadOptions {
         enforce_limits: false,
+        ..ReadOptions::default()
     };
     match read_trajectory(p, &panda::chain(), opts)
         .unwrap()

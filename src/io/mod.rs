@@ -5,6 +5,7 @@ mod error;
 pub mod grasp_file;
 pub mod gsfs_file;
 pub mod report;
+pub mod resample;
 pub mod trajectory_csv;
 
 pub use error::InputError;

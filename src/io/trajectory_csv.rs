@@ -30,17 +30,21 @@ use crate::trajectory::{
 };
 
 /// How strictly to read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReadOptions {
     /// Position, velocity and acceleration limit violations are errors (default) rather
     /// than warnings.
     pub enforce_limits: bool,
+    /// The step (s) a joint file with irregular time stamps is resampled to; `None`: its
+    /// smallest step.
+    pub resample_dt: Option<f64>,
 }
 
 impl Default for ReadOptions {
     fn default() -> Self {
         Self {
             enforce_limits: true,
+            resample_dt: None,
         }
     }
 }
@@ -67,7 +71,177 @@ pub fn read_trajectory(
 ) -> Result<LoadedTrajectory, InputError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::file(path, format!("cannot read trajectory file: {e}")))?;
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        return parse_ros_json(&text, path, chain, opts);
+    }
     parse_trajectory(&text, path, chain, opts)
+}
+
+/// Parses a ROS `trajectory_msgs/JointTrajectory` exported as JSON: `joint_names` and
+/// `points[]` with `positions` and optionally `velocities` and `accelerations` (all points
+/// alike), and `time_from_start` as `{sec, nanosec}` (ROS 2), `{secs, nsecs}` (ROS 1) or
+/// seconds. Names are mapped to the chain's joints (every joint must be named once; other
+/// names are errors); irregular times are resampled as for CSV files. Messages name the
+/// field, e.g. `points[3].velocities`.
+pub fn parse_ros_json(
+    text: &str,
+    path: &Path,
+    chain: &Chain,
+    opts: ReadOptions,
+) -> Result<LoadedTrajectory, InputError> {
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| InputError::at(path, e.line(), format!("not JSON: {e}")))?;
+    let field = |name: &str, msg: String| InputError::field(path, None, name.to_string(), msg);
+    let names: Vec<&str> = v
+        .get("joint_names")
+        .and_then(|n| n.as_array())
+        .ok_or_else(|| field("joint_names", "expected an array of joint names".into()))?
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            n.as_str().ok_or_else(|| {
+                field(
+                    &format!("joint_names[{i}]"),
+                    format!("expected a name, found {n}"),
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let dof = chain.dof();
+    // Column of each chain joint in the message.
+    let mut col = Vec::with_capacity(dof);
+    for j in chain.joints() {
+        let hits: Vec<usize> = names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| **n == j.name)
+            .map(|(i, _)| i)
+            .collect();
+        match hits.as_slice() {
+            [i] => col.push(*i),
+            [] => {
+                return Err(field(
+                    "joint_names",
+                    format!(
+                        "joint `{}` of {} is missing (found {names:?})",
+                        j.name,
+                        chain.name()
+                    ),
+                ));
+            }
+            _ => {
+                return Err(field(
+                    "joint_names",
+                    format!("joint `{}` is named twice", j.name),
+                ));
+            }
+        }
+    }
+    if names.len() != dof {
+        let extra: Vec<&&str> = names
+            .iter()
+            .filter(|n| !chain.joints().iter().any(|j| j.name == **n))
+            .collect();
+        return Err(field(
+            "joint_names",
+            format!("names {extra:?} are not joints of {}", chain.name()),
+        ));
+    }
+    let points = v
+        .get("points")
+        .and_then(|p| p.as_array())
+        .ok_or_else(|| field("points", "expected an array of points".into()))?;
+    let has = |key: &str| {
+        points
+            .first()
+            .and_then(|p| p.get(key))
+            .is_some_and(|a| a.as_array().is_some_and(|a| !a.is_empty()))
+    };
+    let derivs = match (has("velocities"), has("accelerations")) {
+        (true, true) => 2,
+        (true, false) => 1,
+        _ => 0,
+    };
+    let mut times = Vec::with_capacity(points.len());
+    let mut values = Vec::with_capacity(points.len() * dof * (derivs + 1));
+    for (i, p) in points.iter().enumerate() {
+        let t = p
+            .get("time_from_start")
+            .ok_or_else(|| field(&format!("points[{i}].time_from_start"), "missing".into()))?;
+        let secs = match t {
+            serde_json::Value::Number(x) => x.as_f64(),
+            serde_json::Value::Object(o) => {
+                let get = |k: &str| o.get(k).and_then(|x| x.as_f64());
+                match (get("sec").or(get("secs")), get("nanosec").or(get("nsecs"))) {
+                    (Some(s), ns) => Some(s + ns.unwrap_or(0.0) * 1e-9),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| {
+            field(
+                &format!("points[{i}].time_from_start"),
+                format!("expected {{sec, nanosec}}, {{secs, nsecs}} or seconds, found {t}"),
+            )
+        })?;
+        times.push(secs);
+        for key in ["positions", "velocities", "accelerations"]
+            .iter()
+            .take(derivs + 1)
+        {
+            let name = format!("points[{i}].{key}");
+            let arr = p
+                .get(*key)
+                .and_then(|a| a.as_array())
+                .filter(|a| a.len() == names.len())
+                .ok_or_else(|| {
+                    field(
+                        &name,
+                        format!("expected {} numbers (one per joint name)", names.len()),
+                    )
+                })?;
+            for &c in &col {
+                let x = arr
+                    .get(c)
+                    .and_then(|x| x.as_f64())
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| {
+                        field(
+                            &name,
+                            format!("expected a finite number for `{}`", names[c]),
+                        )
+                    })?;
+                values.push(x);
+            }
+        }
+    }
+    // Points stand in for lines: point i is "line" i + 1, named `points[i]` in messages.
+    let lines = (1..=points.len()).collect();
+    let mut loaded = samples_to_trajectory(
+        path,
+        chain,
+        opts,
+        Kind::Joint { derivs },
+        times,
+        values,
+        lines,
+    )
+    .map_err(|mut e| {
+        if let Some(l) = e.line.take() {
+            let f = e.field.take().unwrap_or_default();
+            e.field = Some(format!("points[{}] {f}", l.saturating_sub(1)));
+        }
+        e
+    })?;
+    for w in &mut loaded.warnings {
+        *w = w.replace(", line ", ", point ");
+    }
+    Ok(loaded)
 }
 
 enum Kind {
@@ -241,6 +415,23 @@ pub fn parse_trajectory(
         }
         lines.push(line);
     }
+    samples_to_trajectory(path, chain, opts, kind, times, values, lines)
+}
+
+/// The samples of a joint (`q[, dq[, ddq]]` per row, `derivs` derivative groups) or
+/// Cartesian file, with their times and source lines, made a trajectory: time checked,
+/// resampled when irregular (joint files), derivatives checked against the positions,
+/// limits checked.
+fn samples_to_trajectory(
+    path: &Path,
+    chain: &Chain,
+    opts: ReadOptions,
+    kind: Kind,
+    mut times: Vec<f64>,
+    mut values: Vec<f64>,
+    mut lines: Vec<usize>,
+) -> Result<LoadedTrajectory, InputError> {
+    let dof = chain.dof();
     let n = times.len();
     if n < MIN_SAMPLES {
         return Err(InputError::file(
@@ -248,32 +439,115 @@ pub fn parse_trajectory(
             format!("expected at least {MIN_SAMPLES} samples, found {n}"),
         ));
     }
-    // Uniform time.
-    let (t0, step) = (times[0], times[1] - times[0]);
-    if step.is_nan() || step <= 0.0 {
-        return Err(InputError::field(
-            path,
-            Some(lines[1]),
-            "t",
-            format!("time must increase: t = {} s after t = {t0} s", times[1]),
-        ));
+    // Time: increasing everywhere; uniform, or (joint files) resampled to a uniform grid.
+    for w in lines.windows(2).zip(times.windows(2)) {
+        let ([_, line], [ta, tb]) = w else { continue };
+        if tb <= ta {
+            return Err(InputError::field(
+                path,
+                Some(*line),
+                "t",
+                format!("time must increase: t = {tb} s after t = {ta} s"),
+            ));
+        }
     }
-    for (i, (&t, &line)) in times.iter().zip(&lines).enumerate() {
-        let expect = t0 + step * i as f64;
-        if (t - expect).abs() > TIME_TOLERANCE * step {
+    let (t0, step) = (times[0], times[1] - times[0]);
+    let irregular = times
+        .iter()
+        .zip(&lines)
+        .enumerate()
+        .find(|(i, (t, _))| {
+            let expect = t0 + step * *i as f64;
+            (**t - expect).abs() > TIME_TOLERANCE * step
+        })
+        .map(|(i, (&t, &line))| (i, t, line));
+    let mut warnings = Vec::new();
+    let mut kind = kind;
+    if let Some((i, t, line)) = irregular {
+        let Kind::Joint { derivs } = kind else {
             return Err(InputError::field(
                 path,
                 Some(line),
                 "t",
                 format!(
-                    "non-uniform time step: expected t = {expect} s (t0 = {t0} s, dt = {step} s from the first two samples), found {t} s"
+                    "non-uniform time step: expected t = {} s (t0 = {t0} s, dt = {step} s from the first two samples), found {t} s; Cartesian files are not resampled (joint files are)",
+                    t0 + step * i as f64
                 ),
             ));
+        };
+        let dt = opts
+            .resample_dt
+            .unwrap_or_else(|| super::resample::smallest_step(&times));
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(InputError::field(
+                path,
+                None,
+                "--dt",
+                format!("expected a resampling step > 0 s, found {dt}"),
+            ));
         }
+        let w = dof * (derivs + 1);
+        let take = |g: usize| -> Vec<f64> {
+            values
+                .chunks_exact(w)
+                .flat_map(|r| r[g * dof..(g + 1) * dof].iter().copied())
+                .collect()
+        };
+        let (q, dq, ddq) = (
+            take(0),
+            (derivs >= 1).then(|| take(1)),
+            (derivs >= 2).then(|| take(2)),
+        );
+        let (u, method) =
+            super::resample::resample_joints(&times, dof, &q, dq.as_deref(), ddq.as_deref(), dt);
+        let how = match method {
+            super::resample::Method::Hermite5 => {
+                "quintic Hermite through the given positions, velocities and accelerations"
+            }
+            super::resample::Method::Spline if derivs == 1 => {
+                "a C2 cubic spline through the positions (velocities without accelerations are not used)"
+            }
+            super::resample::Method::Spline => "a C2 cubic spline through the positions",
+        };
+        warnings.push(format!(
+            "{}, line {line}: time stamps are not uniform (t = {t} s where the first step predicts {} s); the trajectory is resampled to dt = {dt} s by {how}: {} samples from {} s to {} s{}",
+            path.display(),
+            t0 + step * i as f64,
+            u.source.len(),
+            u.t0,
+            u.t0 + (u.source.len() - 1) as f64 * dt,
+            if u.dropped_tail > 1e-12 {
+                format!(" (the last {} s, less than a step, are left off)", u.dropped_tail)
+            } else {
+                String::new()
+            }
+        ));
+        let n = u.source.len();
+        let mut v = Vec::with_capacity(n * dof * 3);
+        for k in 0..n {
+            v.extend_from_slice(&u.q[k * dof..(k + 1) * dof]);
+            v.extend_from_slice(&u.dq[k * dof..(k + 1) * dof]);
+            v.extend_from_slice(&u.ddq[k * dof..(k + 1) * dof]);
+        }
+        lines = u
+            .source
+            .iter()
+            .map(|&i| lines.get(i).copied().unwrap_or(0))
+            .collect();
+        times = (0..n).map(|k| u.t0 + k as f64 * dt).collect();
+        values = v;
+        kind = Kind::Joint { derivs: 2 };
     }
+    let n = times.len();
+    if n < MIN_SAMPLES {
+        return Err(InputError::file(
+            path,
+            format!("expected at least {MIN_SAMPLES} samples, found {n}"),
+        ));
+    }
+    let t0 = times[0];
     let dt = (times[n - 1] - t0) / (n - 1) as f64;
 
-    let mut warnings = Vec::new();
     let trajectory = match kind {
         Kind::Cartesian => {
             let mut poses = Vec::with_capacity(n);
