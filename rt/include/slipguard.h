@@ -93,8 +93,13 @@ _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SL
  * reads Corrected and Status, and returns the setpoint to command every tick: the guard's
  * when it is live and valid, the plan's otherwise, and a jerk-limited blend between the
  * two -- never a step. The same code as `slipguard sim` (rt/src/robot.rs). None blocks.
+ * Every 10 ticks it also copies the corrected horizon it is executing onto
+ * PREFIX/executing (payload slipguard_corrected), from which a restarted sidecar takes the
+ * correction in progress over; a robot loop written without this library should do the
+ * same (README, "Restarts"), or a restarted guard only knows the robot's joint state.
  * After slipguard_robot_open the only allocations are iceoryx2's own, 48 bytes per publish
- * (two per tick), freed on send; the setpoint selection allocates nothing. */
+ * (two per tick, a third every 10th), freed on send; the setpoint selection allocates
+ * nothing. */
 
 #define SLIPGUARD_ROBOT_OK 0
 #define SLIPGUARD_ROBOT_BAD_ARGUMENT (-1)
