@@ -11,8 +11,7 @@
 //! the constant `q̇_max` below; a trajectory that is fast close to a position limit can
 //! pass here and still be refused by the robot.
 
-use super::chain::{ModifiedDh, dh_joints, dh_tip};
-use super::panda::{DH_A, DH_ALPHA, DH_D, DOF, FLANGE_D};
+use super::panda::DOF;
 use super::{Chain, JointLimits};
 
 /// Lower joint position limits (rad).
@@ -40,19 +39,5 @@ pub fn limits() -> JointLimits {
 /// The FR3 as a chain from `fr3_link0` (base `W`) to `fr3_link8` (flange `F`): the Panda's
 /// kinematics with [`limits`]. Joint names are `fr3_joint1..7`.
 pub fn chain() -> Chain {
-    let dh: Vec<ModifiedDh> = (0..DOF)
-        .map(|i| ModifiedDh {
-            a: DH_A[i],
-            d: DH_D[i],
-            alpha: DH_ALPHA[i],
-        })
-        .collect();
-    // Seven joints and seven limits by construction: the checks of `Chain::new` hold.
-    Chain {
-        name: "fr3".into(),
-        joints: dh_joints(&dh, "fr3_joint"),
-        tip: dh_tip(FLANGE_D),
-        tip_name: "fr3_link8".into(),
-        limits: limits(),
-    }
+    super::panda::dh_chain("fr3", "fr3_joint", "fr3_link8", limits())
 }

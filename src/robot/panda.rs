@@ -58,6 +58,17 @@ pub fn limits() -> JointLimits {
 /// The Panda as a chain from `panda_link0` (base `W`) to `panda_link8` (flange `F`), from
 /// modified DH. Joint names are `panda_joint1..7`.
 pub fn chain() -> Chain {
+    dh_chain("panda", "panda_joint", "panda_link8", limits())
+}
+
+/// A chain with the Panda's kinematics (modified DH and flange) under another name, joint
+/// prefix, flange link name and limits: the FR3 ([`super::fr3`]).
+pub(crate) fn dh_chain(
+    name: &str,
+    joint_prefix: &str,
+    tip_name: &str,
+    limits: JointLimits,
+) -> Chain {
     let dh: Vec<ModifiedDh> = (0..DOF)
         .map(|i| ModifiedDh {
             a: DH_A[i],
@@ -67,10 +78,10 @@ pub fn chain() -> Chain {
         .collect();
     // Seven joints and seven limits by construction: the checks of `Chain::new` hold.
     Chain {
-        name: "panda".into(),
-        joints: dh_joints(&dh, "panda_joint"),
+        name: name.into(),
+        joints: dh_joints(&dh, joint_prefix),
         tip: dh_tip(FLANGE_D),
-        tip_name: "panda_link8".into(),
-        limits: limits(),
+        tip_name: tip_name.into(),
+        limits,
     }
 }
