@@ -151,6 +151,59 @@ fn bad_grasp_values_name_file_line_and_field() {
 }
 
 #[test]
+fn a_limits_table_tightens_or_adds_limits_and_bad_ones_name_the_line() {
+    // On the Panda: one value for every joint, or one per joint.
+    let text = format!(
+        "{MINIMAL}[limits]\nacceleration = 5.0\njerk = [1000, 1000, 1000, 1000, 1000, 1000, 900]\n"
+    );
+    let g = parse_grasp(&text, Path::new("g.toml")).unwrap();
+    let l = g.chain(Path::new("g.toml")).unwrap().limits().clone();
+    assert_eq!(l.ddq_max, vec![5.0; 7]);
+    assert_eq!(l.dddq_max[6], 900.0);
+    assert_eq!(l.dq_max, panda::limits().dq_max);
+    let chain_err = |text: &str| {
+        parse_grasp(text, Path::new("g.toml"))
+            .unwrap()
+            .chain(Path::new("g.toml"))
+            .unwrap_err()
+            .to_string()
+    };
+    // Above the Panda's own 15 rad/s² on joint 1: refused (a file may only tighten).
+    let e = chain_err(&format!("{MINIMAL}[limits]\nacceleration = 16\n"));
+    assert!(
+        e.contains("`limits.acceleration`")
+            && e.contains("line 5")
+            && e.contains("joint 1")
+            && e.contains("only tighten"),
+        "{e}"
+    );
+    // A list whose length is not the robot's joints.
+    let e = chain_err(&format!("{MINIMAL}[limits]\nvelocity = [1, 1]\n"));
+    assert!(
+        e.contains("`limits.velocity`") && e.contains("line 5") && e.contains("found 2"),
+        "{e}"
+    );
+    // Not positive, not a number, an unknown key: at parse time.
+    let e = grasp_err(&format!("{MINIMAL}[limits]\njerk = -3\n"));
+    assert!(e.contains("`limits.jerk`") && e.contains("line 5"), "{e}");
+    let e = grasp_err(&format!(
+        "{MINIMAL}[limits]\njerk = [1, nan, 1, 1, 1, 1, 1]\n"
+    ));
+    assert!(e.contains("`limits.jerk`") && e.contains("line 5"), "{e}");
+    let e = grasp_err(&format!("{MINIMAL}[limits]\nsnap = 3\n"));
+    assert!(e.contains("snap") && e.contains("line"), "{e}");
+    // The robot side names a robot or a grasp file; anything else says so.
+    let e = slipguard::io::grasp_file::robot_chain("ur10")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("panda, fr3") && e.contains("ur10"), "{e}");
+    let ur5e =
+        slipguard::io::grasp_file::robot_chain(common::data("ur5e_cube.toml").to_str().unwrap())
+            .unwrap();
+    assert_eq!((ur5e.dof(), ur5e.limits().ddq_max[0]), (6, 15.0));
+}
+
+#[test]
 fn joint_file_round_trips_bit_for_bit() {
     let dt = 0.001;
     let n = 50;

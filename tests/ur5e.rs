@@ -87,7 +87,14 @@ fn the_urdf_is_the_published_dh_chain() {
             .iter()
             .all(|&v| (v - std::f64::consts::PI).abs() < 1e-15)
     );
-    assert!(l.ddq_max.iter().all(|v| v.is_infinite()));
+    // The URDF has no acceleration or jerk limits; the grasp file's `[limits]` adds them.
+    assert_eq!(l.ddq_max, vec![15.0; 6]);
+    assert_eq!(l.dddq_max, vec![1500.0; 6]);
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5e.urdf");
+    let bare = slipguard::robot::Chain::from_urdf_file(&urdf, Some("base_link"), "tool0").unwrap();
+    assert!(bare.limits().ddq_max.iter().all(|v| v.is_infinite()));
+    assert!(bare.limits().dddq_max.iter().all(|v| v.is_infinite()));
+    assert_eq!(bare.limits().dq_max, l.dq_max);
 }
 
 #[test]
@@ -163,6 +170,14 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
         let (a, b) = (out.sample(i).unwrap(), out.sample(i + 1).unwrap());
         for j in 0..6 {
             assert!((b.q[j] - a.q[j]).abs() <= l.dq_max[j] * dt, "q{j} at {i}");
+            assert!(
+                (b.dq[j] - a.dq[j]).abs() <= l.ddq_max[j] * dt,
+                "dq{j} at {i}"
+            );
+            assert!(
+                (b.ddq[j] - a.ddq[j]).abs() <= l.dddq_max[j] * dt,
+                "ddq{j} at {i}"
+            );
         }
     }
     // Before the first correction window: the input's samples, bit for bit.

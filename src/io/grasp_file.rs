@@ -47,6 +47,50 @@ pub struct GsfsOptions {
     pub torque_scale: f64,
 }
 
+/// Which joint limit a grasp file's `[limits]` table sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitQuantity {
+    /// `velocity` (rad/s).
+    Velocity,
+    /// `acceleration` (rad/s²).
+    Acceleration,
+    /// `jerk` (rad/s³).
+    Jerk,
+}
+
+impl LimitQuantity {
+    /// The key in the `[limits]` table.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::Velocity => "velocity",
+            Self::Acceleration => "acceleration",
+            Self::Jerk => "jerk",
+        }
+    }
+
+    fn unit(&self) -> &'static str {
+        match self {
+            Self::Velocity => "rad/s",
+            Self::Acceleration => "rad/s²",
+            Self::Jerk => "rad/s³",
+        }
+    }
+}
+
+/// One entry of the grasp file's `[limits]` table: a velocity, acceleration or jerk limit
+/// for every joint (one value) or per joint (one value each), which the robot's own limits
+/// are replaced by where they are absent (a URDF carries no acceleration or jerk limits) or
+/// higher. A value above a limit the robot has is refused: the file may only tighten.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitSetting {
+    /// Which limit.
+    pub quantity: LimitQuantity,
+    /// One positive value for every joint, or one per joint (rad/s, rad/s² or rad/s³).
+    pub values: Vec<f64>,
+    /// The line of the grasp file it is on (1-based).
+    pub line: usize,
+}
+
 /// A parsed and validated grasp file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspSpec {
@@ -62,6 +106,8 @@ pub struct GraspSpec {
     pub gsfs: GsfsOptions,
     /// Contacts in `B`.
     pub contacts: Vec<Contact>,
+    /// The `[limits]` table's settings, applied by [`GraspSpec::chain`].
+    pub limits: Vec<LimitSetting>,
 }
 
 impl GraspSpec {
@@ -70,16 +116,60 @@ impl GraspSpec {
         GraspedObject::new(self.inertia, self.mount)
     }
 
-    /// The robot's chain: the built-in Panda, or the URDF chain (with its file's limits).
+    /// The robot's chain: the built-in Panda or FR3, or the URDF chain (with its file's
+    /// limits), with the `[limits]` table applied; a per-joint list of the wrong length or a
+    /// value above the robot's own limit is an error naming the grasp file's line.
     pub fn chain(&self, grasp_file: &Path) -> Result<Chain, InputError> {
-        match &self.robot {
-            RobotSpec::Panda => Ok(panda::chain()),
-            RobotSpec::Fr3 => Ok(crate::robot::fr3::chain()),
+        let mut chain = match &self.robot {
+            RobotSpec::Panda => panda::chain(),
+            RobotSpec::Fr3 => crate::robot::fr3::chain(),
             RobotSpec::Urdf { path, base, tip } => {
                 Chain::from_urdf_file(path, base.as_deref(), tip)
-                    .map_err(|e| InputError::field(grasp_file, None, "urdf", e.to_string()))
+                    .map_err(|e| InputError::field(grasp_file, None, "urdf", e.to_string()))?
+            }
+        };
+        if self.limits.is_empty() {
+            return Ok(chain);
+        }
+        let mut lim = chain.limits().clone();
+        let dof = chain.dof();
+        for set in &self.limits {
+            let field = format!("limits.{}", set.quantity.key());
+            let err = |msg: String| InputError::field(grasp_file, Some(set.line), &field, msg);
+            if set.values.len() != 1 && set.values.len() != dof {
+                return Err(err(format!(
+                    "expected one value or {dof} (one per joint of the {dof}-joint robot), found {}",
+                    set.values.len()
+                )));
+            }
+            let have = match set.quantity {
+                LimitQuantity::Velocity => &mut lim.dq_max,
+                LimitQuantity::Acceleration => &mut lim.ddq_max,
+                LimitQuantity::Jerk => &mut lim.dddq_max,
+            };
+            for (j, h) in have.iter_mut().enumerate() {
+                let v = set
+                    .values
+                    .get(j)
+                    .or(set.values.first())
+                    .copied()
+                    .unwrap_or(*h);
+                if v > *h {
+                    return Err(err(format!(
+                        "joint {}: {v} {} is above the robot's own limit of {} {}; the grasp file may only tighten a limit",
+                        j + 1,
+                        set.quantity.unit(),
+                        *h,
+                        set.quantity.unit()
+                    )));
+                }
+                *h = v;
             }
         }
+        chain
+            .set_limits(lim)
+            .map_err(|e| InputError::field(grasp_file, None, "limits", e.to_string()))?;
+        Ok(chain)
     }
 }
 
@@ -95,6 +185,23 @@ struct GraspToml {
     gsfs: Option<Spanned<GsfsToml>>,
     #[serde(default)]
     contact: Vec<Spanned<ContactToml>>,
+    limits: Option<Spanned<LimitsToml>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsToml {
+    velocity: Option<Spanned<PerJoint>>,
+    acceleration: Option<Spanned<PerJoint>>,
+    jerk: Option<Spanned<PerJoint>>,
+}
+
+/// One value for every joint, or a list with one per joint.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum PerJoint {
+    All(f64),
+    Each(Vec<f64>),
 }
 
 #[derive(Deserialize)]
@@ -143,6 +250,27 @@ impl Ctx<'_> {
     fn err(&self, span: Range<usize>, field: &str, msg: impl Into<String>) -> InputError {
         InputError::field(self.path, Some(line_of(self.text, span.start)), field, msg)
     }
+}
+
+/// The robot named by `robot`: a built-in one (`panda`, `fr3`) or the robot of a grasp
+/// file (a path; its `robot` or `urdf`, with its `[limits]`), for the robot side of the
+/// online guard, which checks and blends within that robot's limits.
+pub fn robot_chain(robot: &str) -> Result<Chain, InputError> {
+    if let Some(chain) = crate::robot::builtin(robot) {
+        return Ok(chain);
+    }
+    let path = Path::new(robot);
+    if !path.is_file() {
+        return Err(InputError::field(
+            path,
+            None,
+            "robot",
+            format!(
+                "expected a built-in robot (panda, fr3) or a grasp file, found `{robot}`, which is neither"
+            ),
+        ));
+    }
+    read_grasp(path)?.chain(path)
 }
 
 /// Reads and validates a grasp file.
@@ -389,6 +517,38 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
         }
     }
 
+    // Joint limits the robot does not carry (a URDF has no acceleration or jerk limits).
+    let mut limits = Vec::new();
+    if let Some(l) = &raw.limits {
+        let l = l.get_ref();
+        for (quantity, v) in [
+            (LimitQuantity::Velocity, &l.velocity),
+            (LimitQuantity::Acceleration, &l.acceleration),
+            (LimitQuantity::Jerk, &l.jerk),
+        ] {
+            let Some(v) = v else { continue };
+            let values = match v.get_ref() {
+                PerJoint::All(x) => vec![*x],
+                PerJoint::Each(xs) => xs.clone(),
+            };
+            if values.is_empty() || !values.iter().all(|x| x.is_finite() && *x > 0.0) {
+                return Err(cx.err(
+                    v.span(),
+                    &format!("limits.{}", quantity.key()),
+                    format!(
+                        "expected a positive limit in {} (one for every joint, or a list with one per joint), found {values:?}",
+                        quantity.unit()
+                    ),
+                ));
+            }
+            limits.push(LimitSetting {
+                quantity,
+                values,
+                line: line_of(text, v.span().start),
+            });
+        }
+    }
+
     Ok(GraspSpec {
         robot,
         mass,
@@ -396,5 +556,6 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
         mount,
         gsfs,
         contacts,
+        limits,
     })
 }
