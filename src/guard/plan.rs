@@ -152,11 +152,6 @@ pub enum GuardError {
     /// The chain has neither 6 nor 7 joints.
     #[error("the guard re-times 6- and 7-joint chains; this one has {0}")]
     Dof(usize),
-    /// The online guard was given a chain that is not a 7-joint one.
-    #[error(
-        "the online guard runs 7-joint chains (Panda, FR3, 7-joint URDFs); this one has {0} joints: a 6-joint arm is corrected offline (`slipguard optimize`) for now"
-    )]
-    OnlineDof(usize),
     /// Prediction failed.
     #[error("prediction failed: {0}")]
     Predict(String),

@@ -130,7 +130,8 @@ impl RuckigErrorHandler for QuietErrors {
 pub struct Retimer {
     limits: JointLimits,
     /// Joints of the arrays it re-times: 7, or 6 (then carried in 7 slots, the seventh a
-    /// phantom that never moves; only [`Retimer::retime`] takes 6-joint arrays).
+    /// phantom that never moves; [`Retimer::retime`] takes 6-joint arrays, the 7-slot methods
+    /// take arrays of 7 slots whose seventh stays 0).
     dof: usize,
     /// The window of 6-joint arrays in 7 slots, for [`Retimer::retime`].
     padded: [Vec<f64>; 3],
@@ -376,7 +377,8 @@ impl Retimer {
         )
     }
 
-    /// Adds to the flat (`n × 7`) arrays a jerk-limited, rest-to-rest joint offset move of
+    /// Adds to the flat (`n × 7` slots; on a 6-joint re-timer the seventh slot is unused and
+    /// stays as it is) arrays a jerk-limited, rest-to-rest joint offset move of
     /// `delta` (rad) from sample `start` to sample `reach`, held from there to the arrays'
     /// end: sample `i` of `start+1..=reach` gets `δ(t_i − t_start)` added (position,
     /// velocity and acceleration), every later sample gets `delta`. On arrays that hold no
@@ -398,11 +400,11 @@ impl Retimer {
     ) -> Result<(), RetimeError> {
         let dt = self.dt;
         let n = q.len() / DOF;
-        if self.dof != DOF
-            || dq.len() != q.len()
+        if dq.len() != q.len()
             || ddq.len() != q.len()
             || !(start < reach && reach < n)
             || !delta.iter().all(|d| d.is_finite())
+            || !self.unused_clear(delta)
         {
             return Err(RetimeError::Shape);
         }
@@ -448,7 +450,8 @@ impl Retimer {
         Ok(())
     }
 
-    /// Adds to the flat (`n × 7`) arrays a jerk-limited joint offset that starts in motion
+    /// Adds to the flat (`n × 7` slots, as [`Retimer::retime_move`]) arrays a jerk-limited
+    /// joint offset that starts in motion
     /// and comes to rest: sample `start + j` (`j ≥ 0`, sample `start` included) gets
     /// `δ(t0 + j·dt)` added, where `δ` runs from `from` (offset position, velocity and
     /// acceleration; rad, rad/s, rad/s²) at `δ`'s time 0 to `to` at rest at time
@@ -473,8 +476,7 @@ impl Retimer {
     ) -> Result<(), RetimeError> {
         let dt = self.dt;
         let n = q.len() / DOF;
-        if self.dof != DOF
-            || dq.len() != q.len()
+        if dq.len() != q.len()
             || ddq.len() != q.len()
             || !(start < reach && reach < n)
             || !(t0.is_finite() && (0.0..dt).contains(&t0))
@@ -483,6 +485,10 @@ impl Retimer {
                 .chain(std::iter::once(to))
                 .flatten()
                 .all(|x| x.is_finite())
+            || !from
+                .iter()
+                .chain(std::iter::once(to))
+                .all(|v| self.unused_clear(v))
         {
             return Err(RetimeError::Shape);
         }
@@ -634,10 +640,16 @@ impl Retimer {
         window: HoldWindow,
         delta: &[f64; DOF],
     ) -> Result<(), RetimeError> {
-        if self.dof != DOF {
+        if !self.unused_clear(delta) {
             return Err(RetimeError::Shape);
         }
         self.hold_in_slots(q, dq, ddq, window, delta)
+    }
+
+    /// True when the slots of `v` past the chain's joints (the seventh, on a 6-joint chain)
+    /// are 0: the 7-slot methods move the chain's joints only.
+    fn unused_clear(&self, v: &[f64; DOF]) -> bool {
+        v.iter().skip(self.dof).all(|x| *x == 0.0)
     }
 
     /// [`Retimer::retime_hold`] on arrays of 7 slots per sample, whatever the chain's joints.

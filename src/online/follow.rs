@@ -21,7 +21,7 @@
 use rsruckig::prelude::*;
 
 use super::input::{DOF, InputFault, Joints, check_joints};
-use crate::guard::retime::QuietErrors;
+use crate::guard::retime::{MIN_DOF, QuietErrors};
 use crate::online::flags;
 use crate::robot::JointLimits;
 use crate::trajectory::hermite5_joints;
@@ -230,27 +230,34 @@ impl std::fmt::Debug for Follower {
 /// Why a follower cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FollowError {
-    /// The limits are not for 7 joints, or not positive.
-    #[error("the joint limits must give 7 positive velocity, acceleration and jerk limits")]
+    /// The limits are not for 6 or 7 joints, or not positive and finite.
+    #[error(
+        "the joint limits must give 6 or 7 positive, finite velocity, acceleration and jerk limits"
+    )]
     Limits,
     /// The tick is 0.
     #[error("the tick must be at least 1 ns")]
     Tick,
 }
 
-fn arr(v: &[f64]) -> Option<Joints> {
-    (v.len() == DOF).then(|| std::array::from_fn(|k| v[k]))
+/// The `limits` of 6 or 7 joints in the 7 slots; an unused seventh slot gets `unused`
+/// (it never moves: every accepted state holds 0 there, see [`check_joints`]).
+fn arr(v: &[f64], unused: f64) -> Option<Joints> {
+    (MIN_DOF..=DOF)
+        .contains(&v.len())
+        .then(|| std::array::from_fn(|k| v.get(k).copied().unwrap_or(unused)))
 }
 
 impl Follower {
-    /// A follower for a robot with `limits` ticking every `dt_ns` (ns).
+    /// A follower for a robot with `limits` (6 or 7 joints, in the payloads' 7 slots) ticking
+    /// every `dt_ns` (ns).
     pub fn new(limits: &JointLimits, dt_ns: u64, opts: FollowOptions) -> Result<Self, FollowError> {
         let (Some(v), Some(a), Some(j), Some(q_lo), Some(q_hi)) = (
-            arr(&limits.dq_max),
-            arr(&limits.ddq_max),
-            arr(&limits.dddq_max),
-            arr(&limits.q_min),
-            arr(&limits.q_max),
+            arr(&limits.dq_max, 1.0),
+            arr(&limits.ddq_max, 1.0),
+            arr(&limits.dddq_max, 1.0),
+            arr(&limits.q_min, -1.0),
+            arr(&limits.q_max, 1.0),
         ) else {
             return Err(FollowError::Limits);
         };

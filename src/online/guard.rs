@@ -31,7 +31,7 @@
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
-use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
+use crate::guard::retime::{Infeasibility, MIN_DOF, RetimeError, Retimer};
 use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
 use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
@@ -46,6 +46,11 @@ mod output;
 mod reach;
 mod release;
 mod slow;
+
+/// The slots of `v` a `dof`-joint chain uses (the first `dof`, at most all 7).
+fn used(dof: usize, v: &Joints) -> &[f64] {
+    v.split_at(dof.min(DOF)).0
+}
 
 /// Per-sample output flags (the bits of the `Corrected` payload's `flags`).
 pub mod flags {
@@ -375,6 +380,8 @@ const HOLD_TOL: f64 = 1e-9;
 #[derive(Debug)]
 pub struct OnlineGuard {
     chain: Chain,
+    /// The chain's joints (6 or 7): the slots of [`Joints`] it uses.
+    dof: usize,
     object: GraspedObject,
     gsfs: Gsfs,
     opts: OnlineOptions,
@@ -421,27 +428,31 @@ pub struct OnlineGuard {
 }
 
 impl OnlineGuard {
-    /// A guard for `object` held by the 7-joint `chain` with grasp space `gsfs`; every buffer
-    /// is allocated here.
+    /// A guard for `object` held by the 6- or 7-joint `chain` with grasp space `gsfs`; every
+    /// buffer is allocated here. A 6-joint chain's states are carried in the 7 slots of
+    /// [`Joints`] with the seventh at 0 (inputs with anything else there are refused).
     pub fn new(
         chain: Chain,
         object: GraspedObject,
         gsfs: Gsfs,
         opts: OnlineOptions,
     ) -> Result<Self, GuardError> {
-        if chain.dof() != DOF {
-            return Err(GuardError::OnlineDof(chain.dof()));
+        let dof = chain.dof();
+        if !(MIN_DOF..=DOF).contains(&dof) {
+            return Err(GuardError::Dof(dof));
         }
         let mut predictor = Predictor::new(chain.clone(), object.clone());
         let zero = [0.0; DOF];
+        let z = used(dof, &zero);
         let pred = predictor
-            .predict(&zero, &zero, &zero)
+            .predict(z, z, z)
             .map_err(|e| GuardError::Predict(e.to_string()))?;
         let mut retimer = Retimer::new(chain.limits(), 1e-3, opts.guard.retime)
             .map_err(|_| GuardError::Dof(chain.dof()))?;
         retimer.reserve(CAPACITY);
         Ok(Self {
             ik: IkSolver::new(&chain, opts.guard.ik),
+            dof,
             chain,
             object,
             gsfs,
@@ -802,11 +813,13 @@ impl OnlineGuard {
     /// own prediction.
     fn predict_input(&mut self, k: usize) {
         let r = &mut self.ring;
+        let d = self.dof;
         r.in_margin[k] = if r.modified[k] {
-            match self
-                .predictor
-                .predict(&r.in_q[k], &r.in_dq[k], &r.in_ddq[k])
-            {
+            match self.predictor.predict(
+                used(d, &r.in_q[k]),
+                used(d, &r.in_dq[k]),
+                used(d, &r.in_ddq[k]),
+            ) {
                 Ok(p) => self.gsfs.margin(&p.wrench),
                 Err(_) => f64::INFINITY,
             }
@@ -818,10 +831,12 @@ impl OnlineGuard {
     /// Predicts slot `k`'s output and its margin.
     fn predict_into(&mut self, k: usize) {
         let r = &mut self.ring;
-        match self
-            .predictor
-            .predict(&r.out_q[k], &r.out_dq[k], &r.out_ddq[k])
-        {
+        let d = self.dof;
+        match self.predictor.predict(
+            used(d, &r.out_q[k]),
+            used(d, &r.out_dq[k]),
+            used(d, &r.out_ddq[k]),
+        ) {
             Ok(p) => {
                 r.margin[k] = self.gsfs.margin(&p.wrench);
                 r.pred[k] = p;
@@ -1131,7 +1146,10 @@ impl OnlineGuard {
                 let run = self.first_open_run(ib, safety, &mut unresolved);
                 // A run where the plan is safe and the output is not is the held offset's
                 // doing: releasing it before the run is the cure, not another reach —
-                // unless the run is too near for a release to be placed first.
+                // unless the run is too near for a release to be placed first. So is a run
+                // the hold makes worse (by more than `safety`) than the plan's own: after
+                // the release the plan's run is corrected from zero offset, a smaller move
+                // than one that first undoes the hold.
                 let urgent_within = (self.opts.guard.retime.half_window
                     / (self.dt_ns.max(1) as f64 * 1e-9))
                     .round() as usize;
@@ -1140,7 +1158,8 @@ impl OnlineGuard {
                     let kk = self.k(k);
                     held_at_end
                         && self.ring.modified[kk]
-                        && self.ring.in_margin[kk] <= -safety
+                        && (self.ring.in_margin[kk] <= -safety
+                            || self.ring.margin[kk] > self.ring.in_margin[kk] + safety)
                         && rs > ib + urgent_within
                 });
                 if induced {

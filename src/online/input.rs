@@ -3,10 +3,13 @@
 
 use crate::robot::{JointLimits, LimitViolation};
 
-/// Joints of the online guard (the Panda).
+/// Joint slots of the online guard and of every shared-memory payload: 7 (the Panda, the
+/// FR3). A 6-joint arm uses slots 1–6 and leaves the seventh at exactly 0 in `q`, `dq` and
+/// `ddq` (the *unused slot*); a message with anything else there is refused
+/// ([`InputFault::UnusedSlot`]) and the guard writes 0 there.
 pub const DOF: usize = 7;
 
-/// One joint vector (rad, rad/s or rad/s², by context).
+/// One joint vector (rad, rad/s or rad/s², by context), in [`DOF`] slots.
 pub type Joints = [f64; DOF];
 
 /// A borrowed lookahead: sample `i` is at `t0_ns + i·dt_ns` (ns, CLOCK_MONOTONIC), with
@@ -112,6 +115,22 @@ pub enum InputFault {
     /// A second publisher sent while the one being followed is alive.
     #[error("a second publisher sends on this service; the first one is followed")]
     Publisher,
+    /// A slot past the robot's joints (the seventh, on a 6-joint arm) is not 0.
+    #[error(
+        "{field}[{sample}][{joint}] is {value}, but the robot has {joints} joints: unused slots must be 0"
+    )]
+    UnusedSlot {
+        /// `q`, `dq` or `ddq`.
+        field: &'static str,
+        /// Sample index (0 for a joint state).
+        sample: usize,
+        /// Slot index (0-based).
+        joint: usize,
+        /// What the slot holds.
+        value: f64,
+        /// The robot's joints.
+        joints: usize,
+    },
     /// A one-sample lookahead that moves: one sample is a hold, so its velocity and
     /// acceleration must be zero.
     #[error("a one-sample lookahead is a hold, but {field}[0][{joint}] is not 0")]
@@ -123,8 +142,9 @@ pub enum InputFault {
     },
 }
 
-/// Checks one joint vector triple: finite, and within the position, velocity and
-/// acceleration limits. `sample` only labels the fault.
+/// Checks one joint vector triple: finite, within the position, velocity and acceleration
+/// limits of the `limits.len()` joints, and exactly 0 in the slots past them. `sample` only
+/// labels the fault.
 pub fn check_joints(
     limits: &JointLimits,
     sample: usize,
@@ -138,6 +158,16 @@ pub fn check_joints(
                 field,
                 sample,
                 joint,
+            });
+        }
+        let joints = limits.len();
+        if let Some((joint, &value)) = v.iter().enumerate().skip(joints).find(|(_, x)| **x != 0.0) {
+            return Err(InputFault::UnusedSlot {
+                field,
+                sample,
+                joint,
+                value,
+                joints,
             });
         }
     }

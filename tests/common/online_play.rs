@@ -20,11 +20,12 @@ pub struct Plan {
     pub ddq: Vec<Joints>,
 }
 
-/// The rows of `t`.
+/// The rows of `t` in the payloads' 7 slots (a 6-joint trajectory's seventh slot 0).
 pub fn plan_of(t: &JointTrajectory) -> Plan {
+    let d = t.dof();
     let arr = |v: &[f64]| -> Vec<Joints> {
-        v.chunks_exact(7)
-            .map(|c| std::array::from_fn(|k| c[k]))
+        v.chunks_exact(d)
+            .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
             .collect()
     };
     Plan {
@@ -168,13 +169,23 @@ pub fn play(
     (exec, states)
 }
 
-/// The rows as a 1 kHz joint trajectory.
+/// The rows as a 1 kHz joint trajectory of 7 joints.
 pub fn to_traj(p: &Plan) -> JointTrajectory {
-    let flat = |v: &[Joints]| v.iter().flatten().copied().collect::<Vec<_>>();
+    to_traj_of(p, 7)
+}
+
+/// The rows' first `dof` slots as a 1 kHz joint trajectory.
+pub fn to_traj_of(p: &Plan, dof: usize) -> JointTrajectory {
+    let flat = |v: &[Joints]| {
+        v.iter()
+            .flat_map(|r| r.iter().take(dof))
+            .copied()
+            .collect::<Vec<_>>()
+    };
     JointTrajectory::new(
         0.0,
         1e-3,
-        7,
+        dof,
         flat(&p.q),
         Some(flat(&p.dq)),
         Some(flat(&p.ddq)),

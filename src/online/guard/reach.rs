@@ -21,12 +21,13 @@ impl OnlineGuard {
             &prev.state.pose,
             &cur.state.pose,
             &cur.wrench,
-            &qk,
+            used(self.dof, &qk),
         )
         .ok()?;
         Some(Target {
             k_abs: self.base + k as i64,
-            delta: std::array::from_fn(|j| t.q[j] - qk[j]),
+            // `t.q` holds 0 past the chain's joints, as `qk` does (an unused slot moves 0).
+            delta: std::array::from_fn(|j| t.q.get(j).copied().unwrap_or(0.0) - qk[j]),
             angle_deg: t.angle.to_degrees(),
             margin_before: t.margin_before,
             margin_after: t.margin_after,
@@ -91,8 +92,12 @@ impl OnlineGuard {
 
     /// Moves the offset by `target.delta`, arriving at the run's start `rs` (or just past
     /// the commit window) and held to the horizon's end: the move starts `half_window`
-    /// before, widened by 1.5× up to `max_half_window`, and never inside the commit window.
-    /// Returns the move's first and last sample times (ns); nothing changes on failure.
+    /// before, widened by 1.5× up to `max_half_window` (or to exactly the duration Ruckig
+    /// says it needs), and never inside the commit window. When no move arrives by the
+    /// run's start, one that arrives halfway to the worst sample, then at it (the offline
+    /// guard's choice) is tried the same way: the run's first samples then carry part of
+    /// the offset, and the re-prediction tells whether that is enough. Returns the move's
+    /// first and last sample times (ns); nothing changes on failure.
     pub(super) fn reach(&mut self, ib: usize, rs: usize, target: &Target) -> Option<(u64, u64)> {
         let dt = self.dt_ns as f64 * 1e-9;
         let rt = self.opts.guard.retime;
@@ -104,9 +109,12 @@ impl OnlineGuard {
         let wmax = (rt.max_half_window / dt).round() as usize;
         let lo = ib.max(hs.saturating_sub(wmax));
         let n = self.copy_window(lo, last);
-        let mut found = None;
-        // The shortest move Ruckig has said it needs (s): shorter windows are not tried.
-        let mut need = 0.0f64;
+        let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
+        let later = if k > hs && k <= last {
+            [hs + (k - hs) / 2, k]
+        } else {
+            [hs, hs]
+        };
         let note = |e: RetimeError, need: &mut f64| {
             if let RetimeError::Infeasible {
                 reason: Infeasibility::Slower(t),
@@ -116,48 +124,46 @@ impl OnlineGuard {
                 *need = need.max(t);
             }
         };
-        for half in window_halves(&rt) {
-            if half * 1.5 <= need {
-                continue; // the next window is still shorter than needed
-            }
-            let w = (half.max(need) / dt).round() as usize;
-            let start = ib.max(hs.saturating_sub(w));
-            if start >= hs {
+        let mut found = None;
+        'arrivals: for (i, arrive) in [hs, later[0], later[1]].into_iter().enumerate() {
+            if i > 0 && arrive == hs {
                 continue;
             }
-            match self.move_window(n, start - lo, hs - lo, &target.delta) {
-                Ok(()) => {
-                    found = Some(start);
-                    break;
+            // The shortest move Ruckig has said it needs (s) to arrive here: shorter
+            // windows are not tried.
+            let mut need = 0.0f64;
+            'widths: for half in window_halves(&rt) {
+                if half * 1.5 <= need {
+                    continue; // the next window is still shorter than needed
                 }
-                Err(e) => note(e, &mut need),
-            }
-            if start == ib {
-                break; // wider windows start at the commit window too
-            }
-        }
-        // No time to arrive by the run's start: arrive later, at most at the worst sample
-        // (the offline guard's choice), from the commit window; the run's first samples then
-        // carry part of the offset, and the re-prediction tells whether that is enough.
-        let mut hs = hs;
-        let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
-        let from = lo.max(ib);
-        if found.is_none() && k > hs && k <= last {
-            for arrive in [hs + (k - hs) / 2, k] {
-                if ((arrive - from) as f64 * dt) < need * 0.99 {
-                    continue; // shorter than Ruckig said it needs
-                }
-                match self.move_window(n, from - lo, arrive - lo, &target.delta) {
-                    Ok(()) => {
-                        found = Some(from);
-                        hs = arrive;
+                let mut w = (half.max(need) / dt).round() as usize;
+                // A width, then (once) exactly the duration Ruckig said the move needs when
+                // that is still shorter than the next width: the shortest window that fits
+                // overlaps the least of the motion before it.
+                for _ in 0..2 {
+                    let start = ib.max(lo).max(arrive.saturating_sub(w));
+                    if start >= arrive {
+                        continue 'widths;
+                    }
+                    match self.move_window(n, start - lo, arrive - lo, &target.delta) {
+                        Ok(()) => {
+                            found = Some((start, arrive));
+                            break 'arrivals;
+                        }
+                        Err(e) => note(e, &mut need),
+                    }
+                    if start == ib.max(lo) {
+                        break 'widths; // wider windows start there too
+                    }
+                    let exact = (need / dt).ceil() as usize + 1;
+                    if exact <= w || exact as f64 * dt >= half * 1.5 {
                         break;
                     }
-                    Err(e) => note(e, &mut need),
+                    w = exact;
                 }
             }
         }
-        let start = found?;
+        let (start, hs) = found?;
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
         }

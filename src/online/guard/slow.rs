@@ -23,7 +23,11 @@ impl OnlineGuard {
     }
 
     pub(super) fn scaled_predict(&mut self, q: &Joints, dq: &Joints, ddq: &Joints) -> f64 {
-        match self.predictor.predict(q, dq, ddq) {
+        let d = self.dof;
+        match self
+            .predictor
+            .predict(used(d, q), used(d, dq), used(d, ddq))
+        {
             Ok(p) => self.gsfs.margin(&p.wrench),
             Err(_) => f64::INFINITY,
         }
