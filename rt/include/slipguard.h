@@ -9,6 +9,9 @@
 #include <stdint.h>
 
 #define SLIPGUARD_VERSION 2u
+/* Joint slots of every payload: the Panda's and the FR3's 7 joints. A 6-joint arm uses
+ * slots 0-5 and leaves slot 6 at exactly 0 in every q, dq and ddq; the guard refuses a
+ * message with anything else there (BAD_INPUT) and writes 0 there in Corrected. */
 #define SLIPGUARD_DOF 7
 #define SLIPGUARD_H 1024
 
@@ -145,10 +148,14 @@ slipguard_robot *slipguard_robot_open(const char *prefix, const char *node_name,
                                       size_t n, uint64_t dt_ns,
                                       const slipguard_robot_options *opts, char *err,
                                       size_t err_len);
-/* The same on a built-in robot: robot = "panda" or "fr3" (NULL: the Panda). The robot side
+/* The same on another robot: robot = "panda" or "fr3" (NULL: the Panda), or the path of a
+ * grasp file, whose robot (a URDF's, with the file's [limits]) is used. The robot side
  * checks the guard's Corrected against that robot's joint limits and keeps its blends
  * within them -- open an FR3 with "fr3", or a Corrected the FR3 allows (e.g. q5 faster than
- * the Panda's 2.61 rad/s) is refused. An unknown name returns NULL with a message in err. */
+ * the Panda's 2.61 rad/s) is refused. A 6-joint arm (e.g. a UR5e) still passes 7 doubles
+ * per row, the seventh 0, and every payload carries it so: see SLIPGUARD_DOF. An unknown
+ * name, a bad grasp file or a seventh slot that is not 0 returns NULL with a message in
+ * err. */
 slipguard_robot *slipguard_robot_open_on(const char *robot, const char *prefix,
                                          const char *node_name, const double *q,
                                          const double *dq, const double *ddq, size_t n,

@@ -10,6 +10,11 @@ valid, the plan's otherwise, blended, never a step).
 Needs a running `slipguard sidecar` with the same prefix. Prints a JSON summary; exits 0
 when the guard answered with OK and the commanded setpoints came from its stream without a
 step past the robot's limits (the Panda's, or the FR3's with --robot fr3), 1 otherwise.
+
+Another robot: --robot names it as slipguard_robot_open_on does (a grasp file for a URDF
+arm), --start gives its start pose (its joint count: 6 for a UR5e), --limits its velocity,
+acceleration and jerk limits for the step check. A 6-joint plan rides in the payloads' 7
+slots with the seventh 0 (DOF in slipguard_msgs.py); the setpoints must come back so.
 """
 import argparse
 import ctypes
@@ -85,12 +90,29 @@ def main():
     ap.add_argument("--swing-ms", type=int, default=1000)
     ap.add_argument("--swing-joint", type=int, default=1, help="joint that swings (1 to 7)")
     ap.add_argument("--swing-rad", type=float, default=0.05)
-    ap.add_argument("--robot", default=None, choices=["panda", "fr3"],
-                    help="open with slipguard_robot_open_on (default: slipguard_robot_open, "
-                         "the Panda)")
+    ap.add_argument("--robot", default=None,
+                    help="panda, fr3 or a grasp file: open with slipguard_robot_open_on "
+                         "(default: slipguard_robot_open, the Panda)")
+    ap.add_argument("--start", default=None,
+                    help="start pose, comma-separated rad (default: the Panda's ready pose); "
+                         "its length is the robot's joint count")
+    ap.add_argument("--limits", default=None,
+                    help="VMAX,AMAX,JMAX for every joint, for the step check (needed for a "
+                         "robot that is not built in)")
     args = ap.parse_args()
     lib = load(args.lib)
-    V_MAX, A_MAX, J_MAX = LIMITS[args.robot or "panda"]
+    start = [float(x) for x in args.start.split(",")] if args.start else Q_READY
+    joints = len(start)
+    if not 6 <= joints <= DOF:
+        ap.error(f"--start: expected 6 or 7 joint values, found {joints}")
+    if args.limits:
+        v, a, j = (float(x) for x in args.limits.split(","))
+        V_MAX, A_MAX, J_MAX = [v] * DOF, [a] * DOF, [j] * DOF
+    elif (args.robot or "panda") in LIMITS:
+        V_MAX, A_MAX, J_MAX = LIMITS[args.robot or "panda"]
+    else:
+        ap.error("--limits: needed for a robot that is not built in")
+    start = start + [0.0] * (DOF - joints)
 
     # The plan: at rest, then a joint swings with a smooth (C2) start and end.
     n = args.hold_ms + args.swing_ms
@@ -106,7 +128,7 @@ def main():
         dds = 60 * u * (1 - u) * (1 - 2 * u) / T / T
         for j in range(7):
             a = args.swing_rad if j == args.swing_joint - 1 else 0.0
-            q[7 * i + j] = Q_READY[j] + a * s
+            q[7 * i + j] = start[j] + a * s
             dq[7 * i + j] = a * ds
             ddq[7 * i + j] = a * dds
     err = ctypes.create_string_buffer(512)
@@ -131,7 +153,7 @@ def main():
     sp, prev, st = Setpoint(), None, Status()
     sources, states = {}, {}
     worst = [0.0, 0.0, 0.0]
-    ticks = 0
+    ticks, unused_nonzero = 0, 0
     t = t0
     while not lib.slipguard_robot_done(robot, t):
         lib.slipguard_sleep_until(t)
@@ -144,8 +166,11 @@ def main():
         if lib.slipguard_robot_last_status(robot, ctypes.byref(st)) == 1:
             k = STATE_NAMES.get(st.state, str(st.state))
             states[k] = states.get(k, 0) + 1
+        # The unused slots of a 6-joint robot stay 0.
+        unused_nonzero += any(v[j] != 0.0 for v in (sp.q, sp.dq, sp.ddq)
+                              for j in range(joints, DOF))
         if prev is not None:
-            for j in range(7):
+            for j in range(joints):
                 worst[0] = max(worst[0], abs(sp.q[j] - prev[0][j]) / (V_MAX[j] * 1e-3))
                 worst[1] = max(worst[1], abs(sp.dq[j] - prev[1][j]) / (A_MAX[j] * 1e-3))
                 worst[2] = max(worst[2], abs(sp.ddq[j] - prev[2][j]) / (J_MAX[j] * 1e-3))
@@ -156,9 +181,11 @@ def main():
     last = {f: getattr(st, f) for f, _ in Status._fields_}
     lib.slipguard_robot_close(robot)
     summary = {f: getattr(stats, f) for f, _ in RobotStats._fields_}
-    ok = states.get("OK", 0) > 0 and sources.get("guard", 0) > 0 and max(worst) <= 1.0
+    ok = states.get("OK", 0) > 0 and sources.get("guard", 0) > 0 and max(worst) <= 1.0 \
+        and unused_nonzero == 0
     print(json.dumps({"ok": ok, "ticks": ticks, "sources": sources, "states": states,
-                      "worst_step": worst, "stats": summary, "last_status": last}, indent=2))
+                      "worst_step": worst, "unused_slot_nonzero": unused_nonzero,
+                      "stats": summary, "last_status": last}, indent=2))
     return 0 if ok else 1
 
 

@@ -10,7 +10,10 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of every payload.
 pub const VERSION: u32 = 2;
-/// Joints of the Panda.
+/// Joint slots of every payload: 7, the Panda's and the FR3's joints. A 6-joint arm (a UR5e
+/// from a URDF) uses slots 1–6 and leaves the seventh at exactly 0 in every `q`, `dq` and
+/// `ddq`; the guard refuses a message with anything else there (status `BAD_INPUT`) and
+/// writes 0 there in `Corrected`.
 pub const DOF: usize = slipguard::online::DOF;
 /// Lookahead capacity (samples).
 pub const H: usize = slipguard::online::CAPACITY;

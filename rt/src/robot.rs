@@ -238,6 +238,22 @@ impl RobotSide {
                 opts.horizon
             )));
         }
+        // A 6-joint robot's plan leaves the seventh slot at 0, as every payload does.
+        for (i, ((q, dq), ddq)) in q.iter().zip(&dq).zip(&ddq).enumerate() {
+            for (field, v) in [("q", q), ("dq", dq), ("ddq", ddq)] {
+                if let Some((j, x)) = v
+                    .iter()
+                    .enumerate()
+                    .skip(limits.len())
+                    .find(|(_, x)| **x != 0.0)
+                {
+                    return Err(RobotError::Plan(format!(
+                        "plan sample {i}: {field}[{j}] is {x}, but the robot has {} joints: unused slots must be 0",
+                        limits.len()
+                    )));
+                }
+            }
+        }
         let follower = Follower::new(limits, dt_ns, opts.follow)
             .map_err(|e| RobotError::Plan(e.to_string()))?;
         Ok(Self {

@@ -28,14 +28,16 @@ use crate::robot::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, Robo
 /// Arguments of `slipguard sim`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimArgs {
-    /// Joint trajectory CSV (`t,q1..q7[,dq1..dq7,ddq1..ddq7]`), played at its own step.
+    /// Joint trajectory CSV (`t,q1..qN[,dq1..dqN,ddq1..ddqN]`, N the robot's joints), played at
+    /// its own step.
     #[arg(long)]
     pub trajectory: PathBuf,
     /// Service prefix (as the sidecar's).
     #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
     pub prefix: String,
-    /// The built-in robot whose limits the robot side checks and blends within: `panda`
-    /// or `fr3`.
+    /// The robot whose limits the robot side checks and blends within: `panda`, `fr3`, or
+    /// a grasp file (its robot and `[limits]`; a 6-joint arm is carried in the payloads'
+    /// first six slots, the seventh 0).
     #[arg(long, default_value = "panda")]
     pub robot: String,
     /// Plan samples per lookahead sample.
@@ -216,9 +218,10 @@ pub struct SimSummary {
     pub lag_ns: u64,
 }
 
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
+/// The flat `n × dof` values in the payloads' 7 slots (an unused seventh slot 0).
+fn rows(v: &[f64], dof: usize) -> Vec<Joints> {
+    v.chunks_exact(dof.max(1))
+        .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
         .collect()
 }
 
@@ -264,14 +267,7 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
 
 /// The chain `--robot` names.
 fn robot_chain(args: &SimArgs) -> Result<slipguard::robot::Chain, InputError> {
-    slipguard::robot::builtin(&args.robot).ok_or_else(|| {
-        InputError::field(
-            std::path::Path::new("command line"),
-            None,
-            "--robot",
-            format!("expected panda or fr3, found `{}`", args.robot),
-        )
-    })
+    slipguard::io::grasp_file::robot_chain(&args.robot)
 }
 
 /// Runs the simulated robot; returns what it did.
@@ -286,10 +282,11 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
             ..FollowOptions::default()
         },
     };
+    let dof = chain.dof();
     let side = RobotSide::new(
-        rows(traj.positions()),
-        rows(traj.velocities()),
-        rows(traj.accelerations()),
+        rows(traj.positions(), dof),
+        rows(traj.velocities(), dof),
+        rows(traj.accelerations(), dof),
         dt_ns,
         chain.limits(),
         opts,
@@ -392,8 +389,12 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     if let Some(p) = &args.log
         && sum.samples >= 4
     {
-        let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
-        let t = JointTrajectory::new(0.0, traj.dt(), 7, flat(0), Some(flat(1)), Some(flat(2)))
+        let flat = |f: usize| {
+            exec.iter()
+                .flat_map(|s| s[f].into_iter().take(dof))
+                .collect::<Vec<_>>()
+        };
+        let t = JointTrajectory::new(0.0, traj.dt(), dof, flat(0), Some(flat(1)), Some(flat(2)))
             .map_err(|e| InputError::file(p, e.to_string()))?;
         write_text(p, &joint_csv(&t, true))?;
     }

@@ -426,8 +426,8 @@ fn generated_scenarios_are_written_and_bad_names_or_durations_exit_2() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{stdout}");
     assert!(stdout.contains("verdict     safe"), "{stdout}");
-    // The 6-joint UR5e from its URDF (written beside the grasp): corrected offline; the
-    // online guard says it runs 7-joint chains (exit 2), not a crash.
+    // The 6-joint UR5e from its URDF (written beside the grasp): corrected offline, the
+    // result written with six joint columns.
     let dir = scenario_in("ur5e-swing", "ur5e_swing");
     assert!(dir.join("ur5e.urdf").exists());
     let out = tmp("ur5e_opt.csv");
@@ -440,14 +440,6 @@ fn generated_scenarios_are_written_and_bad_names_or_durations_exit_2() {
         "{}",
         &header[..60]
     );
-    let o = bin()
-        .args(["sidecar", "--prefix", "cli_ur5e_refused", "--grasp"])
-        .arg(dir.join("grasp.toml"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("online guard runs 7-joint chains"), "{err}");
     let dir = scenario_in("pick-and-place", "pick_and_place");
     let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
     assert_eq!(text.lines().count(), 60_002); // header + 60 s at 1 kHz (the default)

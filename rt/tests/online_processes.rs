@@ -19,26 +19,47 @@ use slipguard::trajectory::Trajectory;
 
 /// One run of `sidecar` and `sim` as processes on `task` with `horizon` lookahead samples 1 ms
 /// apart (sim's default spacing): the executed trajectory re-analysed from scratch has every
-/// margin ≤ 0, every step within v·dt, a·dt and j·dt of the Panda's limits, the plan's end
+/// margin ≤ 0, every step within v·dt, a·dt and j·dt of the robot's limits, the plan's end
 /// state, and the plan's duration plus exactly the lag the guard reported. `robot` is the
 /// built-in robot (`panda`, `fr3`) named in the grasp file and given to `sim`.
 fn run_case(task: Task, horizon: usize, robot: &str) {
     let s = scenario(task).unwrap();
-    let chain = slipguard::robot::builtin(robot).unwrap();
     let grasp_text = s
         .grasp_toml
         .replacen("robot = \"panda\"", &format!("robot = \"{robot}\""), 1);
     let tag = format!("online-{task:?}-{horizon}-{robot}");
+    run_processes(&tag, &grasp_text, None, &s.trajectory, Some(robot), horizon);
+}
+
+/// [`run_case`]'s run and checks for a grasp file's text (with a URDF written beside it as
+/// `ur5e.urdf` when given) and a plan; `sim --robot` is `robot`, or the grasp file.
+fn run_processes(
+    tag: &str,
+    grasp_text: &str,
+    urdf: Option<&str>,
+    trajectory: &slipguard::trajectory::JointTrajectory,
+    robot: Option<&str>,
+    horizon: usize,
+) {
     let (grasp, plan, log) = (
-        tmp(&tag, "grasp.toml"),
-        tmp(&tag, "plan.csv"),
-        tmp(&tag, "executed.csv"),
+        tmp(tag, "grasp.toml"),
+        tmp(tag, "plan.csv"),
+        tmp(tag, "executed.csv"),
     );
-    let (stats, summary) = (tmp(&tag, "sidecar.json"), tmp(&tag, "sim.json"));
-    write_text(&grasp, &grasp_text).unwrap();
-    write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
+    let (stats, summary) = (tmp(tag, "sidecar.json"), tmp(tag, "sim.json"));
+    write_text(&grasp, grasp_text).unwrap();
+    if let Some(u) = urdf {
+        write_text(&tmp(tag, "ur5e.urdf"), u).unwrap();
+    }
+    write_text(&plan, &joint_csv(trajectory, true)).unwrap();
+    let g = parse_grasp(grasp_text, &grasp).unwrap();
+    let chain = g.chain(&grasp).unwrap();
+    let d = chain.dof();
+    let robot = robot.map_or_else(|| grasp.display().to_string(), str::to_string);
+    let robot = robot.as_str();
     let prefix = format!(
-        "slipguard_test_online_{}_{horizon}_{robot}",
+        "slipguard_test_{}_{}",
+        tag.replace('-', "_"),
         std::process::id()
     );
     let mut sidecar = bin()
@@ -85,11 +106,9 @@ fn run_case(task: Task, horizon: usize, robot: &str) {
     };
     assert!(st.success(), "sidecar exit: {st}");
 
-    let g = parse_grasp(&grasp_text, &grasp).unwrap();
-    assert_eq!(g.chain(&grasp).unwrap().name(), robot);
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let mut p = Predictor::new(chain.clone(), g.object());
-    let before = evaluate(&gs, &p.predict_joint_trajectory(&s.trajectory).unwrap());
+    let before = evaluate(&gs, &p.predict_joint_trajectory(trajectory).unwrap());
     let Trajectory::Joint(exec) = read_trajectory(&log, &chain, ReadOptions::default())
         .unwrap()
         .trajectory
@@ -101,7 +120,7 @@ fn run_case(task: Task, horizon: usize, robot: &str) {
         serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     let lag_ns = sum["lag_ns"].as_u64().unwrap();
     println!(
-        "{task:?} on the {robot}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
+        "{tag}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
         before.min_margin,
         after.min_margin,
         lag_ns / 1_000_000
@@ -111,13 +130,13 @@ fn run_case(task: Task, horizon: usize, robot: &str) {
     assert!(after.min_margin <= 0.0);
     assert_eq!(
         exec.len(),
-        s.trajectory.len() + (lag_ns / 1_000_000) as usize,
+        trajectory.len() + (lag_ns / 1_000_000) as usize,
         "the plan's duration plus the reported lag"
     );
     let n = exec.len();
     assert_eq!(
-        exec.positions()[(n - 1) * 7..],
-        s.trajectory.positions()[(s.trajectory.len() - 1) * 7..],
+        exec.positions()[(n - 1) * d..],
+        trajectory.positions()[(trajectory.len() - 1) * d..],
         "ends where the plan ends"
     );
     // Continuity: every executed step within what the robot's limits allow in one step.
@@ -129,18 +148,18 @@ fn run_case(task: Task, horizon: usize, robot: &str) {
         exec.dt(),
     );
     for i in 1..exec.len() {
-        for j in 0..7 {
-            let k = i * 7 + j;
+        for j in 0..d {
+            let k = i * d + j;
             assert!(
-                (q[k] - q[k - 7]).abs() <= l.dq_max[j] * dt,
+                (q[k] - q[k - d]).abs() <= l.dq_max[j] * dt,
                 "q jump at {i} joint {j}"
             );
             assert!(
-                (dq[k] - dq[k - 7]).abs() <= l.ddq_max[j] * dt,
+                (dq[k] - dq[k - d]).abs() <= l.ddq_max[j] * dt,
                 "dq jump at {i} joint {j}"
             );
             assert!(
-                (ddq[k] - ddq[k - 7]).abs() <= l.dddq_max[j] * dt,
+                (ddq[k] - ddq[k - d]).abs() <= l.dddq_max[j] * dt,
                 "ddq jump at {i} joint {j}"
             );
         }
@@ -167,4 +186,20 @@ fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
     // less headroom than the Panda's, and the guard corrects within them (slowing down a
     // little where reorientation alone cannot).
     run_case(Task::Task1, 1024, "fr3");
+}
+
+/// A 6-joint arm as two processes: the UR5e swing (`scenario ur5e-swing`), its slip
+/// (+0.128) corrected by the sidecar on six joints carried in the payloads' 7 slots, `sim`
+/// playing it as the robot named by the grasp file (the URDF's limits with the file's
+/// `[limits]`), the executed log written with six joint columns.
+#[test]
+fn sidecar_and_sim_processes_hold_the_ur5e_swing_on_six_joints() {
+    let (toml, urdf, traj) = slipguard::scenario::ur5e_swing().unwrap();
+    run_processes("online-ur5e", toml, Some(urdf), &traj, None, 1024);
+    let log = std::fs::read_to_string(tmp("online-ur5e", "executed.csv")).unwrap();
+    assert!(
+        log.starts_with("t,q1,q2,q3,q4,q5,q6,dq1,"),
+        "{}",
+        &log[..40]
+    );
 }

@@ -132,10 +132,12 @@ pub unsafe extern "C" fn slipguard_robot_open(
     }
 }
 
-/// [`slipguard_robot_open`] on a built-in robot named by `robot` (`"panda"` or `"fr3"`;
-/// null: the Panda), whose joint limits the robot side checks the guard's `Corrected`
-/// against and keeps its blends within. An unknown name returns null with a message in
-/// `err`.
+/// [`slipguard_robot_open`] on the robot named by `robot`: a built-in one (`"panda"` or
+/// `"fr3"`; null: the Panda) or a grasp file's path (its robot and `[limits]`, e.g. a
+/// 6-joint UR5e from a URDF), whose joint limits the robot side checks the guard's
+/// `Corrected` against and keeps its blends within. A 6-joint robot's plan still has 7
+/// doubles per sample, the seventh 0 (as in every payload). An unknown name, an unreadable
+/// grasp file or a seventh slot that is not 0 returns null with a message in `err`.
 ///
 /// # Safety
 /// As [`slipguard_robot_open`]; `robot` is null or a NUL-terminated string.
@@ -171,8 +173,8 @@ pub unsafe extern "C" fn slipguard_robot_open_on(
                     .to_str()
                     .map_err(|_| "robot is not UTF-8".to_string())?
             };
-            let chain = slipguard::robot::builtin(robot_name)
-                .ok_or_else(|| format!("robot: expected panda or fr3, found `{robot_name}`"))?;
+            let chain =
+                slipguard::io::grasp_file::robot_chain(robot_name).map_err(|e| e.to_string())?;
             // SAFETY: NUL-terminated per the contract.
             let prefix = unsafe { CStr::from_ptr(prefix) }
                 .to_str()

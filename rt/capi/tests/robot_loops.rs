@@ -86,11 +86,17 @@ fn task1_files() -> (PathBuf, PathBuf) {
     (g, p)
 }
 
-#[test]
-fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
+/// The C example, compiled once.
+fn robot_loop_exe() -> PathBuf {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    let exe = tmp("robot_loop");
+    BUILT.call_once(|| compile_robot_loop(&exe));
+    exe
+}
+
+fn compile_robot_loop(exe: &Path) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     library();
-    let exe = tmp("robot_loop");
     let lib_dir = target_dir();
     let cc = Command::new("cc")
         .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
@@ -101,7 +107,7 @@ fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
         .arg("-lslipguard_robot")
         .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
         .args(["-lm", "-o"])
-        .arg(&exe)
+        .arg(exe)
         .output()
         .unwrap();
     assert!(
@@ -109,6 +115,11 @@ fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
         "cc failed:\n{}",
         String::from_utf8_lossy(&cc.stderr)
     );
+}
+
+#[test]
+fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
+    let exe = robot_loop_exe();
     assert!(library().exists());
     let (grasp, plan) = task1_files();
     let prefix = format!("slipguard_capi_c_{}", std::process::id());
@@ -277,7 +288,122 @@ fn an_fr3_robot_side_checks_the_fr3_limits() {
         .to_string_lossy()
         .into_owned();
     assert!(
-        msg.contains("expected panda or fr3") && msg.contains("ur5e"),
+        msg.contains("built-in robot (panda, fr3) or a grasp file") && msg.contains("ur5e"),
         "{msg}"
+    );
+}
+
+/// The UR5e swing (`scenario ur5e-swing`: the URDF beside its grasp file, whose `[limits]`
+/// give the acceleration and jerk limits a URDF lacks) and its plan CSV with six joints.
+fn ur5e_files() -> (PathBuf, PathBuf) {
+    let (toml, urdf, traj) = slipguard::scenario::ur5e_swing().unwrap();
+    let (g, p) = (tmp("ur5e_grasp.toml"), tmp("ur5e_plan.csv"));
+    write_text(&g, &toml.replace("ur5e.urdf", "ur5e_arm.urdf")).unwrap();
+    write_text(&tmp("ur5e_arm.urdf"), urdf).unwrap();
+    write_text(&p, &joint_csv(&traj, true)).unwrap();
+    (g, p)
+}
+
+/// The UR5e's limits as the grasp file gives them (velocity from the URDF).
+const UR5E_LIMITS: [&str; 3] = ["3.141592653589793", "15", "1500"];
+
+/// A 6-joint arm from C: the UR5e swing, whose cube slips (+0.128), played at 1 kHz by the C
+/// loop through `slipguard_robot_open_on(<grasp file>, …)` against a sidecar running the
+/// same grasp file. The plan rides in 7 slots per row with the seventh 0; the guard corrects
+/// it on six joints; the C loop checks every step against the UR5e's limits and that the
+/// seventh slot of every setpoint it commands is 0.
+#[test]
+fn a_six_joint_ur5e_runs_from_c_in_seven_slots_while_the_guard_corrects() {
+    let exe = robot_loop_exe();
+    let (grasp, plan) = ur5e_files();
+    let prefix = format!("slipguard_capi_c_ur5e_{}", std::process::id());
+    let mut car = sidecar(&prefix, &grasp);
+    let out = Command::new(&exe)
+        .args([prefix.as_str(), "0"])
+        .arg(&plan)
+        .arg(&grasp)
+        .arg("6")
+        .args(UR5E_LIMITS)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "robot_loop: {}\n{text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
+    println!("{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let worst: Vec<f64> = v["worst_step"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(worst.iter().all(|&x| x <= 1.0), "a step: {worst:?}");
+    assert_eq!(v["unused_slot_nonzero"], 0, "{v}");
+    assert!(v["from_guard"].as_u64().unwrap() >= 2000, "{v}");
+    assert_eq!(v["corrected_refused"], 0, "{v}");
+    assert_eq!(v["rejected_inputs"], 0, "{v}");
+    assert!(v["guard_corrections"].as_u64().unwrap() >= 1, "{v}");
+}
+
+/// A 6-joint arm from Python: the UR5e through `--robot <grasp file>` held still with the
+/// tool down and its base joint moving a little; then a plan that moves the seventh slot is
+/// refused at open, with a message that says why.
+#[test]
+fn a_six_joint_ur5e_runs_from_python_and_a_moving_seventh_slot_is_refused() {
+    let Some(py) = python() else {
+        return;
+    };
+    let (grasp, _) = ur5e_files();
+    let prefix = format!("slipguard_capi_py_ur5e_{}", std::process::id());
+    let mut car = sidecar(&prefix, &grasp);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/client.py");
+    let run = |swing_joint: &str| {
+        Command::new(&py)
+            .arg(&script)
+            .arg("--lib")
+            .arg(library())
+            .args(["--prefix", &prefix, "--robot"])
+            .arg(&grasp)
+            .args([
+                "--start",
+                "0,-1.5707963267948966,1.5707963267948966,-1.5707963267948966,-1.5707963267948966,0",
+                "--limits",
+                &UR5E_LIMITS.join(","),
+                "--swing-joint",
+                swing_joint,
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = run("1");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "client failed: {}\n{text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
+    println!("{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["ok"], true, "{v}");
+    assert_eq!(v["unused_slot_nonzero"], 0, "{v}");
+    assert!(v["sources"]["guard"].as_u64().unwrap() > 1000, "{v}");
+    assert_eq!(v["last_status"]["rejected_inputs"], 0, "{v}");
+    assert_eq!(v["stats"]["corrected_refused"], 0, "{v}");
+    // Joint 7 of a 6-joint arm: the plan's seventh slot moves; refused at open.
+    let out = run("7");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["ok"], false, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(
+        e.contains("q[6]") && e.contains("the robot has 6 joints: unused slots must be 0"),
+        "{e}"
     );
 }
