@@ -9,11 +9,11 @@ mod counting;
 
 use counting::counted;
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::grasp_file::{GraspSpec, parse_grasp};
 use slipguard::margin::evaluate;
 use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::predict::Predictor;
-use slipguard::robot::panda;
+use slipguard::robot::{Chain, panda};
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
@@ -23,20 +23,49 @@ use slipguard_rt::sidecar::zeroed;
 
 const DT_NS: u64 = 1_000_000;
 
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
+/// The flat `n × dof` values in the payloads' 7 slots.
+fn rows(v: &[f64], dof: usize) -> Vec<Joints> {
+    v.chunks_exact(dof)
+        .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
         .collect()
 }
 
-/// One guard cycle per play and task, like `slipguard sim`'s robot: (task, plan samples per
-/// lookahead sample, lookahead samples). The first three reorient, the others slow down.
-const PLAYS: [(Task, usize, usize); 5] = [
-    (Task::Task1, 2, H),
-    (Task::Task1, 1, H),
-    (Task::Task1, 1, 512),
-    (Task::Task2, 1, H),
-    (Task::Task2, 1, 512),
+/// A paper task on the Panda, or the UR5e swing (6 joints in 7 slots).
+#[derive(Debug, Clone, Copy)]
+enum Case {
+    Paper(Task),
+    Ur5e,
+}
+
+/// The grasp, its robot and the plan of `case`.
+fn setup(case: Case) -> (GraspSpec, Chain, JointTrajectory) {
+    match case {
+        Case::Paper(task) => {
+            let s = scenario(task).unwrap();
+            let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+            (g, panda::chain(), s.trajectory)
+        }
+        Case::Ur5e => {
+            let (toml, _, traj) = slipguard::scenario::ur5e_swing().unwrap();
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../tests/data/ur5e_cube.toml");
+            let g = parse_grasp(toml, &path).unwrap();
+            let chain = g.chain(&path).unwrap();
+            (g, chain, traj)
+        }
+    }
+}
+
+/// One guard cycle per play and case, like `slipguard sim`'s robot: (case, plan samples per
+/// lookahead sample, lookahead samples). The first three reorient, the next two slow down,
+/// the last reorients on six joints.
+const PLAYS: [(Case, usize, usize); 6] = [
+    (Case::Paper(Task::Task1), 2, H),
+    (Case::Paper(Task::Task1), 1, H),
+    (Case::Paper(Task::Task1), 1, 512),
+    (Case::Paper(Task::Task2), 1, H),
+    (Case::Paper(Task::Task2), 1, 512),
+    (Case::Ur5e, 1, H),
 ];
 
 #[test]
@@ -49,26 +78,25 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     let mut la: Box<Lookahead> = Box::new(zeroed());
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut status: Status = zeroed();
-    for (play, (task, step, horizon)) in PLAYS.into_iter().enumerate() {
-        let s = scenario(task).unwrap();
-        let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    for (play, (case, step, horizon)) in PLAYS.into_iter().enumerate() {
+        let (g, chain, t) = setup(case);
+        let d = chain.dof();
         let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
         let guard = OnlineGuard::new(
-            panda::chain(),
+            chain.clone(),
             g.object(),
             gs.clone(),
             OnlineOptions::default(),
         )
         .unwrap();
         let mut cycle = GuardCycle::new(guard, CycleConfig::default());
-        let t = &s.trajectory;
         let (pq, pdq, pddq) = (
-            rows(t.positions()),
-            rows(t.velocities()),
-            rows(t.accelerations()),
+            rows(t.positions(), d),
+            rows(t.velocities(), d),
+            rows(t.accelerations(), d),
         );
         let n = pq.len();
-        let mut p = Predictor::new(panda::chain(), g.object());
+        let mut p = Predictor::new(chain.clone(), g.object());
         *corrected = zeroed();
         let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(2 * n);
         let t_plan = t_now + preroll as u64 * DT_NS;
@@ -78,7 +106,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             horizon,
             ..RobotOptions::default()
         };
-        let mut robot = RobotSide::new(pq, pdq, pddq, DT_NS, &panda::limits(), opts).unwrap();
+        let mut robot = RobotSide::new(pq, pdq, pddq, DT_NS, chain.limits(), opts).unwrap();
         robot.set_plan_start(t_plan);
         let mut js: JointState = zeroed();
         let mut have_corrected = false;
@@ -119,13 +147,17 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         slowdowns += cycle.guard().total_slowdowns();
         assert_eq!(cycle.rejected(), 0, "play {play}");
         // What was executed does not slip.
-        let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
+        let flat = |f: usize| {
+            exec.iter()
+                .flat_map(|s| s[f].into_iter().take(d))
+                .collect::<Vec<_>>()
+        };
         let executed =
-            JointTrajectory::new(0.0, 1e-3, 7, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
+            JointTrajectory::new(0.0, 1e-3, d, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
         let m = evaluate(&gs, &p.predict_joint_trajectory(&executed).unwrap());
         assert!(
             m.first_violation.is_none(),
-            "play {play} ({task:?}, {horizon} × {step} ms): {:?}",
+            "play {play} ({case:?}, {horizon} × {step} ms): {:?}",
             m.violations
         );
     }
