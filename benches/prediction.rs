@@ -8,7 +8,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use slipguard::dynamics::GraspedObject;
-use slipguard::predict::Predictor;
+use slipguard::predict::{BatchPredictor, Predictor};
 use slipguard::robot::{ChainData, panda};
 use slipguard::spatial::{Inertia, Pose};
 
@@ -68,6 +68,23 @@ fn bench(c: &mut Criterion) {
             let (q, dq, ddq) = &samples[k % samples.len()];
             k += 1;
             black_box(p.predict(black_box(q), black_box(dq), black_box(ddq)).ok())
+        })
+    });
+
+    // The batched path: the wrenches of four samples per pass (criterion's time is for the
+    // four).
+    let batch = BatchPredictor::new(&chain, &obj).unwrap();
+    let mut k = 0;
+    c.bench_function("batched_prediction_4_samples", |b| {
+        b.iter(|| {
+            let n = samples.len();
+            let s = |i: usize| {
+                let (q, dq, ddq) = &samples[i % n];
+                (&q[..], &dq[..], &ddq[..])
+            };
+            let refs = [s(k), s(k + 1), s(k + 2), s(k + 3)];
+            k += 4;
+            black_box(batch.wrenches4(black_box(refs)).ok())
         })
     });
 

@@ -1,4 +1,9 @@
-//! Prediction: joint samples (or flange poses) → object motion → required wrench.
+//! Prediction: joint samples (or flange poses) → object motion → required wrench, one
+//! sample at a time ([`Predictor`]) or four per pass ([`BatchPredictor`]).
+
+mod batch;
+
+pub use batch::{BatchPredictor, LANES, SampleRef};
 
 use crate::dynamics::{GraspedObject, ObjectState};
 use crate::robot::{Chain, ChainData, ChainError};
