@@ -124,6 +124,21 @@ fn bench(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("soa_lanes", name), |b| {
             b.iter(|| black_box(g.margins(black_box(&ws), &mut out)))
         });
+        // Four wrenches per 4-wide fused multiply-add pass (the batched prediction path's).
+        let mut out4 = vec![0.0; ws.len()];
+        group.bench_function(BenchmarkId::new("fma_4wide", name), |b| {
+            b.iter(|| {
+                for (w, o) in ws
+                    .as_chunks::<4>()
+                    .0
+                    .iter()
+                    .zip(out4.as_chunks_mut::<4>().0)
+                {
+                    *o = g.margins4(black_box(w));
+                }
+                black_box(out4[0])
+            })
+        });
         // faer: A (F×6) · W (6×512), then the maximum of each column.
         let rows: Vec<([f64; 6], f64)> = g.rows().collect();
         let a = Mat::<f64>::from_fn(rows.len(), 6, |i, j| rows[i].0[j]);

@@ -446,6 +446,33 @@ fn stored_gsfs_round_trips_bit_for_bit() {
 }
 
 #[test]
+fn four_wide_margins_agree_with_single_margins_to_rounding() {
+    for c in cases() {
+        let mut rng = common::Rng::new(78);
+        let mut ws: Vec<Force> = (0..400)
+            .map(|_| Force::new(rng.vec3(0.02), rng.vec3(1.0)))
+            .collect();
+        ws[3] = Force::ZERO;
+        ws[6] = Force::new(Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros());
+        ws[9] = Force::new(Vector3::zeros(), Vector3::new(f64::INFINITY, 0.0, 0.0));
+        let mut worst = 0.0f64;
+        for (i, w) in ws.chunks_exact(4).enumerate() {
+            let w: &[Force; 4] = w.try_into().unwrap();
+            let got = c.gsfs.margins4(w);
+            for (l, (w, m)) in w.iter().zip(got).enumerate() {
+                let single = c.gsfs.margin(w);
+                if !single.is_finite() || single == 0.0 && i * 4 + l == 3 {
+                    assert_eq!(single, m, "{}: special case {}", c.name, i * 4 + l);
+                    continue;
+                }
+                worst = worst.max((m - single).abs() / single.abs().max(1.0));
+            }
+        }
+        assert!(worst <= 1e-12, "{}: {worst:e}", c.name);
+    }
+}
+
+#[test]
 fn batched_margins_equal_single_margins() {
     for c in cases() {
         let mut rng = common::Rng::new(77);

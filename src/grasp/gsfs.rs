@@ -223,10 +223,19 @@ pub struct Gsfs {
     torque_scale: f64,
     cols: [Vec<f64>; 6],
     b: Vec<f64>,
+    /// The same rows, four per block, for [`Gsfs::margins4`] (the last block padded with
+    /// rows that never bind: coefficients 0, offset +∞).
+    blocks: Vec<RowBlock>,
     eq_a: Vec<Row6>,
     eq_b: Vec<f64>,
     vertices: usize,
 }
+
+/// Four rows of the H-representation side by side: `[b, a_0, …, a_5]`, each four rows wide,
+/// 32-byte aligned for 4-wide loads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+struct RowBlock([[f64; 4]; 7]);
 
 impl Gsfs {
     /// Builds the GSFS of `contacts` (scaled by `opts.torque_scale`, `opts.edges` pyramid
@@ -301,10 +310,27 @@ impl Gsfs {
         vertices: usize,
     ) -> Gsfs {
         let cols = std::array::from_fn(|k| a.iter().map(|r| r[k]).collect());
+        let blocks = a
+            .chunks(4)
+            .zip(b.chunks(4))
+            .map(|(rows, offs)| {
+                let mut blk = RowBlock([[0.0; 4]; 7]);
+                blk.0[0] = [f64::INFINITY; 4];
+                for (l, (row, off)) in rows.iter().zip(offs).enumerate() {
+                    for (c, v) in blk.0.iter_mut().zip(std::iter::once(off).chain(row)) {
+                        if let Some(x) = c.get_mut(l) {
+                            *x = *v;
+                        }
+                    }
+                }
+                blk
+            })
+            .collect();
         Gsfs {
             kind,
             torque_scale,
             cols,
+            blocks,
             b: b.to_vec(),
             eq_a: eq_a.to_vec(),
             eq_b: eq_b.to_vec(),
@@ -484,6 +510,28 @@ impl Gsfs {
         n
     }
 
+    /// Margins of four wrenches, for the batched prediction path: [`Gsfs::margin`] with the
+    /// rows' products as 4-wide fused multiply-adds (four facets per instruction, each
+    /// coefficient block used straight from memory). The values agree with
+    /// [`Gsfs::margin`] to rounding (a fused multiply-add rounds once where `margin` rounds
+    /// twice); each wrench's margin is its own. Allocation-free.
+    pub fn margins4(&self, ws: &[Force; 4]) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for (o, w) in out.iter_mut().zip(ws) {
+            *o = match self.prepare(w) {
+                Ok(x) => {
+                    let mut m = max_affine_fused(&self.blocks, &x);
+                    for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+                        m = m.max((dot(e, &x) - d).abs());
+                    }
+                    m
+                }
+                Err(m) => m,
+            };
+        }
+        out
+    }
+
     /// The scaled (and, for a cone, normalised) wrench the rows act on, or the margin itself
     /// when it is fixed without them (non-finite: `+∞`; a cone's apex: 0).
     #[inline]
@@ -561,6 +609,38 @@ impl Gsfs {
         }
         self.b.iter().copied().fold(f64::INFINITY, f64::min)
     }
+}
+
+/// [`max_affine`] with fused multiply-adds on 4-wide lanes of facets ([`wide::f64x4`]) over
+/// the row blocks: `max_k (a_k·w − b_k)`, each block one chain of six fused multiply-adds on
+/// aligned loads. `−∞` for no rows.
+#[inline]
+fn max_affine_fused(blocks: &[RowBlock], w: &Row6) -> f64 {
+    use wide::f64x4;
+    let [w0, w1, w2, w3, w4, w5] = w.map(f64x4::splat);
+    let block = |RowBlock([b, a0, a1, a2, a3, a4, a5]): &RowBlock| {
+        let v = f64x4::new(*a0).mul_sub(w0, f64x4::new(*b));
+        let v = f64x4::new(*a1).mul_add(w1, v);
+        let v = f64x4::new(*a2).mul_add(w2, v);
+        let v = f64x4::new(*a3).mul_add(w3, v);
+        let v = f64x4::new(*a4).mul_add(w4, v);
+        f64x4::new(*a5).mul_add(w5, v)
+    };
+    // Two running maxima, so that consecutive blocks do not wait for each other.
+    let (mut ma, mut mb) = (
+        f64x4::splat(f64::NEG_INFINITY),
+        f64x4::splat(f64::NEG_INFINITY),
+    );
+    let (pairs, rest) = blocks.as_chunks::<2>();
+    for [x, y] in pairs {
+        ma = ma.fast_max(block(x));
+        mb = mb.fast_max(block(y));
+    }
+    for x in rest {
+        ma = ma.fast_max(block(x));
+    }
+    let [l0, l1, l2, l3] = ma.fast_max(mb).to_array();
+    l0.max(l1).max(l2.max(l3))
 }
 
 /// `max_k (Σ_j cols[j][k]·w[j] − b[k])` over rows in structure-of-arrays form, in blocks of
