@@ -37,7 +37,7 @@ use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
 use crate::online::speed::{SlowDown, SpeedProfile};
-use crate::predict::Predictor;
+use crate::predict::{BatchPredictor, LANES, Predictor};
 use crate::robot::Chain;
 use crate::robot::ik::IkSolver;
 use crate::trajectory::hermite5_joints;
@@ -386,6 +386,11 @@ pub struct OnlineGuard {
     gsfs: Gsfs,
     opts: OnlineOptions,
     predictor: Predictor,
+    /// The batched prediction path the horizon's margins come from.
+    batch: BatchPredictor,
+    /// Slots waiting for a batched prediction (slot, with its input's margin).
+    pending: [(usize, bool); LANES],
+    n_pending: usize,
     ik: IkSolver,
     retimer: Retimer,
     ring: Ring,
@@ -441,12 +446,9 @@ impl OnlineGuard {
         if !(MIN_DOF..=DOF).contains(&dof) {
             return Err(GuardError::Dof(dof));
         }
-        let mut predictor = Predictor::new(chain.clone(), object.clone());
-        let zero = [0.0; DOF];
-        let z = used(dof, &zero);
-        let pred = predictor
-            .predict(z, z, z)
-            .map_err(|e| GuardError::Predict(e.to_string()))?;
+        let predictor = Predictor::new(chain.clone(), object.clone());
+        let batch =
+            BatchPredictor::new(&chain, &object).map_err(|e| GuardError::Predict(e.to_string()))?;
         let mut retimer = Retimer::new(chain.limits(), 1e-3, opts.guard.retime)
             .map_err(|_| GuardError::Dof(chain.dof()))?;
         retimer.reserve(CAPACITY);
@@ -458,8 +460,11 @@ impl OnlineGuard {
             gsfs,
             opts,
             predictor,
+            batch,
+            pending: [(0, false); LANES],
+            n_pending: 0,
             retimer,
-            ring: Ring::new(pred),
+            ring: Ring::new(),
             changed: vec![0; CAPACITY],
             wq: vec![0.0; CAPACITY * DOF],
             wdq: vec![0.0; CAPACITY * DOF],
@@ -624,9 +629,9 @@ impl OnlineGuard {
         for i in 0..self.len {
             let k = self.k(i);
             self.ring.hold(k, d);
-            self.predict_into(k);
-            self.predict_input(k);
+            self.queue_prediction(k, true);
         }
+        self.flush_predictions();
         self.len
     }
 
@@ -653,9 +658,9 @@ impl OnlineGuard {
             if !settled || i < i0 {
                 self.ring.hold(k, &offset[0]);
             }
-            self.predict_into(k);
-            self.predict_input(k);
+            self.queue_prediction(k, true);
         }
+        self.flush_predictions();
         self.len
     }
 
@@ -726,9 +731,9 @@ impl OnlineGuard {
         }
         for i in 0..self.len {
             let k = self.k(i);
-            self.predict_into(k);
-            self.predict_input(k);
+            self.queue_prediction(k, true);
         }
+        self.flush_predictions();
         true
     }
 
@@ -809,39 +814,92 @@ impl OnlineGuard {
         self.speed.event
     }
 
-    /// Predicts slot `k`'s input's margin: the output's when it is not modified, else its
-    /// own prediction.
-    fn predict_input(&mut self, k: usize) {
-        let r = &mut self.ring;
-        let d = self.dof;
-        r.in_margin[k] = if r.modified[k] {
-            match self.predictor.predict(
-                used(d, &r.in_q[k]),
-                used(d, &r.in_dq[k]),
-                used(d, &r.in_ddq[k]),
-            ) {
-                Ok(p) => self.gsfs.margin(&p.wrench),
-                Err(_) => f64::INFINITY,
-            }
-        } else {
-            r.margin[k]
-        };
+    /// Queues slot `k`'s output for prediction (and its input's margin with `input`); the
+    /// queue is predicted four slots per pass ([`BatchPredictor`]) when it is full and by
+    /// [`OnlineGuard::flush_predictions`]. A slot's margins do not depend on which others
+    /// share its pass, so incremental and full re-prediction agree bit for bit.
+    fn queue_prediction(&mut self, k: usize, input: bool) {
+        if let Some(p) = self.pending.get_mut(self.n_pending) {
+            *p = (k, input);
+            self.n_pending += 1;
+        }
+        if self.n_pending >= LANES {
+            self.flush_predictions();
+        }
     }
 
-    /// Predicts slot `k`'s output and its margin.
-    fn predict_into(&mut self, k: usize) {
-        let r = &mut self.ring;
-        let d = self.dof;
-        match self.predictor.predict(
-            used(d, &r.out_q[k]),
-            used(d, &r.out_dq[k]),
-            used(d, &r.out_ddq[k]),
-        ) {
-            Ok(p) => {
-                r.margin[k] = self.gsfs.margin(&p.wrench);
-                r.pred[k] = p;
+    /// Predicts the queued slots: each output's margin; each input's margin where asked —
+    /// the output's when the slot is not modified, else the input's own (`+∞` for a sample
+    /// that cannot be predicted).
+    fn flush_predictions(&mut self) {
+        let n = self.n_pending.min(LANES);
+        self.n_pending = 0;
+        let Some(&(k0, _)) = self.pending.first() else {
+            return;
+        };
+        if n == 0 {
+            return;
+        }
+        // Short passes repeat the first slot in the unused lanes.
+        let slots: [(usize, bool); LANES] = std::array::from_fn(|l| {
+            if l < n {
+                self.pending.get(l).copied().unwrap_or((k0, false))
+            } else {
+                (k0, false)
             }
-            Err(_) => r.margin[k] = f64::INFINITY,
+        });
+        let d = self.dof;
+        let r = &self.ring;
+        let out = |(k, _): (usize, bool)| {
+            (
+                used(d, &r.out_q[k]),
+                used(d, &r.out_dq[k]),
+                used(d, &r.out_ddq[k]),
+            )
+        };
+        let m = match self.batch.wrenches4(slots.map(out)) {
+            Ok(w) => self.gsfs.margins4(&w),
+            Err(_) => [f64::INFINITY; LANES],
+        };
+        for (&(k, _), m) in slots.iter().zip(m).take(n) {
+            self.ring.margin[k] = m;
+        }
+        // The inputs of modified slots, in one more pass.
+        let mut inputs = [k0; LANES];
+        let mut ni = 0;
+        for &(k, input) in slots.iter().take(n) {
+            if !input {
+                continue;
+            }
+            if self.ring.modified[k] {
+                if let Some(x) = inputs.get_mut(ni) {
+                    *x = k;
+                    ni += 1;
+                }
+            } else {
+                self.ring.in_margin[k] = self.ring.margin[k];
+            }
+        }
+        if ni > 0 {
+            let first = inputs[0];
+            for x in inputs.iter_mut().skip(ni) {
+                *x = first;
+            }
+            let r = &self.ring;
+            let inp = |k: usize| {
+                (
+                    used(d, &r.in_q[k]),
+                    used(d, &r.in_dq[k]),
+                    used(d, &r.in_ddq[k]),
+                )
+            };
+            let m = match self.batch.wrenches4(inputs.map(inp)) {
+                Ok(w) => self.gsfs.margins4(&w),
+                Err(_) => [f64::INFINITY; LANES],
+            };
+            for (&k, m) in inputs.iter().zip(m).take(ni) {
+                self.ring.in_margin[k] = m;
+            }
         }
     }
 
@@ -932,8 +990,7 @@ impl OnlineGuard {
             for i in 0..la.len() {
                 let k = idx(base + i as i64);
                 if self.ring.abs[k] == base + i as i64 {
-                    self.predict_into(k);
-                    self.predict_input(k);
+                    self.queue_prediction(k, true);
                 }
             }
         }
@@ -970,11 +1027,11 @@ impl OnlineGuard {
                 }
                 None => r.revert(k),
             }
-            self.predict_into(k);
-            self.predict_input(k);
+            self.queue_prediction(k, true);
             self.check_arrival(abs, now_ns);
             report.predicted += 1;
         }
+        self.flush_predictions();
         self.base = base;
         self.len = la.len();
         self.failed.expire(base);
@@ -1094,9 +1151,10 @@ impl OnlineGuard {
                 for abs in lo..=end {
                     let k = idx(abs);
                     if self.ring.holds(k, abs) {
-                        self.predict_into(k);
+                        self.queue_prediction(k, false);
                     }
                 }
+                self.flush_predictions();
                 self.phase = if end < hi {
                     Phase::Repredict {
                         lo: end + 1,

@@ -1,11 +1,10 @@
 //! The online guard's sample cache: a ring of [`CAPACITY`] slots, structure of arrays, keyed
 //! by each sample's absolute index on the lookahead's time grid (`slot = abs mod CAPACITY`).
 //! A slot holds the sample as received (the plan), the sample as output (plan + the guard's
-//! joint offset), the output's prediction and its margin. The per-cycle comparison touches
+//! joint offset) and the margins of both. The per-cycle comparison touches
 //! only the inputs, the output copy only the outputs.
 
 use crate::online::input::{DOF, Joints};
-use crate::predict::Prediction;
 
 /// Lookahead capacity of the guard (samples), `H` of the shared-memory payloads.
 pub const CAPACITY: usize = 1024;
@@ -31,8 +30,6 @@ pub(crate) struct Ring {
     pub out_ddq: Vec<Joints>,
     /// Whether the output differs from the input.
     pub modified: Vec<bool>,
-    /// Prediction of the output.
-    pub pred: Vec<Prediction>,
     /// Margin of the output (`+∞` when it could not be predicted).
     pub margin: Vec<f64>,
     /// Margin of the input, the plan without the guard's offset (`+∞` likewise): where the
@@ -41,8 +38,8 @@ pub(crate) struct Ring {
 }
 
 impl Ring {
-    /// An empty ring; `pred` fills the prediction slots.
-    pub fn new(pred: Prediction) -> Self {
+    /// An empty ring.
+    pub fn new() -> Self {
         let z = vec![[0.0; DOF]; CAPACITY];
         Self {
             abs: vec![-1; CAPACITY],
@@ -53,7 +50,6 @@ impl Ring {
             out_dq: z.clone(),
             out_ddq: z,
             modified: vec![false; CAPACITY],
-            pred: vec![pred; CAPACITY],
             margin: vec![f64::INFINITY; CAPACITY],
             in_margin: vec![f64::INFINITY; CAPACITY],
         }

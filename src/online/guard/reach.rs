@@ -10,8 +10,28 @@ impl OnlineGuard {
         if k == 0 || k <= ib || k >= self.len {
             return None;
         }
-        let (prev, cur) = (self.ring.pred[self.k(k - 1)], self.ring.pred[self.k(k)]);
-        let qk = self.ring.out_q[self.k(k)];
+        // The two samples' poses and the wrench, from the scalar path (the horizon keeps
+        // margins only).
+        let d = self.dof;
+        let (kp, kk) = (self.k(k - 1), self.k(k));
+        let r = &self.ring;
+        let prev = self
+            .predictor
+            .predict(
+                used(d, &r.out_q[kp]),
+                used(d, &r.out_dq[kp]),
+                used(d, &r.out_ddq[kp]),
+            )
+            .ok()?;
+        let cur = self
+            .predictor
+            .predict(
+                used(d, &r.out_q[kk]),
+                used(d, &r.out_dq[kk]),
+                used(d, &r.out_ddq[kk]),
+            )
+            .ok()?;
+        let qk = self.ring.out_q[kk];
         let t = reorientation_target(
             &self.gsfs,
             &self.chain,
