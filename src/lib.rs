@@ -21,6 +21,7 @@ pub mod guard;
 pub mod io;
 pub mod margin;
 pub mod online;
+pub mod perturb;
 pub mod predict;
 pub mod robot;
 pub mod scenario;

@@ -213,6 +213,69 @@ fn nominal(c: &mut Criterion) {
     grp.finish();
 }
 
+/// The replanning workload: as the nominal 1024-sample cycle, but every `every` cycles the
+/// plan changes from 0.4 s ahead on (`slipguard::perturb::add_bump`, the bump `slipguard
+/// sim --replan-every` adds: 0.02 rad over 0.4 s on one joint, the joints in turn), so that
+/// the cycle after a replan re-predicts the ~400 changed samples.
+fn replanning(c: &mut Criterion) {
+    let (g, gs, traj) = task1();
+    let safe = optimize(
+        &panda::chain(),
+        &g.object(),
+        &gs,
+        &traj,
+        &GuardOptions::default(),
+    )
+    .unwrap()
+    .trajectory;
+    let limits = panda::limits();
+    let mut grp = c.benchmark_group("guard_cycle_replan");
+    for every in [1u64, 10] {
+        let name = format!("1024_every_{every}");
+        let mut d = Driver::new(guard_cycle(&g, &gs, true), plan_of(&safe, 1), 1024);
+        let mut hist = Histogram::new();
+        let mut replans = 0u64;
+        grp.bench_function(&name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    if d.tick.is_multiple_of(every) {
+                        let span = (d.plan.q.len() - d.len) as u64;
+                        let pos = ((d.tick + 1) % span) as usize;
+                        let bump = slipguard::perturb::Bump {
+                            joint: (replans % 7) as usize,
+                            amplitude: if replans.is_multiple_of(2) { 0.02 } else { -0.02 },
+                            duration_s: 0.4,
+                        };
+                        let p = &mut d.plan;
+                        slipguard::perturb::add_bump(
+                            [&mut p.q, &mut p.dq, &mut p.ddq],
+                            pos + 400,
+                            1e-3,
+                            &bump,
+                            &limits,
+                            0.9,
+                        );
+                        replans += 1;
+                    }
+                    if d.prepare() {
+                        d.run();
+                        d.prepare();
+                    }
+                    let t = Instant::now();
+                    d.run();
+                    let e = t.elapsed();
+                    hist.record(e.as_nanos() as u64);
+                    total += e;
+                }
+                total
+            })
+        });
+        report(&format!("guard_cycle_replan/{name}"), &hist);
+    }
+    grp.finish();
+}
+
 /// The phases of a first correction, one cycle each, each phase's cycle timed: the guard
 /// has already predicted the horizon (`first` is the plan sample at `t0`, every `step`-th
 /// sample, `now` the guard's clock), then the cycles of `expect` run in turn.
@@ -383,5 +446,12 @@ fn ipc_lookahead(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, nominal, correcting, failing, ipc_lookahead);
+criterion_group!(
+    benches,
+    nominal,
+    replanning,
+    correcting,
+    failing,
+    ipc_lookahead
+);
 criterion_main!(benches);

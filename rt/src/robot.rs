@@ -336,6 +336,32 @@ impl RobotSide {
             .saturating_add(self.plan.q.len() as u64 * self.plan.dt_ns)
     }
 
+    /// Replans: adds `bump` to the plan from `lead_ns` after the robot's plan position at
+    /// wall time `t_ns` on (see [`slipguard::perturb::add_bump`]: smooth, halved until it
+    /// stays within 90% of the velocity and acceleration limits). The next lookahead
+    /// carries the changed plan. Returns the amplitude used (rad), `None` when the bump did
+    /// not fit or starts past the plan's end.
+    pub fn replan(
+        &mut self,
+        t_ns: u64,
+        lead_ns: u64,
+        bump: &slipguard::perturb::Bump,
+    ) -> Option<f64> {
+        let p = &mut self.plan;
+        let from = p.index(t_ns.saturating_add(lead_ns));
+        if t_ns.saturating_add(lead_ns) < p.t_plan_ns.saturating_add(p.lag_ns) {
+            return None;
+        }
+        slipguard::perturb::add_bump(
+            [&mut p.q, &mut p.dq, &mut p.ddq],
+            from,
+            p.dt_ns as f64 * 1e-9,
+            bump,
+            &self.limits,
+            0.9,
+        )
+    }
+
     /// Starts from the robot's measured state (a robot side restarted mid-motion), so
     /// that the first setpoint continues from it.
     pub fn start_from(&mut self, state: [Joints; 3]) {

@@ -72,6 +72,23 @@ pub struct SimArgs {
     /// For how many ticks the fault lasts (`seq-forward` jumps once and stays jumped).
     #[arg(long, default_value_t = 4)]
     pub fault_ticks: u64,
+    /// Replan every N ticks, as a model-predictive planner does: each replan adds a smooth
+    /// bump (`--replan-amplitude`, `--replan-duration`) to one joint of the plan from
+    /// `--replan-lead-ms` ahead of the robot on (the joints in turn, alternating sign),
+    /// halved until it stays within the limits. 0: never.
+    #[arg(long, default_value_t = 0)]
+    pub replan_every: u64,
+    /// Peak of a replan's bump (rad).
+    #[arg(long, default_value_t = 0.02)]
+    pub replan_amplitude: f64,
+    /// Duration of a replan's bump (s).
+    #[arg(long, default_value_t = 0.4)]
+    pub replan_duration: f64,
+    /// How far ahead of the robot's plan position a replan starts (ms). Changes that
+    /// start nearer than about 0.4 s leave the guard too little time on Task 1 (README,
+    /// "Replanning").
+    #[arg(long, default_value_t = 400)]
+    pub replan_lead_ms: u64,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -216,6 +233,9 @@ pub struct SimSummary {
     /// slow-downs added.
     #[serde(default)]
     pub lag_ns: u64,
+    /// Replans made (`--replan-every`).
+    #[serde(default)]
+    pub replans: u64,
 }
 
 /// The flat `n × dof` values in the payloads' 7 slots (an unused seventh slot 0).
@@ -345,6 +365,20 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         let late = realtime::now_ns().saturating_sub(t);
         sum.max_late_ns = sum.max_late_ns.max(late);
         sum.late_ticks += u64::from(late > dt_ns / 2);
+        if args.replan_every > 0 && t >= t_plan && tick % args.replan_every == 0 {
+            let bump = slipguard::perturb::Bump {
+                joint: (sum.replans as usize) % dof,
+                amplitude: if sum.replans % 2 == 0 { 1.0 } else { -1.0 } * args.replan_amplitude,
+                duration_s: args.replan_duration,
+            };
+            if node
+                .side
+                .replan(t, args.replan_lead_ms * 1_000_000, &bump)
+                .is_some()
+            {
+                sum.replans += 1;
+            }
+        }
         let sp = node.tick_with(t, &mut faults);
         if trace && sp.source != last_source {
             eprintln!(

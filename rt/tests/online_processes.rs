@@ -28,11 +28,20 @@ fn run_case(task: Task, horizon: usize, robot: &str) {
         .grasp_toml
         .replacen("robot = \"panda\"", &format!("robot = \"{robot}\""), 1);
     let tag = format!("online-{task:?}-{horizon}-{robot}");
-    run_processes(&tag, &grasp_text, None, &s.trajectory, Some(robot), horizon);
+    run_processes(
+        &tag,
+        &grasp_text,
+        None,
+        &s.trajectory,
+        Some(robot),
+        horizon,
+        &[],
+    );
 }
 
 /// [`run_case`]'s run and checks for a grasp file's text (with a URDF written beside it as
-/// `ur5e.urdf` when given) and a plan; `sim --robot` is `robot`, or the grasp file.
+/// `ur5e.urdf` when given) and a plan; `sim --robot` is `robot`, or the grasp file; `extra`
+/// are more `sim` arguments. Returns `sim`'s summary.
 fn run_processes(
     tag: &str,
     grasp_text: &str,
@@ -40,7 +49,8 @@ fn run_processes(
     trajectory: &slipguard::trajectory::JointTrajectory,
     robot: Option<&str>,
     horizon: usize,
-) {
+    extra: &[&str],
+) -> serde_json::Value {
     let (grasp, plan, log) = (
         tmp(tag, "grasp.toml"),
         tmp(tag, "plan.csv"),
@@ -87,6 +97,7 @@ fn run_processes(
         .arg(&log)
         .arg("--summary")
         .arg(&summary)
+        .args(extra)
         .status()
         .unwrap();
     assert!(sim.success());
@@ -130,15 +141,22 @@ fn run_processes(
     assert!(after.min_margin <= 0.0);
     assert_eq!(
         exec.len(),
-        trajectory.len() + (lag_ns / 1_000_000) as usize,
+        trajectory.len() + lag_ns.div_ceil(1_000_000) as usize,
         "the plan's duration plus the reported lag"
     );
     let n = exec.len();
-    assert_eq!(
-        exec.positions()[(n - 1) * d..],
-        trajectory.positions()[(trajectory.len() - 1) * d..],
-        "ends where the plan ends"
-    );
+    let end_gap = exec.positions()[(n - 1) * d..]
+        .iter()
+        .zip(&trajectory.positions()[(trajectory.len() - 1) * d..])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f64, f64::max);
+    if extra.is_empty() {
+        assert_eq!(end_gap, 0.0, "ends where the plan ends");
+    } else {
+        // Not asserted under replanning: there the guard can end with an offset it never
+        // released (README, "Replanning"); printed so that the run says so.
+        println!("{tag}: the executed end is {end_gap:.4} rad from the plan's end");
+    }
     // Continuity: every executed step within what the robot's limits allow in one step.
     let l = chain.limits();
     let (q, dq, ddq, dt) = (
@@ -171,6 +189,7 @@ fn run_processes(
         "the guard did something"
     );
     assert_eq!(stats["rejected_inputs"].as_u64(), Some(0));
+    sum
 }
 
 /// Both paper tasks, with 1024 and with 512 samples 1 ms apart, one after the other (each
@@ -195,11 +214,34 @@ fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
 #[test]
 fn sidecar_and_sim_processes_hold_the_ur5e_swing_on_six_joints() {
     let (toml, urdf, traj) = slipguard::scenario::ur5e_swing().unwrap();
-    run_processes("online-ur5e", toml, Some(urdf), &traj, None, 1024);
+    run_processes("online-ur5e", toml, Some(urdf), &traj, None, 1024, &[]);
     let log = std::fs::read_to_string(tmp("online-ur5e", "executed.csv")).unwrap();
     assert!(
         log.starts_with("t,q1,q2,q3,q4,q5,q6,dq1,"),
         "{}",
         &log[..40]
     );
+}
+
+/// A planner that replans every 50 ms while the guard corrects: `sim --replan-every 50`
+/// adds a smooth 0.02 rad, 0.4 s bump to one joint of Task 1's plan (the joints in turn)
+/// from 0.4 s ahead of the robot on, 20 times a second, so that every lookahead after a
+/// replan differs from the one before over the rest of the horizon. The slip is still
+/// corrected; the executed trajectory is still clean from scratch and continuous within
+/// the limits. (With changes that start 0.1–0.3 s ahead it is not: README, "Replanning".)
+#[test]
+fn a_plan_that_changes_every_50_ms_is_still_held_clean() {
+    let s = scenario(Task::Task1).unwrap();
+    let sum = run_processes(
+        "online-replan",
+        s.grasp_toml,
+        None,
+        &s.trajectory,
+        Some("panda"),
+        1024,
+        &["--replan-every", "50"],
+    );
+    let replans = sum["replans"].as_u64().unwrap();
+    println!("{replans} replans");
+    assert!(replans >= 20, "{sum}");
 }

@@ -1,0 +1,126 @@
+//! Smooth plan changes, as a replanning (model-predictive) planner makes them: a bump
+//! `δ(t) = A·64·u³(1 − u)³`, `u = (t − t₀)/T`, added to one joint of a plan from a given
+//! sample on. It starts and ends with zero offset, velocity and acceleration (so the changed
+//! plan is as continuous as the plan, with a jerk step of `384·A/T³` at its ends), and its
+//! amplitude is halved until the changed plan stays inside the limits. Used by
+//! `slipguard sim --replan-every N` and the replanning benchmark.
+
+use crate::online::Joints;
+use crate::robot::JointLimits;
+
+/// One bump on one joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bump {
+    /// The joint (0-based).
+    pub joint: usize,
+    /// Peak offset `A` (rad; either sign).
+    pub amplitude: f64,
+    /// Duration `T` (s, > 0).
+    pub duration_s: f64,
+}
+
+impl Bump {
+    /// Offset, velocity and acceleration of the bump (rad, rad/s, rad/s²) `t` seconds after
+    /// it starts (zero outside `[0, T]`).
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let big_t = self.duration_s;
+        if big_t.is_nan() || big_t <= 0.0 || !(0.0..=big_t).contains(&t) {
+            return (0.0, 0.0, 0.0);
+        }
+        let u = t / big_t;
+        let v = 1.0 - u;
+        let a = 64.0 * self.amplitude;
+        // d/du u³v³ = 3u²v²(v − u); d²/du² = 6uv(v² − 3uv + u²).
+        (
+            a * u.powi(3) * v.powi(3),
+            a * 3.0 * u * u * v * v * (v - u) / big_t,
+            a * 6.0 * u * v * (v * v - 3.0 * u * v + u * u) / (big_t * big_t),
+        )
+    }
+}
+
+/// Adds `bump` to the plan rows `[q, dq, ddq]` (one per `dt` s) from sample `from` on,
+/// halving its amplitude (up to 6 times) until every changed sample stays within
+/// `limit_factor` of the velocity and acceleration limits and inside the position limits.
+/// Returns the amplitude used, or `None` when none fits (the plan is then unchanged), the
+/// joint is not the robot's, or the bump would not end before the plan's last sample.
+pub fn add_bump(
+    plan: [&mut [Joints]; 3],
+    from: usize,
+    dt: f64,
+    bump: &Bump,
+    limits: &JointLimits,
+    limit_factor: f64,
+) -> Option<f64> {
+    let [q, dq, ddq] = plan;
+    let j = bump.joint;
+    let n = q.len().min(dq.len()).min(ddq.len());
+    let steps = (bump.duration_s / dt).ceil() as usize;
+    // The whole bump inside the plan, so that the plan still ends where it ended.
+    if j >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
+        return None;
+    }
+    let lim = |v: &[f64]| v.get(j).copied().unwrap_or(f64::INFINITY);
+    let (lo, hi) = (lim(&limits.q_min), lim(&limits.q_max));
+    let (vmax, amax) = (
+        limit_factor * lim(&limits.dq_max),
+        limit_factor * lim(&limits.ddq_max),
+    );
+    let mut b = *bump;
+    for _ in 0..7 {
+        let fits = (0..=steps).all(|i| {
+            let (d, dd, ddd) = b.at(i as f64 * dt);
+            let k = from + i;
+            match (q.get(k), dq.get(k), ddq.get(k)) {
+                (Some(q), Some(dq), Some(ddq)) => {
+                    let (x, v, a) = (q[j] + d, dq[j] + dd, ddq[j] + ddd);
+                    (lo..=hi).contains(&x) && v.abs() <= vmax && a.abs() <= amax
+                }
+                _ => true,
+            }
+        });
+        if fits {
+            for i in 0..=steps {
+                let (d, dd, ddd) = b.at(i as f64 * dt);
+                let k = from + i;
+                if let (Some(q), Some(dq), Some(ddq)) =
+                    (q.get_mut(k), dq.get_mut(k), ddq.get_mut(k))
+                {
+                    q[j] += d;
+                    dq[j] += dd;
+                    ddq[j] += ddd;
+                }
+            }
+            return Some(b.amplitude);
+        }
+        b.amplitude *= 0.5;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bump_is_c2_at_its_ends_and_its_derivatives_are_its_own() {
+        let b = Bump {
+            joint: 0,
+            amplitude: 0.03,
+            duration_s: 0.4,
+        };
+        assert_eq!(b.at(0.0), (0.0, 0.0, 0.0));
+        let (d, v, a) = b.at(0.4);
+        assert!(d.abs() < 1e-15 && v.abs() < 1e-15 && a.abs() < 1e-12);
+        assert!((b.at(0.2).0 - 0.03).abs() < 1e-15, "peak A at T/2");
+        // Central differences of the offset and the velocity.
+        let h = 1e-6;
+        for t in [0.05, 0.13, 0.2, 0.31, 0.39] {
+            let (_, v, a) = b.at(t);
+            let fd_v = (b.at(t + h).0 - b.at(t - h).0) / (2.0 * h);
+            let fd_a = (b.at(t + h).1 - b.at(t - h).1) / (2.0 * h);
+            assert!((v - fd_v).abs() < 1e-7, "v at {t}: {v} vs {fd_v}");
+            assert!((a - fd_a).abs() < 1e-5, "a at {t}: {a} vs {fd_a}");
+        }
+    }
+}
