@@ -244,7 +244,11 @@ fn replanning(c: &mut Criterion) {
                         let pos = ((d.tick + 1) % span) as usize;
                         let bump = slipguard::perturb::Bump {
                             joint: (replans % 7) as usize,
-                            amplitude: if replans.is_multiple_of(2) { 0.02 } else { -0.02 },
+                            amplitude: if replans.is_multiple_of(2) {
+                                0.02
+                            } else {
+                                -0.02
+                            },
                             duration_s: 0.4,
                         };
                         let p = &mut d.plan;
