@@ -101,6 +101,20 @@ impl Driver {
         pos == 0 || self.tick == 1
     }
 
+    /// One timed cycle of the sliding window (a wrapped window's all-new cycle runs first,
+    /// untimed), recorded in `hist`; its time.
+    fn timed_cycle(&mut self, hist: &mut Histogram) -> Duration {
+        if self.prepare() {
+            self.run();
+            self.prepare();
+        }
+        let t = Instant::now();
+        self.run();
+        let e = t.elapsed();
+        hist.record(e.as_nanos() as u64);
+        e
+    }
+
     fn run(&mut self) {
         let input = CycleInput {
             now_ns: self.js.t_ns,
@@ -195,15 +209,7 @@ fn nominal(c: &mut Criterion) {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    if d.prepare() {
-                        d.run();
-                        d.prepare();
-                    }
-                    let t = Instant::now();
-                    d.run();
-                    let e = t.elapsed();
-                    hist.record(e.as_nanos() as u64);
-                    total += e;
+                    total += d.timed_cycle(&mut hist);
                 }
                 total
             })
@@ -262,15 +268,7 @@ fn replanning(c: &mut Criterion) {
                         );
                         replans += 1;
                     }
-                    if d.prepare() {
-                        d.run();
-                        d.prepare();
-                    }
-                    let t = Instant::now();
-                    d.run();
-                    let e = t.elapsed();
-                    hist.record(e.as_nanos() as u64);
-                    total += e;
+                    total += d.timed_cycle(&mut hist);
                 }
                 total
             })

@@ -117,16 +117,22 @@ fn compile_robot_loop(exe: &Path) {
     );
 }
 
-#[test]
-fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
+/// Runs the C example against a sidecar on `grasp` (`prefix` is the services'), playing
+/// `plan` with `robot_args` (none: the Panda); its JSON summary, after checking that it
+/// exited 0, that the sidecar lives on and that no commanded step was past limit·dt.
+fn run_robot_loop(
+    prefix: &str,
+    grasp: &Path,
+    plan: &Path,
+    robot_args: &[&str],
+) -> serde_json::Value {
     let exe = robot_loop_exe();
     assert!(library().exists());
-    let (grasp, plan) = task1_files();
-    let prefix = format!("slipguard_capi_c_{}", std::process::id());
-    let mut car = sidecar(&prefix, &grasp);
+    let mut car = sidecar(prefix, grasp);
     let out = Command::new(&exe)
-        .args([prefix.as_str(), "0"])
-        .arg(&plan)
+        .args([prefix, "0"])
+        .arg(plan)
+        .args(robot_args)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
@@ -146,6 +152,14 @@ fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
         .map(|x| x.as_f64().unwrap())
         .collect();
     assert!(worst.iter().all(|&x| x <= 1.0), "a step: {worst:?}");
+    v
+}
+
+#[test]
+fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
+    let (grasp, plan) = task1_files();
+    let prefix = format!("slipguard_capi_c_{}", std::process::id());
+    let v = run_robot_loop(&prefix, &grasp, &plan, &[]);
     // 300 ms at rest, then Task 1's 2001 samples, all from the guard's stream.
     assert_eq!(v["ticks"], 2301, "{v}");
     assert!(v["from_guard"].as_u64().unwrap() >= 2000, "{v}");
@@ -314,35 +328,12 @@ const UR5E_LIMITS: [&str; 3] = ["3.141592653589793", "15", "1500"];
 /// seventh slot of every setpoint it commands is 0.
 #[test]
 fn a_six_joint_ur5e_runs_from_c_in_seven_slots_while_the_guard_corrects() {
-    let exe = robot_loop_exe();
     let (grasp, plan) = ur5e_files();
     let prefix = format!("slipguard_capi_c_ur5e_{}", std::process::id());
-    let mut car = sidecar(&prefix, &grasp);
-    let out = Command::new(&exe)
-        .args([prefix.as_str(), "0"])
-        .arg(&plan)
-        .arg(&grasp)
-        .arg("6")
-        .args(UR5E_LIMITS)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "robot_loop: {}\n{text}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
-    println!("{text}");
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let worst: Vec<f64> = v["worst_step"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
-    assert!(worst.iter().all(|&x| x <= 1.0), "a step: {worst:?}");
+    let g = grasp.display().to_string();
+    let mut args = vec![g.as_str(), "6"];
+    args.extend(UR5E_LIMITS);
+    let v = run_robot_loop(&prefix, &grasp, &plan, &args);
     assert_eq!(v["unused_slot_nonzero"], 0, "{v}");
     assert!(v["from_guard"].as_u64().unwrap() >= 2000, "{v}");
     assert_eq!(v["corrected_refused"], 0, "{v}");
