@@ -4,11 +4,13 @@
 //! within three times the input trajectory's own memory. (Its time is measured by the
 //! criterion bench `optimize_long`, not here.)
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{GuardOptions, first_limit_violation, optimize};
+use slipguard::guard::plan::{GuardOptions, optimize};
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
@@ -100,23 +102,8 @@ fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
         after.min_margin
     );
     // Inside every joint limit, and every step within limit·dt.
-    assert_eq!(first_limit_violation(&chain, out), None);
-    let l = chain.limits();
+    common::assert_within_limits_and_steps(&chain, out);
     let dt = out.dt();
-    for i in 0..out.len() - 1 {
-        let (a, b) = (out.sample(i).unwrap(), out.sample(i + 1).unwrap());
-        for j in 0..7 {
-            assert!((b.q[j] - a.q[j]).abs() <= l.dq_max[j] * dt, "q{j} at {i}");
-            assert!(
-                (b.dq[j] - a.dq[j]).abs() <= l.ddq_max[j] * dt,
-                "dq{j} at {i}"
-            );
-            assert!(
-                (b.ddq[j] - a.ddq[j]).abs() <= l.dddq_max[j] * dt,
-                "ddq{j} at {i}"
-            );
-        }
-    }
     // The time added is what the slow-downs say, in whole samples; the path still ends where
     // the input ends, at rest.
     assert!((r.duration_after - r.duration_before - added).abs() < 1e-6);

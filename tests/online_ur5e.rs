@@ -81,26 +81,7 @@ fn a_ur5e_swing_is_made_clean_online_on_six_joints_in_seven_slots() {
     assert!(guard.total_corrections() >= 2);
     assert!(states.contains(&HorizonState::Corrected));
     // Every executed step within the UR5e's limits (the grasp file's) times dt.
-    let l = chain.limits();
-    let dt = 1e-3;
-    let mut worst = [0.0f64; 3];
-    for k in 1..exec.q.len() {
-        for j in 0..6 {
-            worst[0] = worst[0].max((exec.q[k][j] - exec.q[k - 1][j]).abs() / (l.dq_max[j] * dt));
-            worst[1] =
-                worst[1].max((exec.dq[k][j] - exec.dq[k - 1][j]).abs() / (l.ddq_max[j] * dt));
-            worst[2] =
-                worst[2].max((exec.ddq[k][j] - exec.ddq[k - 1][j]).abs() / (l.dddq_max[j] * dt));
-        }
-    }
-    assert!(
-        worst.iter().all(|&x| x <= 1.0),
-        "steps / limit·dt: {worst:?}"
-    );
-    assert_eq!(
-        slipguard::guard::plan::first_limit_violation(&chain, &out),
-        None
-    );
+    common::assert_within_limits_and_steps(&chain, &out);
     // The same end, as much later as a slow-down made it.
     let lag = (guard.lag_ns(u64::MAX / 2) as u64 / DT_NS) as usize;
     assert_eq!(exec.q.len(), plan.q.len() + lag);

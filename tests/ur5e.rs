@@ -3,6 +3,8 @@
 //! on its plate swung by the UR5e's base joint, whose slip the offline guard finds and
 //! corrects with 6-joint re-timing, IK and (where needed) local slow-down.
 
+mod common;
+
 use std::path::Path;
 
 use nalgebra::Matrix4;
@@ -164,22 +166,7 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
         "{}",
         after.min_margin
     );
-    assert_eq!(first_limit_violation(&chain, out), None);
-    let l = chain.limits();
-    for i in 0..out.len() - 1 {
-        let (a, b) = (out.sample(i).unwrap(), out.sample(i + 1).unwrap());
-        for j in 0..6 {
-            assert!((b.q[j] - a.q[j]).abs() <= l.dq_max[j] * dt, "q{j} at {i}");
-            assert!(
-                (b.dq[j] - a.dq[j]).abs() <= l.ddq_max[j] * dt,
-                "dq{j} at {i}"
-            );
-            assert!(
-                (b.ddq[j] - a.ddq[j]).abs() <= l.dddq_max[j] * dt,
-                "ddq{j} at {i}"
-            );
-        }
-    }
+    common::assert_within_limits_and_steps(&chain, out);
     // Before the first correction window: the input's samples, bit for bit.
     let first = r
         .corrections

@@ -133,6 +133,22 @@ fn task1() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
     (g, gs, s.trajectory)
 }
 
+/// Task 1's grasp and GSFS with a moving trajectory that has no violation: Task 1 as the
+/// offline guard corrected it.
+fn task1_safe() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
+    let (g, gs, traj) = task1();
+    let safe = optimize(
+        &panda::chain(),
+        &g.object(),
+        &gs,
+        &traj,
+        &GuardOptions::default(),
+    )
+    .unwrap()
+    .trajectory;
+    (g, gs, safe)
+}
+
 fn guard_cycle(
     g: &slipguard::io::grasp_file::GraspSpec,
     gs: &Gsfs,
@@ -185,17 +201,7 @@ fn report(name: &str, h: &Histogram) {
 }
 
 fn nominal(c: &mut Criterion) {
-    let (g, gs, traj) = task1();
-    // A moving trajectory with no violation: Task 1 as the offline guard corrected it.
-    let safe = optimize(
-        &panda::chain(),
-        &g.object(),
-        &gs,
-        &traj,
-        &GuardOptions::default(),
-    )
-    .unwrap()
-    .trajectory;
+    let (g, gs, safe) = task1_safe();
     let mut grp = c.benchmark_group("guard_cycle_nominal");
     for (len, incremental) in [(256, true), (1024, true), (256, false), (1024, false)] {
         let name = format!(
@@ -224,16 +230,7 @@ fn nominal(c: &mut Criterion) {
 /// sim --replan-every` adds: 0.02 rad over 0.4 s on one joint, the joints in turn), so that
 /// the cycle after a replan re-predicts the ~400 changed samples.
 fn replanning(c: &mut Criterion) {
-    let (g, gs, traj) = task1();
-    let safe = optimize(
-        &panda::chain(),
-        &g.object(),
-        &gs,
-        &traj,
-        &GuardOptions::default(),
-    )
-    .unwrap()
-    .trajectory;
+    let (g, gs, safe) = task1_safe();
     let limits = panda::limits();
     let mut grp = c.benchmark_group("guard_cycle_replan");
     for every in [1u64, 10] {

@@ -47,3 +47,32 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 pub mod online_play;
+
+/// Asserts that `t` is inside every joint limit of `chain` and that every step between
+/// consecutive samples is within what the limits allow in one step: |Δq| ≤ q̇_max·dt,
+/// |Δq̇| ≤ q̈_max·dt, |Δq̈| ≤ jerk_max·dt, on every joint.
+pub fn assert_within_limits_and_steps(
+    chain: &slipguard::robot::Chain,
+    t: &slipguard::trajectory::JointTrajectory,
+) {
+    assert_eq!(
+        slipguard::guard::plan::first_limit_violation(chain, t),
+        None
+    );
+    let l = chain.limits();
+    let dt = t.dt();
+    for i in 0..t.len().saturating_sub(1) {
+        let (a, b) = (t.sample(i).unwrap(), t.sample(i + 1).unwrap());
+        for j in 0..chain.dof() {
+            assert!((b.q[j] - a.q[j]).abs() <= l.dq_max[j] * dt, "q{j} at {i}");
+            assert!(
+                (b.dq[j] - a.dq[j]).abs() <= l.ddq_max[j] * dt,
+                "dq{j} at {i}"
+            );
+            assert!(
+                (b.ddq[j] - a.ddq[j]).abs() <= l.dddq_max[j] * dt,
+                "ddq{j} at {i}"
+            );
+        }
+    }
+}

@@ -167,6 +167,21 @@ fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
     assert_eq!(v["status_version"], 2, "{v}");
 }
 
+/// The Python client's JSON summary from its finished run `out`, after checking that it
+/// exited 0 and that the sidecar `car` lives on.
+fn client_summary(out: &std::process::Output, car: &mut Proc) -> serde_json::Value {
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "client failed: {}\n{text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
+    println!("{text}");
+    serde_json::from_str(&text).unwrap()
+}
+
 /// The Python interpreter (`SLIPGUARD_PYTHON`, default `python3`), or `None` — the test is
 /// then skipped, and says so — when there is none (an error with
 /// `SLIPGUARD_REQUIRE_PYTHON` set, as CI sets it).
@@ -199,16 +214,7 @@ fn the_python_client_commands_the_guards_setpoints_through_the_library() {
         .args(["--prefix", &prefix])
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "client failed: {}\n{text}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
-    println!("{text}");
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = client_summary(&out, &mut car);
     assert_eq!(v["ok"], true);
     assert!(v["states"]["OK"].as_u64().unwrap() > 0, "{v}");
     assert!(v["sources"]["guard"].as_u64().unwrap() > 1000, "{v}");
@@ -371,17 +377,7 @@ fn a_six_joint_ur5e_runs_from_python_and_a_moving_seventh_slot_is_refused() {
             .output()
             .unwrap()
     };
-    let out = run("1");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "client failed: {}\n{text}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(car.0.try_wait().unwrap().is_none(), "the sidecar died");
-    println!("{text}");
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = client_summary(&run("1"), &mut car);
     assert_eq!(v["ok"], true, "{v}");
     assert_eq!(v["unused_slot_nonzero"], 0, "{v}");
     assert!(v["sources"]["guard"].as_u64().unwrap() > 1000, "{v}");
