@@ -1,13 +1,14 @@
 //! The batched prediction path (four samples per pass) against the scalar one: the required
 //! wrench of every sample agrees to 1e-12 relative (of the wrench's size), on the Panda with
 //! Task 1's cube, the UR5e with its cube, and a chain whose joint axes are not `z` (the
-//! general Rodrigues path) holding an off-centre mass; its margins agree with the scalar
+//! general Rodrigues path) holding an off-centre mass, and chains about `z` whose joint
+//! frames are turned generally or by signed permutations (the two other paths); its margins agree with the scalar
 //! margins to 1e-12; and a sample's result does not depend on its lane or on the other
 //! samples of its batch.
 
 mod common;
 
-use nalgebra::{Unit, Vector3};
+use nalgebra::{Rotation3, Unit, Vector3};
 use slipguard::dynamics::GraspedObject;
 use slipguard::grasp::Gsfs;
 use slipguard::io::grasp_file::parse_grasp;
@@ -112,6 +113,46 @@ fn batched_and_scalar_predictions_agree_on_the_panda_the_ur5e_and_general_axes()
     let w = compare(&tilted, &object, &states(7, 4000, 3, 3.0));
     println!("tilted axes, off-centre mass: worst relative difference {w:.2e}");
     assert!(w <= 1e-12, "tilted: {w:e}");
+
+    // Axes about z, joint frames turned: by a general rotation (the general `R0`), and by
+    // signed permutations other than modified DH's `Rx(α)` (the permutation path).
+    let turned = |name: &str, turn: &dyn Fn(usize) -> Rotation3<f64>| {
+        let joints: Vec<RevoluteJoint> = panda
+            .joints()
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let mut origin = j.origin;
+                origin.rotation = turn(i) * origin.rotation;
+                RevoluteJoint {
+                    name: j.name.clone(),
+                    origin,
+                    axis: j.axis,
+                }
+            })
+            .collect();
+        Chain::new(
+            name,
+            joints,
+            *panda.tip(),
+            panda.tip_name(),
+            panda.limits().clone(),
+        )
+        .unwrap()
+    };
+    let general = turned("general", &|i| {
+        Rotation3::from_euler_angles(0.3 + 0.1 * i as f64, -0.7, 1.1 - 0.2 * i as f64)
+    });
+    let w = compare(&general, &object, &states(7, 4000, 4, 3.0));
+    println!("z axes, general joint frames: worst relative difference {w:.2e}");
+    assert!(w <= 1e-12, "general frames: {w:e}");
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let permuted = turned("permuted", &|i| {
+        Rotation3::from_euler_angles(quarter * i as f64, quarter * (i % 3) as f64, quarter)
+    });
+    let w = compare(&permuted, &object, &states(7, 4000, 5, 3.0));
+    println!("z axes, signed-permutation joint frames: worst relative difference {w:.2e}");
+    assert!(w <= 1e-12, "permuted frames: {w:e}");
 }
 
 #[test]

@@ -3,9 +3,13 @@
 //! [`Predictor`](super::Predictor) — Featherstone's forward recursion, then
 //! `w = I a_B + v_B ×* I v_B − I a_g` — written so that every operation is one 4-wide
 //! instruction on x86-64-v3 (AVX2 + FMA; see `.cargo/config.toml`) and the joint angles'
-//! sines and cosines are taken four at a time ([`wide`]'s vectorised `sin_cos`).
+//! sines and cosines are taken four at a time (`sin_cos4`: fdlibm's polynomials after a
+//! fused-multiply-add reduction).
 //!
-//! Two things make it cheaper than four scalar predictions beyond the lanes:
+//! Three things make it cheaper than four scalar predictions beyond the lanes:
+//! - a joint about `z` whose frame is a signed permutation of its parent's (modified DH's
+//!   `Rx(0, ±π/2, π)`, the UR URDFs' quarter turns) is compiled as what it is: its rotation
+//!   is a reordering and four multiplications, not a 3×3 product;
 //! - gravity enters as the base's acceleration (`a_0 = −a_g`, Featherstone's device), so the
 //!   recursion carries `a − a_g` and no chain of base-frame rotations is needed;
 //! - it returns the wrench only, not the object's pose, velocity and acceleration: the
@@ -151,6 +155,103 @@ struct JointModel {
     axis: [f64; 3],
     /// The axis is `z` (DH chains, most URDFs): `Rz(q)` directly.
     z_axis: bool,
+    /// `R0` by kind: most are signed permutations (every modified-DH joint with
+    /// `α ∈ {0, ±π/2, π}`, and the UR URDFs' `rpy` of multiples of π/2), and then the
+    /// joint costs a third of the general one's multiplications.
+    frame0: Frame0,
+}
+
+/// `R0` by kind, so that each kind's `R0ᵀ u` is compiled as what it is: modified DH's
+/// `Rx(α)` for `α ∈ {0, ±π/2, π}`, any other signed permutation, or a general rotation.
+#[derive(Debug, Clone, Copy)]
+enum Frame0 {
+    Identity,
+    /// `Rx(+π/2)`: `R0ᵀ u = (u_x, u_z, −u_y)`.
+    RxPlus90,
+    /// `Rx(−π/2)`: `R0ᵀ u = (u_x, −u_z, u_y)`.
+    RxMinus90,
+    /// `Rx(π)`: `R0ᵀ u = (u_x, −u_y, −u_z)`.
+    Rx180,
+    Perm(SignedPerm),
+    General,
+}
+
+impl Frame0 {
+    fn of(r0: &[[f64; 3]; 3]) -> Frame0 {
+        match SignedPerm::of(r0) {
+            None => Frame0::General,
+            Some(p) => match (p.src, p.neg) {
+                ([0, 1, 2], [false, false, false]) => Frame0::Identity,
+                ([0, 2, 1], [false, false, true]) => Frame0::RxPlus90,
+                ([0, 2, 1], [false, true, false]) => Frame0::RxMinus90,
+                ([0, 1, 2], [false, true, true]) => Frame0::Rx180,
+                _ => Frame0::Perm(p),
+            },
+        }
+    }
+}
+
+/// A rotation matrix whose entries are 0 or ±1, applied transposed: `(R0ᵀ u)_i =
+/// sign_i · u_{src_i}`.
+#[derive(Debug, Clone, Copy)]
+struct SignedPerm {
+    src: [u8; 3],
+    neg: [bool; 3],
+}
+
+/// Within this of 0 or ±1 (rounding of `cos(π/2)` and the like, ~6e-17), a rotation
+/// entry is taken as exactly that: the difference it makes is below the 1e-12 agreement
+/// with the scalar path by four orders of magnitude.
+const PERM_TOLERANCE: f64 = 1e-12;
+
+impl SignedPerm {
+    /// `r` as a signed permutation, if it is one.
+    fn of(r: &[[f64; 3]; 3]) -> Option<SignedPerm> {
+        let mut src = [0u8; 3];
+        let mut neg = [false; 3];
+        let mut used = [false; 3];
+        for i in 0..3 {
+            // (R0ᵀ u)_i = Σ_j R0[j][i] u_j: one entry of column i is ±1, the others 0.
+            let mut found = None;
+            for (j, row) in r.iter().enumerate() {
+                let x = row[i];
+                if (x.abs() - 1.0).abs() <= PERM_TOLERANCE {
+                    if found.is_some() {
+                        return None;
+                    }
+                    found = Some((j, x < 0.0));
+                } else if x.abs() > PERM_TOLERANCE {
+                    return None;
+                }
+            }
+            let (j, n) = found?;
+            if used[j] {
+                return None;
+            }
+            used[j] = true;
+            src[i] = j as u8;
+            neg[i] = n;
+        }
+        Some(SignedPerm { src, neg })
+    }
+
+    /// `R0ᵀ u`.
+    #[inline(always)]
+    fn apply_t(&self, u: V3) -> V3 {
+        let pick = |i: usize| {
+            let v = match self.src[i] {
+                0 => u.x,
+                1 => u.y,
+                _ => u.z,
+            };
+            if self.neg[i] { -v } else { v }
+        };
+        V3 {
+            x: pick(0),
+            y: pick(1),
+            z: pick(2),
+        }
+    }
 }
 
 fn arr3(v: &Vector3<f64>) -> [f64; 3] {
@@ -201,8 +302,10 @@ impl BatchPredictor {
             .iter()
             .map(|j| {
                 let a = j.axis.into_inner();
+                let r0 = mat3(j.origin.rotation.matrix());
                 JointModel {
-                    r0: mat3(j.origin.rotation.matrix()),
+                    r0,
+                    frame0: Frame0::of(&r0),
                     p0: arr3(&j.origin.translation.vector),
                     axis: arr3(&a),
                     z_axis: a.x == 0.0 && a.y == 0.0 && a.z == 1.0,
@@ -242,17 +345,13 @@ impl BatchPredictor {
                 }
             }
         }
-        // The samples transposed: joint `i`'s q, q̇, q̈ of the four lanes side by side.
-        let mut lanes = [[[0.0; LANES]; 3]; MAX_JOINTS];
-        for (l, (q, dq, ddq)) in samples.iter().enumerate() {
-            for (f, x) in [q, dq, ddq].into_iter().enumerate() {
-                for (joint, v) in lanes.iter_mut().zip(x.iter().take(d)) {
-                    if let Some(slot) = joint.get_mut(f).and_then(|j| j.get_mut(l)) {
-                        *slot = *v;
-                    }
-                }
-            }
-        }
+        // Joint `i`'s q, q̇, q̈ of the four lanes side by side (the lengths were checked).
+        let lane = |x: [&[f64]; LANES], i: usize| -> f64x4 {
+            f64x4::new(x.map(|v| v.get(i).copied().unwrap_or(0.0)))
+        };
+        let qs = samples.map(|s| s.0);
+        let dqs = samples.map(|s| s.1);
+        let ddqs = samples.map(|s| s.2);
         // Each link's velocity and acceleration (minus gravity's) in its own coordinates:
         // angular, linear. The base: at rest, accelerating at −g.
         let (mut w, mut v, mut dw) = (V3::ZERO, V3::ZERO, V3::ZERO);
@@ -261,9 +360,38 @@ impl BatchPredictor {
             y: s(self.minus_g[1]),
             z: s(self.minus_g[2]),
         };
-        for (j, [qi, dqi, ddqi]) in self.joints.iter().zip(lanes) {
-            let (qi, dqi, ddqi) = (f64x4::new(qi), f64x4::new(dqi), f64x4::new(ddqi));
-            let (sn, cs) = qi.sin_cos();
+        for (i, j) in self.joints.iter().enumerate() {
+            let (qi, dqi, ddqi) = (lane(qs, i), lane(dqs, i), lane(ddqs, i));
+            let (sn, cs) = sin_cos4(qi);
+            if j.z_axis {
+                let link = (w, v, dw, dv);
+                let next = match j.frame0 {
+                    Frame0::Identity => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| u)),
+                    Frame0::RxPlus90 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                        x: u.x,
+                        y: u.z,
+                        z: -u.y,
+                    })),
+                    Frame0::RxMinus90 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                        x: u.x,
+                        y: -u.z,
+                        z: u.y,
+                    })),
+                    Frame0::Rx180 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                        x: u.x,
+                        y: -u.y,
+                        z: -u.z,
+                    })),
+                    Frame0::Perm(p) => {
+                        Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| p.apply_t(u)))
+                    }
+                    Frame0::General => None,
+                };
+                if let Some(n) = next {
+                    (w, v, dw, dv) = n;
+                    continue;
+                }
+            }
             // The joint's rotation in its parent, R = R0 · Rk(q).
             let r = if j.z_axis {
                 let mut m = [[f64x4::ZERO; 3]; 3];
@@ -300,7 +428,7 @@ impl BatchPredictor {
             let t = |ang: V3, lin: V3| -> (V3, V3) {
                 (
                     r.tr_mul_v(ang),
-                    r.tr_mul_v(lin.sub(V3::const_cross(&j.p0, ang))),
+                    r.tr_mul_v(sub_const_cross(lin, &j.p0, ang)),
                 )
             };
             let (w1, v1) = t(w, v);
@@ -361,5 +489,183 @@ fn const_mat_v(c: &[[f64; 3]; 3], v: V3) -> V3 {
         x: r(c0),
         y: r(c1),
         z: r(c2),
+    }
+}
+
+/// One joint about `z` whose frame at `q = 0` is a signed permutation of its parent's:
+/// the link's `(ω, v, ω̇, v̇ − g)` from its parent's, with `r0t` applying `R0ᵀ`. `Rᵀ u =
+/// Rz(q)ᵀ (R0ᵀ u)` is then a reordering and four multiplications, and the joint's motion
+/// `z q̇` enters as `u × z q̇ = (u_y q̇, −u_x q̇, 0)`.
+#[inline(always)]
+fn z_joint(
+    (w, v, dw, dv): (V3, V3, V3, V3),
+    p0: &[f64; 3],
+    sn: f64x4,
+    cs: f64x4,
+    dq: f64x4,
+    ddq: f64x4,
+    r0t: impl Fn(V3) -> V3,
+) -> (V3, V3, V3, V3) {
+    let rzt = |u: V3| V3 {
+        x: cs.mul_add(u.x, sn * u.y),
+        y: cs.mul_sub(u.y, sn * u.x),
+        z: u.z,
+    };
+    // X = [E 0; −E r× E] with E = Rᵀ, r = p0: (Rᵀ ω, Rᵀ (v − p0 × ω)).
+    let t =
+        |ang: V3, lin: V3| -> (V3, V3) { (rzt(r0t(ang)), rzt(r0t(sub_const_cross(lin, p0, ang)))) };
+    let (w1, v1) = t(w, v);
+    let (dw1, dv1) = t(dw, dv);
+    // v_i = X v_{i−1} + z q̇; a_i = X a_{i−1} + z q̈ + v_i × z q̇.
+    let w = V3 { z: w1.z + dq, ..w1 };
+    let dw = V3 {
+        x: w.y.mul_add(dq, dw1.x),
+        y: w.x.mul_neg_add(dq, dw1.y),
+        z: dw1.z + ddq,
+    };
+    let dv = V3 {
+        x: v1.y.mul_add(dq, dv1.x),
+        y: v1.x.mul_neg_add(dq, dv1.y),
+        z: dv1.z,
+    };
+    (w, v1, dw, dv)
+}
+
+/// `lin − p × ang` for a constant vector `p`, two fused multiply-adds per component.
+#[inline(always)]
+fn sub_const_cross(lin: V3, p: &[f64; 3], ang: V3) -> V3 {
+    V3 {
+        x: s(p[2]).mul_add(ang.y, s(p[1]).mul_neg_add(ang.z, lin.x)),
+        y: s(p[0]).mul_add(ang.z, s(p[2]).mul_neg_add(ang.x, lin.y)),
+        z: s(p[1]).mul_add(ang.x, s(p[0]).mul_neg_add(ang.y, lin.z)),
+    }
+}
+
+/// `π/2` in two parts for the reduction (fdlibm's `pio2_1`, 33 significant bits so that
+/// `k · PIO2_HI` is exact for `|k| < 2²⁰`, and `pio2_1t`, the rest).
+#[allow(clippy::excessive_precision)] // fdlibm's digits, as published
+const PIO2_HI: f64 = 1.570_796_326_734_125_614_17e0;
+#[allow(clippy::excessive_precision)] // fdlibm's digits, as published
+const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
+/// Adding and subtracting `1.5 · 2⁵²` rounds a double below 2⁵¹ in size to an integer.
+const ROUND_TO_INT: f64 = 6_755_399_441_055_744.0;
+/// fdlibm's `__kernel_sin` coefficients: `sin r ≈ r + r³ (S1 + r² S2 + … + r¹⁰ S6)` on
+/// `|r| ≤ π/4`.
+#[allow(clippy::excessive_precision)] // fdlibm's digits, as published
+const SIN: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-1,
+    8.333_333_333_322_489_461_24e-3,
+    -1.984_126_982_985_794_931_34e-4,
+    2.755_731_370_707_006_767_89e-6,
+    -2.505_076_025_340_686_341_95e-8,
+    1.589_690_995_211_550_102_21e-10,
+];
+/// fdlibm's `__kernel_cos` coefficients: `cos r ≈ 1 − r²/2 + r⁴ (C1 + r² C2 + … + r¹⁰ C6)`.
+#[allow(clippy::excessive_precision)] // fdlibm's digits, as published
+const COS: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-2,
+    -1.388_888_888_887_410_957_49e-3,
+    2.480_158_728_947_672_941_78e-5,
+    -2.755_731_435_139_066_330_35e-7,
+    2.087_572_321_298_174_827_90e-9,
+    -1.135_964_755_778_819_482_65e-11,
+];
+
+/// The sines and cosines of four angles (rad) in one pass: `x = k·π/2 + r` with `|r| ≤ π/4`
+/// (Cody–Waite reduction with fused multiply-adds), fdlibm's minimax polynomials for
+/// `sin r` and `cos r`, and the quadrant `k mod 4` choosing which is which and their signs.
+/// Within a few units in the last place of libm's for the angles a joint takes (the
+/// reduction is exact to about 1e-16 rad for `|x| < 10⁵`); a NaN gives NaN. Replaces
+/// [`f64x4::sin_cos`], whose reduction converts to integers one lane at a time on AVX2.
+#[inline(always)]
+fn sin_cos4(x: f64x4) -> (f64x4, f64x4) {
+    let k = x.mul_add(s(std::f64::consts::FRAC_2_PI), s(ROUND_TO_INT)) - s(ROUND_TO_INT);
+    let r = k.mul_neg_add(s(PIO2_HI), x);
+    let r = k.mul_neg_add(s(PIO2_LO), r);
+    let z = r * r;
+    let horner = |c: &[f64; 6]| {
+        let mut p = s(c[5]);
+        for &ci in c[..5].iter().rev() {
+            p = p.mul_add(z, s(ci));
+        }
+        p
+    };
+    let sn = (r * z).mul_add(horner(&SIN), r);
+    let cs = (z * z).mul_add(horner(&COS), s(0.5).mul_neg_add(z, s(1.0)));
+    // The quadrant, 0..3 (exact: k is an integer).
+    let quad = s(4.0).mul_neg_add((k * s(0.25)).floor(), k);
+    let (one, two, three) = (
+        quad.simd_eq(s(1.0)),
+        quad.simd_eq(s(2.0)),
+        quad.simd_eq(s(3.0)),
+    );
+    let odd = one | three;
+    let (sin, cos) = (odd.bitselect(cs, sn), odd.bitselect(sn, cs));
+    let sin_neg = quad.simd_ge(s(2.0));
+    let cos_neg = one | two;
+    (sin_neg.bitselect(-sin, sin), cos_neg.bitselect(-cos, cos))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    /// Joint frames are sorted into the kinds their `R0ᵀ u` is compiled for, from rotations
+    /// built the way chains build them (so with `cos(π/2) ≈ 6e-17` entries).
+    #[test]
+    fn joint_frames_are_sorted_by_kind() {
+        let kind = |r: Rotation3<f64>| Frame0::of(&mat3(r.matrix()));
+        let x = |a: f64| Rotation3::from_axis_angle(&Vector3::x_axis(), a);
+        let half = std::f64::consts::FRAC_PI_2;
+        assert!(matches!(kind(x(0.0)), Frame0::Identity));
+        assert!(matches!(kind(x(half)), Frame0::RxPlus90));
+        assert!(matches!(kind(x(-half)), Frame0::RxMinus90));
+        assert!(matches!(kind(x(std::f64::consts::PI)), Frame0::Rx180));
+        let z90 = Rotation3::from_axis_angle(&Vector3::z_axis(), half);
+        assert!(matches!(kind(z90 * x(half)), Frame0::Perm(_)));
+        assert!(matches!(kind(x(0.3)), Frame0::General));
+        // The permutation applied is R0ᵀ's.
+        let Frame0::Perm(p) = kind(z90 * x(half)) else {
+            unreachable!()
+        };
+        let u = Vector3::new(1.0, 2.0, 3.0);
+        let want = (z90 * x(half)).transpose() * u;
+        let got = p.apply_t(V3 {
+            x: s(u.x),
+            y: s(u.y),
+            z: s(u.z),
+        });
+        let got = got.lanes()[0];
+        assert!((got - want).abs().max() < 1e-15, "{got} vs {want}");
+    }
+
+    /// The four-lane sine and cosine against libm's, in units of the larger of 1e-16 and
+    /// the value: every quadrant, its edges, and angles far past a joint's range.
+    #[test]
+    fn four_lane_sin_cos_matches_libm() {
+        let mut worst = 0.0f64;
+        let mut check = |xs: [f64; 4]| {
+            let (sn, cs) = sin_cos4(f64x4::new(xs));
+            for ((x, s4), c4) in xs.iter().zip(sn.to_array()).zip(cs.to_array()) {
+                let (s1, c1) = x.sin_cos();
+                worst = worst.max((s4 - s1).abs()).max((c4 - c1).abs());
+            }
+        };
+        let step = std::f64::consts::FRAC_PI_4;
+        for i in -4000..4000 {
+            let base = i as f64 * step;
+            check([base, base + 1e-9, base - 1e-9, base * 0.999_999]);
+        }
+        for i in 0..100_000 {
+            let x = (i as f64 - 50_000.0) * 1.234_567e-3;
+            check([x, -x, x * 7.1, x * 0.03]);
+        }
+        assert!(worst <= 4e-16, "worst difference {worst:e}");
+        // NaN stays NaN; infinities give NaN (no panic, no finite garbage).
+        let (sn, cs) = sin_cos4(f64x4::new([f64::NAN, f64::INFINITY, 0.0, -0.0]));
+        let (sn, cs) = (sn.to_array(), cs.to_array());
+        assert!(sn[0].is_nan() && cs[0].is_nan() && sn[1].is_nan() && cs[1].is_nan());
+        assert_eq!((sn[2], cs[2], cs[3]), (0.0, 1.0, 1.0));
     }
 }
