@@ -445,8 +445,58 @@ fn ipc_lookahead(c: &mut Criterion) {
     });
 }
 
+/// The full re-check alone, as the guard runs it when every sample of a 1024-sample
+/// lookahead changed: prediction and margin of each sample, four per pass
+/// (`BatchPredictor::wrenches4`, `Gsfs::margins4`), over Task 1's corrected trajectory
+/// sliding one sample per iteration; with Task 1's GSFS (108 facets) and with the
+/// three-finger grasp's (534 facets, its own object on the same motion).
+fn recheck(c: &mut Criterion) {
+    let (g, gs, safe) = task1_safe();
+    let plan = plan_of(&safe, 1);
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/three_finger.toml");
+    let three = slipguard::io::grasp_file::read_grasp(&path).unwrap();
+    let (three_gs, _) = Gsfs::build(&three.contacts, &three.gsfs).unwrap();
+    let chain = panda::chain();
+    let mut grp = c.benchmark_group("full_recheck_1024");
+    for (object, gsfs) in [(g.object(), gs), (three.object(), three_gs)] {
+        let name = format!("predict_and_margins_{}_facets", gsfs.facets());
+        let batch = slipguard::predict::BatchPredictor::new(&chain, &object).unwrap();
+        let mut hist = Histogram::new();
+        let mut pos = 0;
+        let span = plan.q.len() - 1024;
+        grp.bench_function(&name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    pos = (pos + 1) % span;
+                    let t = Instant::now();
+                    let mut worst = f64::NEG_INFINITY;
+                    for k in (pos..pos + 1024).step_by(4) {
+                        let s = |i: usize| (&plan.q[i][..], &plan.dq[i][..], &plan.ddq[i][..]);
+                        let w = batch
+                            .wrenches4([s(k), s(k + 1), s(k + 2), s(k + 3)])
+                            .unwrap();
+                        for m in gsfs.margins4(&w) {
+                            worst = worst.max(m);
+                        }
+                    }
+                    black_box(worst);
+                    let e = t.elapsed();
+                    hist.record(e.as_nanos() as u64);
+                    total += e;
+                }
+                total
+            })
+        });
+        report(&format!("full_recheck_1024/{name}"), &hist);
+    }
+    grp.finish();
+}
+
 criterion_group!(
     benches,
+    recheck,
     nominal,
     replanning,
     correcting,

@@ -516,11 +516,15 @@ impl Gsfs {
     /// [`Gsfs::margin`] to rounding (a fused multiply-add rounds once where `margin` rounds
     /// twice); each wrench's margin is its own. Allocation-free.
     pub fn margins4(&self, ws: &[Force; 4]) -> [f64; 4] {
+        let [p0, p1, p2, p3] = ws.each_ref().map(|w| self.prepare(w));
+        // Two wrenches per pass over the rows: each row block is loaded once for both.
+        let [m0, m1] = self.max_rows2([&p0, &p1]);
+        let [m2, m3] = self.max_rows2([&p2, &p3]);
         let mut out = [0.0; 4];
-        for (o, w) in out.iter_mut().zip(ws) {
-            *o = match self.prepare(w) {
+        for ((o, p), m) in out.iter_mut().zip([p0, p1, p2, p3]).zip([m0, m1, m2, m3]) {
+            *o = match p {
                 Ok(x) => {
-                    let mut m = max_affine_fused(&self.blocks, &x);
+                    let mut m = m;
                     for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
                         m = m.max((dot(e, &x) - d).abs());
                     }
@@ -530,6 +534,14 @@ impl Gsfs {
             };
         }
         out
+    }
+
+    /// `max_k (a_k·x − b_k)` over the inequality rows of two prepared wrenches (for one that
+    /// is not, the value is computed for a zero wrench and not used).
+    #[inline]
+    fn max_rows2(&self, xs: [&Result<Row6, f64>; 2]) -> [f64; 2] {
+        let [a, b] = xs.map(|x| x.as_ref().copied().unwrap_or([0.0; 6]));
+        max_affine_fused2(&self.blocks, &a, &b)
     }
 
     /// The scaled (and, for a cone, normalised) wrench the rows act on, or the margin itself
@@ -611,36 +623,49 @@ impl Gsfs {
     }
 }
 
-/// [`max_affine`] with fused multiply-adds on 4-wide lanes of facets ([`wide::f64x4`]) over
-/// the row blocks: `max_k (a_k·w − b_k)`, each block one chain of six fused multiply-adds on
-/// aligned loads. `−∞` for no rows.
+/// [`max_affine`] of two wrenches with fused multiply-adds on 4-wide lanes of facets
+/// ([`wide::f64x4`]) over the row blocks: `max_k (a_k·w − b_k)` for `w = x` and `w = y`, each
+/// block one chain of six fused multiply-adds per wrench on aligned loads shared by both
+/// (twelve splatted components and two running maxima fill the sixteen AVX registers, and
+/// the multiply-adds, not the loads, bound the pass). A wrench's value does not depend on
+/// the other's. `−∞` for no rows.
 #[inline]
-fn max_affine_fused(blocks: &[RowBlock], w: &Row6) -> f64 {
+fn max_affine_fused2(blocks: &[RowBlock], x: &Row6, y: &Row6) -> [f64; 2] {
     use wide::f64x4;
-    let [w0, w1, w2, w3, w4, w5] = w.map(f64x4::splat);
-    let block = |RowBlock([b, a0, a1, a2, a3, a4, a5]): &RowBlock| {
-        let v = f64x4::new(*a0).mul_sub(w0, f64x4::new(*b));
-        let v = f64x4::new(*a1).mul_add(w1, v);
-        let v = f64x4::new(*a2).mul_add(w2, v);
-        let v = f64x4::new(*a3).mul_add(w3, v);
-        let v = f64x4::new(*a4).mul_add(w4, v);
-        f64x4::new(*a5).mul_add(w5, v)
-    };
-    // Two running maxima, so that consecutive blocks do not wait for each other.
-    let (mut ma, mut mb) = (
+    let [x0, x1, x2, x3, x4, x5] = x.map(f64x4::splat);
+    let [y0, y1, y2, y3, y4, y5] = y.map(f64x4::splat);
+    let (mut mx, mut my) = (
         f64x4::splat(f64::NEG_INFINITY),
         f64x4::splat(f64::NEG_INFINITY),
     );
-    let (pairs, rest) = blocks.as_chunks::<2>();
-    for [x, y] in pairs {
-        ma = ma.fast_max(block(x));
-        mb = mb.fast_max(block(y));
+    for RowBlock([b, a0, a1, a2, a3, a4, a5]) in blocks {
+        let (b, a0, a1, a2, a3, a4, a5) = (
+            f64x4::new(*b),
+            f64x4::new(*a0),
+            f64x4::new(*a1),
+            f64x4::new(*a2),
+            f64x4::new(*a3),
+            f64x4::new(*a4),
+            f64x4::new(*a5),
+        );
+        let vx = a0.mul_sub(x0, b);
+        let vy = a0.mul_sub(y0, b);
+        let vx = a1.mul_add(x1, vx);
+        let vy = a1.mul_add(y1, vy);
+        let vx = a2.mul_add(x2, vx);
+        let vy = a2.mul_add(y2, vy);
+        let vx = a3.mul_add(x3, vx);
+        let vy = a3.mul_add(y3, vy);
+        let vx = a4.mul_add(x4, vx);
+        let vy = a4.mul_add(y4, vy);
+        mx = mx.fast_max(a5.mul_add(x5, vx));
+        my = my.fast_max(a5.mul_add(y5, vy));
     }
-    for x in rest {
-        ma = ma.fast_max(block(x));
-    }
-    let [l0, l1, l2, l3] = ma.fast_max(mb).to_array();
-    l0.max(l1).max(l2.max(l3))
+    let lane_max = |v: f64x4| {
+        let [l0, l1, l2, l3] = v.to_array();
+        l0.max(l1).max(l2.max(l3))
+    };
+    [lane_max(mx), lane_max(my)]
 }
 
 /// `max_k (Σ_j cols[j][k]·w[j] − b[k])` over rows in structure-of-arrays form, in blocks of
