@@ -244,6 +244,7 @@ fn taking_a_correction_over_allocates_nothing() {
         q: &q[from..from + 1024],
         dq: &dq[from..from + 1024],
         ddq: &ddq[from..from + 1024],
+        revision: None,
     };
     let mut a = make();
     a.ingest(&la(400), 400 * ms).unwrap();

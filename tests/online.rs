@@ -210,6 +210,7 @@ fn a_rejected_lookahead_changes_nothing() {
             q,
             dq: &p.dq,
             ddq: &p.ddq,
+            revision: None,
         }
     }
     let first = g.ingest(&la(&plan.q, &plan), 0).unwrap();
@@ -244,7 +245,8 @@ fn a_rejected_lookahead_changes_nothing() {
                 dt_ns: DT_NS,
                 q: &long,
                 dq: &long,
-                ddq: &long
+                ddq: &long,
+                revision: None,
             },
             0
         ),
@@ -267,6 +269,7 @@ fn a_replan_keeps_the_offset_continuous_and_releases_it_when_it_is_not_needed() 
             q: &p.q,
             dq: &p.dq,
             ddq: &p.ddq,
+            revision: None,
         }
     }
     g.ingest(&la(&plan), 0).unwrap();
@@ -333,6 +336,7 @@ fn nothing_inside_the_commit_window_is_modified() {
         q: &plan.q[..1024],
         dq: &plan.dq[..1024],
         ddq: &plan.ddq[..1024],
+        revision: None,
     };
     g.ingest(&la, now).unwrap();
     let r = settle(&mut g, now);

@@ -58,6 +58,7 @@ fn lookahead(p: &Plan, from: usize) -> LookaheadRef<'_> {
         q: &p.q[from..from + N],
         dq: &p.dq[from..from + N],
         ddq: &p.ddq[from..from + N],
+        revision: None,
     }
 }
 

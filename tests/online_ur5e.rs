@@ -101,6 +101,7 @@ fn a_seventh_slot_that_is_not_zero_is_refused_while_the_guard_corrects() {
         q: &plan.q[..n],
         dq: &plan.dq[..n],
         ddq: &plan.ddq[..n],
+        revision: None,
     };
     guard.ingest(&good, 0).unwrap();
     // Busy: run cycles until a correction is being made, then inject.
@@ -147,6 +148,7 @@ fn a_seventh_slot_that_is_not_zero_is_refused_while_the_guard_corrects() {
             q: &q[..n],
             dq: &dq[..n],
             ddq: &ddq[..n],
+            revision: None,
         };
         let e = guard.ingest(&bad, 0).unwrap_err();
         assert_eq!(

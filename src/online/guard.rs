@@ -148,6 +148,12 @@ pub struct IngestReport {
     pub reused: usize,
     /// Samples that were cached with a different input (a replan).
     pub replanned: usize,
+    /// Cached samples compared bit for bit with the new ones (the others were new, or
+    /// vouched for by the planner's [`Revision`]).
+    pub compared: usize,
+    /// The planner's [`Revision`] was refused: a sample it vouched for differed (every
+    /// sample was compared instead).
+    pub revision_refused: bool,
 }
 
 /// What a correction did.
@@ -405,6 +411,8 @@ pub struct OnlineGuard {
     /// Absolute index of the horizon's sample 0, and its length.
     base: i64,
     len: usize,
+    /// The last taken lookahead's [`Revision`] number, if it had one.
+    revision: Option<u64>,
     /// Runs where a correction failed (not retried until their input changes).
     failed: Spans,
     total_corrections: u64,
@@ -471,6 +479,7 @@ impl OnlineGuard {
             wddq: vec![0.0; CAPACITY * DOF],
             epoch_ns: 0,
             dt_ns: 0,
+            revision: None,
             base: 0,
             len: 0,
             failed: Spans::new(),
@@ -613,6 +622,7 @@ impl OnlineGuard {
         self.slow_worst = f64::NEG_INFINITY;
         self.base = 0;
         self.len = 0;
+        self.revision = None;
         self.now_ns = 0;
     }
 
@@ -929,6 +939,7 @@ impl OnlineGuard {
         let limits = self.chain.limits();
         let mut report = IngestReport::default();
         let mut n_changed = 0;
+        let trusted = self.trusted_prefix(la, on_grid, base, &mut report);
         // The horizon occupies the ring from slot idx(base) on, wrapping once: two contiguous
         // runs of slots, compared without index arithmetic per sample.
         let k0 = idx(base);
@@ -961,7 +972,12 @@ impl OnlineGuard {
                 .enumerate()
             {
                 let i = offset + j;
-                let same = on_grid && *a == base + i as i64 && same_bits(q, cq, dq, cdq, ddq, cddq);
+                let cached = on_grid && *a == base + i as i64;
+                let same = cached
+                    && (i < trusted || {
+                        report.compared += 1;
+                        same_bits(q, cq, dq, cdq, ddq, cddq)
+                    });
                 if !same {
                     check_joints(limits, i, q, dq, ddq)?;
                     if let Some(c) = self.changed.get_mut(n_changed) {
@@ -1034,6 +1050,7 @@ impl OnlineGuard {
         self.flush_predictions();
         self.base = base;
         self.len = la.len();
+        self.revision = la.revision.map(|r| r.number);
         self.failed.expire(base);
         if let Some(from) = replan_from {
             if matches!(self.phase, Phase::Targeted(_)) {
@@ -1042,6 +1059,58 @@ impl OnlineGuard {
             self.failed.drop_from(from);
         }
         Ok(report)
+    }
+
+    /// How many leading samples of `la` the planner's [`Revision`] vouches for, so that
+    /// they need no comparison: none without one, off the grid, or unless its number is
+    /// the last taken one's (all) or one more (those before `changed_from`); never past
+    /// the last taken horizon's end (samples cached from earlier, longer horizons are
+    /// compared). The first and the last vouched-for samples are compared anyway; if
+    /// either differs the account is refused (`report.revision_refused`) and none is
+    /// trusted.
+    fn trusted_prefix(
+        &self,
+        la: &LookaheadRef<'_>,
+        on_grid: bool,
+        base: i64,
+        report: &mut IngestReport,
+    ) -> usize {
+        let (true, Some(last), Some(rev)) = (on_grid, self.revision, la.revision) else {
+            return 0;
+        };
+        let vouched = if rev.number == last {
+            la.len()
+        } else if Some(rev.number) == last.checked_add(1) {
+            (rev.changed_from as usize).min(la.len())
+        } else {
+            return 0;
+        };
+        let held = usize::try_from(self.base.saturating_add(self.len as i64) - base).unwrap_or(0);
+        let n = vouched.min(held);
+        if n == 0 {
+            return 0;
+        }
+        let r = &self.ring;
+        for i in [0, n - 1] {
+            let abs = base + i as i64;
+            let k = idx(abs);
+            let (Some(q), Some(dq), Some(ddq), Some(cq), Some(cdq), Some(cddq)) = (
+                la.q.get(i),
+                la.dq.get(i),
+                la.ddq.get(i),
+                r.in_q.get(k),
+                r.in_dq.get(k),
+                r.in_ddq.get(k),
+            ) else {
+                return 0;
+            };
+            report.compared += 1;
+            if !(r.holds(k, abs) && same_bits(q, cq, dq, cdq, ddq, cddq)) {
+                report.revision_refused = true;
+                return 0;
+            }
+        }
+        n
     }
 
     /// The first unsafe run at or after `from` that has not failed before; sets `unresolved`

@@ -27,6 +27,37 @@ pub struct LookaheadRef<'a> {
     pub dq: &'a [Joints],
     /// Accelerations (rad/s²).
     pub ddq: &'a [Joints],
+    /// What the planner says changed since its previous message, if it says
+    /// ([`Revision`]); `None` makes the guard compare every cached sample bit for bit.
+    pub revision: Option<Revision>,
+}
+
+/// A planner's account of what changed, so that the guard need not compare the samples it
+/// holds with the new ones (layout version 3's `revision` and `changed_from`).
+///
+/// The planner numbers its plans: `number` stays the same while the plan only slides on
+/// (new samples at the horizon's end), and grows by exactly one each time it changes
+/// samples it has already published. With a new number, `changed_from` is the index in
+/// this message of the first sample that differs from the previous revision's sample at
+/// the same time; the samples before it are the same bit for bit. Every message of a
+/// revision carries the same change (re-expressed from its own `t0_ns`), so a message the
+/// guard missed does not matter. A planner that restarts must not reuse numbers (start
+/// from, say, the CLOCK_MONOTONIC time).
+///
+/// The guard trusts it only for samples it took from the message just before, on the
+/// same time grid, with the number the same or one more; anything else (a gap in the
+/// numbers, a restarted or new publisher, a message off the grid) falls back to the
+/// bit-for-bit comparison. It also compares the first and the last sample the revision
+/// vouches for: if either differs, the account is refused and every sample is compared.
+/// The other vouched-for samples are not read: the guard keeps the copies it checked when
+/// they arrived, so a value corrupted there does no harm, and is not reported either.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Revision {
+    /// The plan's revision number.
+    pub number: u64,
+    /// With a number one more than the previous message's: the first changed sample's
+    /// index in this message (`≥ len`: none changed). Ignored when the number is the same.
+    pub changed_from: u32,
 }
 
 impl LookaheadRef<'_> {

@@ -17,6 +17,6 @@ pub use guard::{
     OnlineOptions, Work, flags,
 };
 pub use input::{
-    DOF, InputFault, Joints, LookaheadRef, check_joints, check_lookahead, check_shape,
+    DOF, InputFault, Joints, LookaheadRef, Revision, check_joints, check_lookahead, check_shape,
 };
 pub use ring::CAPACITY;

@@ -130,6 +130,7 @@ pub fn play(
                 q: &gq,
                 dq: &gdq,
                 ddq: &gddq,
+                revision: None,
             };
             g.ingest(&la, now).unwrap();
             let r = g.step(now);
