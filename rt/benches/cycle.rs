@@ -58,6 +58,10 @@ struct Driver {
     js: JointState,
     corrected: Box<Corrected>,
     status: Status,
+    /// The plan revision sent (`Lookahead::revision`; 0: none, the guard compares every
+    /// sample), and the first changed sample's plan index of the last replan.
+    revision: u64,
+    changed_at: usize,
 }
 
 impl Driver {
@@ -71,6 +75,8 @@ impl Driver {
             js: zeroed(),
             corrected: Box::new(zeroed()),
             status: zeroed(),
+            revision: 0,
+            changed_at: usize::MAX,
         }
     }
 
@@ -86,6 +92,14 @@ impl Driver {
         self.la.seq = self.tick;
         self.la.t0_ns = t0;
         self.la.dt_ns = DT_NS;
+        if pos == 0 && self.revision != 0 {
+            // The window wrapped to the plan's start: every sample changed.
+            self.revision += 1;
+            self.changed_at = 0;
+        }
+        self.la.revision = self.revision;
+        self.la.changed_from =
+            u32::try_from(self.changed_at.saturating_sub(pos)).unwrap_or(u32::MAX);
         self.la.q[..self.len].copy_from_slice(&self.plan.q[pos..pos + self.len]);
         self.la.dq[..self.len].copy_from_slice(&self.plan.dq[pos..pos + self.len]);
         self.la.ddq[..self.len].copy_from_slice(&self.plan.ddq[pos..pos + self.len]);
@@ -203,13 +217,21 @@ fn report(name: &str, h: &Histogram) {
 fn nominal(c: &mut Criterion) {
     let (g, gs, safe) = task1_safe();
     let mut grp = c.benchmark_group("guard_cycle_nominal");
-    for (len, incremental) in [(256, true), (1024, true), (256, false), (1024, false)] {
+    for (len, incremental, revision) in [
+        (256, true, false),
+        (1024, true, false),
+        (1024, true, true),
+        (256, false, false),
+        (1024, false, false),
+    ] {
         let name = format!(
-            "{}_{}",
+            "{}_{}{}",
             len,
-            if incremental { "incremental" } else { "full" }
+            if incremental { "incremental" } else { "full" },
+            if revision { "_revision" } else { "" }
         );
         let mut d = Driver::new(guard_cycle(&g, &gs, incremental), plan_of(&safe, 1), len);
+        d.revision = u64::from(revision);
         let mut hist = Histogram::new();
         grp.bench_function(&name, |b| {
             b.iter_custom(|iters| {
@@ -233,9 +255,13 @@ fn replanning(c: &mut Criterion) {
     let (g, gs, safe) = task1_safe();
     let limits = panda::limits();
     let mut grp = c.benchmark_group("guard_cycle_replan");
-    for every in [1u64, 10] {
-        let name = format!("1024_every_{every}");
+    for (every, revision) in [(1u64, false), (10, false), (1, true), (10, true)] {
+        let name = format!(
+            "1024_every_{every}{}",
+            if revision { "_revision" } else { "" }
+        );
         let mut d = Driver::new(guard_cycle(&g, &gs, true), plan_of(&safe, 1), 1024);
+        d.revision = u64::from(revision);
         let mut hist = Histogram::new();
         let mut replans = 0u64;
         grp.bench_function(&name, |b| {
@@ -255,14 +281,20 @@ fn replanning(c: &mut Criterion) {
                             duration_s: 0.4,
                         };
                         let p = &mut d.plan;
-                        slipguard::perturb::add_bump(
+                        if slipguard::perturb::add_bump(
                             [&mut p.q, &mut p.dq, &mut p.ddq],
                             pos + 400,
                             1e-3,
                             &bump,
                             &limits,
                             0.9,
-                        );
+                        )
+                        .is_some()
+                            && revision
+                        {
+                            d.revision += 1;
+                            d.changed_at = pos + 400;
+                        }
                         replans += 1;
                     }
                     total += d.timed_cycle(&mut hist);

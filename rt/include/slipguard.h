@@ -1,5 +1,5 @@
-/* slipguard shared-memory payloads, layout version 2 (INTERFACES.md), and the robot-side
- * library libslipguard_robot (rt/capi) at the end of this file.
+/* slipguard shared-memory payloads, layout version 3 (INTERFACES.md, README changelog),
+ * and the robot-side library libslipguard_robot (rt/capi) at the end of this file.
  * #[repr(C)] in Rust (rt/src/messages.rs); native-endian; times in CLOCK_MONOTONIC ns;
  * joints in rad, rad/s, rad/s². Checked against the Rust layout by rt/tests/layout.rs. */
 #ifndef SLIPGUARD_H_INCLUDED
@@ -8,7 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SLIPGUARD_VERSION 2u
+#define SLIPGUARD_VERSION 3u
 /* Joint slots of every payload: the Panda's and the FR3's 7 joints. A 6-joint arm uses
  * slots 0-5 and leaves slot 6 at exactly 0 in every q, dq and ddq; the guard refuses a
  * message with anything else there (BAD_INPUT) and writes 0 there in Corrected. */
@@ -48,6 +48,15 @@ typedef struct slipguard_lookahead {
     uint64_t seq;
     uint64_t t0_ns;
     uint64_t dt_ns;
+    /* Optional (version 3): the plan's revision, 0 = not given (the guard then compares
+     * every sample it holds). The same while the plan only slides on, one more each time
+     * samples already published change, never reused by a restarted planner. */
+    uint64_t revision;
+    /* With a revision one more than the previous message's: the index in this message of
+     * the first sample that differs from the previous revision's at the same time (those
+     * before it are the same bit for bit; >= len: none). Ignored otherwise. */
+    uint32_t changed_from;
+    uint32_t _pad;
     double q[SLIPGUARD_H][SLIPGUARD_DOF];
     double dq[SLIPGUARD_H][SLIPGUARD_DOF];
     double ddq[SLIPGUARD_H][SLIPGUARD_DOF];

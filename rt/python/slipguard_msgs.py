@@ -1,11 +1,12 @@
-"""slipguard shared-memory payloads (layout version 2, INTERFACES.md) as ctypes structures.
+"""slipguard shared-memory payloads (layout version 3; INTERFACES.md, README changelog)
+as ctypes structures.
 
 The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by
 rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, rad/s, rad/s².
 """
 import ctypes
 
-VERSION = 2
+VERSION = 3
 DOF = 7
 H = 1024
 
@@ -49,6 +50,11 @@ class Lookahead(ctypes.Structure):
         ("seq", ctypes.c_uint64),
         ("t0_ns", ctypes.c_uint64),
         ("dt_ns", ctypes.c_uint64),
+        # version 3, optional: the plan's revision (0 = not given; the guard compares every
+        # sample), and with a revision one more than the last: the first changed sample
+        ("revision", ctypes.c_uint64),
+        ("changed_from", ctypes.c_uint32),
+        ("_pad", ctypes.c_uint32),
         ("q", _Horizon),
         ("dq", _Horizon),
         ("ddq", _Horizon),

@@ -40,7 +40,7 @@
 
 use slipguard::online::{
     CorrectedRef, CycleReport, HorizonState, InputFault, Joints, LookaheadRef, OnlineCorrection,
-    OnlineGuard, check_corrected, check_joints,
+    OnlineGuard, Revision, check_corrected, check_joints,
 };
 
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
@@ -516,6 +516,9 @@ impl GuardCycle {
             }
             .into());
         }
+        // The planner's account of what changed is about its own previous message: only
+        // for the publisher whose lookahead was taken last.
+        let same_publisher = self.la.publisher == Some(publisher);
         let v = self
             .la
             .check(&self.cfg, self.cycle, publisher, la.seq, la.t0_ns, "t0_ns");
@@ -539,6 +542,7 @@ impl GuardCycle {
                 q,
                 dq,
                 ddq,
+                revision: None,
             };
             self.guard.ingest(&view, now_ns)?;
         } else {
@@ -548,6 +552,10 @@ impl GuardCycle {
                 q,
                 dq,
                 ddq,
+                revision: (same_publisher && la.revision != 0).then_some(Revision {
+                    number: la.revision,
+                    changed_from: la.changed_from,
+                }),
             };
             self.guard.ingest(&view, now_ns)?;
         }

@@ -9,7 +9,7 @@ use std::mem::{offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of every payload.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Joint slots of every payload: 7, the Panda's and the FR3's joints. A 6-joint arm (a UR5e
 /// from a URDF) uses slots 1–6 and leaves the seventh at exactly 0 in every `q`, `dq` and
 /// `ddq`; the guard refuses a message with anything else there (status `BAD_INPUT`) and
@@ -81,6 +81,18 @@ pub struct Lookahead {
     pub t0_ns: u64,
     /// Sample spacing (ns).
     pub dt_ns: u64,
+    /// The plan's revision number (layout version 3), or 0: not given, and the guard
+    /// compares every sample it holds with the new one. The same while the plan only
+    /// slides on; one more each time samples already published change; never reused by a
+    /// restarted planner. See [`slipguard::online::Revision`].
+    pub revision: u64,
+    /// With a `revision` one more than the previous message's: the index in this message of
+    /// the first sample that differs from the previous revision's at the same time (the
+    /// samples before it are the same bit for bit; `≥ len`: none differs). Ignored
+    /// otherwise (layout version 3).
+    pub changed_from: u32,
+    /// Padding, 0.
+    pub _pad: u32,
     /// Positions (rad).
     pub q: [[f64; DOF]; H],
     /// Velocities (rad/s).
@@ -176,7 +188,7 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
         (
             "Lookahead",
             size_of::<Lookahead>(),
-            fields!(Lookahead; version, len, seq, t0_ns, dt_ns, q, dq, ddq),
+            fields!(Lookahead; version, len, seq, t0_ns, dt_ns, revision, changed_from, _pad, q, dq, ddq),
         ),
         (
             "Corrected",
@@ -193,8 +205,8 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
 
 const _: () = assert!(size_of::<JointState>() == 192);
 const _: () = assert!(offset_of!(JointState, q) == 24);
-const _: () = assert!(size_of::<Lookahead>() == 32 + 3 * H * DOF * 8);
-const _: () = assert!(offset_of!(Lookahead, q) == 32);
+const _: () = assert!(size_of::<Lookahead>() == 48 + 3 * H * DOF * 8);
+const _: () = assert!(offset_of!(Lookahead, q) == 48);
 const _: () = assert!(size_of::<Corrected>() == 56 + 3 * H * DOF * 8 + H);
 const _: () = assert!(offset_of!(Corrected, flags) == 56 + 3 * H * DOF * 8);
 const _: () = assert!(size_of::<Status>() == 96);

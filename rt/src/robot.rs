@@ -194,6 +194,12 @@ pub struct RobotSide {
     /// The first lookahead `seq` this robot sent: a `Corrected` for an earlier one
     /// (`source_seq` below it) answers another robot.
     first_la_seq: u64,
+    /// The plan's revision (`Lookahead::revision`): starts at 1 (from the plan start in µs
+    /// once it is set, as `seq`, so that a restarted robot does not reuse numbers) and
+    /// grows by one with each replan.
+    revision: u64,
+    /// The plan index of the first sample the last replan changed (`usize::MAX`: none yet).
+    changed_at: usize,
 }
 
 impl std::fmt::Debug for RobotSide {
@@ -278,6 +284,8 @@ impl RobotSide {
             js_seq: 0,
             la_seq: 0,
             first_la_seq: 1,
+            revision: 1,
+            changed_at: usize::MAX,
         })
     }
 
@@ -289,6 +297,7 @@ impl RobotSide {
         self.plan.t_plan_ns = t_plan_ns;
         self.la_seq = self.la_seq.max(t_plan_ns / 1_000);
         self.first_la_seq = self.la_seq + 1;
+        self.revision = self.revision.max(t_plan_ns / 1_000 + 1);
     }
 
     /// The plan's t = 0 (ns).
@@ -352,14 +361,17 @@ impl RobotSide {
         if t_ns.saturating_add(lead_ns) < p.t_plan_ns.saturating_add(p.lag_ns) {
             return None;
         }
-        slipguard::perturb::add_bump(
+        let used = slipguard::perturb::add_bump(
             [&mut p.q, &mut p.dq, &mut p.ddq],
             from,
             p.dt_ns as f64 * 1e-9,
             bump,
             &self.limits,
             0.9,
-        )
+        )?;
+        self.revision += 1;
+        self.changed_at = from;
+        Some(used)
     }
 
     /// Starts from the robot's measured state (a robot side restarted mid-motion), so
@@ -515,6 +527,12 @@ impl RobotSide {
         m.seq = self.la_seq;
         m.t0_ns = p.t_plan_ns.saturating_add(first as u64 * p.dt_ns);
         m.dt_ns = step as u64 * p.dt_ns;
+        // Sample i is plan sample first + i·step: those before the last replan's first
+        // change are the previous revision's.
+        m.revision = self.revision;
+        m.changed_from =
+            u32::try_from(self.changed_at.saturating_sub(first).div_ceil(step)).unwrap_or(u32::MAX);
+        m._pad = 0;
         let last = (*q_end, [0.0; DOF], [0.0; DOF]);
         let rows =
             p.q.iter()

@@ -159,11 +159,17 @@ impl Inject for Faults {
     }
 
     fn lookahead(&mut self, t_ns: u64, m: &mut Lookahead) {
+        // A planner that publishes a bad sample has changed it: such a message cannot
+        // vouch for its samples with the plan's revision (the guard does not read the
+        // samples a revision vouches for, it uses the copies it checked), so it is sent
+        // without one, as a planner that does not count its revisions sends every message.
         if self.on(t_ns, SimFault::NanLookahead) {
             m.dq[5][1] = f64::NAN;
+            m.revision = 0;
         }
         if self.on(t_ns, SimFault::LimitLookahead) {
             m.q[7][3] = 0.5;
+            m.revision = 0;
         }
         if self.on(t_ns, SimFault::LenLookahead) {
             m.len = H as u32 + 1;

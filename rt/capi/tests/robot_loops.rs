@@ -164,7 +164,7 @@ fn the_c_example_runs_a_1_khz_loop_against_the_sidecar_while_it_corrects() {
     assert_eq!(v["ticks"], 2301, "{v}");
     assert!(v["from_guard"].as_u64().unwrap() >= 2000, "{v}");
     assert_eq!(v["corrected_refused"], 0, "{v}");
-    assert_eq!(v["status_version"], 2, "{v}");
+    assert_eq!(v["status_version"], slipguard_rt::messages::VERSION, "{v}");
 }
 
 /// The Python client's JSON summary from its finished run `out`, after checking that it
@@ -219,7 +219,11 @@ fn the_python_client_commands_the_guards_setpoints_through_the_library() {
     assert!(v["states"]["OK"].as_u64().unwrap() > 0, "{v}");
     assert!(v["sources"]["guard"].as_u64().unwrap() > 1000, "{v}");
     assert_eq!(v["last_status"]["rejected_inputs"], 0, "{v}");
-    assert_eq!(v["last_status"]["version"], 2, "{v}");
+    assert_eq!(
+        v["last_status"]["version"],
+        slipguard_rt::messages::VERSION,
+        "{v}"
+    );
     // A robot holding still and moving gently is never slowed down.
     assert_eq!(v["last_status"]["lag_ns"], 0, "{v}");
     assert_eq!(v["stats"]["lag_ns"], 0, "{v}");
