@@ -23,8 +23,18 @@ use std::time::{Duration, Instant};
 
 use super::contact::{Contact, ScaledWrench};
 use super::hull::{HullError, HullRows, Row6, hull};
-use crate::io::grasp_file::GsfsOptions;
 use crate::spatial::Force;
+
+/// Options of the grasp spatial force space (a grasp file's `[gsfs]` table).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GsfsOptions {
+    /// Sides of the pyramid that approximates each friction cone (≥ 3, default 8).
+    pub edges: usize,
+    /// Characteristic length (m) torques are divided by before any distance is taken.
+    /// Default: half the largest box extent, or else the largest distance of a contact
+    /// from the centre of mass.
+    pub torque_scale: f64,
+}
 
 /// Tolerance (N, scaled-wrench units) for a facet plane to touch the generators and for a
 /// generator to lie on the boundary.
@@ -370,7 +380,20 @@ impl Gsfs {
 
     /// All inequality rows.
     pub fn rows(&self) -> impl Iterator<Item = (Row6, f64)> + '_ {
-        (0..self.facets()).filter_map(|k| self.row(k))
+        // Straight from the columns, without a bounds check per component: gathering each
+        // row through `row(k)` builds it on the stack value by value, and reading it back
+        // as a vector stalled store forwarding (6× slower safe intervals and LM
+        // reorientations when built for x86-64-v3).
+        let [c0, c1, c2, c3, c4, c5] = &self.cols;
+        self.b
+            .iter()
+            .zip(c0)
+            .zip(c1)
+            .zip(c2)
+            .zip(c3)
+            .zip(c4)
+            .zip(c5)
+            .map(|((((((b, a0), a1), a2), a3), a4), a5)| ([*a0, *a1, *a2, *a3, *a4, *a5], *b))
     }
 
     /// The equality rows `(E, d)` (empty for a full-dimensional GSFS).
