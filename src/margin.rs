@@ -150,7 +150,7 @@ pub fn samples_to_check(m: &MarginSeries, max: usize) -> Vec<usize> {
 /// model is on this trajectory. Offline (clarabel; every solve allocates).
 pub fn exact_checks(
     contacts: &[crate::grasp::Contact],
-    opts: &crate::io::grasp_file::GsfsOptions,
+    opts: &crate::grasp::GsfsOptions,
     gsfs: &Gsfs,
     series: &PredictedSeries,
     m: &MarginSeries,

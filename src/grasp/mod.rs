@@ -8,4 +8,4 @@ pub mod oracle;
 pub mod utilisation;
 
 pub use contact::{Contact, ScaledWrench};
-pub use gsfs::{BuildStats, Generators, Gsfs, GsfsError, GsfsKind};
+pub use gsfs::{BuildStats, Generators, Gsfs, GsfsError, GsfsKind, GsfsOptions};

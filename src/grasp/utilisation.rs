@@ -7,9 +7,9 @@
 //! show how conservative the pyramid is for that wrench: the pyramid is inscribed in each
 //! cone, so it never needs less friction. Offline only: every solve allocates.
 
+use super::GsfsOptions;
 use super::oracle::{ExactOracle, OracleError, PyramidOracle};
 use super::{Contact, Generators, ScaledWrench};
-use crate::io::grasp_file::GsfsOptions;
 
 /// Friction factors tried up to this (a wrench needing more is reported as beyond it).
 pub const KAPPA_MAX: f64 = 10.0;

@@ -12,9 +12,10 @@ use rsruckig::prelude::*;
 
 use crate::robot::JointLimits;
 
-/// Joints of the re-timed chain (the Panda; 7-joint URDF chains alike); a 6-joint chain is
-/// carried in these 7 slots with a phantom seventh joint that never moves.
-pub const DOF: usize = 7;
+/// Joints of the re-timed chain, [`crate::robot::DOF`] (the Panda; 7-joint URDF chains
+/// alike); a 6-joint chain is carried in these 7 slots with a phantom seventh joint that
+/// never moves.
+pub use crate::robot::DOF;
 
 /// The fewest joints a re-timed chain may have (a 6-joint arm, e.g. a UR5e).
 pub const MIN_DOF: usize = 6;

@@ -36,16 +36,9 @@ pub enum RobotSpec {
     },
 }
 
-/// Options of the grasp spatial force space.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GsfsOptions {
-    /// Sides of the pyramid that approximates each friction cone (≥ 3, default 8).
-    pub edges: usize,
-    /// Characteristic length (m) torques are divided by before any distance is taken.
-    /// Default: half the largest box extent, or else the largest distance of a contact
-    /// from the centre of mass.
-    pub torque_scale: f64,
-}
+/// The grasp file's `[gsfs]` options (defined with the GSFS, re-exported here where the
+/// file is read).
+pub use crate::grasp::GsfsOptions;
 
 /// Which joint limit a grasp file's `[limits]` table sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

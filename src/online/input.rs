@@ -6,8 +6,8 @@ use crate::robot::{JointLimits, LimitViolation};
 /// Joint slots of the online guard and of every shared-memory payload: 7 (the Panda, the
 /// FR3). A 6-joint arm uses slots 1–6 and leaves the seventh at exactly 0 in `q`, `dq` and
 /// `ddq` (the *unused slot*); a message with anything else there is refused
-/// ([`InputFault::UnusedSlot`]) and the guard writes 0 there.
-pub const DOF: usize = 7;
+/// ([`InputFault::UnusedSlot`]) and the guard writes 0 there. [`crate::robot::DOF`].
+pub use crate::robot::DOF;
 
 /// One joint vector (rad, rad/s or rad/s², by context), in [`DOF`] slots.
 pub type Joints = [f64; DOF];

@@ -32,8 +32,8 @@ use crate::spatial::{Force, Transform};
 /// Samples per pass.
 pub const LANES: usize = 4;
 
-/// The most joints a batched chain may have (the payloads' joint slots).
-pub const MAX_JOINTS: usize = 7;
+/// The most joints a batched chain may have: the joint slots, [`crate::robot::DOF`].
+pub const MAX_JOINTS: usize = crate::robot::DOF;
 
 /// A 3-vector, one sample per lane.
 #[derive(Clone, Copy)]

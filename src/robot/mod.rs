@@ -15,6 +15,13 @@ pub mod panda;
 mod urdf;
 
 pub use chain::{Chain, ChainError, ModifiedDh, RevoluteJoint};
+
+/// Joint slots of every fixed-size path — the online guard and its payloads, the Ruckig
+/// re-timer, the batched predictor: 7, the Panda's and the FR3's joints. The one
+/// definition: [`panda::DOF`], `guard::retime::DOF` and `online::DOF` are this. A
+/// 6-joint arm uses the first six slots and leaves the seventh unused (0, a phantom joint
+/// that never moves).
+pub const DOF: usize = 7;
 pub use kinematics::{ChainData, classical_acceleration};
 pub use limits::{JointLimits, LimitKind, LimitViolation};
 pub use urdf::UrdfError;

@@ -6,8 +6,8 @@ use super::chain::{ModifiedDh, dh_joints, dh_tip};
 use super::{Chain, JointLimits};
 use std::f64::consts::FRAC_PI_2;
 
-/// Number of joints.
-pub const DOF: usize = 7;
+/// Number of joints: 7, the slots of the fixed-size paths ([`super::DOF`]).
+pub use super::DOF;
 
 /// Modified-DH `a_{i−1}` (m).
 pub const DH_A: [f64; DOF] = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088];
