@@ -380,10 +380,11 @@ impl Gsfs {
 
     /// All inequality rows.
     pub fn rows(&self) -> impl Iterator<Item = (Row6, f64)> + '_ {
-        // Straight from the columns, without a bounds check per component: gathering each
-        // row through `row(k)` builds it on the stack value by value, and reading it back
-        // as a vector stalled store forwarding (6× slower safe intervals and LM
-        // reorientations when built for x86-64-v3).
+        // Straight from the columns, without a bounds check per component. Gathering each
+        // row through `row(k)` made safe intervals 13× and LM reorientations 6× slower on
+        // the x86-64-v3 build than on the baseline one, with the same instruction counts;
+        // most likely a store-forwarding stall (the row built on the stack value by value,
+        // read back as a vector).
         let [c0, c1, c2, c3, c4, c5] = &self.cols;
         self.b
             .iter()
