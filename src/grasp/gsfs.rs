@@ -502,17 +502,7 @@ impl Gsfs {
                 }
             }
             let mut m = [f64::NEG_INFINITY; 4];
-            let [c0, c1, c2, c3, c4, c5] = &self.cols;
-            let rows = self
-                .b
-                .iter()
-                .zip(c0)
-                .zip(c1)
-                .zip(c2)
-                .zip(c3)
-                .zip(c4)
-                .zip(c5);
-            for ((((((b, a0), a1), a2), a3), a4), a5) in rows {
+            for ([a0, a1, a2, a3, a4, a5], b) in self.rows() {
                 for l in 0..4 {
                     let x = &scaled[l];
                     let v =
