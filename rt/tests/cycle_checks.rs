@@ -254,3 +254,52 @@ fn failing_ruckig_calls_allocate_nothing() {
         "coasting is continuous"
     );
 }
+
+/// The output sample at the time of lookahead sample `i` (the cycle just run).
+fn output_at(r: &Still, i: u64) -> [f64; 7] {
+    let t = r.la.t0_ns + i * DT;
+    let k = ((t - r.corrected.t0_ns) / r.corrected.dt_ns) as usize;
+    r.corrected.q[k]
+}
+
+#[test]
+fn a_plan_revision_is_trusted_only_from_the_publisher_whose_lookahead_came_last() {
+    let bump = |m: &mut Lookahead| m.q[100][0] = panda::Q_READY[0] + 1e-6;
+    // The same publisher, the same revision, a sample in the middle changed: the account
+    // vouches for it, so the guard keeps the copy it holds (the documented contract).
+    let mut c = cycle();
+    let mut r = Still::new();
+    for _ in 0..10 {
+        assert_eq!(r.cycle(&mut c, 2, |m| m.revision = 5), state::OK);
+    }
+    r.cycle(&mut c, 2, |m| {
+        m.revision = 5;
+        bump(m);
+    });
+    assert_eq!(
+        output_at(&r, 100)[0],
+        panda::Q_READY[0],
+        "vouched for: not read"
+    );
+    // Another publisher taking over with the same number: its first message is compared
+    // in full, so the change is seen.
+    let mut c = cycle();
+    let mut r = Still::new();
+    for _ in 0..10 {
+        r.cycle(&mut c, 2, |m| m.revision = 5);
+    }
+    // (3 is refused while 2 may still be alive; its first message taken is checked.)
+    let mut taken = false;
+    for _ in 0..30 {
+        let s = r.cycle(&mut c, 3, |m| {
+            m.revision = 5;
+            bump(m);
+        });
+        if s == state::OK {
+            taken = true;
+            break;
+        }
+    }
+    assert!(taken, "publisher 3 never followed");
+    assert_eq!(output_at(&r, 100)[0], panda::Q_READY[0] + 1e-6, "taken");
+}

@@ -1091,7 +1091,8 @@ impl OnlineGuard {
             return 0;
         }
         let r = &self.ring;
-        for i in [0, n - 1] {
+        // (One comparison when they are the same sample.)
+        for i in [0, n - 1].into_iter().take(if n > 1 { 2 } else { 1 }) {
             let abs = base + i as i64;
             let k = idx(abs);
             let (Some(q), Some(dq), Some(ddq), Some(cq), Some(cdq), Some(cddq)) = (
