@@ -236,6 +236,9 @@ pub struct Gsfs {
     /// The same rows, four per block, for [`Gsfs::margins4`] (the last block padded with
     /// rows that never bind: coefficients 0, offset +∞).
     blocks: Vec<RowBlock>,
+    /// The same rows, eight per block, for the AVX-512 path of [`Gsfs::margins4`] (padded
+    /// the same way); empty, and that path unused, below [`WIDE8_MIN_ROWS`] rows.
+    blocks8: Vec<RowBlock8>,
     eq_a: Vec<Row6>,
     eq_b: Vec<f64>,
     vertices: usize,
@@ -246,6 +249,40 @@ pub struct Gsfs {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(32))]
 struct RowBlock([[f64; 4]; 7]);
+
+/// The fewest inequality rows for which [`Gsfs::margins4`] takes eight rows per instruction
+/// (AVX-512) where the CPU has it. Below, the 4-wide path is faster in the guard's full
+/// re-check, because on Intel server cores 512-bit multiply-adds lower the clock for the code
+/// around them too: measured on this project's Ice Lake-class Xeon VM (`full_recheck_1024`,
+/// four A/B runs each), 108 rows took 101–110 µs 4-wide and 119–184 µs 8-wide, 534 rows
+/// 253–423 µs 4-wide and 181–280 µs 8-wide.
+const WIDE8_MIN_ROWS: usize = 256;
+
+/// Eight rows of the H-representation side by side, `[b, a_0, …, a_5]`, 64-byte aligned for
+/// 8-wide (AVX-512) loads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+struct RowBlock8([[f64; 8]; 7]);
+
+/// `N` rows (offsets and coefficients) per block, columns `[b, a_0, …, a_5]`; a block's rows
+/// past the end never bind (coefficients 0, offset +∞).
+fn row_blocks<const N: usize>(a: &[Row6], b: &[f64]) -> Vec<[[f64; N]; 7]> {
+    a.chunks(N)
+        .zip(b.chunks(N))
+        .map(|(rows, offs)| {
+            let mut blk = [[0.0; N]; 7];
+            blk[0] = [f64::INFINITY; N];
+            for (l, (row, off)) in rows.iter().zip(offs).enumerate() {
+                for (c, v) in blk.iter_mut().zip(std::iter::once(off).chain(row)) {
+                    if let Some(x) = c.get_mut(l) {
+                        *x = *v;
+                    }
+                }
+            }
+            blk
+        })
+        .collect()
+}
 
 impl Gsfs {
     /// Builds the GSFS of `contacts` (scaled by `opts.torque_scale`, `opts.edges` pyramid
@@ -320,27 +357,18 @@ impl Gsfs {
         vertices: usize,
     ) -> Gsfs {
         let cols = std::array::from_fn(|k| a.iter().map(|r| r[k]).collect());
-        let blocks = a
-            .chunks(4)
-            .zip(b.chunks(4))
-            .map(|(rows, offs)| {
-                let mut blk = RowBlock([[0.0; 4]; 7]);
-                blk.0[0] = [f64::INFINITY; 4];
-                for (l, (row, off)) in rows.iter().zip(offs).enumerate() {
-                    for (c, v) in blk.0.iter_mut().zip(std::iter::once(off).chain(row)) {
-                        if let Some(x) = c.get_mut(l) {
-                            *x = *v;
-                        }
-                    }
-                }
-                blk
-            })
-            .collect();
+        let blocks = row_blocks::<4>(a, b).into_iter().map(RowBlock).collect();
+        let blocks8 = if a.len() >= WIDE8_MIN_ROWS {
+            row_blocks::<8>(a, b).into_iter().map(RowBlock8).collect()
+        } else {
+            Vec::new()
+        };
         Gsfs {
             kind,
             torque_scale,
             cols,
             blocks,
+            blocks8,
             b: b.to_vec(),
             eq_a: eq_a.to_vec(),
             eq_b: eq_b.to_vec(),
@@ -526,16 +554,50 @@ impl Gsfs {
 
     /// Margins of four wrenches, for the batched prediction path: [`Gsfs::margin`] with the
     /// rows' products as 4-wide fused multiply-adds (four facets per instruction, each
-    /// coefficient block used straight from memory). The values agree with
+    /// coefficient block used straight from memory), or 8-wide where the CPU has AVX-512
+    /// and the GSFS has at least 256 facets (the same values bit for bit). The values agree with
     /// [`Gsfs::margin`] to rounding (a fused multiply-add rounds once where `margin` rounds
     /// twice); each wrench's margin is its own. Allocation-free.
     pub fn margins4(&self, ws: &[Force; 4]) -> [f64; 4] {
-        let [p0, p1, p2, p3] = ws.each_ref().map(|w| self.prepare(w));
-        // Two wrenches per pass over the rows: each row block is loaded once for both.
-        let [m0, m1] = self.max_rows2([&p0, &p1]);
-        let [m2, m3] = self.max_rows2([&p2, &p3]);
+        let p = ws.each_ref().map(|w| self.prepare(w));
+        let m = self.max_rows4(&p);
+        self.finish4(p, m)
+    }
+
+    /// `max_k (a_k·x − b_k)` over the inequality rows of four prepared wrenches (for one that
+    /// is not, the value is computed for a zero wrench and not used): eight rows per
+    /// instruction for a GSFS of at least [`WIDE8_MIN_ROWS`] rows where the CPU has AVX-512
+    /// (checked at run time; the standard library caches the answer), else four with two
+    /// wrenches per pass. Both compute each
+    /// row's value with the same chain of fused multiply-adds, so the maxima are the same.
+    #[inline]
+    fn max_rows4(&self, p: &[Result<Row6, f64>; 4]) -> [f64; 4] {
+        let x = p
+            .each_ref()
+            .map(|x| x.as_ref().copied().unwrap_or([0.0; 6]));
+        #[cfg(target_arch = "x86_64")]
+        if !self.blocks8.is_empty() && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked on the line above.
+            return unsafe { avx512::max_affine_fused4(&self.blocks8, &x) };
+        }
+        self.max_rows4_avx2(&x)
+    }
+
+    /// The 4-wide path of [`Gsfs::max_rows4`].
+    #[inline]
+    fn max_rows4_avx2(&self, x: &[Row6; 4]) -> [f64; 4] {
+        let [a, b, c, d] = x;
+        let [m0, m1] = max_affine_fused2(&self.blocks, a, b);
+        let [m2, m3] = max_affine_fused2(&self.blocks, c, d);
+        [m0, m1, m2, m3]
+    }
+
+    /// Each wrench's margin from its rows' maximum `m` and the equality rows (or its fixed
+    /// margin when it was not prepared).
+    #[inline]
+    fn finish4(&self, p: [Result<Row6, f64>; 4], m: [f64; 4]) -> [f64; 4] {
         let mut out = [0.0; 4];
-        for ((o, p), m) in out.iter_mut().zip([p0, p1, p2, p3]).zip([m0, m1, m2, m3]) {
+        for ((o, p), m) in out.iter_mut().zip(p).zip(m) {
             *o = match p {
                 Ok(x) => {
                     let mut m = m;
@@ -548,14 +610,6 @@ impl Gsfs {
             };
         }
         out
-    }
-
-    /// `max_k (a_k·x − b_k)` over the inequality rows of two prepared wrenches (for one that
-    /// is not, the value is computed for a zero wrench and not used).
-    #[inline]
-    fn max_rows2(&self, xs: [&Result<Row6, f64>; 2]) -> [f64; 2] {
-        let [a, b] = xs.map(|x| x.as_ref().copied().unwrap_or([0.0; 6]));
-        max_affine_fused2(&self.blocks, &a, &b)
     }
 
     /// The scaled (and, for a cone, normalised) wrench the rows act on, or the margin itself
@@ -682,6 +736,51 @@ fn max_affine_fused2(blocks: &[RowBlock], x: &Row6, y: &Row6) -> [f64; 2] {
     [lane_max(mx), lane_max(my)]
 }
 
+/// The AVX-512 kernel of [`Gsfs::margins4`], compiled for AVX-512F whatever the build's
+/// target and called only where the CPU has it.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Row6, RowBlock8};
+    use std::arch::x86_64::{
+        __m512d, _mm512_fmadd_pd, _mm512_fmsub_pd, _mm512_load_pd, _mm512_max_pd,
+        _mm512_reduce_max_pd, _mm512_set1_pd,
+    };
+
+    /// `max_k (a_k·x − b_k)` of four wrenches over eight rows per instruction: per row the
+    /// same chain as [`super::max_affine_fused2`] (`a_0 x_0 − b`, then `+ a_j x_j` fused), so
+    /// each row's value is the same bit for bit, and the running maximum takes the row's value
+    /// as the AVX2 path does. Four wrenches per pass: 24 broadcast components, four maxima and
+    /// four chains fill the 32 registers, and each block is loaded once for all four.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn max_affine_fused4(blocks: &[RowBlock8], x: &[Row6; 4]) -> [f64; 4] {
+        let splat = |w: &Row6| w.map(|c| _mm512_set1_pd(c));
+        let xs = x.each_ref().map(splat);
+        let mut m = [_mm512_set1_pd(f64::NEG_INFINITY); 4];
+        for blk in blocks {
+            // SAFETY: each column is eight f64 in a 64-byte-aligned block (`RowBlock8` is
+            // `repr(C, align(64))` and a column is 64 bytes), as the aligned load needs.
+            let col: [__m512d; 7] = blk
+                .0
+                .each_ref()
+                .map(|c| unsafe { _mm512_load_pd(c.as_ptr()) });
+            let [b, a0, a1, a2, a3, a4, a5] = col;
+            for (mw, xw) in m.iter_mut().zip(&xs) {
+                let [x0, x1, x2, x3, x4, x5] = *xw;
+                let v = _mm512_fmsub_pd(a0, x0, b);
+                let v = _mm512_fmadd_pd(a1, x1, v);
+                let v = _mm512_fmadd_pd(a2, x2, v);
+                let v = _mm512_fmadd_pd(a3, x3, v);
+                let v = _mm512_fmadd_pd(a4, x4, v);
+                *mw = _mm512_max_pd(*mw, _mm512_fmadd_pd(a5, x5, v));
+            }
+        }
+        m.map(|v| _mm512_reduce_max_pd(v))
+    }
+}
+
 /// `max_k (Σ_j cols[j][k]·w[j] − b[k])` over rows in structure-of-arrays form, in blocks of
 /// four independent lanes (no loop-carried dependency, so the compiler can vectorise), with
 /// no indexing that could panic. `−∞` for no rows.
@@ -759,4 +858,59 @@ fn cone_hull(sets: &[Vec<ScaledWrench>]) -> Result<HullRows, GsfsError> {
     rows.b = vec![0.0; keep.len()];
     rows.eq_b = vec![0.0; rows.eq_a.len()];
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A SplitMix64 stream mapped to `[-1, 1)`.
+    fn uniform(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    /// Every row-maximum kernel gives, bit for bit, the maximum of the rows' values computed
+    /// one at a time with the same fused chain, for row counts that fill no block exactly.
+    #[test]
+    fn row_maximum_kernels_equal_the_fused_chain_row_by_row() {
+        let mut seed = 7;
+        for rows in [1, 5, 8, 37, 108, WIDE8_MIN_ROWS + 3] {
+            let a: Vec<Row6> = (0..rows)
+                .map(|_| std::array::from_fn(|_| uniform(&mut seed)))
+                .collect();
+            let b: Vec<f64> = (0..rows).map(|_| uniform(&mut seed) + 1.0).collect();
+            let g = Gsfs::from_rows(GsfsKind::Polytope, 1.0, &a, &b, &[], &[], 0);
+            for _ in 0..50 {
+                let x: [Row6; 4] =
+                    std::array::from_fn(|_| std::array::from_fn(|_| 3.0 * uniform(&mut seed)));
+                let want = x.map(|x| {
+                    a.iter().zip(&b).fold(f64::NEG_INFINITY, |m, (r, bk)| {
+                        let v = r[0].mul_add(x[0], -bk);
+                        let v = r[1..]
+                            .iter()
+                            .zip(&x[1..])
+                            .fold(v, |v, (c, xj)| c.mul_add(*xj, v));
+                        m.max(v)
+                    })
+                });
+                assert_eq!(g.max_rows4_avx2(&x), want, "4-wide, {rows} rows");
+                assert_eq!(g.max_rows4(&x.map(Ok)), want, "dispatched, {rows} rows");
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    let g8 = row_blocks::<8>(&a, &b)
+                        .into_iter()
+                        .map(RowBlock8)
+                        .collect::<Vec<_>>();
+                    // SAFETY: the CPU has AVX-512F, checked on the line above.
+                    let got = unsafe { avx512::max_affine_fused4(&g8, &x) };
+                    assert_eq!(got, want, "8-wide, {rows} rows");
+                }
+            }
+        }
+    }
 }
