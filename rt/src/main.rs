@@ -1,14 +1,7 @@
-//! The `slipguard` command line.
+//! The `slipguard` command line (the commands live in `cli/`; the real-time library in
+//! `lib.rs` does not depend on them).
 
-mod analyze;
 mod cli;
-mod demo;
-mod demo_online;
-mod gsfs;
-mod optimize;
-mod plot;
-mod scenario;
-mod text;
 
 fn main() -> std::process::ExitCode {
     cli::run()

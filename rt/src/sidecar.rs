@@ -20,7 +20,8 @@ use crate::realtime::{self, RtRequest};
 use crate::stats::{Histogram, Summary};
 
 /// How a cycle is triggered.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Wake {
     /// Fixed period on absolute deadlines.
     Timer,
@@ -30,47 +31,48 @@ pub enum Wake {
 }
 
 /// Arguments of `slipguard sidecar`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SidecarArgs {
     /// Grasp file (TOML, INTERFACES.md).
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub grasp: PathBuf,
     /// Service prefix: services are PREFIX/joint_state, /lookahead, /corrected, /status.
-    #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
+    #[cfg_attr(feature = "cli", arg(long, default_value = ipc::DEFAULT_PREFIX))]
     pub prefix: String,
     /// Cycle period (µs).
-    #[arg(long, default_value_t = 1000)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 1000))]
     pub period_us: u64,
     /// What starts a cycle.
-    #[arg(long, value_enum, default_value = "timer")]
+    #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "timer"))]
     pub wake: Wake,
     /// Commit window: setpoints less than this far ahead are never changed (ms).
-    #[arg(long, default_value_t = 20.0)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 20.0))]
     pub commit_ms: f64,
     /// Cycles without a new joint state or lookahead after which the input is stale.
-    #[arg(long, default_value_t = 20)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 20))]
     pub stale_cycles: u64,
     /// The planner publishes only when the plan changes: a lookahead does not go stale by
     /// age, only when it no longer reaches past the commit window.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub lookahead_on_change: bool,
     /// Lock all memory (mlockall) so that no cycle page-faults.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub lock_memory: bool,
     /// Run SCHED_FIFO at this priority (1–99); falls back to SCHED_OTHER when refused.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub priority: Option<i32>,
     /// Pin the process to this CPU.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub cpu: Option<usize>,
     /// Stop after this many cycles (default: run until SIGINT or SIGTERM).
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub cycles: Option<u64>,
     /// Write the run's statistics (JSON) here when stopping.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub stats: Option<PathBuf>,
     /// Print nothing but errors.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub quiet: bool,
 }
 

@@ -20,82 +20,84 @@ use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, wri
 use slipguard::online::{FollowOptions, Joints};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
-use crate::ipc::{self, IpcError};
+use crate::ipc::IpcError;
 use crate::messages::{Corrected, H, JointState, Lookahead};
 use crate::realtime;
 use crate::robot::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
 
 /// Arguments of `slipguard sim`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SimArgs {
     /// Joint trajectory CSV (`t,q1..qN[,dq1..dqN,ddq1..ddqN]`, N the robot's joints), played at
     /// its own step.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub trajectory: PathBuf,
     /// Service prefix (as the sidecar's).
-    #[arg(long, default_value = ipc::DEFAULT_PREFIX)]
+    #[cfg_attr(feature = "cli", arg(long, default_value = crate::ipc::DEFAULT_PREFIX))]
     pub prefix: String,
     /// The robot whose limits the robot side checks and blends within: `panda`, `fr3`, or
     /// a grasp file (its robot and `[limits]`; a 6-joint arm is carried in the payloads'
     /// first six slots, the seventh 0).
-    #[arg(long, default_value = "panda")]
+    #[cfg_attr(feature = "cli", arg(long, default_value = "panda"))]
     pub robot: String,
     /// Plan samples per lookahead sample.
-    #[arg(long, default_value_t = 1)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 1))]
     pub lookahead_step: usize,
     /// Lookahead samples sent (at most the payload's capacity, 1024).
-    #[arg(long, default_value_t = H)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = H))]
     pub horizon: usize,
     /// Time at the start pose before playing (ms), with the lookahead already published.
-    #[arg(long, default_value_t = 300)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 300))]
     pub preroll_ms: u64,
     /// How long to wait for the guard's first status before playing anyway (ms).
-    #[arg(long, default_value_t = 5000)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 5000))]
     pub wait_guard_ms: u64,
     /// Write the executed trajectory (joint CSV with derivatives, t from 0) here.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub log: Option<PathBuf>,
     /// Write the run's summary (JSON) here.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub summary: Option<PathBuf>,
     /// Ticks without a fresh valid `Corrected` after which the guard counts as silent
     /// and the robot blends back to its plan.
-    #[arg(long, default_value_t = 20)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 20))]
     pub silent_ticks: u64,
     /// Inject a fault into the messages (commissioning and tests): what the guard and the
     /// robot side do when a message goes bad while the guard is busy.
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub fault: Option<SimFault>,
     /// When the fault starts (ms on the plan clock, from the plan's t = 0).
-    #[arg(long, default_value_t = 0)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub fault_at_ms: u64,
     /// For how many ticks the fault lasts (`seq-forward` jumps once and stays jumped).
-    #[arg(long, default_value_t = 4)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 4))]
     pub fault_ticks: u64,
     /// Replan every N ticks, as a model-predictive planner does: each replan adds a smooth
     /// bump (`--replan-amplitude`, `--replan-duration`) to one joint of the plan from
     /// `--replan-lead-ms` ahead of the robot on (the joints in turn, alternating sign),
     /// halved until it stays within the limits. 0: never.
-    #[arg(long, default_value_t = 0)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub replan_every: u64,
     /// Peak of a replan's bump (rad).
-    #[arg(long, default_value_t = 0.02)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.02))]
     pub replan_amplitude: f64,
     /// Duration of a replan's bump (s).
-    #[arg(long, default_value_t = 0.4)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.4))]
     pub replan_duration: f64,
     /// How far ahead of the robot's plan position a replan starts (ms). Changes that
     /// start nearer than about 0.4 s leave the guard too little time on Task 1 (README,
     /// "Replanning").
-    #[arg(long, default_value_t = 400)]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 400))]
     pub replan_lead_ms: u64,
     /// Print nothing but errors.
-    #[arg(long)]
+    #[cfg_attr(feature = "cli", arg(long))]
     pub quiet: bool,
 }
 
 /// A fault `sim` injects (`--fault`).
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SimFault {
     /// A NaN in the lookahead's velocities.
     NanLookahead,

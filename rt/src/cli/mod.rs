@@ -2,6 +2,15 @@
 //! could not make the trajectory safe, 2 bad input; 3 shared memory could not be set up
 //! (sidecar, sim).
 
+mod analyze;
+mod demo;
+mod demo_online;
+mod gsfs;
+mod optimize;
+mod plot;
+mod scenario;
+mod text;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,9 +32,9 @@ enum Command {
     /// Predict the object's motion, required wrench and slip margin along a trajectory.
     Analyze(AnalyzeArgs),
     /// Correct a trajectory so that the object does not slip (paper Fig. 3).
-    Optimize(crate::optimize::OptimizeArgs),
+    Optimize(optimize::OptimizeArgs),
     /// Write a built-in scenario (the paper's tasks): grasp.toml and trajectory.csv.
-    Scenario(crate::scenario::ScenarioArgs),
+    Scenario(scenario::ScenarioArgs),
     /// The 1 kHz online guard process on the shared-memory services.
     Sidecar(slipguard_rt::sidecar::SidecarArgs),
     /// A simulated robot that plays a trajectory on the same services.
@@ -92,19 +101,19 @@ pub struct AnalyzeArgs {
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Gsfs(a) => crate::gsfs::run(&a),
-        Command::Scenario(a) => crate::scenario::run(&a),
-        Command::Optimize(a) => match crate::optimize::run(&a) {
+        Command::Gsfs(a) => gsfs::run(&a),
+        Command::Scenario(a) => scenario::run(&a),
+        Command::Optimize(a) => match optimize::run(&a) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(1),
             Err(e) => Err(e),
         },
-        Command::Analyze(a) => crate::analyze::run(&a),
+        Command::Analyze(a) => analyze::run(&a),
         Command::Demo { task, offline } => {
             let r = if offline {
-                crate::demo::run_offline(&task)
+                demo::run_offline(&task)
             } else {
-                crate::demo_online::run(&task)
+                demo_online::run(&task)
             };
             match r {
                 Ok(true) => Ok(()),

@@ -40,11 +40,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
     }
     let gsfs = match &args.gsfs {
         Some(p) => read_gsfs(p)?,
-        None => crate::gsfs::build(&grasp, &args.grasp)?.0,
+        None => crate::cli::gsfs::build(&grasp, &args.grasp)?.0,
     };
     let margins = evaluate(&gsfs, &series);
     let dt = traj.dt();
-    let ts = |t: f64| crate::text::secs(t, dt);
+    let ts = |t: f64| crate::cli::text::secs(t, dt);
     let weight = grasp.mass * 9.81;
     println!("trajectory  {}", args.trajectory.display());
     println!(
@@ -63,7 +63,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
     println!("GSFS        {} facets", gsfs.facets());
     println!(
         "min margin  {} (least safe sample; ≤ 0 inside)",
-        crate::text::margin(margins.min_margin)
+        crate::cli::text::margin(margins.min_margin)
     );
     match margins.first_violation {
         None => println!("slip        none predicted"),
@@ -78,7 +78,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
                     "            {} s – {} s, worst margin {} at {} s",
                     ts(v.start),
                     ts(v.end),
-                    crate::text::margin(v.worst_margin),
+                    crate::cli::text::margin(v.worst_margin),
                     ts(v.worst_t)
                 );
             }
@@ -103,11 +103,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
     };
 
     if let Some(fig) = &args.plot {
-        let c = crate::plot::Curve {
+        let c = crate::cli::plot::Curve {
             series: &series,
             margins: &margins,
         };
-        crate::plot::plot(
+        crate::cli::plot::plot(
             fig,
             &gsfs,
             None,
@@ -131,7 +131,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
 /// The `--exact` lines: what was checked, the samples that slip under either model, and how
 /// much more friction the pyramid asks for than the exact cones.
 fn print_exact(checks: &[slipguard::margin::ExactCheck], dt: f64) {
-    let ts = |t: f64| crate::text::secs(t, dt);
+    let ts = |t: f64| crate::cli::text::secs(t, dt);
     let k = |x: f64| {
         if x.is_finite() {
             format!("{x:.3}")
@@ -152,7 +152,7 @@ fn print_exact(checks: &[slipguard::margin::ExactCheck], dt: f64) {
         println!(
             "            t = {} s  margin {}  κ {} → {}",
             ts(c.t),
-            crate::text::margin(c.margin),
+            crate::cli::text::margin(c.margin),
             k(c.kappa_pyramid),
             k(c.kappa_exact)
         );

@@ -209,7 +209,7 @@ fn check_feasible(
     let msg = format!(
         "{through} breaks a joint limit of {} at t = {} s: {v}; the input is infeasible for this robot (slip was not analysed, nothing written)",
         chain.name(),
-        crate::text::secs(t, joint.dt())
+        crate::cli::text::secs(t, joint.dt())
     );
     let field = format!("{}{}", v.kind.quantity(), v.joint + 1);
     Err(if cartesian {
@@ -252,13 +252,13 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
         Trajectory::Cartesian(c) => (joints_of(&chain, c, &args.trajectory)?, true),
     };
     check_feasible(&chain, &joint, &args.trajectory, cartesian)?;
-    let (gsfs, _) = crate::gsfs::build(&grasp, &args.grasp)?;
+    let (gsfs, _) = crate::cli::gsfs::build(&grasp, &args.grasp)?;
     let r = optimize(&chain, &grasp.object(), &gsfs, &joint, &opts)
         .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
     let resolved = r.unresolved.is_empty();
     let dt = joint.dt();
-    let ts = |t: f64| crate::text::secs(t, dt);
-    let mg = crate::text::margin;
+    let ts = |t: f64| crate::cli::text::secs(t, dt);
+    let mg = crate::cli::text::margin;
     // Nothing to correct: the input is the answer, byte for byte.
     let already_safe = resolved
         && r.limits_ok
@@ -353,14 +353,14 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
                 println!(
                     "time stamps the input's own rows are kept where nothing changed; the {} changed stretches are on the {} s grid",
                     r.corrections.len() + r.slowdowns.len(),
-                    crate::text::secs(dt, dt)
+                    crate::cli::text::secs(dt, dt)
                 );
                 Some((text.as_str(), rows))
             }
             Some(_) => {
                 println!(
                     "time stamps the result is on the {} s grid throughout (the input's rows give no velocities and accelerations to keep beside it)",
-                    crate::text::secs(dt, dt)
+                    crate::cli::text::secs(dt, dt)
                 );
                 None
             }
@@ -411,15 +411,15 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
         let after_series = p
             .predict_joint_trajectory(&r.trajectory)
             .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
-        let b = crate::plot::Curve {
+        let b = crate::cli::plot::Curve {
             series: &before_series,
             margins: &r.margins_before,
         };
-        let a = crate::plot::Curve {
+        let a = crate::cli::plot::Curve {
             series: &after_series,
             margins: &r.margins,
         };
-        crate::plot::plot(
+        crate::cli::plot::plot(
             fig,
             &gsfs,
             Some(opts.reorient.safety),
