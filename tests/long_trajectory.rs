@@ -6,9 +6,6 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use slipguard::grasp::Gsfs;
 use slipguard::guard::plan::{GuardOptions, optimize};
 use slipguard::io::grasp_file::parse_grasp;
@@ -16,37 +13,10 @@ use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::pick_and_place;
-
-/// Live heap bytes and their peak since the last reset.
-struct Tracking;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(n: usize) {
-    let now = LIVE.fetch_add(n, Ordering::Relaxed) + n;
-    PEAK.fetch_max(now, Ordering::Relaxed);
-}
-
-unsafe impl GlobalAlloc for Tracking {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        grew(l.size());
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        // Old and new blocks may both be live while the data is copied.
-        grew(n);
-        let r = unsafe { System.realloc(p, l, n) };
-        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
-        r
-    }
-}
+use slipguard_test_support::{CountingAlloc, live_bytes, peak_bytes, reset_peak};
 
 #[global_allocator]
-static GLOBAL: Tracking = Tracking;
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 #[test]
 fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
@@ -64,10 +34,10 @@ fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
     let slips = before.violations.len();
     assert!(slips > 100, "{slips} predicted slips");
 
-    let base = LIVE.load(Ordering::Relaxed);
-    PEAK.store(base, Ordering::Relaxed);
+    let base = live_bytes();
+    reset_peak();
     let r = optimize(&chain, &obj, &gs, t, &GuardOptions::default()).unwrap();
-    let peak = PEAK.load(Ordering::Relaxed);
+    let peak = peak_bytes();
     let added: f64 = r.slowdowns.iter().map(|s| s.added).sum();
     println!(
         "{} samples, {slips} slips: {} corrections, {} slow-downs (+{added:.3} s), {} iterations; \

@@ -3,48 +3,16 @@
 
 #![allow(clippy::needless_range_loop)] // parallel per-joint arrays read clearer by index
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::{Translation3, Vector3};
 use slipguard::dynamics::GraspedObject;
 use slipguard::predict::Predictor;
 use slipguard::robot::{ChainData, panda};
 use slipguard::spatial::{Inertia, Pose};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Only allocations made by the thread under test count (the test harness's own
-    /// threads allocate while the test runs).
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(Cell::get) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+use slipguard_test_support::{CountingAlloc, counted};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 #[test]
 fn prediction_allocates_nothing_per_sample() {
@@ -59,34 +27,28 @@ fn prediction_allocates_nothing_per_sample() {
     let mut p = Predictor::new(chain.clone(), obj);
     let mut data = ChainData::new(&chain);
     let (mut q, mut dq, mut ddq) = (panda::Q_READY, [0.0; 7], [0.0; 7]);
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::SeqCst);
-    let mut acc = 0.0;
-    for k in 0..10_000 {
-        let s = k as f64 * 1e-3;
-        for j in 0..7 {
-            q[j] = panda::Q_READY[j] + 0.2 * (s + j as f64).sin();
-            dq[j] = 0.2 * (s + j as f64).cos();
-            ddq[j] = -0.2 * (s + j as f64).sin();
+    let (acc, allocs, _) = counted(|| {
+        let mut acc = 0.0;
+        for k in 0..10_000 {
+            let s = k as f64 * 1e-3;
+            for j in 0..7 {
+                q[j] = panda::Q_READY[j] + 0.2 * (s + j as f64).sin();
+                dq[j] = 0.2 * (s + j as f64).cos();
+                ddq[j] = -0.2 * (s + j as f64).sin();
+            }
+            if let Ok(r) = p.predict(&q, &dq, &ddq) {
+                acc += r.wrench.linear.z;
+            }
+            if chain.jacobian(&mut data, &q).is_ok() {
+                acc += data.jacobian[(5, 1)];
+            }
+            // A wrong-sized input is a status, not a panic and not an allocation.
+            assert!(p.predict(&q[..6], &dq, &ddq).is_err());
         }
-        if let Ok(r) = p.predict(&q, &dq, &ddq) {
-            acc += r.wrench.linear.z;
-        }
-        if chain.jacobian(&mut data, &q).is_ok() {
-            acc += data.jacobian[(5, 1)];
-        }
-        // A wrong-sized input is a status, not a panic and not an allocation.
-        assert!(p.predict(&q[..6], &dq, &ddq).is_err());
-    }
-    let after = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(false));
+        acc
+    });
     assert!(acc.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "{} allocations in 10 000 predictions",
-        after - before
-    );
+    assert_eq!(allocs, 0, "{allocs} allocations in 10 000 predictions");
 }
 
 #[test]
@@ -94,10 +56,10 @@ fn gsfs_evaluation_allocates_nothing() {
     use slipguard::grasp::Gsfs;
     use slipguard::io::grasp_file::read_grasp;
     use slipguard::spatial::Force;
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let data = |name: &str| slipguard_test_support::data_file(name);
     let mut checked = 0;
     for name in ["task1_cube.toml", "task2_pinch.toml", "three_finger.toml"] {
-        let spec = read_grasp(&data.join(name)).unwrap();
+        let spec = read_grasp(&data(name)).unwrap();
         let (g, _) = Gsfs::build(&spec.contacts, &spec.gsfs).unwrap();
         let horizon: Vec<Force> = (0..512)
             .map(|k| {
@@ -110,32 +72,30 @@ fn gsfs_evaluation_allocates_nothing() {
             .collect();
         let mut out = vec![0.0; 512];
         let mut acc = 0.0;
-        COUNTING.with(|c| c.set(true));
-        let before = ALLOCS.load(Ordering::SeqCst);
-        for _ in 0..20 {
-            for w in &horizon {
-                acc += g.margin(w);
-                acc += g.contains(w, 0.0) as u8 as f64;
-                for axis in 0..6 {
-                    if let Some((lo, hi)) = g.safe_interval(w, axis) {
-                        acc += lo.max(-1e9) + hi.min(1e9);
+        let ((), allocs, _) = counted(|| {
+            for _ in 0..20 {
+                for w in &horizon {
+                    acc += g.margin(w);
+                    acc += g.contains(w, 0.0) as u8 as f64;
+                    for axis in 0..6 {
+                        if let Some((lo, hi)) = g.safe_interval(w, axis) {
+                            acc += lo.max(-1e9) + hi.min(1e9);
+                        }
                     }
                 }
+                acc += g.margins(&horizon, &mut out) as f64;
+                // Bad input is a value, not a panic or an allocation.
+                acc += g
+                    .margin(&Force::new(
+                        Vector3::new(f64::NAN, 0.0, 0.0),
+                        Vector3::zeros(),
+                    ))
+                    .min(1.0);
+                assert!(g.safe_interval(&horizon[0], 9).is_none());
             }
-            acc += g.margins(&horizon, &mut out) as f64;
-            // Bad input is a value, not a panic or an allocation.
-            acc += g
-                .margin(&Force::new(
-                    Vector3::new(f64::NAN, 0.0, 0.0),
-                    Vector3::zeros(),
-                ))
-                .min(1.0);
-            assert!(g.safe_interval(&horizon[0], 9).is_none());
-        }
-        let after = ALLOCS.load(Ordering::SeqCst);
-        COUNTING.with(|c| c.set(false));
+        });
         assert!(acc.is_finite());
-        assert_eq!(after - before, 0, "{name}: {} allocations", after - before);
+        assert_eq!(allocs, 0, "{name}: {allocs} allocations");
         checked += 1;
     }
     assert_eq!(checked, 3);
@@ -186,24 +146,23 @@ fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
     retimer
         .retime(&mut q, &mut dq, &mut ddq, window, &q_new)
         .unwrap();
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::SeqCst);
-    let mut ok = 0;
-    for _ in 0..5 {
-        let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
-        ok += r.success as usize;
-        ok += ik.solve(&chain, &target, b.q, b.q, &mut q_new).is_ok() as usize;
-        q.copy_from_slice(&q0);
-        dq.copy_from_slice(&dq0);
-        ddq.copy_from_slice(&ddq0);
-        ok += retimer
-            .retime(&mut q, &mut dq, &mut ddq, window, &q_new)
-            .is_ok() as usize;
-    }
-    let after = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(false));
+    let (ok, allocs, _) = counted(|| {
+        let mut ok = 0;
+        for _ in 0..5 {
+            let r = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
+            ok += r.success as usize;
+            ok += ik.solve(&chain, &target, b.q, b.q, &mut q_new).is_ok() as usize;
+            q.copy_from_slice(&q0);
+            dq.copy_from_slice(&dq0);
+            ddq.copy_from_slice(&ddq0);
+            ok += retimer
+                .retime(&mut q, &mut dq, &mut ddq, window, &q_new)
+                .is_ok() as usize;
+        }
+        ok
+    });
     assert_eq!(ok, 15);
-    assert_eq!(after - before, 0, "{} allocations", after - before);
+    assert_eq!(allocs, 0, "{allocs} allocations");
 }
 
 /// A restarted guard taking the robot's correction over (the executed horizon, or the
@@ -271,12 +230,12 @@ fn taking_a_correction_over_allocates_nothing() {
     let (mut b, mut c) = (make(), make());
     b.ingest(&la(590), 600 * ms).unwrap();
     c.ingest(&la(590), 600 * ms).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    let took = b.adopt_horizon(&view, 600 * ms, &offset);
-    let settled = c.adopt_state(600 * ms, &offset);
-    COUNTING.with(|c| c.set(false));
-    let allocs = ALLOCS.load(Ordering::SeqCst) - before;
+    let ((took, settled), allocs, _) = counted(|| {
+        (
+            b.adopt_horizon(&view, 600 * ms, &offset),
+            c.adopt_state(600 * ms, &offset),
+        )
+    });
     assert!(took && settled > 0);
     assert_eq!(allocs, 0, "{allocs} allocations taking a correction over");
 }

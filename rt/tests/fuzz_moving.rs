@@ -17,26 +17,19 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::Rng;
 
 const DT: u64 = 1_000_000;
 
-/// splitmix64: a fixed sequence, so a failure reproduces.
-struct Rng(u64);
+/// Fuzzing values from the shared generator (a fixed sequence, so a failure reproduces).
+trait Fuzz {
+    fn f64(&mut self, plausible: f64) -> f64;
+}
 
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
+impl Fuzz for Rng {
     fn f64(&mut self, plausible: f64) -> f64 {
         match self.below(6) {
-            0 => f64::from_bits(self.next()),
+            0 => f64::from_bits(self.next_u64()),
             1 => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300][self.below(4) as usize],
             _ => plausible + (self.below(2001) as f64 / 1000.0 - 1.0) * 0.5,
         }
@@ -46,11 +39,16 @@ impl Rng {
 fn corrupt_lookahead(r: &mut Rng, m: &mut Lookahead) {
     for _ in 0..=r.below(3) {
         match r.below(9) {
-            0 => m.version = r.next() as u32,
-            1 => m.len = [0, 1, H as u32 + 1, u32::MAX, r.next() as u32][r.below(5) as usize],
-            2 => m.seq = [0, m.seq.wrapping_sub(3), m.seq + 5000, r.next()][r.below(4) as usize],
-            3 => m.t0_ns = [0, m.t0_ns / 2, m.t0_ns + 3_000_000_000, r.next()][r.below(4) as usize],
-            4 => m.dt_ns = [0, 1, 2 * DT, r.next()][r.below(4) as usize],
+            0 => m.version = r.next_u64() as u32,
+            1 => m.len = [0, 1, H as u32 + 1, u32::MAX, r.next_u64() as u32][r.below(5) as usize],
+            2 => {
+                m.seq = [0, m.seq.wrapping_sub(3), m.seq + 5000, r.next_u64()][r.below(4) as usize]
+            }
+            3 => {
+                m.t0_ns =
+                    [0, m.t0_ns / 2, m.t0_ns + 3_000_000_000, r.next_u64()][r.below(4) as usize]
+            }
+            4 => m.dt_ns = [0, 1, 2 * DT, r.next_u64()][r.below(4) as usize],
             5 | 6 => {
                 let (i, j) = (r.below(H as u64) as usize, r.below(7) as usize);
                 let x = r.f64(m.q[i][j]);
@@ -72,9 +70,9 @@ fn corrupt_joint_state(r: &mut Rng, m: &mut JointState) {
     for _ in 0..=r.below(2) {
         let j = r.below(7) as usize;
         match r.below(6) {
-            0 => m.version = r.next() as u32,
-            1 => m.seq = [0, m.seq + 5000, r.next()][r.below(3) as usize],
-            2 => m.t_ns = [0, m.t_ns + 5_000_000_000, r.next()][r.below(3) as usize],
+            0 => m.version = r.next_u64() as u32,
+            1 => m.seq = [0, m.seq + 5000, r.next_u64()][r.below(3) as usize],
+            2 => m.t_ns = [0, m.t_ns + 5_000_000_000, r.next_u64()][r.below(3) as usize],
             3 => m.q[j] = r.f64(m.q[j]),
             4 => m.dq[j] = r.f64(m.dq[j]),
             _ => m.ddq[j] = r.f64(m.ddq[j]),
@@ -85,10 +83,10 @@ fn corrupt_joint_state(r: &mut Rng, m: &mut JointState) {
 fn corrupt_corrected(r: &mut Rng, m: &mut Corrected) {
     let (i, j) = (r.below(H as u64) as usize, r.below(7) as usize);
     match r.below(6) {
-        0 => m.version = r.next() as u32,
-        1 => m.len = [0, H as u32 + 1, r.next() as u32][r.below(3) as usize],
-        2 => m.dt_ns = [0, r.next()][r.below(2) as usize],
-        3 => m.lag_ns = [-1, i64::MAX, r.next() as i64][r.below(3) as usize],
+        0 => m.version = r.next_u64() as u32,
+        1 => m.len = [0, H as u32 + 1, r.next_u64() as u32][r.below(3) as usize],
+        2 => m.dt_ns = [0, r.next_u64()][r.below(2) as usize],
+        3 => m.lag_ns = [-1, i64::MAX, r.next_u64() as i64][r.below(3) as usize],
         4 => m.q[i][j] = r.f64(m.q[i][j]),
         _ => m.ddq[i][j] = r.f64(m.ddq[i][j]),
     }
@@ -113,7 +111,7 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
     let mut cycle = GuardCycle::new(guard, CycleConfig::default());
     let t = &s.trajectory;
     let l = panda::limits();
-    let mut rng = Rng(0x5EED);
+    let mut rng = Rng::new(0x5EED);
     let mut la: Box<Lookahead> = Box::new(zeroed());
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut bad_corrected: Box<Corrected> = Box::new(zeroed());

@@ -11,30 +11,28 @@ use slipguard::scenario::{Task, scenario};
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, state};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::Rng;
 
-/// xorshift64*: a fixed sequence, so a failure reproduces.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
+/// Fuzzing values from the shared generator (a fixed sequence, so a failure reproduces).
+trait Garbage {
     /// Mostly plausible values, sometimes any bit pattern.
+    fn f64(&mut self) -> f64;
+    fn u64(&mut self) -> u64;
+}
+
+impl Garbage for Rng {
     fn f64(&mut self) -> f64 {
-        match self.next() % 8 {
-            0 => f64::from_bits(self.next()),
-            1 => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0][(self.next() % 4) as usize],
-            _ => (self.next() % 2000) as f64 / 1000.0 - 1.0,
+        match self.below(8) {
+            0 => f64::from_bits(self.next_u64()),
+            1 => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0][self.below(4) as usize],
+            _ => self.below(2000) as f64 / 1000.0 - 1.0,
         }
     }
     fn u64(&mut self) -> u64 {
-        match self.next() % 4 {
-            0 => self.next(),
+        match self.below(4) {
+            0 => self.next_u64(),
             1 => 0,
-            _ => self.next() % 10_000_000_000,
+            _ => self.below(10_000_000_000),
         }
     }
 }
@@ -62,7 +60,7 @@ fn random_garbage_never_panics_and_leaves_no_trace() {
     let mut la: Box<Lookahead> = Box::new(zeroed());
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut status: Status = zeroed();
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
     let mut t = 1_000_000_000u64;
     let mut seq = 0u64;
     let mut bad = 0;
@@ -82,27 +80,27 @@ fn random_garbage_never_panics_and_leaves_no_trace() {
         good_lookahead(&mut la, seq, t - t % 1_000_000);
         if garbage {
             bad += 1;
-            match rng.next() % 10 {
-                0 => la.len = rng.next() as u32,
+            match rng.next_u64() % 10 {
+                0 => la.len = rng.next_u64() as u32,
                 1 => la.dt_ns = rng.u64(),
                 2 => la.t0_ns = rng.u64(),
                 3 => la.seq = rng.u64(),
-                4 => la.version = rng.next() as u32,
+                4 => la.version = rng.next_u64() as u32,
                 5 => js.seq = rng.u64(),
                 6 => js.t_ns = rng.u64(),
-                7 => js.q[(rng.next() % 7) as usize] = rng.f64(),
+                7 => js.q[(rng.next_u64() % 7) as usize] = rng.f64(),
                 _ => {
-                    let i = (rng.next() % H as u64) as usize;
-                    la.len = (rng.next() % (H as u64 + 2)) as u32;
-                    la.q[i][(rng.next() % 7) as usize] = rng.f64();
-                    la.ddq[i][(rng.next() % 7) as usize] = rng.f64();
+                    let i = (rng.next_u64() % H as u64) as usize;
+                    la.len = (rng.next_u64() % (H as u64 + 2)) as u32;
+                    la.q[i][(rng.next_u64() % 7) as usize] = rng.f64();
+                    la.ddq[i][(rng.next_u64() % 7) as usize] = rng.f64();
                 }
             }
         }
         let input = CycleInput {
             now_ns: t,
-            joint_state: Some((&js, u128::from(1 + rng.next() % 2))),
-            lookahead: Some((&la, u128::from(3 + rng.next() % 2))),
+            joint_state: Some((&js, u128::from(1 + rng.next_u64() % 2))),
+            lookahead: Some((&la, u128::from(3 + rng.next_u64() % 2))),
             executing: None,
         };
         let o = cycle.run(input, &mut corrected, &mut status);

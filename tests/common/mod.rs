@@ -3,39 +3,12 @@
 
 use std::path::PathBuf;
 
-/// A small deterministic generator (SplitMix64) so tests need no extra crate and repeat
-/// exactly.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    pub fn vec3(&mut self, s: f64) -> nalgebra::Vector3<f64> {
-        nalgebra::Vector3::new(
-            self.uniform(-s, s),
-            self.uniform(-s, s),
-            self.uniform(-s, s),
-        )
-    }
-}
+#[allow(unused_imports)] // not every test binary draws random values
+pub use slipguard_test_support::Rng;
 
 /// A path under `tests/data`.
 pub fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
+    slipguard_test_support::data_file(name)
 }
 
 /// Largest absolute difference between two equally long slices.
