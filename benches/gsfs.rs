@@ -12,9 +12,7 @@ use slipguard::io::grasp_file::read_grasp;
 use slipguard::spatial::Force;
 
 fn data(name: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
+    slipguard_test_support::data_file(name)
 }
 
 /// A synthetic polytope of `n` random unit rows with `b = 1` (it contains the unit ball):

@@ -72,7 +72,8 @@ fn batched_and_scalar_predictions_agree_on_the_panda_the_ur5e_and_general_axes()
     assert!(w <= 1e-12, "Panda: {w:e}");
 
     // The UR5e with its cube (from the URDF).
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5e_cube.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e_cube.toml");
     let g = slipguard::io::grasp_file::read_grasp(&path).unwrap();
     let ur5e = g.chain(&path).unwrap();
     let w = compare(&ur5e, &g.object(), &states(6, 4000, 2, 6.0));

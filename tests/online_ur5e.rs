@@ -1,4 +1,4 @@
-//! The online guard on a 6-joint arm (issue 13): the UR5e of `tests/data/ur5e.urdf` swinging
+//! The online guard on a 6-joint arm (issue 13): the UR5e of `src/scenario/data/ur5e.urdf` swinging
 //! Task 1's cube (`scenario::ur5e_swing`), driven in-process like the 1 kHz loop with a
 //! lookahead of 1024 samples 1 ms apart. The six joints ride in the payloads' 7 slots with
 //! the seventh at 0: the guard must correct the slip on six joints, write 0 in the seventh
@@ -22,7 +22,7 @@ use common::online_play::{DT_NS, plan_of, play, to_traj_of};
 /// The UR5e grasp (URDF beside it, `[limits]` from the file) and the swing at 1 kHz.
 fn ur5e() -> (GraspSpec, Chain, slipguard::trajectory::JointTrajectory) {
     let (toml, _, traj) = slipguard::scenario::ur5e_swing().unwrap();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5e_cube.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e_cube.toml");
     let g = parse_grasp(toml, &path).unwrap();
     let chain = g.chain(&path).unwrap();
     assert_eq!(chain.dof(), 6);

@@ -1,4 +1,4 @@
-//! A 6-joint arm from a URDF (issue 13): the UR5e of `tests/data/ur5e.urdf`, written from
+//! A 6-joint arm from a URDF (issue 13): the UR5e of `src/scenario/data/ur5e.urdf`, written from
 //! Universal Robots' published DH parameters, against those parameters; and Task 1's cube
 //! on its plate swung by the UR5e's base joint, whose slip the offline guard finds and
 //! corrects with 6-joint re-timing, IK and (where needed) local slow-down.
@@ -58,7 +58,7 @@ fn grasp() -> (
     slipguard::io::grasp_file::GraspSpec,
     slipguard::robot::Chain,
 ) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5e_cube.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e_cube.toml");
     let g = read_grasp(&path).unwrap();
     let chain = g.chain(&path).unwrap();
     (g, chain)
@@ -92,7 +92,7 @@ fn the_urdf_is_the_published_dh_chain() {
     // The URDF has no acceleration or jerk limits; the grasp file's `[limits]` adds them.
     assert_eq!(l.ddq_max, vec![15.0; 6]);
     assert_eq!(l.dddq_max, vec![1500.0; 6]);
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5e.urdf");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e.urdf");
     let bare = slipguard::robot::Chain::from_urdf_file(&urdf, Some("base_link"), "tool0").unwrap();
     assert!(bare.limits().ddq_max.iter().all(|v| v.is_infinite()));
     assert!(bare.limits().dddq_max.iter().all(|v| v.is_infinite()));

@@ -48,7 +48,7 @@ fn setup(case: Case) -> (GraspSpec, Chain, JointTrajectory) {
         Case::Ur5e => {
             let (toml, _, traj) = slipguard::scenario::ur5e_swing().unwrap();
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../tests/data/ur5e_cube.toml");
+                .join("../src/scenario/data/ur5e_cube.toml");
             let g = parse_grasp(toml, &path).unwrap();
             let chain = g.chain(&path).unwrap();
             (g, chain, traj)

@@ -9,11 +9,11 @@
 //! started at the previous sample (and pulled toward it in the null space), and the joint
 //! velocities and accelerations are the finite differences of [`crate::trajectory`].
 //!
-//! - **Task 1** (`tests/data/task1_cube.toml`): the plate with the 37 g cube on it (μ = 0.35)
+//! - **Task 1** (`src/scenario/data/task1_cube.toml`): the plate with the 37 g cube on it (μ = 0.35)
 //!   moves down 10 cm, back up, and sideways 35 cm along −y (which is −x_B); the lateral acceleration
 //!   (3.3 m/s²) peaks while the upward move decelerates, which unloads the contact, so the
 //!   cube slips there. Duration 2 s.
-//! - **Task 2** (`tests/data/task2_pinch.toml`): the cube pinched at μ = 0.15 moves forwards
+//! - **Task 2** (`src/scenario/data/task2_pinch.toml`): the cube pinched at μ = 0.15 moves forwards
 //!   and down at about (0.33, 0, −0.42) m/s, then swings up at about (0, 0, 0.42) m/s; the
 //!   upward acceleration of the reversal exceeds what the grip holds. Duration 2.5 s.
 
@@ -219,13 +219,13 @@ pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
             TASK1,
             TASK1_START,
             TASK1_DURATION,
-            include_str!("../tests/data/task1_cube.toml"),
+            include_str!("data/task1_cube.toml"),
         ),
         Task::Task2 => (
             TASK2,
             TASK2_START,
             TASK2_DURATION,
-            include_str!("../tests/data/task2_pinch.toml"),
+            include_str!("data/task2_pinch.toml"),
         ),
     };
     let poses = flange_path(moves, start, &ready, duration)?;
@@ -437,12 +437,12 @@ fn generated(path: Vec<Vector3<f64>>) -> Result<Scenario, ScenarioError> {
     let trajectory = joint_trajectory_through(&chain, &poses, 0.0, DT, &panda::Q_READY)
         .map_err(|(sample, source)| ScenarioError::Ik { sample, source })?;
     Ok(Scenario {
-        grasp_toml: include_str!("../tests/data/task1_cube.toml"),
+        grasp_toml: include_str!("data/task1_cube.toml"),
         trajectory,
     })
 }
 
-/// The UR5e (`tests/data/ur5e.urdf`, from Universal Robots' published DH parameters) with
+/// The UR5e (`src/scenario/data/ur5e.urdf`, from Universal Robots' published DH parameters) with
 /// Task 1's cube on its plate, the tool pointing down: after 0.2 s at rest the base joint
 /// turns by −1 rad in 0.8 s (a rest-to-rest quintic: up to 9.4 rad/s², about 5 m/s²
 /// sideways at the tool), then rest to 2 s. The cube slips; the guard corrects it on six
@@ -473,8 +473,8 @@ pub fn ur5e_swing() -> Result<(&'static str, &'static str, JointTrajectory), Sce
     }
     let t = JointTrajectory::new(0.0, DT, 6, q, Some(dq), Some(ddq))?;
     Ok((
-        include_str!("../tests/data/ur5e_cube.toml"),
-        include_str!("../tests/data/ur5e.urdf"),
+        include_str!("data/ur5e_cube.toml"),
+        include_str!("data/ur5e.urdf"),
         t,
     ))
 }

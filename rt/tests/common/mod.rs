@@ -1,7 +1,7 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 /// The `slipguard` binary under test.
@@ -11,9 +11,7 @@ pub fn bin() -> Command {
 
 /// A file under `tests/data` of the workspace.
 pub fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests/data")
-        .join(name)
+    slipguard_test_support::data_file(name)
 }
 
 /// A path in this test process's own scratch folder (`suite` keeps test binaries apart).
