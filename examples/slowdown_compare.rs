@@ -88,9 +88,9 @@ fn main() {
                         let safe = r.unresolved.is_empty() || r.slowdown.is_some();
                         json!({
                             "added": r.duration_after - r.duration_before,
-                            "worst_margin": r.margins.min_margin,
+                            "worst_margin": r.margins.worst_margin,
                             "limits_ok": r.limits_ok,
-                            "safe": safe && r.margins.min_margin <= -safety,
+                            "safe": safe && r.margins.worst_margin <= -safety,
                             "corrections": r.corrections.len(),
                             "slowdowns": r.slowdowns.len(),
                             "uniform_factor": r.slowdown,

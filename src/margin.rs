@@ -27,7 +27,7 @@ pub struct MarginSeries {
     pub violations: Vec<Violation>,
     /// The margin of the least safe sample, `max_t margin(t)`: the trajectory's smallest
     /// safety margin (negative when every sample is inside).
-    pub min_margin: f64,
+    pub worst_margin: f64,
     /// Time of the first violating sample, if any (s).
     pub first_violation: Option<f64>,
 }
@@ -71,12 +71,12 @@ impl MarginSeries {
             }
         }
         violations.extend(open);
-        let min_margin = margins.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let worst_margin = margins.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let first_violation = violations.first().map(|v| v.start);
         MarginSeries {
             margins,
             violations,
-            min_margin,
+            worst_margin,
             first_violation,
         }
     }

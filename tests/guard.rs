@@ -33,8 +33,8 @@ fn check_resolved(name: &str, orig: &JointTrajectory, r: &GuardResult, safety: f
             .iter()
             .map(|c| (c.t, c.angle_deg))
             .collect::<Vec<_>>(),
-        r.margins_before.min_margin,
-        r.margins.min_margin
+        r.margins_before.worst_margin,
+        r.margins.worst_margin
     );
     assert!(r.unresolved.is_empty(), "{name}: {:?}", r.unresolved);
     assert!(!r.corrections.is_empty());
@@ -42,7 +42,7 @@ fn check_resolved(name: &str, orig: &JointTrajectory, r: &GuardResult, safety: f
     assert!(
         r.margins.margins.iter().all(|&m| m <= -safety),
         "{name}: min margin {}",
-        r.margins.min_margin
+        r.margins.worst_margin
     );
     // Same duration and samples.
     assert_eq!(r.duration_after, r.duration_before);

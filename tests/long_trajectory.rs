@@ -69,7 +69,7 @@ fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
     assert!(
         after.margins.iter().all(|&m| m <= -safety),
         "worst margin {}",
-        after.min_margin
+        after.worst_margin
     );
     // Inside every joint limit, and every step within limit·dt.
     common::assert_within_limits_and_steps(&chain, out);

@@ -129,9 +129,9 @@ fn executed_online_is_clean(task: Task, strict: bool, step: usize, horizon: usiz
     assert!(before.first_violation.is_some());
     println!(
         "{task:?}, lookahead {horizon} samples {step} ms apart: plan min margin {} (first violation {:?}); executed {} after {} corrections, {} releases, {} slow-downs",
-        before.min_margin,
+        before.worst_margin,
         before.first_violation,
-        after.min_margin,
+        after.worst_margin,
         g.total_corrections(),
         g.total_releases(),
         g.total_slowdowns()
@@ -358,7 +358,7 @@ fn receding(task: Task, step: usize, horizon: usize) -> Receding {
     (
         r.g.total_corrections(),
         r.g.total_releases(),
-        r.after.min_margin,
+        r.after.worst_margin,
         continuity(&r.exec),
         r.exec.q.last() == r.plan.q.last(),
         r.g.total_slowdowns(),

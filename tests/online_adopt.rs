@@ -179,7 +179,7 @@ fn a_restarted_guard_takes_the_executed_horizon_over_bit_for_bit() {
     let w = steps(&out_b);
     println!(
         "B after taking over: state {:?}, worst margin {:+.4}, steps/limit·dt {w:?}",
-        r.state, r.min_margin
+        r.state, r.worst_margin
     );
     assert!(w.iter().all(|&x| x <= 1.0), "{w:?}");
     assert_ne!(r.state, HorizonState::Unresolved);

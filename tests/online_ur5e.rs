@@ -43,9 +43,9 @@ fn a_ur5e_swing_is_made_clean_online_on_six_joints_in_seven_slots() {
     let mut p = Predictor::new(chain.clone(), g.object());
     let before = evaluate(guard.gsfs(), &p.predict_joint_trajectory(&traj).unwrap());
     assert!(
-        before.min_margin > 0.0,
+        before.worst_margin > 0.0,
         "the plan slips: {}",
-        before.min_margin
+        before.worst_margin
     );
 
     let (exec, states) = play(&mut guard, &plan, 5_000_000_000, 300, 1, CAPACITY);
@@ -61,8 +61,8 @@ fn a_ur5e_swing_is_made_clean_online_on_six_joints_in_seven_slots() {
     let after = evaluate(guard.gsfs(), &p.predict_joint_trajectory(&out).unwrap());
     println!(
         "UR5e online, 1024 samples 1 ms apart: plan worst margin {:.4} → executed {:.4}; {} corrections, {} releases, {} slow-downs",
-        before.min_margin,
-        after.min_margin,
+        before.worst_margin,
+        after.worst_margin,
         guard.total_corrections(),
         guard.total_releases(),
         guard.total_slowdowns()
@@ -74,7 +74,7 @@ fn a_ur5e_swing_is_made_clean_online_on_six_joints_in_seven_slots() {
     assert!(
         after.margins.iter().all(|&m| m <= 0.0),
         "slips: worst {} at {:?}",
-        after.min_margin,
+        after.worst_margin,
         after.first_violation
     );
     // The plan's slip (+0.128) is corrected by reaches on six joints, not by slowing down.

@@ -134,15 +134,15 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
     };
     let before = margins(&traj);
     assert!(
-        before.min_margin > 0.0,
+        before.worst_margin > 0.0,
         "no slip predicted: {}",
-        before.min_margin
+        before.worst_margin
     );
     let r = optimize(&chain, &g.object(), &gs, &traj, &GuardOptions::default()).unwrap();
     println!(
         "UR5e swing: min margin {:.4} → {:.4}; {} corrections {:?}, {} slow-downs (+{:.3} s)",
-        before.min_margin,
-        r.margins.min_margin,
+        before.worst_margin,
+        r.margins.worst_margin,
         r.corrections.len(),
         r.corrections
             .iter()
@@ -164,7 +164,7 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
     assert!(
         after.margins.iter().all(|&m| m <= -0.01),
         "{}",
-        after.min_margin
+        after.worst_margin
     );
     common::assert_within_limits_and_steps(&chain, out);
     // Before the first correction window: the input's samples, bit for bit.
@@ -194,7 +194,7 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
     assert!(
         after.margins.iter().all(|&m| m <= -0.01),
         "{}",
-        after.min_margin
+        after.worst_margin
     );
     assert_eq!(first_limit_violation(&chain, &r.trajectory), None);
     println!(

@@ -792,7 +792,7 @@ impl GuardCycle {
             last_cycle_ns: self.last_cycle_ns,
             max_cycle_ns: self.max_cycle_ns,
             overruns: self.overruns,
-            min_margin: report.map_or(f64::NAN, |r| r.min_margin),
+            min_margin: report.map_or(f64::NAN, |r| r.worst_margin),
             first_violation_ns: report
                 .and_then(|r| r.first_violation_ns)
                 .map_or(-1, |t| i64::try_from(t).unwrap_or(i64::MAX)),

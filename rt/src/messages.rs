@@ -157,7 +157,9 @@ pub struct Status {
     pub max_cycle_ns: u64,
     /// Cycles that overran their period.
     pub overruns: u64,
-    /// Margin of the least safe upcoming sample.
+    /// Margin of the least safe upcoming sample: the horizon's worst (largest) margin,
+    /// `max_t margin(t)`, NaN in a cycle that did not evaluate one. The name is the ABI's
+    /// (C and Python read it so); in the Rust API it is `worst_margin`.
     pub min_margin: f64,
     /// Time of the first predicted violation (ns), −1 when there is none.
     pub first_violation_ns: i64,

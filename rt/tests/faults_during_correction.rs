@@ -184,7 +184,7 @@ fn worst_margin(t: &JointTrajectory) -> (f64, bool) {
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let mut p = Predictor::new(panda::chain(), g.object());
     let m = evaluate(&gs, &p.predict_joint_trajectory(t).unwrap());
-    (m.min_margin, m.first_violation.is_none())
+    (m.worst_margin, m.first_violation.is_none())
 }
 
 /// One run of Task 1 with `fault` injected at [`FAULT_AT_MS`] for `ticks` ticks.

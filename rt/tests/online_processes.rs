@@ -132,13 +132,13 @@ fn run_processes(
     let lag_ns = sum["lag_ns"].as_u64().unwrap();
     println!(
         "{tag}, {horizon} samples at 1 ms: plan worst margin {:+.4}, executed {:+.4} (target −0.01), {} ms added",
-        before.min_margin,
-        after.min_margin,
+        before.worst_margin,
+        after.worst_margin,
         lag_ns / 1_000_000
     );
     assert!(before.first_violation.is_some(), "the plan should slip");
     assert!(after.first_violation.is_none(), "{:?}", after.violations);
-    assert!(after.min_margin <= 0.0);
+    assert!(after.worst_margin <= 0.0);
     assert_eq!(
         exec.len(),
         trajectory.len() + lag_ns.div_ceil(1_000_000) as usize,

@@ -96,6 +96,33 @@ fn softplus(x: f64, s: f64) -> f64 {
     }
 }
 
+/// Width of the softplus that smooths the cost's two hinges (N of scaled wrench for the
+/// margin, rad for the angle): the smooth hinge is within `width·ln 2 ≈ 0.0035` of the
+/// sharp one, small against the default safety margin, and wide enough that a finite
+/// difference of [`FD_STEP`] sees its slope.
+const HINGE_WIDTH: f64 = 0.005;
+/// Added to `angle²` under the square root of the angle term (rad²), so that the cost is
+/// differentiable at zero rotation; `√(a² + 1e-8)` is within 1e-4 rad of `|a|`.
+const ANGLE_SMOOTHING: f64 = 1e-8;
+/// Step of the forward-difference gradient (rad of rotation vector): well above rounding
+/// (the cost is O(1), so its error is ~1e-16/1e-7 ≈ 1e-9) and far below the steps taken.
+const FD_STEP: f64 = 1e-7;
+/// First Levenberg–Marquardt damping λ; divided by 3 after an accepted step, multiplied by
+/// 4 after a rejected one (Nielsen's schedule, coarsened), kept above [`LAMBDA_MIN`].
+const LAMBDA_START: f64 = 1e-3;
+/// Smallest damping: the step is then the Gauss–Newton step up to rounding.
+const LAMBDA_MIN: f64 = 1e-12;
+/// Longest step (rad of rotation vector, ≈ 29°): beyond it the rotation's linearisation in
+/// the gradient no longer predicts the cost, and a step could jump past the feasible cap
+/// the angle limit allows.
+const MAX_STEP: f64 = 0.5;
+/// Trials per iteration, each with 4× the damping, before the iteration gives up.
+const DAMPING_TRIALS: usize = 20;
+/// A gradient smaller than this (per rad) is flat: the search stops.
+const FLAT_GRADIENT: f64 = 1e-12;
+/// An accepted step shorter than this (rad) ends the search: it has converged.
+const CONVERGED_STEP: f64 = 1e-10;
+
 struct Problem<'a> {
     gsfs: &'a Gsfs,
     w: Force,
@@ -114,16 +141,16 @@ impl Problem<'_> {
             .gsfs
             .smooth_margin(&rotate_wrench(&q, &self.w), self.o.tau);
         let a = self.angle(&q);
-        let s = 0.005;
+        let s = HINGE_WIDTH;
         self.o.hinge * (softplus(d + self.o.safety, s) + softplus(a - self.o.max_angle, s))
-            + self.o.k1 * (a * a + 1e-8).sqrt()
+            + self.o.k1 * (a * a + ANGLE_SMOOTHING).sqrt()
     }
 
     /// LM on `r = exp(cost/2)` from `rho`; returns (ρ, cost, iterations).
     fn lm(&self, mut rho: Vector3<f64>) -> (Vector3<f64>, f64, usize) {
         let mut c = self.cost(&rho);
-        let mut lambda = 1e-3;
-        let h = 1e-7;
+        let mut lambda = LAMBDA_START;
+        let h = FD_STEP;
         let mut it = 0;
         while it < self.o.max_iterations {
             it += 1;
@@ -135,27 +162,27 @@ impl Problem<'_> {
                 e[k] = h;
                 g[k] = (self.cost(&(rho + e)) - c) / h;
             }
-            if !g.iter().all(|x| x.is_finite()) || g.norm() < 1e-12 {
+            if !g.iter().all(|x| x.is_finite()) || g.norm() < FLAT_GRADIENT {
                 break;
             }
             // Rank-one Gauss–Newton with damping: δ = −J r / (|J|² + λ), in terms of c:
             // J r = r²/2 ∇c, |J|² = r²/4 |∇c|²  ⇒  δ = −2 ∇c / (|∇c|² + 4λ/r²).
             let r2 = c.exp();
             let mut improved = false;
-            for _ in 0..20 {
+            for _ in 0..DAMPING_TRIALS {
                 let step = -g * (2.0 / (g.norm_squared() + 4.0 * lambda / r2.max(1e-300)));
-                let step = if step.norm() > 0.5 {
-                    step * (0.5 / step.norm())
+                let step = if step.norm() > MAX_STEP {
+                    step * (MAX_STEP / step.norm())
                 } else {
                     step
                 };
                 let trial = rho + step;
                 let ct = self.cost(&trial);
                 if ct < c {
-                    let small = step.norm() < 1e-10;
+                    let small = step.norm() < CONVERGED_STEP;
                     rho = trial;
                     c = ct;
-                    lambda = (lambda / 3.0).max(1e-12);
+                    lambda = (lambda / 3.0).max(LAMBDA_MIN);
                     improved = !small;
                     break;
                 }

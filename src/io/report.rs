@@ -43,8 +43,10 @@ pub struct AnalysisReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub facets: Option<usize>,
     /// The margin of the least safe sample, `max_t margin(t)` (negative: every sample inside).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub min_margin: Option<f64>,
+    /// The report's key stays `min_margin` (INTERFACES.md), a name from when it was read as
+    /// "the smallest safety margin".
+    #[serde(rename = "min_margin", skip_serializing_if = "Option::is_none")]
+    pub worst_margin: Option<f64>,
     /// Time of the first violating sample (s), `null` when there is none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub first_violation: Option<Option<f64>>,
@@ -88,7 +90,7 @@ impl AnalysisReport {
             duration: dt * n.saturating_sub(1) as f64,
             warnings,
             facets: None,
-            min_margin: None,
+            worst_margin: None,
             first_violation: None,
             violations: None,
             exact: None,
@@ -99,7 +101,7 @@ impl AnalysisReport {
     /// Adds the margins evaluated on a GSFS of `facets` rows.
     pub fn with_margins(mut self, facets: usize, m: &MarginSeries) -> Self {
         self.facets = Some(facets);
-        self.min_margin = Some(m.min_margin);
+        self.worst_margin = Some(m.worst_margin);
         self.first_violation = Some(m.first_violation);
         self.violations = Some(m.violations.clone());
         self.series.margin = Some(m.margins.clone());

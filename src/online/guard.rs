@@ -214,7 +214,7 @@ pub struct CycleReport {
     /// The horizon's state.
     pub state: HorizonState,
     /// Margin of the least safe sample of the horizon (max over samples; `−∞` when empty).
-    pub min_margin: f64,
+    pub worst_margin: f64,
     /// Time of the first sample with margin > 0 (ns).
     pub first_violation_ns: Option<u64>,
     /// Reaches made in this cycle (0 or 1).
@@ -1147,7 +1147,7 @@ impl OnlineGuard {
         let mut report = CycleReport {
             work: Work::None,
             state: HorizonState::Ok,
-            min_margin: f64::NEG_INFINITY,
+            worst_margin: f64::NEG_INFINITY,
             first_violation_ns: None,
             corrections: 0,
             last_correction: None,
@@ -1332,8 +1332,8 @@ impl OnlineGuard {
                 continue; // not known until re-predicted; or checked as slowed down
             }
             let m = self.ring.margin[k];
-            if m > report.min_margin {
-                report.min_margin = m;
+            if m > report.worst_margin {
+                report.worst_margin = m;
             }
             if m > 0.0 && report.first_violation_ns.is_none() {
                 report.first_violation_ns = Some(self.t_ns(i));
@@ -1343,7 +1343,7 @@ impl OnlineGuard {
             }
         }
         if self.speed.event.is_some() {
-            report.min_margin = report.min_margin.max(self.slow_worst);
+            report.worst_margin = report.worst_margin.max(self.slow_worst);
             unresolved |= self.slow_worst > -safety;
         }
         report.state = if unresolved {

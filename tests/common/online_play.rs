@@ -146,7 +146,7 @@ pub fn play(
                     (now as f64 - t_plan as f64) * 1e-9,
                     r.work,
                     r.state,
-                    r.min_margin,
+                    r.worst_margin,
                     r.first_violation_ns
                         .map(|t| (t as f64 - t_plan as f64) * 1e-9),
                     r.last_correction.map(|c| (

@@ -63,7 +63,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
     println!("GSFS        {} facets", gsfs.facets());
     println!(
         "min margin  {} (least safe sample; ≤ 0 inside)",
-        crate::cli::text::margin(margins.min_margin)
+        crate::cli::text::margin(margins.worst_margin)
     );
     match margins.first_violation {
         None => println!("slip        none predicted"),

@@ -91,7 +91,7 @@ pub fn run_offline(task: &str) -> Result<bool, InputError> {
     );
     println!(
         "  re-analysed      min margin {:.4}, {}",
-        m.min_margin,
+        m.worst_margin,
         if m.first_violation.is_none() {
             "no slip"
         } else {

@@ -266,8 +266,8 @@ pub fn run(task: &str) -> Result<bool, InputError> {
     );
     println!(
         "  re-analysed      executed min margin {:+.4} (plan {:+.4}), {}",
-        after.min_margin,
-        before.min_margin,
+        after.worst_margin,
+        before.worst_margin,
         if after.first_violation.is_none() {
             "no slip"
         } else {

@@ -277,11 +277,11 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
         Some(t) => println!(
             "before      slip predicted first at t = {} s, min margin {}",
             ts(t),
-            mg(r.margins_before.min_margin)
+            mg(r.margins_before.worst_margin)
         ),
         None => println!(
             "before      no slip predicted, min margin {}",
-            mg(r.margins_before.min_margin)
+            mg(r.margins_before.worst_margin)
         ),
     }
     for c in &r.corrections {
@@ -312,7 +312,7 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
     println!("iterations  {}", r.iterations);
     println!(
         "after       min margin {} (target ≤ −{}), joint limits {}",
-        mg(r.margins.min_margin),
+        mg(r.margins.worst_margin),
         opts.reorient.safety,
         if r.limits_ok { "respected" } else { "VIOLATED" }
     );
