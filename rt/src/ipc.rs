@@ -1,4 +1,4 @@
-//! The iceoryx2 publish-subscribe services of INTERFACES.md: `PREFIX/joint_state`,
+//! The iceoryx2 publish-subscribe services of the README's "The online guard": `PREFIX/joint_state`,
 //! `PREFIX/lookahead`, `PREFIX/corrected`, `PREFIX/status`, with the payloads of
 //! [`crate::messages`] and no user header; and `PREFIX/executing` (payload `Corrected`,
 //! robot → guard): the corrected horizon the robot is executing, which a restarted guard
@@ -12,10 +12,14 @@
 
 use std::fmt::Debug;
 
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::messages::{Corrected, JointState, Lookahead, Status};
 
@@ -38,22 +42,60 @@ pub fn buffer(name: &str) -> usize {
     }
 }
 
-/// Why the services could not be set up.
+/// Why the services could not be set up: what was being set up, with iceoryx2's own error
+/// (its codes are kept, for a caller to match on, and shown in the message).
 #[derive(Debug, thiserror::Error)]
-#[error("{what}: {detail}")]
-pub struct IpcError {
-    /// What was being set up.
-    pub what: String,
-    /// iceoryx2's word.
-    pub detail: String,
-}
-
-fn err(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
-    let what = what.into();
-    move |e| IpcError {
-        what,
-        detail: format!("{e:?}"),
-    }
+pub enum IpcError {
+    /// The node name is not a valid iceoryx2 name.
+    #[error("node name {name:?}: {source}")]
+    NodeName {
+        /// The name given.
+        name: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: SemanticStringError,
+    },
+    /// The node could not be created.
+    #[error("creating the iceoryx2 node: {0}")]
+    Node(#[source] NodeCreationFailure),
+    /// `prefix/name` is not a valid service name.
+    #[error("service name {service:?}: {source}")]
+    ServiceName {
+        /// The service name.
+        service: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: ServiceNameError,
+    },
+    /// The service could not be opened or created (for example another process created it
+    /// with a different payload layout or port limits).
+    #[error("opening service {service:?}: {source}")]
+    Service {
+        /// The service name.
+        service: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: PublishSubscribeOpenOrCreateError,
+    },
+    /// No publisher could be created on the service (for example all
+    /// [`MAX_PUBLISHERS`] slots are taken).
+    #[error("creating a publisher on {service}: {source}")]
+    Publisher {
+        /// The service name.
+        service: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: PublisherCreateError,
+    },
+    /// No subscriber could be created on the service.
+    #[error("creating a subscriber on {service}: {source}")]
+    Subscriber {
+        /// The service name.
+        service: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: SubscriberCreateError,
+    },
 }
 
 /// A node with signal handling left to the caller (the loop installs its own handler).
@@ -61,12 +103,15 @@ fn err(what: impl Into<String>) -> impl FnOnce(&dyn Debug) -> IpcError {
 /// built-in defaults are what slipguard uses).
 pub fn node(name: &str) -> Result<Node<ipc::Service>, IpcError> {
     quiet();
-    let name = NodeName::new(name).map_err(|e| err(format!("node name {name:?}"))(&e))?;
+    let name = NodeName::new(name).map_err(|source| IpcError::NodeName {
+        name: name.to_owned(),
+        source,
+    })?;
     NodeBuilder::new()
         .name(&name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(|e| err("creating the iceoryx2 node")(&e))
+        .map_err(IpcError::Node)
 }
 
 /// Limits iceoryx2's log to errors.
@@ -101,7 +146,15 @@ pub fn service<T: ZeroCopySend + Debug + 'static>(
     name: &str,
 ) -> Result<PubSub<T>, IpcError> {
     let full = format!("{prefix}/{name}");
-    let sname = ServiceName::new(&full).map_err(|e| err(format!("service name {full:?}"))(&e))?;
+    let sname = match ServiceName::new(&full) {
+        Ok(n) => n,
+        Err(source) => {
+            return Err(IpcError::ServiceName {
+                service: full,
+                source,
+            });
+        }
+    };
     node.service_builder(&sname)
         .publish_subscribe::<T>()
         .max_publishers(MAX_PUBLISHERS)
@@ -110,7 +163,10 @@ pub fn service<T: ZeroCopySend + Debug + 'static>(
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(|e| err(format!("opening service {full:?}"))(&e))
+        .map_err(|source| IpcError::Service {
+            service: full,
+            source,
+        })
 }
 
 /// A publisher on `prefix/name`.
@@ -122,7 +178,10 @@ pub fn publisher<T: ZeroCopySend + Debug + 'static>(
     service::<T>(node, prefix, name)?
         .publisher_builder()
         .create()
-        .map_err(|e| err(format!("creating a publisher on {prefix}/{name}"))(&e))
+        .map_err(|source| IpcError::Publisher {
+            service: format!("{prefix}/{name}"),
+            source,
+        })
 }
 
 /// A subscriber on `prefix/name`.
@@ -134,7 +193,10 @@ pub fn subscriber<T: ZeroCopySend + Debug + 'static>(
     service::<T>(node, prefix, name)?
         .subscriber_builder()
         .create()
-        .map_err(|e| err(format!("creating a subscriber on {prefix}/{name}"))(&e))
+        .map_err(|source| IpcError::Subscriber {
+            service: format!("{prefix}/{name}"),
+            source,
+        })
 }
 
 /// A received sample of payload `T`.
@@ -157,13 +219,16 @@ pub fn origin<T: ZeroCopySend + Debug>(s: &Received<T>) -> u128 {
     s.header().publisher_id().value()
 }
 
-/// Why a sample could not be published.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Why a sample could not be published, with iceoryx2's code (plain values: a cycle
+/// handles it without allocating).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum PublishError {
-    /// No sample could be loaned (all in use).
-    Loan,
+    /// No sample could be loaned (all in use, or out of shared memory).
+    #[error("loaning a sample: {0}")]
+    Loan(LoanError),
     /// Sending failed.
-    Send,
+    #[error("sending a sample: {0}")]
+    Send(SendError),
 }
 
 /// Marker for payloads that are valid when all bytes are zero (plain integers and floats).
@@ -188,7 +253,7 @@ pub type Loaned<T> = iceoryx2::sample_mut::SampleMut<ipc::Service, T, ()>;
 pub fn loan_zeroed<T: ZeroCopySend + Zeroable + Debug>(
     publisher: &Publisher<ipc::Service, T, ()>,
 ) -> Result<Loaned<T>, PublishError> {
-    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
+    let mut sample = publisher.loan_uninit().map_err(PublishError::Loan)?;
     // SAFETY: `T: Zeroable`, so the zeroed bytes are a valid `T`.
     Ok(unsafe {
         std::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
@@ -204,7 +269,7 @@ pub fn publish<T: ZeroCopySend + Zeroable + Debug, R>(
 ) -> Result<R, PublishError> {
     let mut sample = loan_zeroed(publisher)?;
     let r = fill(sample.payload_mut());
-    sample.send().map_err(|_| PublishError::Send)?;
+    sample.send().map_err(PublishError::Send)?;
     Ok(r)
 }
 
@@ -214,14 +279,14 @@ pub fn publish_copy<T: ZeroCopySend + Zeroable + Copy + Debug>(
     publisher: &Publisher<ipc::Service, T, ()>,
     value: &T,
 ) -> Result<(), PublishError> {
-    let mut sample = publisher.loan_uninit().map_err(|_| PublishError::Loan)?;
+    let mut sample = publisher.loan_uninit().map_err(PublishError::Loan)?;
     // SAFETY: `value` is a valid `T` (`Copy`: plain bytes), copied whole into the loaned,
     // properly aligned payload, which is then initialised.
     let sample = unsafe {
         std::ptr::copy_nonoverlapping(value, sample.payload_mut().as_mut_ptr(), 1);
         sample.assume_init()
     };
-    sample.send().map_err(|_| PublishError::Send)?;
+    sample.send().map_err(PublishError::Send)?;
     Ok(())
 }
 

@@ -96,8 +96,57 @@ pub enum Infeasibility {
     PositionLimit(usize),
     /// The fastest profile within the limits takes this long (s).
     Slower(f64),
-    /// Ruckig found no profile.
-    NoProfile,
+    /// Ruckig found no profile; what it said.
+    NoProfile(RuckigFailure),
+}
+
+/// What Ruckig said when it found no profile. `Copy` (no message: the real-time path's
+/// [`QuietErrors`] formats none), so that a cycle carries it without allocating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RuckigFailure {
+    /// A result code other than `Working` and `Finished`: rsruckig's `RuckigResult` as its
+    /// integer, Ruckig's own codes (−1 unclassified, −100 invalid input, −101 trajectory
+    /// duration, −102 positional limits, −104 zero limits, −110 extreme-time calculation,
+    /// −111 synchronisation calculation).
+    Code(i32),
+    /// Ruckig's input validation rejected the input.
+    Validation,
+    /// Ruckig's calculator failed.
+    Calculator,
+}
+
+impl RuckigFailure {
+    /// The failure of one `calculate` call's result; `None` when it found a profile.
+    pub fn of(r: Result<RuckigResult, RuckigError>) -> Option<Self> {
+        match r {
+            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => None,
+            Ok(code) => Some(Self::Code(code as i32)),
+            Err(RuckigError::ValidationError(_)) => Some(Self::Validation),
+            Err(RuckigError::CalculatorError(_)) => Some(Self::Calculator),
+        }
+    }
+}
+
+impl std::fmt::Display for RuckigFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Code(c) => {
+                let what = match c {
+                    -1 => "unclassified error",
+                    -100 => "invalid input",
+                    -101 => "the duration exceeds its numerical limits",
+                    -102 => "no profile within the position limits",
+                    -104 => "a conflict with zero limits",
+                    -110 => "the extreme-time calculation failed",
+                    -111 => "the synchronisation calculation failed",
+                    _ => "an unknown code",
+                };
+                write!(f, "Ruckig result {c}: {what}")
+            }
+            Self::Validation => write!(f, "Ruckig rejected the input"),
+            Self::Calculator => write!(f, "Ruckig's calculation failed"),
+        }
+    }
 }
 
 impl std::fmt::Display for Infeasibility {
@@ -106,7 +155,7 @@ impl std::fmt::Display for Infeasibility {
             Self::NoHeadroom(j) => write!(f, "the original motion leaves no headroom on joint {j}"),
             Self::PositionLimit(j) => write!(f, "joint {j} would pass a position limit"),
             Self::Slower(t) => write!(f, "the fastest profile takes {t:.3} s"),
-            Self::NoProfile => write!(f, "Ruckig found no profile"),
+            Self::NoProfile(why) => write!(f, "Ruckig found no profile: {why}"),
         }
     }
 }
@@ -282,9 +331,8 @@ impl Retimer {
                 return Err(infeasible(Infeasibility::PositionLimit(k + 1)));
             }
         }
-        match self.otg.calculate(&self.input, &mut self.traj) {
-            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => {}
-            _ => return Err(infeasible(Infeasibility::NoProfile)),
+        if let Some(why) = RuckigFailure::of(self.otg.calculate(&self.input, &mut self.traj)) {
+            return Err(infeasible(Infeasibility::NoProfile(why)));
         }
         let got = self.traj.get_duration();
         if (got - duration).abs() > 1e-9 {
