@@ -22,9 +22,9 @@ use crate::guard::slowdown::{LocalSlowdown, Samples, SlowdownOptions};
 use crate::guard::step::{TargetError, first_unsafe, reorientation_target, window_halves};
 use crate::margin::MarginSeries;
 use crate::predict::Predictor;
-use crate::robot::Chain;
 use crate::robot::ik::{IkOptions, IkSolver};
-use crate::trajectory::{JointTrajectory, first_derivative, hermite5};
+use crate::robot::{Chain, ChainError};
+use crate::trajectory::{JointTrajectory, TrajectoryError, first_derivative, hermite5};
 
 /// Settings of the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -152,9 +152,20 @@ pub enum GuardError {
     /// The chain has neither 6 nor 7 joints.
     #[error("the guard re-times 6- and 7-joint chains; this one has {0}")]
     Dof(usize),
-    /// Prediction failed.
+    /// The chain rejected a sample (its joint vectors do not fit the chain).
     #[error("prediction failed: {0}")]
-    Predict(String),
+    Predict(#[from] ChainError),
+    /// A sample index past the trajectory's end.
+    #[error("sample {index} is outside the trajectory ({len} samples)")]
+    SampleOutside {
+        /// The index asked for.
+        index: usize,
+        /// Samples the trajectory has.
+        len: usize,
+    },
+    /// The corrected samples do not make a trajectory.
+    #[error("the corrected trajectory: {0}")]
+    Trajectory(#[from] TrajectoryError),
 }
 
 /// The margin of every sample of `t`, predicted one at a time (no series kept: a long
@@ -166,9 +177,7 @@ fn margin_series(
 ) -> Result<MarginSeries, GuardError> {
     let mut margins = Vec::with_capacity(t.len());
     for s in t.samples() {
-        let pr = p
-            .predict(s.q, s.dq, s.ddq)
-            .map_err(|e| GuardError::Predict(e.to_string()))?;
+        let pr = p.predict(s.q, s.dq, s.ddq)?;
         margins.push(gsfs.margin(&pr.wrench));
     }
     Ok(MarginSeries::from_margins(margins, t.t0(), t.dt()))
@@ -191,13 +200,12 @@ fn predict_range(
             ddq.get(row),
             m.get_mut(i),
         ) else {
-            return Err(GuardError::Predict(format!(
-                "sample {i} is outside the trajectory"
-            )));
+            return Err(GuardError::SampleOutside {
+                index: i,
+                len: m.len(),
+            });
         };
-        let pr = p
-            .predict(a, b, c)
-            .map_err(|e| GuardError::Predict(e.to_string()))?;
+        let pr = p.predict(a, b, c)?;
         *out = gsfs.margin(&pr.wrench);
     }
     Ok(())
@@ -634,8 +642,7 @@ pub fn optimize(
             break;
         }
     }
-    let mut current = JointTrajectory::new(traj.t0(), dt, dof, q, Some(dq), Some(ddq))
-        .map_err(|e| GuardError::Predict(e.to_string()))?;
+    let mut current = JointTrajectory::new(traj.t0(), dt, dof, q, Some(dq), Some(ddq))?;
     let mut slowdown = None;
     if !unresolved.is_empty() {
         // Last resort: the original, slowed down uniformly.
@@ -672,7 +679,7 @@ pub fn uniform_slowdown(
 ) -> Result<Option<(f64, JointTrajectory)>, GuardError> {
     for step in 1..=60 {
         let factor = 1.0 + 0.05 * step as f64;
-        let slowed = time_scaled(traj, factor);
+        let slowed = time_scaled(traj, factor)?;
         let ms = margin_series(predictor, gsfs, &slowed)?;
         if ms.margins.iter().all(|&x| x <= -safety) {
             return Ok(Some((factor, slowed)));
@@ -683,8 +690,12 @@ pub fn uniform_slowdown(
 
 /// `traj` slowed down by `factor`: `q_s(t) = q(t / factor)`, resampled at the same step by
 /// quintic Hermite interpolation of each joint's position, velocity and acceleration (exact
-/// for quintics, C2 across samples).
-pub fn time_scaled(traj: &JointTrajectory, factor: f64) -> JointTrajectory {
+/// for quintics, C2 across samples). An error, not the unscaled input, when the samples do
+/// not make a trajectory (a `factor` that is not finite and ≥ 1 can leave too few).
+pub fn time_scaled(
+    traj: &JointTrajectory,
+    factor: f64,
+) -> Result<JointTrajectory, TrajectoryError> {
     let dt = traj.dt();
     let n = ((traj.duration() * factor) / dt).round() as usize + 1;
     let dof = traj.dof();
@@ -702,7 +713,5 @@ pub fn time_scaled(traj: &JointTrajectory, factor: f64) -> JointTrajectory {
     }
     let dqs = first_derivative(&out, dof, dt);
     let ddqs = first_derivative(&dqs, dof, dt);
-    // Four or more samples always (the input had them and factor ≥ 1).
     JointTrajectory::new(traj.t0(), dt, dof, out, Some(dqs), Some(ddqs))
-        .unwrap_or_else(|_| traj.clone())
 }

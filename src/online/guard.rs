@@ -455,8 +455,7 @@ impl OnlineGuard {
             return Err(GuardError::Dof(dof));
         }
         let predictor = Predictor::new(chain.clone(), object.clone());
-        let batch =
-            BatchPredictor::new(&chain, &object).map_err(|e| GuardError::Predict(e.to_string()))?;
+        let batch = BatchPredictor::new(&chain, &object)?;
         let mut retimer = Retimer::new(chain.limits(), 1e-3, opts.guard.retime)
             .map_err(|_| GuardError::Dof(chain.dof()))?;
         retimer.reserve(CAPACITY);
