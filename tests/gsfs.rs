@@ -439,7 +439,7 @@ fn mixed_resting_and_finger_contacts_are_rejected_clearly() {
 fn stored_gsfs_round_trips_bit_for_bit() {
     use slipguard::io::gsfs_file::{gsfs_json, parse_gsfs};
     for c in cases() {
-        let text = gsfs_json(&c.gsfs);
+        let text = gsfs_json(&c.gsfs).unwrap();
         let back = parse_gsfs(&text, std::path::Path::new("g.json")).unwrap();
         assert_eq!(back, c.gsfs, "{}", c.name);
     }

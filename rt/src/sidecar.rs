@@ -8,9 +8,9 @@
 use std::path::PathBuf;
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::InputError;
 use slipguard::io::grasp_file::read_grasp;
 use slipguard::io::trajectory_csv::write_text;
+use slipguard::io::{InputError, OutputError};
 use slipguard::online::{OnlineGuard, OnlineOptions};
 
 use crate::cycle::{CycleConfig, CycleInput, GuardCycle};
@@ -34,7 +34,7 @@ pub enum Wake {
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SidecarArgs {
-    /// Grasp file (TOML, INTERFACES.md).
+    /// Grasp file (TOML, README "File formats").
     #[cfg_attr(feature = "cli", arg(long))]
     pub grasp: PathBuf,
     /// Service prefix: services are PREFIX/joint_state, /lookahead, /corrected, /status.
@@ -82,6 +82,9 @@ pub enum SidecarError {
     /// Bad grasp file or argument (exit code 2).
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The statistics file could not be written (exit code 2).
+    #[error(transparent)]
+    Output(#[from] OutputError),
     /// Shared memory could not be set up (exit code 3).
     #[error("shared memory: {0}")]
     Ipc(#[from] IpcError),
@@ -153,7 +156,7 @@ pub struct CorrectionRecord {
 }
 
 fn bad_arg(field: &str, msg: impl Into<String>) -> InputError {
-    InputError::field(std::path::Path::new("command line"), None, field, msg)
+    InputError::argument(field, msg)
 }
 
 /// Builds the guard cycle for `args` (grasp, options); the expensive set-up (the GSFS).

@@ -15,8 +15,8 @@
 
 use std::path::PathBuf;
 
-use slipguard::io::InputError;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::io::{InputError, OutputError};
 use slipguard::online::{FollowOptions, Joints};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
@@ -191,6 +191,9 @@ pub enum SimError {
     /// Bad trajectory or argument (exit code 2).
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The log or summary could not be written (exit code 2).
+    #[error(transparent)]
+    Output(#[from] OutputError),
     /// Shared memory could not be set up (exit code 3).
     #[error("shared memory: {0}")]
     Ipc(#[from] IpcError),
@@ -231,7 +234,7 @@ pub struct SimSummary {
     pub late_ticks: u64,
     /// Latest wake-up (ns).
     pub max_late_ns: u64,
-    /// The guard's last status state (INTERFACES.md), if any.
+    /// The guard's last status state (`messages::state`), if any.
     pub last_status_state: Option<u32>,
     /// Corrections the guard reported.
     pub guard_corrections: u64,
@@ -255,17 +258,13 @@ fn rows(v: &[f64], dof: usize) -> Vec<Joints> {
 
 fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
     if args.lookahead_step == 0 {
-        return Err(InputError::field(
-            std::path::Path::new("command line"),
-            None,
+        return Err(InputError::argument(
             "--lookahead-step",
             "expected at least 1, found 0",
         ));
     }
     if !(2..=H).contains(&args.horizon) {
-        return Err(InputError::field(
-            std::path::Path::new("command line"),
-            None,
+        return Err(InputError::argument(
             "--horizon",
             format!("expected 2 to {H} samples, found {}", args.horizon),
         ));

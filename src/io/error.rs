@@ -1,13 +1,14 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Bad input: a file that cannot be read, or content that is not what the format expects.
-/// Its message names the file, the line (1-based) and the field where known, what was
-/// expected and what was found. The command line exits with code 2 on it.
+/// Bad input: a file that cannot be read, content that is not what the format expects, or
+/// a command-line argument out of range. Its message names the file (or the argument), the
+/// line (1-based) and the field where known, what was expected and what was found. The
+/// command line exits with code 2 on it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError {
-    /// The file.
-    pub file: PathBuf,
+    /// The file; `None` for a command-line argument, which `field` then names.
+    pub file: Option<PathBuf>,
     /// 1-based line, where known.
     pub line: Option<usize>,
     /// Field or column, where known.
@@ -20,7 +21,7 @@ impl InputError {
     /// An error about `file` as a whole.
     pub fn file(file: &Path, message: impl Into<String>) -> Self {
         Self {
-            file: file.to_path_buf(),
+            file: Some(file.to_path_buf()),
             line: None,
             field: None,
             message: message.into(),
@@ -30,7 +31,7 @@ impl InputError {
     /// An error at a line of `file`.
     pub fn at(file: &Path, line: usize, message: impl Into<String>) -> Self {
         Self {
-            file: file.to_path_buf(),
+            file: Some(file.to_path_buf()),
             line: Some(line),
             field: None,
             message: message.into(),
@@ -45,7 +46,7 @@ impl InputError {
         message: impl Into<String>,
     ) -> Self {
         Self {
-            file: file.to_path_buf(),
+            file: Some(file.to_path_buf()),
             line,
             field: Some(field.into()),
             message: message.into(),
@@ -53,17 +54,51 @@ impl InputError {
     }
 }
 
+impl InputError {
+    /// A command-line argument (`--name`) that is out of range or inconsistent.
+    pub fn argument(arg: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            file: None,
+            line: None,
+            field: Some(arg.into()),
+            message: message.into(),
+        }
+    }
+}
+
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some(l) = self.line {
-            write!(f, ", line {l}")?;
-        }
-        if let Some(c) = &self.field {
-            write!(f, ", `{c}`")?;
+        match &self.file {
+            Some(file) => {
+                write!(f, "{}", file.display())?;
+                if let Some(l) = self.line {
+                    write!(f, ", line {l}")?;
+                }
+                if let Some(c) = &self.field {
+                    write!(f, ", `{c}`")?;
+                }
+            }
+            None => write!(
+                f,
+                "command-line argument `{}`",
+                self.field.as_deref().unwrap_or("?")
+            )?,
         }
         write!(f, ": {}", self.message)
     }
+}
+
+/// An output that could not be written: the path and the operating system's reason. The
+/// command line exits with code 2 on it, as on bad input (the README's exit codes have no
+/// other for it).
+#[derive(Debug, thiserror::Error)]
+#[error("{}: cannot write: {source}", path.display())]
+pub struct OutputError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: std::io::Error,
 }
 
 impl std::error::Error for InputError {}

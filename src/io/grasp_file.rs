@@ -1,4 +1,4 @@
-//! The grasp file (TOML) of INTERFACES.md: robot, object, mount, GSFS options, contacts.
+//! The grasp file (TOML) of the README's "File formats": robot, object, mount, GSFS options, contacts.
 //!
 //! Every key is checked: an unknown key is an error that names it, and every value is
 //! validated with the file's line in the message.
@@ -279,7 +279,7 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
     let raw: GraspToml = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
         InputError {
-            file: path.to_path_buf(),
+            file: Some(path.to_path_buf()),
             line,
             field: None,
             message: e.message().trim().to_string(),

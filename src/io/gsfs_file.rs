@@ -1,4 +1,4 @@
-//! The stored GSFS (JSON) of INTERFACES.md:
+//! The stored GSFS (JSON) of the README's "File formats":
 //! `{"version": 1, "torque_scale": s, "a": [[6 floats], ...], "b": [...],
 //!   "equalities": {"a": [...], "b": [...]}, "vertices": n}` — unit rows acting on the scaled
 //! wrench `[n/s; f]`. A cone (resting contacts) is the GSFS whose offsets are all exactly 0.
@@ -31,8 +31,9 @@ struct GsfsFile {
     vertices: usize,
 }
 
-/// The JSON text of a GSFS.
-pub fn gsfs_json(g: &Gsfs) -> String {
+/// The JSON text of a GSFS (an error only if serde_json fails, which it does not for these
+/// plain numbers; the caller reports it rather than writing an empty file).
+pub fn gsfs_json(g: &Gsfs) -> Result<String, serde_json::Error> {
     let (ea, eb) = g.equalities();
     let f = GsfsFile {
         version: GSFS_VERSION,
@@ -45,7 +46,7 @@ pub fn gsfs_json(g: &Gsfs) -> String {
         },
         vertices: g.vertices(),
     };
-    serde_json::to_string_pretty(&f).unwrap_or_default()
+    serde_json::to_string_pretty(&f)
 }
 
 /// Reads and validates a stored GSFS.

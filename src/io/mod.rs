@@ -1,4 +1,4 @@
-//! File formats of INTERFACES.md: the grasp file (TOML), trajectory files (CSV) and the
+//! File formats of the README's "File formats": the grasp file (TOML), trajectory files (CSV) and the
 //! analysis report (JSON), with errors that name the file, line and field.
 
 mod error;
@@ -8,4 +8,4 @@ pub mod report;
 pub mod resample;
 pub mod trajectory_csv;
 
-pub use error::InputError;
+pub use error::{InputError, OutputError};

@@ -1,4 +1,4 @@
-//! The analysis report (JSON) of INTERFACES.md.
+//! The analysis report (JSON) of the README's "File formats".
 
 use serde::Serialize;
 
@@ -43,7 +43,7 @@ pub struct AnalysisReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub facets: Option<usize>,
     /// The margin of the least safe sample, `max_t margin(t)` (negative: every sample inside).
-    /// The report's key stays `min_margin` (INTERFACES.md), a name from when it was read as
+    /// The report's key stays `min_margin` (README, "File formats"), a name from when it was read as
     /// "the smallest safety margin".
     #[serde(rename = "min_margin", skip_serializing_if = "Option::is_none")]
     pub worst_margin: Option<f64>,
@@ -108,8 +108,8 @@ impl AnalysisReport {
         self
     }
 
-    /// Pretty JSON text.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    /// Pretty JSON text (an error only if serde_json fails, which it does not for a report).
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
     }
 }

@@ -1,4 +1,4 @@
-//! Trajectory files (CSV, header required, uniform time step) of INTERFACES.md.
+//! Trajectory files (CSV, header required, uniform time step) of the README's "File formats".
 //!
 //! - Joint: `t,q1..qN`, optionally followed by `dq1..dqN` and then `ddq1..ddqN` (`N` is the
 //!   robot's number of joints, 7 for the Panda). Missing derivatives are computed with the
@@ -21,7 +21,7 @@ use std::path::Path;
 
 use nalgebra::{Quaternion, Rotation3, Translation3, UnitQuaternion};
 
-use super::InputError;
+use super::{InputError, OutputError};
 use crate::robot::{Chain, LimitViolation};
 use crate::spatial::Pose;
 use crate::trajectory::{
@@ -451,7 +451,7 @@ pub fn parse_trajectory(
         let rec = rec.map_err(|e| {
             let line = e.position().map(|p| p.line() as usize);
             InputError {
-                file: path.to_path_buf(),
+                file: Some(path.to_path_buf()),
                 line,
                 field: None,
                 message: format!("malformed CSV: {e}"),
@@ -1006,6 +1006,9 @@ pub fn quaternion_wxyz(r: &Rotation3<f64>) -> [f64; 4] {
 }
 
 /// Writes `text` to `path`, naming the file in the error.
-pub fn write_text(path: &Path, text: &str) -> Result<(), InputError> {
-    std::fs::write(path, text).map_err(|e| InputError::file(path, format!("cannot write: {e}")))
+pub fn write_text(path: &Path, text: &str) -> Result<(), OutputError> {
+    std::fs::write(path, text).map_err(|source| OutputError {
+        path: path.to_path_buf(),
+        source,
+    })
 }

@@ -1,5 +1,6 @@
 //! `slipguard analyze`: read the grasp and trajectory, predict, report.
 
+use crate::cli::CliError;
 use slipguard::io::InputError;
 use slipguard::io::grasp_file::read_grasp;
 use slipguard::io::gsfs_file::read_gsfs;
@@ -11,7 +12,7 @@ use slipguard::predict::Predictor;
 use crate::cli::AnalyzeArgs;
 
 /// Runs the analysis; bad input becomes an [`InputError`] (exit code 2).
-pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
+pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
     let grasp = read_grasp(&args.grasp)?;
     let chain = grasp.chain(&args.grasp)?;
     let opts = ReadOptions {
@@ -122,7 +123,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), InputError> {
             AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
                 .with_margins(gsfs.facets(), &margins);
         report.exact = exact;
-        write_text(out, &report.to_json())?;
+        write_text(out, &CliError::json(out, &report)?)?;
         println!("report      {}", out.display());
     }
     Ok(())

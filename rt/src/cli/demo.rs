@@ -8,6 +8,8 @@
 use slipguard::grasp::Gsfs;
 use slipguard::guard::plan::{GuardOptions, optimize};
 use slipguard::io::InputError;
+
+use super::CliError;
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
@@ -15,21 +17,15 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 
 /// Runs the offline demo; `Ok(true)` when the corrected trajectory is clean.
-pub fn run_offline(task: &str) -> Result<bool, InputError> {
-    let here = std::path::Path::new("demo");
+pub fn run_offline(task: &str) -> Result<bool, CliError> {
+    let fail = |e: &dyn std::fmt::Display| CliError::Demo(e.to_string());
     let t = Task::parse(task).ok_or_else(|| {
-        InputError::field(
-            here,
-            None,
-            "task",
-            format!("expected task1 or task2, found `{task}`"),
-        )
+        InputError::argument("task", format!("expected task1 or task2, found `{task}`"))
     })?;
-    let s = scenario(t).map_err(|e| InputError::file(here, e.to_string()))?;
+    let s = scenario(t).map_err(|e| fail(&e))?;
     let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("built-in grasp"))?;
     let start = std::time::Instant::now();
-    let (gsfs, stats) = Gsfs::build(&grasp.contacts, &grasp.gsfs)
-        .map_err(|e| InputError::file(here, e.to_string()))?;
+    let (gsfs, stats) = Gsfs::build(&grasp.contacts, &grasp.gsfs).map_err(|e| fail(&e))?;
     let chain = panda::chain();
     let r = optimize(
         &chain,
@@ -38,13 +34,13 @@ pub fn run_offline(task: &str) -> Result<bool, InputError> {
         &s.trajectory,
         &GuardOptions::default(),
     )
-    .map_err(|e| InputError::file(here, e.to_string()))?;
+    .map_err(|e| fail(&e))?;
     let elapsed = start.elapsed();
     // Independent re-check: predict the written result afresh.
     let mut p = Predictor::new(chain, grasp.object());
     let again = p
         .predict_joint_trajectory(&r.trajectory)
-        .map_err(|e| InputError::file(here, e.to_string()))?;
+        .map_err(|e| fail(&e))?;
     let m = evaluate(&gsfs, &again);
     let clean = m.first_violation.is_none() && r.unresolved.is_empty() && r.limits_ok;
 

@@ -7,6 +7,8 @@ use std::time::{Duration, Instant};
 
 use slipguard::grasp::Gsfs;
 use slipguard::io::InputError;
+
+use super::CliError;
 use slipguard::io::grasp_file::parse_grasp;
 use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::margin::{MarginSeries, evaluate};
@@ -18,8 +20,8 @@ use slipguard::trajectory::{JointTrajectory, Trajectory};
 use slipguard_rt::sidecar::SidecarStats;
 use slipguard_rt::sim::SimSummary;
 
-fn fail(msg: impl Into<String>) -> InputError {
-    InputError::file(Path::new("demo"), msg)
+fn fail(msg: impl Into<String>) -> CliError {
+    CliError::Demo(msg.into())
 }
 
 /// Largest step between consecutive samples relative to what the limits allow in one step:
@@ -60,11 +62,7 @@ fn terminate(child: &mut Child) {
     }
 }
 
-fn margins(
-    gsfs: &Gsfs,
-    p: &mut Predictor,
-    t: &JointTrajectory,
-) -> Result<MarginSeries, InputError> {
+fn margins(gsfs: &Gsfs, p: &mut Predictor, t: &JointTrajectory) -> Result<MarginSeries, CliError> {
     let s = p
         .predict_joint_trajectory(t)
         .map_err(|e| fail(e.to_string()))?;
@@ -77,14 +75,9 @@ fn us(ns: u64) -> f64 {
 
 /// Runs the online demo of `task`; `Ok(true)` when the executed trajectory is clean and
 /// continuous.
-pub fn run(task: &str) -> Result<bool, InputError> {
+pub fn run(task: &str) -> Result<bool, CliError> {
     let t = Task::parse(task).ok_or_else(|| {
-        InputError::field(
-            Path::new("demo"),
-            None,
-            "task",
-            format!("expected task1 or task2, found `{task}`"),
-        )
+        InputError::argument("task", format!("expected task1 or task2, found `{task}`"))
     })?;
     let s = scenario(t).map_err(|e| fail(e.to_string()))?;
     let dir: PathBuf = std::env::temp_dir().join(format!("slipguard-demo-{}", std::process::id()));

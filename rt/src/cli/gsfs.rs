@@ -1,5 +1,6 @@
 //! `slipguard gsfs`: build the grasp spatial force space and store it.
 
+use crate::cli::CliError;
 use slipguard::grasp::{BuildStats, Gsfs, GsfsKind};
 use slipguard::io::InputError;
 use slipguard::io::grasp_file::{GraspSpec, read_grasp};
@@ -18,7 +19,7 @@ pub fn build(
 }
 
 /// Runs `slipguard gsfs`.
-pub fn run(args: &GsfsArgs) -> Result<(), InputError> {
+pub fn run(args: &GsfsArgs) -> Result<(), CliError> {
     let spec = read_grasp(&args.grasp)?;
     let (g, st) = build(&spec, &args.grasp)?;
     let kind = match g.kind() {
@@ -47,7 +48,11 @@ pub fn run(args: &GsfsArgs) -> Result<(), InputError> {
         ),
     }
     if let Some(out) = &args.output {
-        write_text(out, &gsfs_json(&g))?;
+        let text = gsfs_json(&g).map_err(|source| CliError::Json {
+            path: out.clone(),
+            source,
+        })?;
+        write_text(out, &text)?;
         println!("stored      {}", out.display());
     }
     Ok(())

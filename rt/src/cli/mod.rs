@@ -1,4 +1,4 @@
-//! Command-line parsing and dispatch. Exit codes (INTERFACES.md): 0 success, 1 the guard
+//! Command-line parsing and dispatch. Exit codes (README, "Using it"): 0 success, 1 the guard
 //! could not make the trajectory safe, 2 bad input; 3 shared memory could not be set up
 //! (sidecar, sim).
 
@@ -15,6 +15,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use slipguard::io::{InputError, OutputError};
 
 /// slipguard: predicts the inertial wrench on a grasped object along a robot trajectory and
 /// keeps it inside what the grasp can resist.
@@ -54,9 +55,9 @@ enum Command {
 /// Arguments of `slipguard gsfs`.
 #[derive(clap::Args, Debug)]
 pub struct GsfsArgs {
-    /// Grasp file (TOML, INTERFACES.md).
+    /// Grasp file (TOML, README "File formats").
     pub grasp: PathBuf,
-    /// Write the H-representation (JSON, INTERFACES.md) here.
+    /// Write the H-representation (JSON, README "File formats") here.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
 }
@@ -64,7 +65,7 @@ pub struct GsfsArgs {
 /// Arguments of `slipguard analyze`.
 #[derive(clap::Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Grasp file (TOML, INTERFACES.md).
+    /// Grasp file (TOML, README "File formats").
     #[arg(long)]
     pub grasp: PathBuf,
     /// Joint (`t,q1..q7[,dq..,ddq..]`) or Cartesian (`t,x,y,z,qw,qx,qy,qz`) trajectory CSV.
@@ -97,52 +98,83 @@ pub struct AnalyzeArgs {
     pub dt: Option<f64>,
 }
 
+/// Why a command failed, with the exit code it ends with (README, "Using it": 2 bad input, 3
+/// shared memory; 1, "not made safe", is an outcome, not an error).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A bad file, format or argument (exit code 2).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// An output file could not be written (exit code 2).
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A report could not be turned into JSON (exit code 2, as a bad value; serde_json
+    /// fails only on a map with non-string keys, which no report has).
+    #[error("{path}: cannot serialise the report: {source}")]
+    Json {
+        /// The report's file.
+        path: PathBuf,
+        /// serde_json's reason.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The sidecar stopped with an error (its own exit code).
+    #[error(transparent)]
+    Sidecar(#[from] slipguard_rt::sidecar::SidecarError),
+    /// The simulated robot stopped with an error (its own exit code).
+    #[error(transparent)]
+    Sim(#[from] slipguard_rt::sim::SimError),
+    /// The demo could not run to its end: a process it started failed or left no result
+    /// (exit code 1: the demo did not show a clean run).
+    #[error("demo: {0}")]
+    Demo(String),
+}
+
+impl CliError {
+    /// The process's exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        use slipguard_rt::{sidecar::SidecarError, sim::SimError};
+        match self {
+            Self::Input(_) | Self::Output(_) | Self::Json { .. } => 2,
+            Self::Sidecar(SidecarError::Input(_) | SidecarError::Output(_)) => 2,
+            Self::Sim(SimError::Input(_) | SimError::Output(_)) => 2,
+            Self::Sidecar(SidecarError::Ipc(_)) | Self::Sim(SimError::Ipc(_)) => 3,
+            Self::Demo(_) => 1,
+        }
+    }
+
+    /// The JSON text of `value` for the report at `path`, or why not.
+    pub fn json<T: serde::Serialize>(path: &std::path::Path, value: &T) -> Result<String, Self> {
+        serde_json::to_string_pretty(value).map_err(|source| Self::Json {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
 /// Parses the command line, runs the command and maps its outcome to an exit code.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
+    let safe = |r: Result<bool, CliError>| r.map(|ok| if ok { 0 } else { 1 });
+    let done = |r: Result<(), CliError>| r.map(|()| 0);
     let result = match cli.command {
-        Command::Gsfs(a) => gsfs::run(&a),
-        Command::Scenario(a) => scenario::run(&a),
-        Command::Optimize(a) => match optimize::run(&a) {
-            Ok(true) => Ok(()),
-            Ok(false) => return ExitCode::from(1),
-            Err(e) => Err(e),
-        },
-        Command::Analyze(a) => analyze::run(&a),
-        Command::Demo { task, offline } => {
-            let r = if offline {
-                demo::run_offline(&task)
-            } else {
-                demo_online::run(&task)
-            };
-            match r {
-                Ok(true) => Ok(()),
-                Ok(false) => return ExitCode::from(1),
-                Err(e) => Err(e),
-            }
-        }
-        Command::Sidecar(a) => match slipguard_rt::sidecar::run(&a) {
-            Ok(_) => Ok(()),
-            Err(slipguard_rt::sidecar::SidecarError::Input(e)) => Err(e),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(3);
-            }
-        },
-        Command::Sim(a) => match slipguard_rt::sim::run(&a) {
-            Ok(_) => Ok(()),
-            Err(slipguard_rt::sim::SimError::Input(e)) => Err(e),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(3);
-            }
-        },
+        Command::Gsfs(a) => done(gsfs::run(&a)),
+        Command::Scenario(a) => done(scenario::run(&a)),
+        Command::Optimize(a) => safe(optimize::run(&a)),
+        Command::Analyze(a) => done(analyze::run(&a)),
+        Command::Demo { task, offline } => safe(if offline {
+            demo::run_offline(&task)
+        } else {
+            demo_online::run(&task)
+        }),
+        Command::Sidecar(a) => done(slipguard_rt::sidecar::run(&a).map(drop).map_err(Into::into)),
+        Command::Sim(a) => done(slipguard_rt::sim::run(&a).map(drop).map_err(Into::into)),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -1,5 +1,6 @@
 //! `slipguard optimize`: the offline guard on a trajectory file.
 
+use crate::cli::CliError;
 use std::path::{Path, PathBuf};
 
 use slipguard::guard::plan::{
@@ -18,7 +19,7 @@ use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 /// Arguments of `slipguard optimize`.
 #[derive(clap::Args, Debug)]
 pub struct OptimizeArgs {
-    /// Grasp file (TOML, INTERFACES.md).
+    /// Grasp file (TOML, README "File formats").
     #[arg(long)]
     pub grasp: PathBuf,
     /// Joint or Cartesian trajectory CSV.
@@ -83,17 +84,11 @@ impl StrategyArg {
     }
 }
 
-fn bad(path: &Path, field: &str, msg: String) -> InputError {
-    InputError::field(path, None, field, msg)
-}
-
 fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     let mut o = GuardOptions::default();
-    let cli = Path::new("command line");
     if let Some(s) = a.safety {
         if !(s.is_finite() && s >= 0.0) {
-            return Err(bad(
-                cli,
+            return Err(InputError::argument(
                 "--safety",
                 format!("expected a margin ≥ 0, found {s}"),
             ));
@@ -102,8 +97,7 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     }
     if let Some(k) = a.k1 {
         if !(k.is_finite() && k >= 0.0) {
-            return Err(bad(
-                cli,
+            return Err(InputError::argument(
                 "--k1",
                 format!("expected a weight ≥ 0, found {k}"),
             ));
@@ -112,8 +106,7 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     }
     if let Some(d) = a.max_angle_deg {
         if !(d.is_finite() && d > 0.0 && d <= 180.0) {
-            return Err(bad(
-                cli,
+            return Err(InputError::argument(
                 "--max-angle-deg",
                 format!("expected (0, 180] degrees, found {d}"),
             ));
@@ -122,8 +115,7 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     }
     if let Some(f) = a.limit_factor {
         if !(f.is_finite() && f > 0.0 && f <= 1.0) {
-            return Err(bad(
-                cli,
+            return Err(InputError::argument(
                 "--limit-factor",
                 format!("expected (0, 1], found {f}"),
             ));
@@ -232,7 +224,7 @@ fn count(n: usize, what: &str) -> String {
 /// Verdicts, in order: unreadable or infeasible input (joint limits) is an error (exit 2);
 /// an input that is already safe is written back unchanged (exit 0); else the corrected
 /// trajectory (exit 0), or the slowed-down fallback or nothing (exit 1).
-pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
+pub fn run(args: &OptimizeArgs) -> Result<bool, CliError> {
     let opts = options(args)?;
     let grasp = read_grasp(&args.grasp)?;
     let chain = grasp.chain(&args.grasp)?;
@@ -434,19 +426,23 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
         let predicted = p
             .predict_joint_trajectory(&r.trajectory)
             .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
+        let json = |source| CliError::Json {
+            path: j.clone(),
+            source,
+        };
         let mut report = serde_json::to_value(
             AnalysisReport::from_prediction(&predicted, r.trajectory.dt(), loaded.warnings.clone())
                 .with_margins(gsfs.facets(), &r.margins),
         )
-        .map_err(|e| InputError::file(j, e.to_string()))?;
+        .map_err(json)?;
         if let Some(o) = report.as_object_mut() {
             o.insert(
                 "corrections".into(),
-                serde_json::to_value(&r.corrections).unwrap_or_default(),
+                serde_json::to_value(&r.corrections).map_err(json)?,
             );
             o.insert(
                 "slowdowns".into(),
-                serde_json::to_value(&r.slowdowns).unwrap_or_default(),
+                serde_json::to_value(&r.slowdowns).map_err(json)?,
             );
             o.insert("iterations".into(), r.iterations.into());
             o.insert("duration_before".into(), r.duration_before.into());
@@ -454,14 +450,11 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, InputError> {
             o.insert("limits_ok".into(), r.limits_ok.into());
             o.insert(
                 "unresolved".into(),
-                serde_json::to_value(&r.unresolved).unwrap_or_default(),
+                serde_json::to_value(&r.unresolved).map_err(json)?,
             );
             o.insert("slowdown".into(), r.slowdown.into());
         }
-        write_text(
-            j,
-            &serde_json::to_string_pretty(&report).unwrap_or_default(),
-        )?;
+        write_text(j, &CliError::json(j, &report)?)?;
     }
     Ok(resolved && r.limits_ok)
 }

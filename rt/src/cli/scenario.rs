@@ -1,6 +1,7 @@
 //! `slipguard scenario task1|task2|fast-start1..6|pick-and-place --out DIR [--robot
 //! panda|fr3] [--duration S --seed N]`: write a built-in scenario's grasp and trajectory.
 
+use crate::cli::CliError;
 use std::path::PathBuf;
 
 use slipguard::io::InputError;
@@ -47,9 +48,7 @@ fn build(args: &ScenarioArgs) -> Result<Scenario, InputError> {
     }
     if args.task == "pick-and-place" {
         if !(args.duration.is_finite() && (3.0..=3600.0).contains(&args.duration)) {
-            return Err(InputError::field(
-                std::path::Path::new("command line"),
-                None,
+            return Err(InputError::argument(
                 "--duration",
                 format!("expected 3 to 3600 s, found {}", args.duration),
             ));
@@ -76,7 +75,7 @@ fn build(args: &ScenarioArgs) -> Result<Scenario, InputError> {
 }
 
 /// Writes the UR5e scenario: grasp.toml, ur5e.urdf beside it, trajectory.csv.
-fn run_ur5e(args: &ScenarioArgs) -> Result<(), InputError> {
+fn run_ur5e(args: &ScenarioArgs) -> Result<(), CliError> {
     let (grasp_text, urdf, traj) = slipguard::scenario::ur5e_swing()
         .map_err(|e| InputError::file(&args.out, format!("built-in scenario failed: {e}")))?;
     std::fs::create_dir_all(&args.out)
@@ -99,15 +98,13 @@ fn run_ur5e(args: &ScenarioArgs) -> Result<(), InputError> {
 }
 
 /// Runs `slipguard scenario`.
-pub fn run(args: &ScenarioArgs) -> Result<(), InputError> {
+pub fn run(args: &ScenarioArgs) -> Result<(), CliError> {
     if args.task == "ur5e-swing" {
         return run_ur5e(args);
     }
     let s = build(args)?;
     let chain = slipguard::robot::builtin(&args.robot).ok_or_else(|| {
-        InputError::field(
-            std::path::Path::new("command line"),
-            None,
+        InputError::argument(
             "--robot",
             format!("expected panda or fr3, found `{}`", args.robot),
         )
@@ -117,7 +114,8 @@ pub fn run(args: &ScenarioArgs) -> Result<(), InputError> {
         return Err(InputError::file(
             &args.out,
             "the built-in grasp has no single `robot = \"panda\"` line to change",
-        ));
+        )
+        .into());
     }
     let grasp_text = s
         .grasp_toml
@@ -129,7 +127,8 @@ pub fn run(args: &ScenarioArgs) -> Result<(), InputError> {
                 "the built-in trajectory breaks a limit of {} at sample {i}: {v}",
                 chain.name()
             ),
-        ));
+        )
+        .into());
     }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| InputError::file(&args.out, format!("cannot create folder: {e}")))?;
