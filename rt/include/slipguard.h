@@ -1,4 +1,4 @@
-/* slipguard shared-memory payloads, layout version 3 (INTERFACES.md, README changelog),
+/* slipguard shared-memory payloads, layout version 3 (README "Shared-memory messages" and changelog),
  * and the robot-side library libslipguard_robot (rt/capi) at the end of this file.
  * #[repr(C)] in Rust (rt/src/messages.rs); native-endian; times in CLOCK_MONOTONIC ns;
  * joints in rad, rad/s, rad/s². Checked against the Rust layout by rt/tests/layout.rs. */

@@ -1,4 +1,4 @@
-"""slipguard shared-memory payloads (layout version 3; INTERFACES.md, README changelog)
+"""slipguard shared-memory payloads (layout version 3; README "Shared-memory messages" and changelog)
 as ctypes structures.
 
 The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by

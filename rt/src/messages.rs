@@ -1,4 +1,4 @@
-//! Shared-memory payloads of INTERFACES.md ("Shared-memory services"): `#[repr(C)]`,
+//! Shared-memory payloads of the README's "Shared-memory messages" and "The online guard": `#[repr(C)]`,
 //! fixed-size, native-endian (little-endian on every supported machine), `version` first.
 //! Times are `CLOCK_MONOTONIC` nanoseconds of the robot's machine; joint values are rad,
 //! rad/s, rad/s². `rt/include/slipguard.h` (C) and `rt/python/slipguard_msgs.py` (ctypes)

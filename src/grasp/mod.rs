@@ -3,9 +3,10 @@
 
 mod contact;
 pub mod gsfs;
-pub mod hull;
+mod hull;
 pub mod oracle;
 pub mod utilisation;
 
 pub use contact::{Contact, ScaledWrench};
 pub use gsfs::{BuildStats, Generators, Gsfs, GsfsError, GsfsKind, GsfsOptions};
+pub use hull::{HullError, Row6};
