@@ -149,9 +149,9 @@ pub struct IngestReport {
     /// Samples that were cached with a different input (a replan).
     pub replanned: usize,
     /// Cached samples compared bit for bit with the new ones (the others were new, or
-    /// vouched for by the planner's [`Revision`]).
+    /// vouched for by the planner's [`Revision`](super::Revision)).
     pub compared: usize,
-    /// The planner's [`Revision`] was refused: a sample it vouched for differed (every
+    /// The planner's [`Revision`](super::Revision) was refused: a sample it vouched for differed (every
     /// sample was compared instead).
     pub revision_refused: bool,
 }
@@ -648,7 +648,7 @@ impl OnlineGuard {
     /// position, velocity and acceleration (rad, rad/s, rad/s²; the robot's executed
     /// setpoint minus the plan) at wall time `t_ns` (ns, CLOCK_MONOTONIC). From there the
     /// horizon carries a jerk-limited settle of that offset to rest (within the headroom the
-    /// plan leaves, the first of [`SETTLE_SECS`] that Ruckig can place), held after it; the
+    /// plan leaves, the first of 0.3, 0.2, 0.5 and 0.1 s that Ruckig can place), held after it; the
     /// samples before `t_ns` hold the offset. So a guard that (re)starts while the robot
     /// executes an earlier guard's correction, and cannot learn what that correction was
     /// ([`OnlineGuard::adopt_horizon`]), continues at least from the robot's state itself,
@@ -1060,7 +1060,7 @@ impl OnlineGuard {
         Ok(report)
     }
 
-    /// How many leading samples of `la` the planner's [`Revision`] vouches for, so that
+    /// How many leading samples of `la` the planner's [`Revision`](super::Revision) vouches for, so that
     /// they need no comparison: none without one, off the grid, or unless its number is
     /// the last taken one's (all) or one more (those before `changed_from`); never past
     /// the last taken horizon's end (samples cached from earlier, longer horizons are

@@ -289,7 +289,7 @@ pub type SampleRef<'a> = (&'a [f64], &'a [f64], &'a [f64]);
 
 impl BatchPredictor {
     /// The batch layout of `chain` holding `object`; an error for a chain of more than
-    /// [`MAX_JOINTS`] joints.
+    /// [`crate::robot::DOF`] joints.
     pub fn new(chain: &Chain, object: &GraspedObject) -> Result<Self, ChainError> {
         if chain.dof() > MAX_JOINTS {
             return Err(ChainError::DofMismatch {
