@@ -178,7 +178,9 @@ impl RuckigErrorHandler for QuietErrors {
 
 /// The Ruckig generator and its buffers.
 pub struct Retimer {
-    limits: JointLimits,
+    /// The limits in 7 slots (see [`Retimer::limit_arrays`]), packed once here rather than
+    /// from the `Vec`s on every call.
+    limits: LimitArrays,
     /// Joints of the arrays it re-times: 7, or 6 (then carried in 7 slots, the seventh a
     /// phantom that never moves; [`Retimer::retime`] takes 6-joint arrays, the 7-slot methods
     /// take arrays of 7 slots whose seventh stays 0).
@@ -209,7 +211,8 @@ type Room = (
 
 type State<'a> = (&'a [f64; DOF], &'a [f64; DOF], &'a [f64; DOF]);
 
-/// The joint limits as fixed arrays.
+/// The joint limits as fixed arrays, packed once when the re-timer is made.
+#[derive(Debug, Clone, Copy)]
 struct LimitArrays {
     q_min: [f64; DOF],
     q_max: [f64; DOF],
@@ -264,6 +267,29 @@ fn room_over(
     Ok(room)
 }
 
+/// `limits` in 7 slots: the slots past a 6-joint chain's joints get limits of ±1 (their
+/// motion is zero, and finite limits keep Ruckig's input valid); a missing value is
+/// unlimited.
+fn pack_limits(limits: &JointLimits) -> LimitArrays {
+    let d = limits.len();
+    let pick = |v: &[f64], missing: f64| -> [f64; DOF] {
+        std::array::from_fn(|k| {
+            if k >= d {
+                missing.signum()
+            } else {
+                v.get(k).copied().unwrap_or(missing)
+            }
+        })
+    };
+    LimitArrays {
+        q_min: pick(&limits.q_min, f64::NEG_INFINITY),
+        q_max: pick(&limits.q_max, f64::INFINITY),
+        dq_max: pick(&limits.dq_max, f64::INFINITY),
+        ddq_max: pick(&limits.ddq_max, f64::INFINITY),
+        dddq_max: pick(&limits.dddq_max, f64::INFINITY),
+    }
+}
+
 impl Retimer {
     /// A re-timer for `limits` (of 7 joints, or of 6: see [`Retimer::retime`]) at time step
     /// `dt` (s).
@@ -273,7 +299,7 @@ impl Retimer {
         }
         let input = InputParameter::<DOF>::new(None);
         Ok(Self {
-            limits: limits.clone(),
+            limits: pack_limits(limits),
             dof: limits.len(),
             padded: [Vec::new(), Vec::new(), Vec::new()],
             dt,
@@ -655,24 +681,7 @@ impl Retimer {
     /// 6-joint chain get limits of 1 (rad, rad/s, …): their motion is zero, and finite
     /// limits keep Ruckig's input valid.
     fn limit_arrays(&self) -> LimitArrays {
-        let d = self.dof;
-        let pick = |v: &[f64], missing: f64| -> [f64; DOF] {
-            std::array::from_fn(|k| {
-                if k >= d {
-                    missing.signum()
-                } else {
-                    v.get(k).copied().unwrap_or(missing)
-                }
-            })
-        };
-        let lim = &self.limits;
-        LimitArrays {
-            q_min: pick(&lim.q_min, f64::NEG_INFINITY),
-            q_max: pick(&lim.q_max, f64::INFINITY),
-            dq_max: pick(&lim.dq_max, f64::INFINITY),
-            ddq_max: pick(&lim.ddq_max, f64::INFINITY),
-            dddq_max: pick(&lim.dddq_max, f64::INFINITY),
-        }
+        self.limits
     }
 
     /// Adds the joint offset `delta` (rad) to samples `hold_start..=hold_end` of the flat
