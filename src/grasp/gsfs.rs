@@ -227,6 +227,30 @@ impl Generators {
 
 /// The grasp spatial force space as stored and evaluated: structure-of-arrays rows (one
 /// array per wrench component) for branch-light, vectorisable loops.
+///
+/// # Example
+///
+/// A 37 g cube resting on a plate (paper Task 1): at rest it needs `m·g` upwards and is
+/// inside; pushed sideways by more than its four contacts' friction can hold, it is outside.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use slipguard::grasp::Gsfs;
+/// use slipguard::io::grasp_file::parse_grasp;
+/// use slipguard::scenario::{Task, scenario};
+/// use slipguard::spatial::Force;
+///
+/// let s = scenario(Task::Task1)?;
+/// let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("task1_cube.toml"))?;
+/// let (gsfs, stats) = Gsfs::build(&grasp.contacts, &grasp.gsfs)?;
+/// assert_eq!(stats.facets, 108);
+/// let weight = 0.037 * 9.81; // N
+/// let at_rest = Force::new(Vector3::zeros(), Vector3::new(0.0, 0.0, weight));
+/// assert!(gsfs.margin(&at_rest) < 0.0);
+/// let sliding = Force::new(Vector3::zeros(), Vector3::new(weight, 0.0, weight)); // μ = 0.35
+/// assert!(gsfs.margin(&sliding) > 0.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gsfs {
     kind: GsfsKind,

@@ -12,6 +12,28 @@ use crate::trajectory::{JointTrajectory, Trajectory};
 
 /// The chain, the object and the per-sample buffers: everything one prediction needs,
 /// allocated once. [`Predictor::predict`] allocates nothing.
+///
+/// # Example
+///
+/// The Panda standing still in its ready pose holds the cube level: the required wrench
+/// (in the object frame `B`, angular part first) is the weight, `m·g` along `z_B`.
+///
+/// ```
+/// use slipguard::io::grasp_file::parse_grasp;
+/// use slipguard::predict::Predictor;
+/// use slipguard::robot::panda;
+/// use slipguard::scenario::{Task, scenario};
+///
+/// let s = scenario(Task::Task1)?;
+/// let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("task1_cube.toml"))?;
+/// let mut p = Predictor::new(panda::chain(), grasp.object());
+/// let start = s.trajectory.samples().next().ok_or("empty trajectory")?;
+/// let rest = p.predict(start.q, &[0.0; 7], &[0.0; 7])?;
+/// let weight = grasp.object().inertia.mass * 9.81;
+/// assert!((rest.wrench.linear.norm() - weight).abs() < 1e-9);
+/// assert!(rest.wrench.linear.z > 0.99 * weight, "the plate is level at the start");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Predictor {
     chain: Chain,
