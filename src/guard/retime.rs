@@ -178,8 +178,8 @@ impl RuckigErrorHandler for QuietErrors {
 
 /// The Ruckig generator and its buffers.
 pub struct Retimer {
-    /// The limits in 7 slots (see [`Retimer::limit_arrays`]), packed once here rather than
-    /// from the `Vec`s on every call.
+    /// The limits in 7 slots ([`pack_limits`]), packed once here rather than from the
+    /// `Vec`s on every call.
     limits: LimitArrays,
     /// Joints of the arrays it re-times: 7, or 6 (then carried in 7 slots, the seventh a
     /// phantom that never moves; [`Retimer::retime`] takes 6-joint arrays, the 7-slot methods
@@ -483,7 +483,7 @@ impl Retimer {
         {
             return Err(RetimeError::Shape);
         }
-        let lim = self.limit_arrays();
+        let lim = self.limits;
         let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
         for i in start..n {
             for k in 0..DOF {
@@ -567,7 +567,7 @@ impl Retimer {
         {
             return Err(RetimeError::Shape);
         }
-        let lim = self.limit_arrays();
+        let lim = self.limits;
         let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
         for i in start..n {
             for k in 0..DOF {
@@ -677,13 +677,6 @@ impl Retimer {
         r
     }
 
-    /// The limits as arrays (a missing position limit is ±∞). The phantom slots of a
-    /// 6-joint chain get limits of 1 (rad, rad/s, …): their motion is zero, and finite
-    /// limits keep Ruckig's input valid.
-    fn limit_arrays(&self) -> LimitArrays {
-        self.limits
-    }
-
     /// Adds the joint offset `delta` (rad) to samples `hold_start..=hold_end` of the flat
     /// (`n × 7`) arrays, reached from zero at `start` and returning to zero at `end` by
     /// jerk-limited segments of their original durations, within the headroom the motion
@@ -720,7 +713,7 @@ impl Retimer {
         delta: &[f64; DOF],
     ) -> Result<(), RetimeError> {
         let dt = self.dt;
-        let lim = self.limit_arrays();
+        let lim = self.limits;
         let n = q.len() / DOF;
         let HoldWindow {
             start,
