@@ -19,7 +19,8 @@ fn bench(c: &mut Criterion) {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(chain.clone(), g.object());
+    let object = g.object();
+    let mut p = Predictor::new(&chain, &object);
     let t = &s.trajectory;
     let k = 1003;
     let (a, b) = (t.sample(k - 1).unwrap(), t.sample(k).unwrap());

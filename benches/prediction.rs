@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(obj.required_wrench(black_box(&state))))
     });
 
-    let mut p = Predictor::new(chain.clone(), obj.clone());
+    let mut p = Predictor::new(&chain, &obj);
     let mut k = 0;
     c.bench_function("predict_per_sample_motion_and_wrench", |b| {
         b.iter(|| {

@@ -97,7 +97,7 @@ fn main() {
                         })
                     }
                     None => {
-                        let mut p = Predictor::new(chain.clone(), obj.clone());
+                        let mut p = Predictor::new(&chain, &obj);
                         match uniform_slowdown(&mut p, &gs, t, safety).expect("predict") {
                             Some((f, slowed)) => json!({
                                 "added": slowed.duration() - t.duration(),
@@ -117,7 +117,7 @@ fn main() {
             results.insert(label.into(), row);
         }
         // The path constraint for TOPP-RA.
-        let mut p = Predictor::new(chain.clone(), obj.clone());
+        let mut p = Predictor::new(&chain, &obj);
         let zero = [0.0; 7];
         let w = |p: &mut Predictor, q: &[f64], dq: &[f64], ddq: &[f64]| {
             let f = p.predict(q, dq, ddq).expect("prediction").wrench;

@@ -30,14 +30,15 @@
 //! let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("task1_cube.toml"))?;
 //! let (gsfs, _stats) = Gsfs::build(&grasp.contacts, &grasp.gsfs)?;
 //! let chain = panda::chain();
-//! let mut predictor = Predictor::new(chain.clone(), grasp.object());
+//! let object = grasp.object();
+//! let mut predictor = Predictor::new(&chain, &object);
 //!
 //! // Margin > 0: the required wrench is outside what the grasp can resist.
 //! let before = evaluate(&gsfs, &predictor.predict_joint_trajectory(&s.trajectory)?);
 //! assert!(before.worst_margin > 0.0);
 //!
 //! // Reorient the object where it would slip, re-time around it, keep the duration.
-//! let fixed = optimize(&chain, &grasp.object(), &gsfs, &s.trajectory, &GuardOptions::default())?;
+//! let fixed = optimize(&chain, &object, &gsfs, &s.trajectory, &GuardOptions::default())?;
 //! let after = evaluate(&gsfs, &predictor.predict_joint_trajectory(&fixed.trajectory)?);
 //! assert!(after.worst_margin <= 0.0 && fixed.limits_ok);
 //! assert_eq!(fixed.trajectory.duration(), s.trajectory.duration());

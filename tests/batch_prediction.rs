@@ -40,7 +40,7 @@ fn states(dof: usize, n: usize, seed: u64, range: f64) -> Vec<[Vec<f64>; 3]> {
 
 /// Every sample batched against the scalar path; the worst relative difference.
 fn compare(chain: &Chain, object: &GraspedObject, xs: &[[Vec<f64>; 3]]) -> f64 {
-    let mut scalar = Predictor::new(chain.clone(), object.clone());
+    let mut scalar = Predictor::new(chain, object);
     let batch = BatchPredictor::new(chain, object).unwrap();
     assert_eq!(batch.dof(), chain.dof());
     let mut worst = 0.0f64;
@@ -160,7 +160,7 @@ fn batched_and_scalar_predictions_agree_on_the_panda_the_ur5e_and_general_axes()
 fn batched_margins_agree_with_scalar_margins_on_task1_and_the_three_finger_grasp() {
     let chain = panda::chain();
     let object = task1_object();
-    let mut scalar = Predictor::new(chain.clone(), object.clone());
+    let mut scalar = Predictor::new(&chain, &object);
     let batch = BatchPredictor::new(&chain, &object).unwrap();
     for name in ["task1_cube.toml", "three_finger.toml"] {
         let g = slipguard::io::grasp_file::read_grasp(&common::data(name)).unwrap();

@@ -30,10 +30,11 @@ fn level_mount_at_ready() -> Pose {
 
 #[test]
 fn resting_cube_held_level_needs_its_weight() {
-    let mut p = Predictor::new(
+    let (chain, object) = (
         panda::chain(),
         GraspedObject::new(cube(), level_mount_at_ready()),
     );
+    let mut p = Predictor::new(&chain, &object);
     let r = p.predict(&panda::Q_READY, &[0.0; 7], &[0.0; 7]).unwrap();
     let w = r.wrench.to_array();
     let expect = [0.0, 0.0, 0.0, 0.0, 0.0, M * 9.81];
@@ -81,7 +82,8 @@ fn pure_lateral_acceleration_needs_m_times_a() {
         .collect();
     let traj = Trajectory::Cartesian(CartesianTrajectory::new(0.0, dt, poses).unwrap());
     let mount = Pose::from_parts(Translation3::new(0.0, 0.0, 0.1), flip); // B level again
-    let mut p = Predictor::new(panda::chain(), GraspedObject::new(cube(), mount));
+    let (chain, object) = (panda::chain(), GraspedObject::new(cube(), mount));
+    let mut p = Predictor::new(&chain, &object);
     let series = p.predict_trajectory(&traj).unwrap();
     for s in &series.samples {
         let w = s.wrench.to_array();
@@ -201,7 +203,8 @@ fn finite_differences_of_poses_reproduce_velocity_acceleration_and_newton_euler(
         Translation3::new(0.02, -0.01, 0.12),
         Rotation3::new(Vector3::new(0.3, -0.2, 0.5)),
     );
-    let mut p = Predictor::new(panda::chain(), GraspedObject::new(inertia, mount));
+    let (chain, object) = (panda::chain(), GraspedObject::new(inertia, mount));
+    let mut p = Predictor::new(&chain, &object);
     let h = 1e-4;
     let mut worst = [0.0f64; 5];
     for k in 0..40 {

@@ -177,7 +177,8 @@ fn orientation_limited_to_20_degrees_falls_back_to_slowing_down() {
 /// The margins of `t` predicted from scratch, independently of the guard's bookkeeping.
 fn margins_from_scratch(g: &GraspSpec, t: &JointTrajectory) -> Vec<f64> {
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
     evaluate(&gs, &p.predict_joint_trajectory(t).unwrap()).margins
 }
 

@@ -28,7 +28,7 @@ fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
     let obj = g.object();
     let input_bytes = 3 * t.len() * t.dof() * std::mem::size_of::<f64>();
     let before = {
-        let mut p = Predictor::new(chain.clone(), obj.clone());
+        let mut p = Predictor::new(&chain, &obj);
         evaluate(&gs, &p.predict_joint_trajectory(t).unwrap())
     };
     let slips = before.violations.len();
@@ -63,7 +63,7 @@ fn six_hundred_seconds_with_many_slips_end_clean_in_bounded_memory() {
         r.unresolved
     );
     let out = &r.trajectory;
-    let mut p = Predictor::new(chain.clone(), obj.clone());
+    let mut p = Predictor::new(&chain, &obj);
     let after = evaluate(&gs, &p.predict_joint_trajectory(out).unwrap());
     let safety = GuardOptions::default().reorient.safety;
     assert!(

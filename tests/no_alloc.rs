@@ -24,7 +24,7 @@ fn prediction_allocates_nothing_per_sample() {
             nalgebra::Rotation3::identity(),
         ),
     );
-    let mut p = Predictor::new(chain.clone(), obj);
+    let mut p = Predictor::new(&chain, &obj);
     let mut data = ChainData::new(&chain);
     let (mut q, mut dq, mut ddq) = (panda::Q_READY, [0.0; 7], [0.0; 7]);
     let (acc, allocs, _) = counted(|| {
@@ -113,7 +113,8 @@ fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let chain = panda::chain();
-    let mut p = Predictor::new(chain.clone(), g.object());
+    let object = g.object();
+    let mut p = Predictor::new(&chain, &object);
     let t = &s.trajectory;
     let k = 1003;
     let (a, b) = (t.sample(k - 1).unwrap(), t.sample(k).unwrap());

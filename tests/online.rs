@@ -93,12 +93,9 @@ struct Played {
 fn play_task(task: Task, step: usize, horizon: usize) -> Played {
     let (mut g, traj) = guard(task, OnlineOptions::default());
     let plan = plan_of(&traj);
-    let mut p = Predictor::new(panda::chain(), {
-        let s = scenario(task).unwrap();
-        parse_grasp(s.grasp_toml, std::path::Path::new("g.toml"))
-            .unwrap()
-            .object()
-    });
+    // The guard's own model, shared (an `Arc`), so that the check predicts what it guards.
+    let model = g.model().clone();
+    let mut p = Predictor::new(model.chain(), model.object());
     let before = evaluate(g.gsfs(), &p.predict_joint_trajectory(&traj).unwrap());
     let (exec, states) = play(&mut g, &plan, 5_000_000_000, 300, step, horizon);
     let after = evaluate(
@@ -197,6 +194,28 @@ fn full_and_incremental_prediction_agree_bit_for_bit() {
     let (eb, _) = play(&mut b, &plan, 1_000_000_000, 10, 2, CAPACITY);
     assert_eq!(ea.q, eb.q);
     assert_eq!(ea.ddq, eb.ddq);
+}
+
+#[test]
+fn guards_sharing_one_model_are_independent_workspaces() {
+    // One model (chain, object, GSFS, settings) behind an `Arc`, three workspaces: the first
+    // is driven through the whole task, corrections included, before the others start, so any
+    // state it left in the model would show in theirs.
+    let (mut alone, traj) = guard(Task::Task1, OnlineOptions::default());
+    let model = alone.model().clone();
+    let mut first = OnlineGuard::with_model(model.clone()).unwrap();
+    let mut second = OnlineGuard::with_model(model).unwrap();
+    let plan = plan_of(&traj);
+    let (e1, _) = play(&mut first, &plan, 1_000_000_000, 10, 2, CAPACITY);
+    assert!(first.total_corrections() > 0, "the task needs corrections");
+    let (e2, _) = play(&mut second, &plan, 1_000_000_000, 10, 2, CAPACITY);
+    let (e0, _) = play(&mut alone, &plan, 1_000_000_000, 10, 2, CAPACITY);
+    for e in [&e1, &e2] {
+        assert_eq!(e.q, e0.q);
+        assert_eq!(e.dq, e0.dq);
+        assert_eq!(e.ddq, e0.ddq);
+    }
+    assert_eq!(second.total_corrections(), first.total_corrections());
 }
 
 #[test]

@@ -40,7 +40,8 @@ fn a_ur5e_swing_is_made_clean_online_on_six_joints_in_seven_slots() {
     let mut guard = guard(&g, &chain);
     let plan = plan_of(&traj);
     assert!(plan.q.iter().all(|r| r[6] == 0.0));
-    let mut p = Predictor::new(chain.clone(), g.object());
+    let object = g.object();
+    let mut p = Predictor::new(&chain, &object);
     let before = evaluate(guard.gsfs(), &p.predict_joint_trajectory(&traj).unwrap());
     assert!(
         before.worst_margin > 0.0,

@@ -128,7 +128,8 @@ fn object_poses(t: &JointTrajectory, mount: &Pose) -> Vec<Pose> {
         slipguard::spatial::Inertia::solid_box(0.037, ::nalgebra::Vector3::new(0.05, 0.05, 0.05)),
         *mount,
     );
-    let mut p = Predictor::new(panda::chain(), g);
+    let chain = panda::chain();
+    let mut p = Predictor::new(&chain, &g);
     p.predict_joint_trajectory(t)
         .unwrap()
         .samples
@@ -178,7 +179,8 @@ fn task1_cube_slides_off_the_original_where_predicted_and_stays_on_the_optimized
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
     let series = p.predict_joint_trajectory(&s.trajectory).unwrap();
     let m = slipguard::margin::evaluate(&gs, &series);
     let v = m.violations[0];

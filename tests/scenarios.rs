@@ -47,7 +47,8 @@ fn run(task: Task) -> Outcome {
     feasible_and_at_rest(&format!("{task:?}"), j);
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("grasp.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
     let series = p.predict_joint_trajectory(j).unwrap();
     let m = evaluate(&gs, &series);
     let v = m.violations.first().copied().unwrap();
@@ -98,7 +99,8 @@ fn generated_checks(name: &str, s: &slipguard::scenario::Scenario) -> usize {
     feasible_and_at_rest(name, j);
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
     evaluate(&gs, &p.predict_joint_trajectory(j).unwrap())
         .violations
         .len()

@@ -129,7 +129,8 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
     assert_eq!(first_limit_violation(&chain, &traj), None);
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let margins = |t: &JointTrajectory| {
-        let mut p = Predictor::new(chain.clone(), g.object());
+        let object = g.object();
+        let mut p = Predictor::new(&chain, &object);
         evaluate(&gs, &p.predict_joint_trajectory(t).unwrap())
     };
     let before = margins(&traj);

@@ -182,7 +182,8 @@ fn worst_margin(t: &JointTrajectory) -> (f64, bool) {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, Path::new("g.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(panda::chain(), g.object());
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
     let m = evaluate(&gs, &p.predict_joint_trajectory(t).unwrap());
     (m.worst_margin, m.first_violation.is_none())
 }

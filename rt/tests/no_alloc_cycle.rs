@@ -96,7 +96,8 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             rows(t.accelerations(), d),
         );
         let n = pq.len();
-        let mut p = Predictor::new(chain.clone(), g.object());
+        let object = g.object();
+        let mut p = Predictor::new(&chain, &object);
         *corrected = zeroed();
         let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(2 * n);
         let t_plan = t_now + preroll as u64 * DT_NS;

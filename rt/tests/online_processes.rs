@@ -118,7 +118,8 @@ fn run_processes(
     assert!(st.success(), "sidecar exit: {st}");
 
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let mut p = Predictor::new(chain.clone(), g.object());
+    let object = g.object();
+    let mut p = Predictor::new(&chain, &object);
     let before = evaluate(&gs, &p.predict_joint_trajectory(trajectory).unwrap());
     let Trajectory::Joint(exec) = read_trajectory(&log, &chain, ReadOptions::default())
         .unwrap()

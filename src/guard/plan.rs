@@ -319,12 +319,12 @@ impl Snapshot {
 }
 
 /// What one reorientation step needs besides the trajectory.
-struct Step<'a> {
+struct Step<'a, 'm> {
     chain: &'a Chain,
     object: &'a GraspedObject,
     gsfs: &'a Gsfs,
     opts: &'a GuardOptions,
-    predictor: &'a mut Predictor,
+    predictor: &'a mut Predictor<'m>,
     ik: &'a mut IkSolver,
     retimer: &'a mut Retimer,
     dt: f64,
@@ -333,7 +333,7 @@ struct Step<'a> {
 /// Reorients the worst sample `k` of the unsafe run `run_start..=run_end` and re-times a
 /// window around the run in place: the window and the target, or why not (in words).
 fn reorient_and_retime(
-    st: &mut Step<'_>,
+    st: &mut Step<'_, '_>,
     (q, dq, ddq): (&mut [f64], &mut [f64], &mut [f64]),
     (run_start, k, run_end): (usize, usize, usize),
 ) -> Result<(Window, crate::guard::step::Target), String> {
@@ -478,7 +478,7 @@ pub fn optimize(
         opts.max_iterations
     };
     let dt = traj.dt();
-    let mut predictor = Predictor::new(chain.clone(), object.clone());
+    let mut predictor = Predictor::new(chain, object);
     let mut ik = IkSolver::new(chain, opts.ik);
     let mut retimer =
         Retimer::new(chain.limits(), dt, opts.retime).map_err(|_| GuardError::Dof(chain.dof()))?;

@@ -31,16 +31,18 @@
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
 use crate::guard::plan::{GuardError, GuardOptions};
-use crate::guard::retime::{Infeasibility, MIN_DOF, RetimeError, Retimer};
+use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
 use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
 use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
+use crate::online::model::GuardModel;
 use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
 use crate::online::speed::{SlowDown, SpeedProfile};
-use crate::predict::{BatchPredictor, LANES, Predictor};
-use crate::robot::Chain;
+use crate::predict::LANES;
 use crate::robot::ik::IkSolver;
+use crate::robot::{Chain, ChainData};
 use crate::trajectory::hermite5_joints;
+use std::sync::Arc;
 
 mod output;
 mod reach;
@@ -385,15 +387,10 @@ const HOLD_TOL: f64 = 1e-9;
 /// The online guard. See the module documentation.
 #[derive(Debug)]
 pub struct OnlineGuard {
-    chain: Chain,
-    /// The chain's joints (6 or 7): the slots of [`Joints`] it uses.
-    dof: usize,
-    object: GraspedObject,
-    gsfs: Gsfs,
-    opts: OnlineOptions,
-    predictor: Predictor,
-    /// The batched prediction path the horizon's margins come from.
-    batch: BatchPredictor,
+    /// What stays fixed: chain, object, grasp space, settings, batch layout (shared, read only).
+    model: Arc<GuardModel>,
+    /// The scalar prediction's recursion buffers (for the model's chain).
+    data: ChainData,
     /// Slots waiting for a batched prediction (slot, with its input's margin).
     pending: [(usize, bool); LANES],
     n_pending: usize,
@@ -441,8 +438,9 @@ pub struct OnlineGuard {
 }
 
 impl OnlineGuard {
-    /// A guard for `object` held by the 6- or 7-joint `chain` with grasp space `gsfs`; every
-    /// buffer is allocated here. A 6-joint chain's states are carried in the 7 slots of
+    /// A guard for `object` held by the 6- or 7-joint `chain` with grasp space `gsfs`: the
+    /// model ([`GuardModel::new`]) and a workspace for it ([`OnlineGuard::with_model`]);
+    /// every buffer is allocated here. A 6-joint chain's states are carried in the 7 slots of
     /// [`Joints`] with the seventh at 0 (inputs with anything else there are refused).
     pub fn new(
         chain: Chain,
@@ -450,24 +448,19 @@ impl OnlineGuard {
         gsfs: Gsfs,
         opts: OnlineOptions,
     ) -> Result<Self, GuardError> {
-        let dof = chain.dof();
-        if !(MIN_DOF..=DOF).contains(&dof) {
-            return Err(GuardError::Dof(dof));
-        }
-        let predictor = Predictor::new(chain.clone(), object.clone());
-        let batch = BatchPredictor::new(&chain, &object)?;
-        let mut retimer = Retimer::new(chain.limits(), 1e-3, opts.guard.retime)
-            .map_err(|_| GuardError::Dof(chain.dof()))?;
+        Self::with_model(Arc::new(GuardModel::new(chain, object, gsfs, opts)?))
+    }
+
+    /// A guard (a workspace: ring, prediction, IK and re-timing buffers, correction state)
+    /// for a model that may be shared with other guards; every buffer is allocated here.
+    pub fn with_model(model: Arc<GuardModel>) -> Result<Self, GuardError> {
+        let m = &*model;
+        let mut retimer = Retimer::new(m.chain.limits(), 1e-3, m.opts.guard.retime)
+            .map_err(|_| GuardError::Dof(m.dof))?;
         retimer.reserve(CAPACITY);
         Ok(Self {
-            ik: IkSolver::new(&chain, opts.guard.ik),
-            dof,
-            chain,
-            object,
-            gsfs,
-            opts,
-            predictor,
-            batch,
+            ik: IkSolver::new(&m.chain, m.opts.guard.ik),
+            data: ChainData::new(&m.chain),
             pending: [(0, false); LANES],
             n_pending: 0,
             retimer,
@@ -494,22 +487,28 @@ impl OnlineGuard {
             slowed: Spans::new(),
             slow_cap: 1.0,
             slow_worst: f64::NEG_INFINITY,
+            model,
         })
+    }
+
+    /// The model (shared with every guard made from it).
+    pub fn model(&self) -> &Arc<GuardModel> {
+        &self.model
     }
 
     /// The chain.
     pub fn chain(&self) -> &Chain {
-        &self.chain
+        &self.model.chain
     }
 
     /// The grasp space.
     pub fn gsfs(&self) -> &Gsfs {
-        &self.gsfs
+        &self.model.gsfs
     }
 
     /// The settings.
     pub fn options(&self) -> &OnlineOptions {
-        &self.opts
+        &self.model.opts
     }
 
     /// Corrections (reaches) made since start.
@@ -571,7 +570,7 @@ impl OnlineGuard {
             return 0;
         }
         // The commit window is wall time; the horizon is plan time.
-        let limit = now_ns.saturating_add(self.opts.commit_ns);
+        let limit = now_ns.saturating_add(self.model.opts.commit_ns);
         let tau = self.speed.plan_time(limit);
         let t0 = self.t_ns(0) as f64;
         if tau <= t0 {
@@ -600,7 +599,7 @@ impl OnlineGuard {
             end as f64
                 > self
                     .speed
-                    .plan_time(now_ns.saturating_add(self.opts.commit_ns))
+                    .plan_time(now_ns.saturating_add(self.model.opts.commit_ns))
         }
     }
 
@@ -857,7 +856,7 @@ impl OnlineGuard {
                 (k0, false)
             }
         });
-        let d = self.dof;
+        let d = self.model.dof;
         let r = &self.ring;
         let out = |(k, _): (usize, bool)| {
             (
@@ -866,8 +865,8 @@ impl OnlineGuard {
                 used(d, &r.out_ddq[k]),
             )
         };
-        let m = match self.batch.wrenches4(slots.map(out)) {
-            Ok(w) => self.gsfs.margins4(&w),
+        let m = match self.model.batch.wrenches4(slots.map(out)) {
+            Ok(w) => self.model.gsfs.margins4(&w),
             Err(_) => [f64::INFINITY; LANES],
         };
         for (&(k, _), m) in slots.iter().zip(m).take(n) {
@@ -902,8 +901,8 @@ impl OnlineGuard {
                     used(d, &r.in_ddq[k]),
                 )
             };
-            let m = match self.batch.wrenches4(inputs.map(inp)) {
-                Ok(w) => self.gsfs.margins4(&w),
+            let m = match self.model.batch.wrenches4(inputs.map(inp)) {
+                Ok(w) => self.model.gsfs.margins4(&w),
                 Err(_) => [f64::INFINITY; LANES],
             };
             for (&k, m) in inputs.iter().zip(m).take(ni) {
@@ -935,7 +934,7 @@ impl OnlineGuard {
         let base = i64::try_from((la.t0_ns - epoch) / la.dt_ns).unwrap_or(i64::MAX / 2);
         // Pass 1, changing nothing: which samples are new or changed, and are those valid?
         // (Cached samples were checked when they arrived.)
-        let limits = self.chain.limits();
+        let limits = self.model.chain.limits();
         let mut report = IngestReport::default();
         let mut n_changed = 0;
         let trusted = self.trusted_prefix(la, on_grid, base, &mut report);
@@ -1001,7 +1000,7 @@ impl OnlineGuard {
         }
         let mut replan_from: Option<i64> = None;
         report.reused = la.len() - n_changed;
-        if !self.opts.incremental {
+        if !self.model.opts.incremental {
             for i in 0..la.len() {
                 let k = idx(base + i as i64);
                 if self.ring.abs[k] == base + i as i64 {
@@ -1154,7 +1153,7 @@ impl OnlineGuard {
         if self.len == 0 {
             return report;
         }
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         self.now_ns = now_ns;
         if self.speed.event.is_some_and(|e| e.end_ns() < now_ns) {
             self.speed.settle(now_ns);
@@ -1184,7 +1183,7 @@ impl OnlineGuard {
                 report.work = Work::Repredict;
                 // A quarter as many as a re-prediction: each also maps its plan time to the
                 // robot's, and the cycle writes a time-scaled output.
-                let per = (self.opts.repredict_per_cycle / 4).max(1) as i64;
+                let per = (self.model.opts.repredict_per_cycle / 4).max(1) as i64;
                 let stop = end.min(next + per - 1);
                 let mut worst = worst;
                 for abs in next..=stop {
@@ -1201,7 +1200,7 @@ impl OnlineGuard {
                 } else {
                     self.phase = Phase::Idle;
                     self.slow_worst = worst;
-                    let limit = now_ns.saturating_add(self.opts.commit_ns);
+                    let limit = now_ns.saturating_add(self.model.opts.commit_ns);
                     if worst > -safety
                         && let Some(e) = self.speed.event
                         && e.start_ns > limit
@@ -1216,7 +1215,7 @@ impl OnlineGuard {
             }
             Phase::Repredict { lo, hi, release } => {
                 report.work = Work::Repredict;
-                let end = hi.min(lo + self.opts.repredict_per_cycle.max(1) as i64 - 1);
+                let end = hi.min(lo + self.model.opts.repredict_per_cycle.max(1) as i64 - 1);
                 for abs in lo..=end {
                     let k = idx(abs);
                     if self.ring.holds(k, abs) {
@@ -1277,7 +1276,7 @@ impl OnlineGuard {
                 // the hold makes worse (by more than `safety`) than the plan's own: after
                 // the release the plan's run is corrected from zero offset, a smaller move
                 // than one that first undoes the hold.
-                let urgent_within = (self.opts.guard.retime.half_window
+                let urgent_within = (self.model.opts.guard.retime.half_window
                     / (self.dt_ns.max(1) as f64 * 1e-9))
                     .round() as usize;
                 let held_at_end = self.ring.modified[self.k(self.len - 1)];
@@ -1297,7 +1296,7 @@ impl OnlineGuard {
                         report.last_correction = Some(c);
                     }
                 } else if let Some((rs, k, re)) = run
-                    && (re + 1 < self.len || rs <= ib + self.samples(self.opts.wait_s))
+                    && (re + 1 < self.len || rs <= ib + self.samples(self.model.opts.wait_s))
                 {
                     // A run still growing at the horizon's end waits for its end while
                     // its start is more than `wait_s` past the commit window.
@@ -1319,7 +1318,7 @@ impl OnlineGuard {
 
     /// The horizon's state after a cycle's work: margins, first violation, state.
     fn summarise(&self, mut report: CycleReport, ib: usize, unresolved: bool) -> CycleReport {
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         let mut unresolved = unresolved;
         let mut modified = self.speed.event.is_some();
         let any_slowed = !self.slowed.is_empty();

@@ -5,6 +5,7 @@
 pub mod follow;
 pub mod guard;
 pub mod input;
+pub mod model;
 pub mod ring;
 pub mod speed;
 
@@ -19,4 +20,5 @@ pub use guard::{
 pub use input::{
     DOF, InputFault, Joints, LookaheadRef, Revision, check_joints, check_lookahead, check_shape,
 };
+pub use model::GuardModel;
 pub use ring::CAPACITY;

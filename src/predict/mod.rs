@@ -10,8 +10,30 @@ use crate::robot::{Chain, ChainData, ChainError};
 use crate::spatial::Force;
 use crate::trajectory::{JointTrajectory, Trajectory};
 
-/// The chain, the object and the per-sample buffers: everything one prediction needs,
-/// allocated once. [`Predictor::predict`] allocates nothing.
+/// One prediction: the object's state and required wrench for joint positions `q` (rad),
+/// velocities `dq` (rad/s) and accelerations `ddq` (rad/s²) of `chain` holding `object`, with
+/// `data` as the recursion's workspace. The model (`chain`, `object`) is read only; `data` is
+/// the only thing written, so one model can serve any number of workspaces (the Model/Data
+/// split of [`Chain`]/[`ChainData`], one level up). Allocates nothing.
+#[inline]
+pub fn predict_sample(
+    chain: &Chain,
+    object: &GraspedObject,
+    data: &mut ChainData,
+    q: &[f64],
+    dq: &[f64],
+    ddq: &[f64],
+) -> Result<Prediction, ChainError> {
+    chain.forward_motion(data, q, dq, ddq)?;
+    let state = object.state(data);
+    Ok(Prediction {
+        state,
+        wrench: object.required_wrench(&state),
+    })
+}
+
+/// A workspace for predictions of `object` held by `chain`: it borrows the model and owns
+/// the recursion's buffers, allocated once. [`Predictor::predict`] allocates nothing.
 ///
 /// # Example
 ///
@@ -26,7 +48,8 @@ use crate::trajectory::{JointTrajectory, Trajectory};
 ///
 /// let s = scenario(Task::Task1)?;
 /// let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("task1_cube.toml"))?;
-/// let mut p = Predictor::new(panda::chain(), grasp.object());
+/// let (chain, object) = (panda::chain(), grasp.object());
+/// let mut p = Predictor::new(&chain, &object);
 /// let start = s.trajectory.samples().next().ok_or("empty trajectory")?;
 /// let rest = p.predict(start.q, &[0.0; 7], &[0.0; 7])?;
 /// let weight = grasp.object().inertia.mass * 9.81;
@@ -35,9 +58,9 @@ use crate::trajectory::{JointTrajectory, Trajectory};
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug, Clone)]
-pub struct Predictor {
-    chain: Chain,
-    object: GraspedObject,
+pub struct Predictor<'m> {
+    chain: &'m Chain,
+    object: &'m GraspedObject,
     data: ChainData,
 }
 
@@ -59,10 +82,10 @@ pub struct PredictedSeries {
     pub samples: Vec<Prediction>,
 }
 
-impl Predictor {
-    /// A predictor for `object` held by `chain`.
-    pub fn new(chain: Chain, object: GraspedObject) -> Self {
-        let data = ChainData::new(&chain);
+impl<'m> Predictor<'m> {
+    /// A predictor for `object` held by `chain` (both borrowed for the predictor's life).
+    pub fn new(chain: &'m Chain, object: &'m GraspedObject) -> Self {
+        let data = ChainData::new(chain);
         Self {
             chain,
             object,
@@ -71,13 +94,13 @@ impl Predictor {
     }
 
     /// The chain.
-    pub fn chain(&self) -> &Chain {
-        &self.chain
+    pub fn chain(&self) -> &'m Chain {
+        self.chain
     }
 
     /// The object.
-    pub fn object(&self) -> &GraspedObject {
-        &self.object
+    pub fn object(&self) -> &'m GraspedObject {
+        self.object
     }
 
     /// The object's state and required wrench for joint positions `q` (rad), velocities
@@ -89,12 +112,7 @@ impl Predictor {
         dq: &[f64],
         ddq: &[f64],
     ) -> Result<Prediction, ChainError> {
-        self.chain.forward_motion(&mut self.data, q, dq, ddq)?;
-        let state = self.object.state(&self.data);
-        Ok(Prediction {
-            state,
-            wrench: self.object.required_wrench(&state),
-        })
+        predict_sample(self.chain, self.object, &mut self.data, q, dq, ddq)
     }
 
     /// Predictions for every sample of a joint trajectory (borrowed, not copied).

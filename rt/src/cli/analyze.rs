@@ -24,7 +24,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         eprintln!("warning: {w}");
     }
     let traj = &loaded.trajectory;
-    let mut predictor = Predictor::new(chain, grasp.object());
+    let object = grasp.object();
+    let mut predictor = Predictor::new(&chain, &object);
     let series = predictor
         .predict_trajectory(traj)
         .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;

@@ -37,7 +37,8 @@ pub fn run_offline(task: &str) -> Result<bool, CliError> {
     .map_err(|e| fail(&e))?;
     let elapsed = start.elapsed();
     // Independent re-check: predict the written result afresh.
-    let mut p = Predictor::new(chain, grasp.object());
+    let object = grasp.object();
+    let mut p = Predictor::new(&chain, &object);
     let again = p
         .predict_joint_trajectory(&r.trajectory)
         .map_err(|e| fail(&e))?;

@@ -94,7 +94,8 @@ pub fn run(task: &str) -> Result<bool, CliError> {
     let grasp = parse_grasp(s.grasp_toml, &grasp_path)?;
     let (gsfs, gstats) =
         Gsfs::build(&grasp.contacts, &grasp.gsfs).map_err(|e| fail(e.to_string()))?;
-    let mut p = Predictor::new(panda::chain(), grasp.object());
+    let (chain, object) = (panda::chain(), grasp.object());
+    let mut p = Predictor::new(&chain, &object);
     let before = margins(&gsfs, &mut p, &s.trajectory)?;
 
     let exe = std::env::current_exe().map_err(|e| fail(format!("cannot find myself: {e}")))?;

@@ -396,7 +396,8 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, CliError> {
         println!("written     {}", w.display());
     }
     if let Some(fig) = &args.plot {
-        let mut p = slipguard::predict::Predictor::new(chain.clone(), grasp.object());
+        let object = grasp.object();
+        let mut p = slipguard::predict::Predictor::new(&chain, &object);
         let before_series = p
             .predict_joint_trajectory(&joint)
             .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;
@@ -422,7 +423,8 @@ pub fn run(args: &OptimizeArgs) -> Result<bool, CliError> {
         println!("figure      {}", fig.display());
     }
     if let Some(j) = &args.json {
-        let mut p = slipguard::predict::Predictor::new(chain.clone(), grasp.object());
+        let object = grasp.object();
+        let mut p = slipguard::predict::Predictor::new(&chain, &object);
         let predicted = p
             .predict_joint_trajectory(&r.trajectory)
             .map_err(|e| InputError::file(&args.trajectory, e.to_string()))?;

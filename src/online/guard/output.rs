@@ -118,7 +118,7 @@ impl OnlineGuard {
         } else {
             (&r.in_q, &r.in_dq, &r.in_ddq)
         };
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         let any_slowed = !self.slowed.is_empty();
         // Sample `i` of the output's plan samples is absolute `first + i`, `count` in all.
         let first = self.out_first();

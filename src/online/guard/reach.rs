@@ -12,20 +12,22 @@ impl OnlineGuard {
         }
         // The two samples' poses and the wrench, from the scalar path (the horizon keeps
         // margins only).
-        let d = self.dof;
+        let d = self.model.dof;
         let (kp, kk) = (self.k(k - 1), self.k(k));
         let r = &self.ring;
         let prev = self
-            .predictor
+            .model
             .predict(
+                &mut self.data,
                 used(d, &r.out_q[kp]),
                 used(d, &r.out_dq[kp]),
                 used(d, &r.out_ddq[kp]),
             )
             .ok()?;
         let cur = self
-            .predictor
+            .model
             .predict(
+                &mut self.data,
                 used(d, &r.out_q[kk]),
                 used(d, &r.out_dq[kk]),
                 used(d, &r.out_ddq[kk]),
@@ -33,15 +35,15 @@ impl OnlineGuard {
             .ok()?;
         let qk = self.ring.out_q[kk];
         let t = reorientation_target(
-            &self.gsfs,
-            &self.chain,
+            &self.model.gsfs,
+            &self.model.chain,
             &mut self.ik,
-            &self.object.mount,
-            &self.opts.guard.reorient,
+            &self.model.object.mount,
+            &self.model.opts.guard.reorient,
             &prev.state.pose,
             &cur.state.pose,
             &cur.wrench,
-            used(self.dof, &qk),
+            used(self.model.dof, &qk),
         )
         .ok()?;
         Some(Target {
@@ -120,7 +122,7 @@ impl OnlineGuard {
     /// first and last sample times (ns); nothing changes on failure.
     pub(super) fn reach(&mut self, ib: usize, rs: usize, target: &Target) -> Option<(u64, u64)> {
         let dt = self.dt_ns as f64 * 1e-9;
-        let rt = self.opts.guard.retime;
+        let rt = self.model.opts.guard.retime;
         let last = self.len.checked_sub(1)?;
         let hs = rs.max(ib + 1);
         if hs > last {

@@ -47,12 +47,15 @@ impl OnlineGuard {
         }
         // The check re-predicts up to `len` samples, `repredict_per_cycle` a cycle; the
         // release must still be outside the commit window when it may be reverted.
-        let cycles = self.len.div_ceil(self.opts.repredict_per_cycle.max(1)) as u64 + 2;
-        let lead = (cycles * self.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
+        let cycles = self
+            .len
+            .div_ceil(self.model.opts.repredict_per_cycle.max(1)) as u64
+            + 2;
+        let lead = (cycles * self.model.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
         let after = usize::try_from(self.release_after.saturating_sub(self.base)).unwrap_or(0);
         // Not before the end of the first run the hold protects (where the plan itself is
         // unsafe).
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         let plan_unsafe = |g: &Self, i: usize| g.ring.in_margin[g.k(i)] > -safety;
         if let Some(i0) = (from..=last).find(|&i| plan_unsafe(self, i)) {
             // Its end must be in view; from its worst sample on, the offset may already wane
@@ -68,8 +71,8 @@ impl OnlineGuard {
         }
         let r = from.max(ib + lead).max(after);
         let dt = self.dt_ns as f64 * 1e-9;
-        let want = ((self.opts.release_s / dt).round() as usize).max(self.release_min);
-        let min = ((self.opts.min_release_s / dt).round() as usize).max(1);
+        let want = ((self.model.opts.release_s / dt).round() as usize).max(self.release_min);
+        let min = ((self.model.opts.min_release_s / dt).round() as usize).max(1);
         let w = want.min(last.saturating_sub(r));
         // A shorter move than wanted only when waiting longer would let the commit window
         // push the start later.
@@ -83,7 +86,9 @@ impl OnlineGuard {
         let minus: Joints = std::array::from_fn(|j| -d[j]);
         // One Ruckig call per attempt: when it needs more time, the next attempt asks for
         // 1.5× as long (up to `max_half_window`).
-        let wmax = self.samples(self.opts.guard.retime.max_half_window).max(w);
+        let wmax = self
+            .samples(self.model.opts.guard.retime.max_half_window)
+            .max(w);
         if self.move_window(n, 0, w, &minus).is_err() {
             self.release_min = (w + w / 2).min(wmax);
             return None;
@@ -144,7 +149,7 @@ impl OnlineGuard {
         }
         // Next, a slower release from the same start; when even the slowest one fails,
         // one that starts after the sample this one made unsafe.
-        let wmax = self.samples(self.opts.guard.retime.max_half_window);
+        let wmax = self.samples(self.model.opts.guard.retime.max_half_window);
         if rel.len_move < wmax {
             self.release_min = (rel.len_move + rel.len_move / 2).min(wmax);
         } else {

@@ -16,19 +16,19 @@ impl OnlineGuard {
         let q = r.out_q[k];
         let dq: Joints = std::array::from_fn(|j| r.out_dq[k][j] * sp);
         let ddq: Joints = std::array::from_fn(|j| r.out_ddq[k][j] * sp * sp + r.out_dq[k][j] * ds);
-        if self.chain.limits().check_acceleration(&ddq).is_some() {
+        if self.model.chain.limits().check_acceleration(&ddq).is_some() {
             return f64::INFINITY;
         }
         self.scaled_predict(&q, &dq, &ddq)
     }
 
     pub(super) fn scaled_predict(&mut self, q: &Joints, dq: &Joints, ddq: &Joints) -> f64 {
-        let d = self.dof;
+        let d = self.model.dof;
         match self
-            .predictor
-            .predict(used(d, q), used(d, dq), used(d, ddq))
+            .model
+            .predict(&mut self.data, used(d, q), used(d, dq), used(d, ddq))
         {
-            Ok(p) => self.gsfs.margin(&p.wrench),
+            Ok(p) => self.model.gsfs.margin(&p.wrench),
             Err(_) => f64::INFINITY,
         }
     }
@@ -47,10 +47,10 @@ impl OnlineGuard {
         re: usize,
         report: &mut CycleReport,
     ) -> bool {
-        if !self.opts.slow_down || self.speed.event.is_some() || k >= self.len {
+        if !self.model.opts.slow_down || self.speed.event.is_some() || k >= self.len {
             return false;
         }
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         let kk = self.k(k);
         let (q, dq, ddq) = (
             self.ring.out_q[kk],
@@ -58,7 +58,7 @@ impl OnlineGuard {
             self.ring.out_ddq[kk],
         );
         let mut chosen = None;
-        for c in self.opts.slow_factors {
+        for c in self.model.opts.slow_factors {
             if !(c > 0.0 && c < self.slow_cap - 1e-9) {
                 continue;
             }
@@ -70,7 +70,7 @@ impl OnlineGuard {
             }
         }
         let Some(c) = chosen else { return false };
-        let w_s = now_ns.saturating_add(self.opts.commit_ns);
+        let w_s = now_ns.saturating_add(self.model.opts.commit_ns);
         let tau_s = self.speed.plan_time(w_s);
         let tau_rs = self.t_ns(rs) as f64;
         let avail = (tau_rs - tau_s) * 1e-9;
@@ -84,6 +84,7 @@ impl OnlineGuard {
             return false;
         };
         let t_down = self
+            .model
             .opts
             .slow_ramp_s
             .max(t_down_min)
@@ -91,7 +92,7 @@ impl OnlineGuard {
         if t_down < MIN_SLOW_RAMP_S.max(t_down_min) {
             return false;
         }
-        let t_up = self.opts.slow_ramp_s.max(t_up_min);
+        let t_up = self.model.opts.slow_ramp_s.max(t_up_min);
         let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
         let tau_re = self.t_ns(re) as f64 + self.dt_ns as f64;
         let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
@@ -147,7 +148,7 @@ impl OnlineGuard {
         let up_ns = e
             .start_ns
             .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
-        if new_end <= span.end || up_ns <= now_ns.saturating_add(self.opts.commit_ns) {
+        if new_end <= span.end || up_ns <= now_ns.saturating_add(self.model.opts.commit_ns) {
             return false;
         }
         let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
@@ -168,7 +169,7 @@ impl OnlineGuard {
     /// planned next cycle (one heavy step per cycle), or it fails now when slowing down is
     /// off or one is already planned.
     pub(super) fn slow_next(&mut self, rs: usize, k: i64, re: usize) {
-        if self.opts.slow_down && self.speed.event.is_none() {
+        if self.model.opts.slow_down && self.speed.event.is_none() {
             self.phase = Phase::SlowPlan {
                 rs: self.base + rs as i64,
                 k: self.base + k.max(rs as i64),
@@ -188,13 +189,14 @@ impl OnlineGuard {
         if tau < self.speed.plan_time(e.start_ns) || tau > self.speed.plan_time(e.end_ns()) {
             return;
         }
-        let safety = self.opts.guard.reorient.safety;
+        let safety = self.model.opts.guard.reorient.safety;
         let m = self.scaled_margin(abs);
         let up_ns = e
             .start_ns
             .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
         let tau_up = self.speed.plan_time(up_ns);
-        if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.opts.commit_ns) {
+        if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.model.opts.commit_ns)
+        {
             let grow = (tau - tau_up + self.dt_ns as f64) * 1e-9 / e.s_min;
             self.speed.event = Some(e.held_longer(grow, self.dt_ns));
             self.slow_worst = self.slow_worst.max(self.scaled_margin(abs));
@@ -207,8 +209,8 @@ impl OnlineGuard {
     /// acceleration `p″·s² + p′·ṡ` of horizon samples `from..=to` within `limit_factor` of
     /// the limits; `None` when some joint has no headroom there.
     pub(super) fn ramp_floor(&self, from: usize, to: usize, c: f64) -> Option<f64> {
-        let lim = self.chain.limits();
-        let f = self.opts.guard.retime.limit_factor;
+        let lim = self.model.chain.limits();
+        let f = self.model.opts.guard.retime.limit_factor;
         let (mut vmax, mut amax) = ([0.0f64; DOF], [0.0f64; DOF]);
         for i in from..=to.min(self.len.saturating_sub(1)) {
             let k = self.k(i);
