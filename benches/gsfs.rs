@@ -8,7 +8,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use faer::{Accum, Mat, Par};
 use nalgebra::Vector3;
 use slipguard::grasp::{Gsfs, GsfsKind};
-use slipguard::io::grasp_file::read_grasp;
+use slipguard::io::read_grasp;
 use slipguard::spatial::Force;
 
 fn data(name: &str) -> std::path::PathBuf {

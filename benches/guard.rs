@@ -5,13 +5,13 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{GuardOptions, optimize};
-use slipguard::guard::reorient::{ReorientOptions, reorient};
-use slipguard::guard::retime::{RetimeOptions, Retimer, Window};
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::guard::{GuardOptions, optimize};
+use slipguard::guard::{ReorientOptions, reorient};
+use slipguard::guard::{RetimeOptions, Retimer, Window};
+use slipguard::io::parse_grasp;
 use slipguard::predict::Predictor;
-use slipguard::robot::ik::{IkOptions, IkSolver};
 use slipguard::robot::panda;
+use slipguard::robot::{IkOptions, IkSolver};
 use slipguard::scenario::{Task, scenario};
 
 fn bench(c: &mut Criterion) {

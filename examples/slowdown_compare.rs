@@ -18,8 +18,8 @@ use std::time::Instant;
 
 use serde_json::json;
 use slipguard::grasp::{Gsfs, GsfsKind};
-use slipguard::guard::plan::{GuardOptions, Strategy, optimize, uniform_slowdown};
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::guard::{GuardOptions, Strategy, optimize, uniform_slowdown};
+use slipguard::io::parse_grasp;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Scenario, Task, fast_start, scenario};
@@ -101,7 +101,7 @@ fn main() {
                         match uniform_slowdown(&mut p, &gs, t, safety).expect("predict") {
                             Some((f, slowed)) => json!({
                                 "added": slowed.duration() - t.duration(),
-                                "limits_ok": slipguard::guard::plan::within_limits(&chain, &slowed),
+                                "limits_ok": slipguard::guard::within_limits(&chain, &slowed),
                                 "safe": true,
                                 "uniform_factor": f,
                             }),

@@ -18,8 +18,8 @@
 //!
 //! ```
 //! use slipguard::grasp::Gsfs;
-//! use slipguard::guard::plan::{GuardOptions, optimize};
-//! use slipguard::io::grasp_file::parse_grasp;
+//! use slipguard::guard::{GuardOptions, optimize};
+//! use slipguard::io::parse_grasp;
 //! use slipguard::margin::evaluate;
 //! use slipguard::predict::Predictor;
 //! use slipguard::robot::panda;

@@ -11,7 +11,7 @@ mod common;
 use nalgebra::{Rotation3, Unit, Vector3};
 use slipguard::dynamics::GraspedObject;
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::predict::{BatchPredictor, LANES, Predictor};
 use slipguard::robot::{Chain, RevoluteJoint, panda};
 use slipguard::scenario::{Task, scenario};
@@ -74,7 +74,7 @@ fn batched_and_scalar_predictions_agree_on_the_panda_the_ur5e_and_general_axes()
     // The UR5e with its cube (from the URDF).
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e_cube.toml");
-    let g = slipguard::io::grasp_file::read_grasp(&path).unwrap();
+    let g = slipguard::io::read_grasp(&path).unwrap();
     let ur5e = g.chain(&path).unwrap();
     let w = compare(&ur5e, &g.object(), &states(6, 4000, 2, 6.0));
     println!("UR5e: worst relative difference {w:.2e}");
@@ -163,7 +163,7 @@ fn batched_margins_agree_with_scalar_margins_on_task1_and_the_three_finger_grasp
     let mut scalar = Predictor::new(&chain, &object);
     let batch = BatchPredictor::new(&chain, &object).unwrap();
     for name in ["task1_cube.toml", "three_finger.toml"] {
-        let g = slipguard::io::grasp_file::read_grasp(&common::data(name)).unwrap();
+        let g = slipguard::io::read_grasp(&common::data(name)).unwrap();
         let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
         // Motions from rest to fast, so that Task 1's margins span both signs.
         let mut rng = common::Rng::new(5);

@@ -5,10 +5,10 @@
 mod common;
 
 use nalgebra::{Rotation3, Vector3};
-use slipguard::grasp::gsfs::FACET_TOLERANCE;
-use slipguard::grasp::oracle::{ExactOracle, PyramidOracle, Ray};
-use slipguard::grasp::{Contact, Generators, Gsfs, GsfsKind, ScaledWrench};
-use slipguard::io::grasp_file::{GraspSpec, GsfsOptions, read_grasp};
+use slipguard::grasp::FACET_TOLERANCE;
+use slipguard::grasp::{Contact, Generators, Gsfs, GsfsKind, GsfsOptions, ScaledWrench};
+use slipguard::grasp::{ExactOracle, PyramidOracle, Ray};
+use slipguard::io::{GraspSpec, read_grasp};
 use slipguard::spatial::Force;
 
 type W = ScaledWrench;
@@ -437,7 +437,7 @@ fn mixed_resting_and_finger_contacts_are_rejected_clearly() {
 
 #[test]
 fn stored_gsfs_round_trips_bit_for_bit() {
-    use slipguard::io::gsfs_file::{gsfs_json, parse_gsfs};
+    use slipguard::io::{gsfs_json, parse_gsfs};
     for c in cases() {
         let text = gsfs_json(&c.gsfs).unwrap();
         let back = parse_gsfs(&text, std::path::Path::new("g.json")).unwrap();

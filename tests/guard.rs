@@ -2,10 +2,10 @@
 //! save.
 
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{
+use slipguard::guard::{
     GuardOptions, GuardResult, Strategy, first_limit_violation, optimize, within_limits,
 };
-use slipguard::io::grasp_file::{GraspSpec, parse_grasp};
+use slipguard::io::{GraspSpec, parse_grasp};
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;

@@ -4,8 +4,8 @@
 mod common;
 
 use nalgebra::{Rotation3, Translation3, Vector3};
-use slipguard::robot::ik::{IkError, IkOptions, IkSolver};
 use slipguard::robot::{ChainData, panda};
+use slipguard::robot::{IkError, IkOptions, IkSolver};
 use slipguard::spatial::{Pose, rotation_log};
 
 #[test]
@@ -88,7 +88,7 @@ fn unreachable_pose_fails_clearly() {
 /// to the IK tolerance and every joint stays inside its limits.
 #[test]
 fn trajectories_near_the_joint_limits_are_solved_from_the_ready_pose() {
-    use slipguard::robot::ik::joint_trajectory_through;
+    use slipguard::robot::joint_trajectory_through;
     let chain = panda::chain();
     let lim = chain.limits();
     let mut data = ChainData::new(&chain);

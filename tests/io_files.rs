@@ -6,8 +6,8 @@ mod common;
 use std::path::Path;
 
 use nalgebra::{Rotation3, Translation3, Vector3};
-use slipguard::io::grasp_file::{RobotSpec, parse_grasp, read_grasp};
-use slipguard::io::trajectory_csv::{ReadOptions, cartesian_csv, joint_csv, parse_trajectory};
+use slipguard::io::{ReadOptions, cartesian_csv, joint_csv, parse_trajectory};
+use slipguard::io::{RobotSpec, parse_grasp, read_grasp};
 use slipguard::robot::panda;
 use slipguard::spatial::Pose;
 use slipguard::trajectory::{
@@ -193,13 +193,10 @@ fn a_limits_table_tightens_or_adds_limits_and_bad_ones_name_the_line() {
     let e = grasp_err(&format!("{MINIMAL}[limits]\nsnap = 3\n"));
     assert!(e.contains("snap") && e.contains("line"), "{e}");
     // The robot side names a robot or a grasp file; anything else says so.
-    let e = slipguard::io::grasp_file::robot_chain("ur10")
-        .unwrap_err()
-        .to_string();
+    let e = slipguard::io::robot_chain("ur10").unwrap_err().to_string();
     assert!(e.contains("panda, fr3") && e.contains("ur10"), "{e}");
     let ur5e =
-        slipguard::io::grasp_file::robot_chain(common::data("ur5e_cube.toml").to_str().unwrap())
-            .unwrap();
+        slipguard::io::robot_chain(common::data("ur5e_cube.toml").to_str().unwrap()).unwrap();
     assert_eq!((ur5e.dof(), ur5e.limits().ddq_max[0]), (6, 15.0));
 }
 
@@ -511,7 +508,7 @@ fn rest_to_rest(t: f64, duration: f64) -> (f64, f64, f64) {
 /// resampled; a missing joint and a short `positions` array are errors naming the field.
 #[test]
 fn a_ros_joint_trajectory_in_json_is_mapped_by_name_and_resampled() {
-    use slipguard::io::trajectory_csv::parse_ros_json;
+    use slipguard::io::parse_ros_json;
     let order = [3usize, 0, 6, 1, 5, 2, 4]; // message column → chain joint
     let names: Vec<String> = order
         .iter()
@@ -613,7 +610,7 @@ fn a_ros_joint_trajectory_in_json_is_mapped_by_name_and_resampled() {
 /// the analytic quintic; a syntax error names its line, a `.nan` names its field.
 #[test]
 fn a_ros_joint_trajectory_in_yaml_is_read_like_the_json_one() {
-    use slipguard::io::trajectory_csv::parse_ros_yaml;
+    use slipguard::io::parse_ros_yaml;
     let order = [2usize, 0, 1, 6, 5, 4, 3];
     let s = |t: f64| rest_to_rest(t, 0.4);
     let mut y = String::from(
@@ -676,12 +673,8 @@ fn a_ros_joint_trajectory_in_yaml_is_read_like_the_json_one() {
     // Read from a file by its extension (.yml or .yaml), the same trajectory.
     let file = std::env::temp_dir().join(format!("slipguard_plan_{}.yml", std::process::id()));
     std::fs::write(&file, &y).unwrap();
-    let again = slipguard::io::trajectory_csv::read_trajectory(
-        &file,
-        &panda::chain(),
-        ReadOptions::default(),
-    )
-    .unwrap();
+    let again =
+        slipguard::io::read_trajectory(&file, &panda::chain(), ReadOptions::default()).unwrap();
     let Trajectory::Joint(again) = again.trajectory else {
         panic!("a joint trajectory")
     };

@@ -88,7 +88,7 @@ fn compare_frame(
     }
     // Quaternion (w ≥ 0) as a second, independent check of the rotation.
     let q = vecf(&frame["quaternion_wxyz"]);
-    let ours = slipguard::io::trajectory_csv::quaternion_wxyz(&pose.rotation);
+    let ours = slipguard::io::quaternion_wxyz(&pose.rotation);
     e.rot = e.rot.max(common::max_abs_diff(&ours, &q));
     let jr = mat(&frame["J"]);
     for (i, row) in jr.iter().enumerate() {

@@ -54,7 +54,7 @@ fn prediction_allocates_nothing_per_sample() {
 #[test]
 fn gsfs_evaluation_allocates_nothing() {
     use slipguard::grasp::Gsfs;
-    use slipguard::io::grasp_file::read_grasp;
+    use slipguard::io::read_grasp;
     use slipguard::spatial::Force;
     let data = |name: &str| slipguard_test_support::data_file(name);
     let mut checked = 0;
@@ -104,10 +104,10 @@ fn gsfs_evaluation_allocates_nothing() {
 #[test]
 fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
     use slipguard::grasp::Gsfs;
-    use slipguard::guard::reorient::{ReorientOptions, reorient};
-    use slipguard::guard::retime::{RetimeOptions, Retimer, Window};
-    use slipguard::io::grasp_file::parse_grasp;
-    use slipguard::robot::ik::{IkOptions, IkSolver};
+    use slipguard::guard::{ReorientOptions, reorient};
+    use slipguard::guard::{RetimeOptions, Retimer, Window};
+    use slipguard::io::parse_grasp;
+    use slipguard::robot::{IkOptions, IkSolver};
     use slipguard::scenario::{Task, scenario};
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
@@ -171,7 +171,7 @@ fn reorientation_ik_and_retiming_allocate_nothing_after_setup() {
 #[test]
 fn taking_a_correction_over_allocates_nothing() {
     use slipguard::grasp::Gsfs;
-    use slipguard::io::grasp_file::parse_grasp;
+    use slipguard::io::parse_grasp;
     use slipguard::online::{CorrectedRef, LookaheadRef, OnlineGuard, OnlineOptions, Work};
     use slipguard::scenario::{Task, scenario};
     let s = scenario(Task::Task1).unwrap();

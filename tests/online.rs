@@ -4,7 +4,7 @@
 mod common;
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::online::{
     CAPACITY, HorizonState, InputFault, Joints, LookaheadRef, OnlineGuard, OnlineOptions, Work,

@@ -7,7 +7,7 @@
 #![allow(clippy::needless_range_loop)] // per-joint arrays read clearer by index
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::online::{
     CorrectedRef, HorizonState, Joints, LookaheadRef, OnlineGuard, OnlineOptions, Work,
 };

@@ -9,7 +9,7 @@
 mod common;
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::online::{
     CAPACITY, IngestReport, Joints, LookaheadRef, OnlineGuard, OnlineOptions, Revision,
 };

@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::{GraspSpec, parse_grasp};
+use slipguard::io::{GraspSpec, parse_grasp};
 use slipguard::margin::evaluate;
 use slipguard::online::{
     CAPACITY, HorizonState, InputFault, LookaheadRef, OnlineGuard, OnlineOptions, Work, flags,

@@ -4,7 +4,7 @@
 //! a76efff7, the table "Limits for Franka Research 3 (FR3)" of the Control Interface
 //! Specification); its kinematics are the Panda's.
 
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::robot::{ChainData, fr3, panda};
 
 /// The rows of Franka's table: name → the seven joint values.

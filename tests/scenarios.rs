@@ -1,7 +1,7 @@
 //! The built-in scenarios: inside the Panda's limits, and slipping where the paper says.
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;

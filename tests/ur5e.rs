@@ -9,8 +9,8 @@ use std::path::Path;
 
 use nalgebra::Matrix4;
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{GuardOptions, first_limit_violation, optimize};
-use slipguard::io::grasp_file::read_grasp;
+use slipguard::guard::{GuardOptions, first_limit_violation, optimize};
+use slipguard::io::read_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::ChainData;
@@ -54,10 +54,7 @@ fn dh(q: &[f64]) -> Matrix4<f64> {
     t
 }
 
-fn grasp() -> (
-    slipguard::io::grasp_file::GraspSpec,
-    slipguard::robot::Chain,
-) {
+fn grasp() -> (slipguard::io::GraspSpec, slipguard::robot::Chain) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scenario/data/ur5e_cube.toml");
     let g = read_grasp(&path).unwrap();
     let chain = g.chain(&path).unwrap();
@@ -182,7 +179,7 @@ fn a_fast_base_swing_slips_and_is_corrected_on_six_joints() {
 
     // Local slow-down alone, on six joints: also clean, with time added.
     let o = GuardOptions {
-        strategy: slipguard::guard::plan::Strategy::SlowOnly,
+        strategy: slipguard::guard::Strategy::SlowOnly,
         ..GuardOptions::default()
     };
     let r = optimize(&chain, &g.object(), &gs, &traj, &o).unwrap();

@@ -6,8 +6,8 @@
 
 use nalgebra::{Unit, Vector3};
 use slipguard::grasp::Contact;
-use slipguard::grasp::utilisation::{FrictionModel, Utilisation, friction_utilisation};
-use slipguard::io::grasp_file::GsfsOptions;
+use slipguard::grasp::GsfsOptions;
+use slipguard::grasp::{FrictionModel, Utilisation, friction_utilisation};
 
 fn contact(mu: f64) -> Contact {
     Contact {

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{GuardOptions, optimize};
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::guard::{GuardOptions, optimize};
+use slipguard::io::parse_grasp;
 use slipguard::online::{Joints, OnlineGuard, OnlineOptions, Work};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
@@ -140,7 +140,7 @@ impl Driver {
     }
 }
 
-fn task1() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
+fn task1() -> (slipguard::io::GraspSpec, Gsfs, JointTrajectory) {
     let s = scenario(Task::Task1).unwrap();
     let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
@@ -149,7 +149,7 @@ fn task1() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
 
 /// Task 1's grasp and GSFS with a moving trajectory that has no violation: Task 1 as the
 /// offline guard corrected it.
-fn task1_safe() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory) {
+fn task1_safe() -> (slipguard::io::GraspSpec, Gsfs, JointTrajectory) {
     let (g, gs, traj) = task1();
     let safe = optimize(
         &panda::chain(),
@@ -163,11 +163,7 @@ fn task1_safe() -> (slipguard::io::grasp_file::GraspSpec, Gsfs, JointTrajectory)
     (g, gs, safe)
 }
 
-fn guard_cycle(
-    g: &slipguard::io::grasp_file::GraspSpec,
-    gs: &Gsfs,
-    incremental: bool,
-) -> GuardCycle {
+fn guard_cycle(g: &slipguard::io::GraspSpec, gs: &Gsfs, incremental: bool) -> GuardCycle {
     guard_cycle_with(
         g,
         gs,
@@ -178,11 +174,7 @@ fn guard_cycle(
     )
 }
 
-fn guard_cycle_with(
-    g: &slipguard::io::grasp_file::GraspSpec,
-    gs: &Gsfs,
-    opts: OnlineOptions,
-) -> GuardCycle {
+fn guard_cycle_with(g: &slipguard::io::GraspSpec, gs: &Gsfs, opts: OnlineOptions) -> GuardCycle {
     GuardCycle::new(
         OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
         CycleConfig::default(),
@@ -487,7 +479,7 @@ fn recheck(c: &mut Criterion) {
     let plan = plan_of(&safe, 1);
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/three_finger.toml");
-    let three = slipguard::io::grasp_file::read_grasp(&path).unwrap();
+    let three = slipguard::io::read_grasp(&path).unwrap();
     let (three_gs, _) = Gsfs::build(&three.contacts, &three.gsfs).unwrap();
     let chain = panda::chain();
     let mut grp = c.benchmark_group("full_recheck_1024");

@@ -8,8 +8,8 @@
 use std::path::PathBuf;
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::read_grasp;
-use slipguard::io::trajectory_csv::write_text;
+use slipguard::io::read_grasp;
+use slipguard::io::write_text;
 use slipguard::io::{InputError, OutputError};
 use slipguard::online::{OnlineGuard, OnlineOptions};
 

@@ -15,8 +15,8 @@
 
 use std::path::PathBuf;
 
-use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::io::{InputError, OutputError};
+use slipguard::io::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::online::{FollowOptions, Joints};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
@@ -294,7 +294,7 @@ fn load(args: &SimArgs) -> Result<(JointTrajectory, u64), InputError> {
 
 /// The chain `--robot` names.
 fn robot_chain(args: &SimArgs) -> Result<slipguard::robot::Chain, InputError> {
-    slipguard::io::grasp_file::robot_chain(&args.robot)
+    slipguard::io::robot_chain(&args.robot)
 }
 
 /// Runs the simulated robot; returns what it did.

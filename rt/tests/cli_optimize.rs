@@ -343,7 +343,7 @@ fn a_cartesian_input_too_fast_for_the_joints_exits_2_naming_joint_limit_and_time
     use slipguard::robot::{ChainData, panda};
     use slipguard::trajectory::CartesianTrajectory;
     let dir = scenario_in("task1", "task1_fast");
-    let plan = slipguard::io::trajectory_csv::read_trajectory(
+    let plan = slipguard::io::read_trajectory(
         &dir.join("trajectory.csv"),
         &panda::chain(),
         Default::default(),
@@ -360,7 +360,7 @@ fn a_cartesian_input_too_fast_for_the_joints_exits_2_naming_joint_limit_and_time
         .collect();
     let fast = CartesianTrajectory::new(0.0, j.dt() / 3.0, poses).unwrap();
     let path = tmp("too_fast.csv");
-    std::fs::write(&path, slipguard::io::trajectory_csv::cartesian_csv(&fast)).unwrap();
+    std::fs::write(&path, slipguard::io::cartesian_csv(&fast)).unwrap();
     let out = tmp("too_fast_out.csv");
     let _ = std::fs::remove_file(&out);
     let o = bin()

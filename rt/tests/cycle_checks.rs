@@ -10,9 +10,9 @@ mod counting;
 use counting::counted;
 use rsruckig::prelude::{InputParameter, Ruckig, Trajectory};
 use slipguard::grasp::Gsfs;
-use slipguard::guard::retime::QuietErrors;
-use slipguard::guard::retime::{HoldWindow, RetimeOptions, Retimer};
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::guard::QuietErrors;
+use slipguard::guard::{HoldWindow, RetimeOptions, Retimer};
+use slipguard::io::parse_grasp;
 use slipguard::online::{
     CorrectedRef, FollowOptions, Follower, InputFault, OnlineGuard, OnlineOptions,
 };

@@ -7,7 +7,7 @@
 //! the robot needs to follow.
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};

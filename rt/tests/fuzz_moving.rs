@@ -9,7 +9,7 @@
 //! 100 000 messages by default (CI); `SLIPGUARD_FUZZ_MESSAGES=10000000` for the long run.
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};

@@ -4,7 +4,7 @@
 //! good input afterwards is handled as if the garbage had never come.
 
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::online::{OnlineGuard, OnlineOptions};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};

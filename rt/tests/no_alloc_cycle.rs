@@ -9,7 +9,7 @@ mod counting;
 
 use counting::counted;
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::{GraspSpec, parse_grasp};
+use slipguard::io::{GraspSpec, parse_grasp};
 use slipguard::margin::evaluate;
 use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
 use slipguard::predict::Predictor;

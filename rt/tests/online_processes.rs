@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 
 use common::{bin, tmp};
 use slipguard::grasp::Gsfs;
-use slipguard::io::grasp_file::parse_grasp;
-use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::io::parse_grasp;
+use slipguard::io::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::scenario::{Task, scenario};

@@ -2,22 +2,6 @@
 //! the contacts can apply, as an H-representation `A w ≤ b` (unit rows) with equality rows
 //! `E w = d` when it is lower-dimensional, on the *scaled* wrench `[n/s; f]` (`s` the
 //! torque scale, m; so every component is in N).
-//!
-//! Built once from the contacts with Qhull ([`Gsfs::build`]), checked against the generators'
-//! support function, and then evaluated allocation-free: [`Gsfs::margin`],
-//! [`Gsfs::contains`], [`Gsfs::safe_interval`], [`Gsfs::margins`].
-//!
-//! Two kinds:
-//! - **Polytope**: every contact's normal force is bounded (fingers). The GSFS is the
-//!   Minkowski sum of the contacts' pyramids `conv(0, tips)`, computed pairwise (hull of the
-//!   sum of two hulls' vertices, then the next contact).
-//! - **Cone**: every contact is a resting contact (`normal_force = inf`). The GSFS is the
-//!   polyhedral cone spanned by all pyramid edges: Qhull hulls the origin and the unit edge
-//!   directions, and the facets through the origin are the cone's facets (`b = 0`). Its
-//!   margin is evaluated on `w/|w|`, so it is a dimensionless, scale-free measure.
-//!
-//! A grasp that mixes bounded and unbounded contacts is rejected with a clear error (its
-//! GSFS is an unbounded polyhedron that is neither).
 
 use std::time::{Duration, Instant};
 
@@ -228,6 +212,22 @@ impl Generators {
 /// The grasp spatial force space as stored and evaluated: structure-of-arrays rows (one
 /// array per wrench component) for branch-light, vectorisable loops.
 ///
+/// Built once from the contacts with Qhull ([`Gsfs::build`]), checked against the generators'
+/// support function, and then evaluated allocation-free: [`Gsfs::margin`],
+/// [`Gsfs::contains`], [`Gsfs::safe_interval`], [`Gsfs::margins`].
+///
+/// Two kinds:
+/// - **Polytope**: every contact's normal force is bounded (fingers). The GSFS is the
+///   Minkowski sum of the contacts' pyramids `conv(0, tips)`, computed pairwise (hull of the
+///   sum of two hulls' vertices, then the next contact).
+/// - **Cone**: every contact is a resting contact (`normal_force = inf`). The GSFS is the
+///   polyhedral cone spanned by all pyramid edges: Qhull hulls the origin and the unit edge
+///   directions, and the facets through the origin are the cone's facets (`b = 0`). Its
+///   margin is evaluated on `w/|w|`, so it is a dimensionless, scale-free measure.
+///
+/// A grasp that mixes bounded and unbounded contacts is rejected with a clear error (its
+/// GSFS is an unbounded polyhedron that is neither).
+///
 /// # Example
 ///
 /// A 37 g cube resting on a plate (paper Task 1): at rest it needs `m·g` upwards and is
@@ -236,7 +236,7 @@ impl Generators {
 /// ```
 /// use nalgebra::Vector3;
 /// use slipguard::grasp::Gsfs;
-/// use slipguard::io::grasp_file::parse_grasp;
+/// use slipguard::io::parse_grasp;
 /// use slipguard::scenario::{Task, scenario};
 /// use slipguard::spatial::Force;
 ///

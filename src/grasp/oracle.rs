@@ -2,11 +2,6 @@
 //! weights (the pyramid model, the same set the H-representation describes) and
 //! second-order-cone programs on the exact friction cones (the set the pyramid
 //! approximates). Offline only: every solve allocates.
-//!
-//! Both answer a *ray* question, which is better conditioned than plain feasibility: the
-//! largest `s` with `c + s·d` in the set, over `s` free. With `c = 0`, `d = ŵ` this decides
-//! membership (`ŵ` inside iff `s ≥ 1`) for a polytope; for a cone membership is the
-//! feasibility of `ŵ` itself. All wrenches are scaled, `[n/s; f]`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -194,6 +189,11 @@ impl PyramidOracle {
 /// The exact friction cones' oracle: SOCPs with one second-order cone per contact
 /// (`‖f_t‖ ≤ μ f_n`), the torsion bound `|τ_n| ≤ μ_r f_n` and the normal-force bound
 /// `f_n ≤ F`.
+///
+/// Both answer a *ray* question, which is better conditioned than plain feasibility: the
+/// largest `s` with `c + s·d` in the set, over `s` free. With `c = 0`, `d = ŵ` this decides
+/// membership (`ŵ` inside iff `s ≥ 1`) for a polytope; for a cone membership is the
+/// feasibility of `ŵ` itself. All wrenches are scaled, `[n/s; f]`.
 #[derive(Debug, Clone)]
 pub struct ExactOracle {
     contacts: Vec<Contact>,

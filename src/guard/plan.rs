@@ -1,18 +1,4 @@
 //! The correction loop of paper Fig. 3 on a joint trajectory.
-//!
-//! Each iteration predicts every sample, takes the first run of samples whose margin is
-//! above `−safety`, and corrects its worst sample: [`reorient`](crate::guard::reorient::reorient) finds the rotation of the
-//! object about its centre of mass, IK maps the rotated object pose to joints (seeded and
-//! pulled toward the current configuration), and [`Retimer`] replaces the window from
-//! `half_window` before the run to `half_window` after it by two jerk-limited segments of the
-//! original durations (widening the window by 1.5× up to `max_half_window` when Ruckig needs
-//! longer). Samples before the first window are never touched.
-//!
-//! When orientation alone cannot make a sample safe (no rotation within `max_angle` reaches
-//! `−safety`, IK fails, or no window is feasible), the result is *unresolved*, and the
-//! paper's fallback is applied to the original trajectory: slowing it down by the smallest
-//! time-scaling factor (in steps of 0.05, up to 4) that makes every sample safe. The
-//! duration then grows, and the result says by how much.
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
@@ -65,7 +51,8 @@ pub enum Strategy {
     SlowOnly,
 }
 
-/// One local slow-down (times in the result's timeline; see [`crate::guard::slowdown`]).
+/// One local slow-down (times in the result's timeline; see
+/// [`LocalSlowdown`](crate::guard::LocalSlowdown)).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LocalSlowdownDone {
     /// Time of the worst sample of the violation it fixes (s).
@@ -460,6 +447,20 @@ const MAX_JOINTS: usize = 16;
 /// samples a correction changed are predicted again, the search for the next unsafe run
 /// resumes at the first changed sample (every sample before it is unchanged and was safe),
 /// and the iteration budget is per violation.
+///
+/// Each iteration predicts every sample, takes the first run of samples whose margin is
+/// above `−safety`, and corrects its worst sample: [`reorient`](crate::guard::reorient::reorient) finds the rotation of the
+/// object about its centre of mass, IK maps the rotated object pose to joints (seeded and
+/// pulled toward the current configuration), and [`Retimer`] replaces the window from
+/// `half_window` before the run to `half_window` after it by two jerk-limited segments of the
+/// original durations (widening the window by 1.5× up to `max_half_window` when Ruckig needs
+/// longer). Samples before the first window are never touched.
+///
+/// When orientation alone cannot make a sample safe (no rotation within `max_angle` reaches
+/// `−safety`, IK fails, or no window is feasible), the result is *unresolved*, and the
+/// paper's fallback is applied to the original trajectory: slowing it down by the smallest
+/// time-scaling factor (in steps of 0.05, up to 4) that makes every sample safe. The
+/// duration then grows, and the result says by how much.
 pub fn optimize(
     chain: &Chain,
     object: &GraspedObject,

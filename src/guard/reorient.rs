@@ -2,21 +2,6 @@
 //! that turns the object about its centre of mass so that the grasp can resist the required
 //! wrench. The wrench is rotated, not the polytope: turning the object by `Q` (in `B`) with
 //! the world-frame load unchanged makes the required wrench `w' = [Qᵀ n; Qᵀ f]`.
-//!
-//! Cost, minimised over `ρ` with `Q = exp(ρ)`: `exp(D(w') + k1·|α|)` with `α` the angle from
-//! the previous sample's orientation to the new one. With the plain distance `D = d` the
-//! minimiser sits where the margin's slope equals `k1` — far past the boundary for a small
-//! `k1`, or at no rotation for a large one; the paper's "just enough" reorientation (8° for
-//! Task 1) comes from stopping once inside. Here `D` is a hinge that makes "inside by the
-//! safety margin, with the least rotation" the minimiser itself:
-//! `D = K·softplus(d_τ(w') + safety)`, with `d_τ` the log-sum-exp smoothing of the
-//! max-over-facets margin ([`Gsfs::smooth_margin`], an upper bound within `τ ln F`, so
-//! `d_τ ≤ −safety` guarantees the hard margin is too). The smoothing gives the optimiser a
-//! slope where the hard maximum switches facets. A second hinge keeps `|α| ≤ max_angle`.
-//! LM runs on the residual `r = exp(cost/2)` (so `r² = exp(cost)`, eq. 10) from no rotation,
-//! and, only if that does not reach the target, from ±0.3 and ±1 rad about each axis of `B`,
-//! keeping the best.
-//! Allocation-free.
 
 use nalgebra::{Rotation3, Vector3};
 
@@ -198,6 +183,21 @@ impl Problem<'_> {
 
 /// Reorients the object at a sample whose required wrench (in `B`) is `w`; `prev_to_cur` is
 /// the previous sample's orientation relative to this one's, `R_prevᵀ R_cur`.
+///
+/// Cost, minimised over `ρ` with `Q = exp(ρ)`: `exp(D(w') + k1·|α|)` with `α` the angle from
+/// the previous sample's orientation to the new one. With the plain distance `D = d` the
+/// minimiser sits where the margin's slope equals `k1` — far past the boundary for a small
+/// `k1`, or at no rotation for a large one; the paper's "just enough" reorientation (8° for
+/// Task 1) comes from stopping once inside. Here `D` is a hinge that makes "inside by the
+/// safety margin, with the least rotation" the minimiser itself:
+/// `D = K·softplus(d_τ(w') + safety)`, with `d_τ` the log-sum-exp smoothing of the
+/// max-over-facets margin ([`Gsfs::smooth_margin`], an upper bound within `τ ln F`, so
+/// `d_τ ≤ −safety` guarantees the hard margin is too). The smoothing gives the optimiser a
+/// slope where the hard maximum switches facets. A second hinge keeps `|α| ≤ max_angle`.
+/// LM runs on the residual `r = exp(cost/2)` (so `r² = exp(cost)`, eq. 10) from no rotation,
+/// and, only if that does not reach the target, from ±0.3 and ±1 rad about each axis of `B`,
+/// keeping the best.
+/// Allocation-free.
 pub fn reorient(
     gsfs: &Gsfs,
     w: &Force,

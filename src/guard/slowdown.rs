@@ -1,27 +1,6 @@
 //! Local slow-down: time-scale only the stretch of a joint trajectory around an unsafe run,
 //! the fallback where reorientation finds no headroom (TOPP-RA's idea — slow the path where
 //! a constraint binds — with the GSFS as the constraint, but jerk-continuous).
-//!
-//! The path is kept; only its timing changes. On the stretch `[u_s, u_e]` (original time) the
-//! new time runs `g(u) ≥ 1` times slower than the original, `dτ/du = g(u)`, with
-//! `g = 1 + (G − 1)·w(u)`: `w` rises from 0 to 1 over a ramp of length `r` by the quintic
-//! smoothstep `6x⁵ − 15x⁴ + 10x³`, holds 1 on a plateau over the unsafe run, and falls back
-//! over a ramp of the same length. The new state at new time `τ` is the original's at
-//! `u(τ)`:
-//!
-//! - `q̃ = q(u)`, `q̃' = q'(u)/g`, `q̃'' = q''(u)/g² − q'(u)·g'(u)/g³`
-//!
-//! (chain rule; `q, q', q''` by quintic Hermite interpolation of the original samples). At
-//! the stretch's edges `g = 1` and `g' = g'' = 0`, so position, velocity, acceleration and
-//! jerk are continuous there, and every sample outside the stretch keeps its state (those
-//! after it shifted by the added time). Velocities scale by `1/g` and the path accelerations
-//! by `1/g²`: the inertial wrench shrinks toward the static one where the plateau holds.
-//!
-//! The added duration is `(G − 1)·W` with `W = ∫w = plateau + r`; `G` is chosen so that it
-//! is a whole number `m` of samples (the grid stays uniform), and the smallest `m` for which
-//! every sample of the stretch is safe (margin `≤ −safety`) and inside every joint limit
-//! (position, velocity, acceleration, central-difference jerk) is found by bisection, for
-//! each of a few ramp lengths; the shortest wins.
 
 use crate::grasp::Gsfs;
 use crate::predict::Predictor;
@@ -163,6 +142,27 @@ impl Profile {
 
 /// The workspace of the local slow-down: the stretch's new samples, allocated once per
 /// trajectory length and reused.
+///
+/// The path is kept; only its timing changes. On the stretch `[u_s, u_e]` (original time) the
+/// new time runs `g(u) ≥ 1` times slower than the original, `dτ/du = g(u)`, with
+/// `g = 1 + (G − 1)·w(u)`: `w` rises from 0 to 1 over a ramp of length `r` by the quintic
+/// smoothstep `6x⁵ − 15x⁴ + 10x³`, holds 1 on a plateau over the unsafe run, and falls back
+/// over a ramp of the same length. The new state at new time `τ` is the original's at
+/// `u(τ)`:
+///
+/// - `q̃ = q(u)`, `q̃' = q'(u)/g`, `q̃'' = q''(u)/g² − q'(u)·g'(u)/g³`
+///
+/// (chain rule; `q, q', q''` by quintic Hermite interpolation of the original samples). At
+/// the stretch's edges `g = 1` and `g' = g'' = 0`, so position, velocity, acceleration and
+/// jerk are continuous there, and every sample outside the stretch keeps its state (those
+/// after it shifted by the added time). Velocities scale by `1/g` and the path accelerations
+/// by `1/g²`: the inertial wrench shrinks toward the static one where the plateau holds.
+///
+/// The added duration is `(G − 1)·W` with `W = ∫w = plateau + r`; `G` is chosen so that it
+/// is a whole number `m` of samples (the grid stays uniform), and the smallest `m` for which
+/// every sample of the stretch is safe (margin `≤ −safety`) and inside every joint limit
+/// (position, velocity, acceleration, central-difference jerk) is found by bisection, for
+/// each of a few ramp lengths; the shortest wins.
 #[derive(Debug, Clone)]
 pub struct LocalSlowdown {
     limits: JointLimits,

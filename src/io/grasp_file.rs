@@ -36,9 +36,7 @@ pub enum RobotSpec {
     },
 }
 
-/// The grasp file's `[gsfs]` options (defined with the GSFS, re-exported here where the
-/// file is read).
-pub use crate::grasp::GsfsOptions;
+use crate::grasp::GsfsOptions;
 
 /// Which joint limit a grasp file's `[limits]` table sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

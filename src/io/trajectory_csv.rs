@@ -1,20 +1,4 @@
 //! Trajectory files (CSV, header required, uniform time step) of the README's "File formats".
-//!
-//! - Joint: `t,q1..qN`, optionally followed by `dq1..dqN` and then `ddq1..ddqN` (`N` is the
-//!   robot's number of joints, 7 for the Panda). Missing derivatives are computed with the
-//!   finite-difference scheme of [`crate::trajectory`]; given ones are used as given, and a
-//!   warning names the first sample where they disagree with finite differences of the
-//!   positions by more than the scheme's own error bound on a jerk-limited trajectory
-//!   (`dt²·dddq_max` for velocities, `dt·dddq_max` for accelerations).
-//! - Cartesian: `t,x,y,z,qw,qx,qy,qz`, the flange pose `W_T_F` (m; Hamilton quaternion,
-//!   normalised when within 1e-3 of unit norm).
-//!
-//! Reading validates the header, the field count of every row, that every value is a finite
-//! number, that time advances by one uniform step (within `1e-4·dt`), and, for joint files,
-//! the robot's position, velocity and acceleration limits (errors unless
-//! [`ReadOptions::enforce_limits`] is off, then warnings) and jerk limits (warnings; jerks
-//! are finite differences of the accelerations). Floats are written with Rust's shortest
-//! round-trip representation, so a written file reads back to the same `f64`s.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -79,6 +63,22 @@ const TIME_TOLERANCE: f64 = 1e-4;
 const UNIT_TOLERANCE: f64 = 1e-3;
 
 /// Reads a joint or Cartesian trajectory file for `chain`.
+///
+/// - Joint: `t,q1..qN`, optionally followed by `dq1..dqN` and then `ddq1..ddqN` (`N` is the
+///   robot's number of joints, 7 for the Panda). Missing derivatives are computed with the
+///   finite-difference scheme of [`crate::trajectory`]; given ones are used as given, and a
+///   warning names the first sample where they disagree with finite differences of the
+///   positions by more than the scheme's own error bound on a jerk-limited trajectory
+///   (`dt²·dddq_max` for velocities, `dt·dddq_max` for accelerations).
+/// - Cartesian: `t,x,y,z,qw,qx,qy,qz`, the flange pose `W_T_F` (m; Hamilton quaternion,
+///   normalised when within 1e-3 of unit norm).
+///
+/// Reading validates the header, the field count of every row, that every value is a finite
+/// number, that time advances by one uniform step (within `1e-4·dt`), and, for joint files,
+/// the robot's position, velocity and acceleration limits (errors unless
+/// [`ReadOptions::enforce_limits`] is off, then warnings) and jerk limits (warnings; jerks
+/// are finite differences of the accelerations). Floats are written with Rust's shortest
+/// round-trip representation, so a written file reads back to the same `f64`s.
 pub fn read_trajectory(
     path: &Path,
     chain: &Chain,

@@ -1,22 +1,5 @@
 //! The robot side of the online guard: which setpoint a robot executes each tick, given the
 //! newest corrected horizon it holds and its own plan — and never a step.
-//!
-//! Each tick the [`Follower`] takes the guard's sample for now (quintic Hermite between the
-//! guard's samples, which may be coarser than the tick) when the guard is live and covers
-//! now with samples it checked, else the robot's own plan. It executes that sample directly
-//! only when the step from the last executed state is one the robot can make: per joint,
-//! `|Δq| ≤ v_max·dt`, `|Δq̇| ≤ a_max·dt`, `|Δq̈| ≤ j_max·dt`, and the position and velocity
-//! consistent with their derivatives over the tick (trapezoid rule, to `j_max·dt³` and
-//! `j_max·dt²`). Otherwise — the guard went silent and the robot returns to its plan, the
-//! guard came back, a restarted guard sends a stream that differs from what the robot
-//! executes — it *blends*: a jerk-limited Ruckig move from the executed state to the
-//! source's state a little later, re-planned every tick toward the moving target, until it
-//! arrives. Allocation-free after [`Follower::new`], on success and on failure.
-//!
-//! The guard is *silent* after [`FollowOptions::silent_ticks`] ticks without a fresh,
-//! valid corrected horizon. Its last horizon is still its word (checked, with its
-//! corrections): the robot executes it while it reaches [`FollowOptions::blend_s`] ahead,
-//! then blends back to its plan. A guard that comes back is joined by a blend too.
 
 use rsruckig::prelude::*;
 
@@ -198,7 +181,24 @@ enum Target {
     Plan,
 }
 
-/// The robot-side setpoint selector. See the module documentation.
+/// The robot-side setpoint selector.
+///
+/// Each tick the [`Follower`] takes the guard's sample for now (quintic Hermite between the
+/// guard's samples, which may be coarser than the tick) when the guard is live and covers
+/// now with samples it checked, else the robot's own plan. It executes that sample directly
+/// only when the step from the last executed state is one the robot can make: per joint,
+/// `|Δq| ≤ v_max·dt`, `|Δq̇| ≤ a_max·dt`, `|Δq̈| ≤ j_max·dt`, and the position and velocity
+/// consistent with their derivatives over the tick (trapezoid rule, to `j_max·dt³` and
+/// `j_max·dt²`). Otherwise — the guard went silent and the robot returns to its plan, the
+/// guard came back, a restarted guard sends a stream that differs from what the robot
+/// executes — it *blends*: a jerk-limited Ruckig move from the executed state to the
+/// source's state a little later, re-planned every tick toward the moving target, until it
+/// arrives. Allocation-free after [`Follower::new`], on success and on failure.
+///
+/// The guard is *silent* after [`FollowOptions::silent_ticks`] ticks without a fresh,
+/// valid corrected horizon. Its last horizon is still its word (checked, with its
+/// corrections): the robot executes it while it reaches [`FollowOptions::blend_s`] ahead,
+/// then blends back to its plan. A guard that comes back is joined by a blend too.
 pub struct Follower {
     v: Joints,
     a: Joints,
@@ -329,8 +329,8 @@ impl Follower {
         self.blend = None;
     }
 
-    /// Whether the step from `a` to `b` is one the robot can make in one tick (see the
-    /// module documentation).
+    /// Whether the step from `a` to `b` is one the robot can make in one tick (the test in
+    /// [`Follower`]'s documentation).
     pub fn continuous(&self, a: &[Joints; 3], b: &[Joints; 3]) -> bool {
         let dt = self.dt_ns as f64 * 1e-9;
         (0..DOF).all(|k| {

@@ -1,32 +1,6 @@
 //! The online guard: the offline guard's steps (predict, find the first violation, reorient,
 //! IK, jerk-limited re-timing) run incrementally on a sliding lookahead, one cycle at a time,
 //! in buffers allocated once by [`OnlineGuard::new`].
-//!
-//! Samples are cached by their absolute index on the lookahead's time grid (see
-//! [`ring`](super::ring)): a sample whose input (q, dq, ddq) is bit-for-bit the one cached
-//! for its time keeps its prediction, margin and offset; only new or changed samples are
-//! predicted. A sliding window that advances one sample per cycle therefore costs one
-//! prediction per cycle.
-//!
-//! # Receding-horizon corrections
-//! The output is the plan plus a joint *offset* that the guard shapes, sample by sample.
-//! Corrections are open-ended, so that they fit any horizon:
-//! - A **reach** moves the offset, jerk-limited, to the joint offset that reorients the
-//!   object at the worst sample of the first unsafe run (paper eq. 10 + IK), arriving at the
-//!   run's start, and *holds* it from there to the horizon's end. Samples that arrive later
-//!   inherit the held offset. Several reaches compose (each adds to what is there).
-//! - A **release** moves a held offset back to zero once no unsafe sample is left ahead of
-//!   it and the horizon holds room for the move (`release_s`, shorter when the horizon is).
-//!   It is checked like every other sample: when its re-prediction finds an unsafe sample
-//!   at or after its start, the hold is restored (while still outside the commit window)
-//!   and the next release starts after that sample.
-//! - A **replan** (changed input samples) keeps the offset each sample carried, so the output
-//!   stays continuous; the new plan with the offset is checked afresh, and an offset it no
-//!   longer needs is released like any other.
-//!
-//! Nothing inside the *commit window* (`commit_ns` ahead of now) is ever changed by a
-//! correction: every move starts at or after the first sample past it and is C2 at its
-//! edges. The work is spread over cycles, one heavy step per cycle (see [`Work`]).
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
@@ -384,7 +358,35 @@ const RELEASE_RETRY_CYCLES: u32 = 10;
 /// Offsets below this (rad, rad/s, rad/s²) count as equal when finding where a hold starts.
 const HOLD_TOL: f64 = 1e-9;
 
-/// The online guard. See the module documentation.
+/// The online guard: the offline guard's steps (predict, find the first violation, reorient,
+/// IK, jerk-limited re-timing) run incrementally on a sliding lookahead, one cycle at a time,
+/// in buffers allocated once by [`OnlineGuard::new`] or [`OnlineGuard::with_model`].
+///
+/// Samples are cached by their absolute index on the lookahead's time grid (a ring of
+/// [`CAPACITY`](crate::online::CAPACITY) slots): a sample whose input (q, dq, ddq) is bit-for-bit the one cached
+/// for its time keeps its prediction, margin and offset; only new or changed samples are
+/// predicted. A sliding window that advances one sample per cycle therefore costs one
+/// prediction per cycle.
+///
+/// # Receding-horizon corrections
+/// The output is the plan plus a joint *offset* that the guard shapes, sample by sample.
+/// Corrections are open-ended, so that they fit any horizon:
+/// - A **reach** moves the offset, jerk-limited, to the joint offset that reorients the
+///   object at the worst sample of the first unsafe run (paper eq. 10 + IK), arriving at the
+///   run's start, and *holds* it from there to the horizon's end. Samples that arrive later
+///   inherit the held offset. Several reaches compose (each adds to what is there).
+/// - A **release** moves a held offset back to zero once no unsafe sample is left ahead of
+///   it and the horizon holds room for the move (`release_s`, shorter when the horizon is).
+///   It is checked like every other sample: when its re-prediction finds an unsafe sample
+///   at or after its start, the hold is restored (while still outside the commit window)
+///   and the next release starts after that sample.
+/// - A **replan** (changed input samples) keeps the offset each sample carried, so the output
+///   stays continuous; the new plan with the offset is checked afresh, and an offset it no
+///   longer needs is released like any other.
+///
+/// Nothing inside the *commit window* (`commit_ns` ahead of now) is ever changed by a
+/// correction: every move starts at or after the first sample past it and is C2 at its
+/// edges. The work is spread over cycles, one heavy step per cycle (see [`Work`]).
 #[derive(Debug)]
 pub struct OnlineGuard {
     /// What stays fixed: chain, object, grasp space, settings, batch layout (shared, read only).

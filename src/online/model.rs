@@ -15,8 +15,12 @@ use crate::online::input::DOF;
 use crate::predict::{BatchPredictor, Prediction, predict_sample};
 use crate::robot::{Chain, ChainData, ChainError};
 
-/// The guard's immutable model; see the [module](self) for what it holds and why it is apart
-/// from the guard. Built by [`GuardModel::new`], never changed after.
+/// The guard's immutable model: the chain, the object, the grasp space, the settings and the
+/// chain's batch layout, built and checked once by [`GuardModel::new`] and never changed
+/// after. The guard ([`OnlineGuard`](super::OnlineGuard)) is the workspace beside it (ring,
+/// prediction buffers, IK and re-timing scratch, correction state) — Pinocchio's Model/Data
+/// split, which [`Chain`]/[`ChainData`] follow one level down — so one model, behind an `Arc`,
+/// can serve any number of guards.
 #[derive(Debug, Clone)]
 pub struct GuardModel {
     pub(super) chain: Chain,

@@ -164,12 +164,6 @@ impl SpeedProfile {
         self.lag_done_ns as f64 + ev
     }
 
-    /// Whether the lag at `w_ns` is a whole number of ns with `s = 1` (no event running).
-    pub fn steady_at(&self, w_ns: u64) -> bool {
-        self.event
-            .is_none_or(|e| w_ns <= e.start_ns || w_ns >= e.end_ns())
-    }
-
     /// The whole-ns lag at `w_ns` outside an event.
     pub fn steady_lag_ns(&self, w_ns: u64) -> u64 {
         self.lag_done_ns.saturating_add(

@@ -41,7 +41,7 @@ pub fn predict_sample(
 /// (in the object frame `B`, angular part first) is the weight, `m·g` along `z_B`.
 ///
 /// ```
-/// use slipguard::io::grasp_file::parse_grasp;
+/// use slipguard::io::parse_grasp;
 /// use slipguard::predict::Predictor;
 /// use slipguard::robot::panda;
 /// use slipguard::scenario::{Task, scenario};

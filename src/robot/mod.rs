@@ -8,17 +8,18 @@
 
 mod chain;
 pub mod fr3;
-pub mod ik;
+pub(crate) mod ik;
 mod kinematics;
 mod limits;
 pub mod panda;
 mod urdf;
 
 pub use chain::{Chain, ChainError, ModifiedDh, RevoluteJoint};
+pub use ik::{EXTRA_SEEDS, IkError, IkOptions, IkReport, IkSolver, joint_trajectory_through};
 
 /// Joint slots of every fixed-size path — the online guard and its payloads, the Ruckig
 /// re-timer, the batched predictor: 7, the Panda's and the FR3's joints. The one
-/// definition: [`panda::DOF`], `guard::retime::DOF` and `online::DOF` are this. A
+/// definition: [`panda::DOF`] and [`crate::online::DOF`] are this. A
 /// 6-joint arm uses the first six slots and leaves the seventh unused (0, a phantom joint
 /// that never moves).
 pub const DOF: usize = 7;

@@ -28,10 +28,7 @@ pub fn assert_within_limits_and_steps(
     chain: &slipguard::robot::Chain,
     t: &slipguard::trajectory::JointTrajectory,
 ) {
-    assert_eq!(
-        slipguard::guard::plan::first_limit_violation(chain, t),
-        None
-    );
+    assert_eq!(slipguard::guard::first_limit_violation(chain, t), None);
     let l = chain.limits();
     let dt = t.dt();
     for i in 0..t.len().saturating_sub(1) {

@@ -173,8 +173,7 @@ pub unsafe extern "C" fn slipguard_robot_open_on(
                     .to_str()
                     .map_err(|_| "robot is not UTF-8".to_string())?
             };
-            let chain =
-                slipguard::io::grasp_file::robot_chain(robot_name).map_err(|e| e.to_string())?;
+            let chain = slipguard::io::robot_chain(robot_name).map_err(|e| e.to_string())?;
             // SAFETY: NUL-terminated per the contract.
             let prefix = unsafe { CStr::from_ptr(prefix) }
                 .to_str()

@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-use slipguard::io::trajectory_csv::{joint_csv, write_text};
+use slipguard::io::{joint_csv, write_text};
 use slipguard::scenario::{Task, scenario};
 
 /// The workspace's target folder for this profile (`target/release`).

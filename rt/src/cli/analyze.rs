@@ -1,11 +1,11 @@
 //! `slipguard analyze`: read the grasp and trajectory, predict, report.
 
 use crate::cli::CliError;
+use slipguard::io::AnalysisReport;
 use slipguard::io::InputError;
-use slipguard::io::grasp_file::read_grasp;
-use slipguard::io::gsfs_file::read_gsfs;
-use slipguard::io::report::AnalysisReport;
-use slipguard::io::trajectory_csv::{ReadOptions, read_trajectory, write_text};
+use slipguard::io::read_grasp;
+use slipguard::io::read_gsfs;
+use slipguard::io::{ReadOptions, read_trajectory, write_text};
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 
@@ -138,7 +138,7 @@ fn print_exact(checks: &[slipguard::margin::ExactCheck], dt: f64) {
         if x.is_finite() {
             format!("{x:.3}")
         } else {
-            format!("> {}", slipguard::grasp::utilisation::KAPPA_MAX)
+            format!("> {}", slipguard::grasp::KAPPA_MAX)
         }
     };
     let slips_p = checks.iter().filter(|c| c.kappa_pyramid > 1.0).count();

@@ -6,11 +6,11 @@
 //! scratch. `--offline` runs the offline guard (`optimize`) on the same task instead.
 
 use slipguard::grasp::Gsfs;
-use slipguard::guard::plan::{GuardOptions, optimize};
+use slipguard::guard::{GuardOptions, optimize};
 use slipguard::io::InputError;
 
 use super::CliError;
-use slipguard::io::grasp_file::parse_grasp;
+use slipguard::io::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;

@@ -9,8 +9,8 @@ use slipguard::grasp::Gsfs;
 use slipguard::io::InputError;
 
 use super::CliError;
-use slipguard::io::grasp_file::parse_grasp;
-use slipguard::io::trajectory_csv::{ReadOptions, joint_csv, read_trajectory, write_text};
+use slipguard::io::parse_grasp;
+use slipguard::io::{ReadOptions, joint_csv, read_trajectory, write_text};
 use slipguard::margin::{MarginSeries, evaluate};
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;

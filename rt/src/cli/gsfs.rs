@@ -3,9 +3,9 @@
 use crate::cli::CliError;
 use slipguard::grasp::{BuildStats, Gsfs, GsfsKind};
 use slipguard::io::InputError;
-use slipguard::io::grasp_file::{GraspSpec, read_grasp};
-use slipguard::io::gsfs_file::gsfs_json;
-use slipguard::io::trajectory_csv::write_text;
+use slipguard::io::gsfs_json;
+use slipguard::io::write_text;
+use slipguard::io::{GraspSpec, read_grasp};
 
 use crate::cli::GsfsArgs;
 

@@ -3,16 +3,14 @@
 use crate::cli::CliError;
 use std::path::{Path, PathBuf};
 
-use slipguard::guard::plan::{
-    GuardOptions, GuardResult, Strategy, first_limit_violation, optimize,
-};
+use slipguard::guard::{GuardOptions, GuardResult, Strategy, first_limit_violation, optimize};
+use slipguard::io::AnalysisReport;
 use slipguard::io::InputError;
-use slipguard::io::grasp_file::read_grasp;
-use slipguard::io::report::AnalysisReport;
-use slipguard::io::trajectory_csv::{
+use slipguard::io::read_grasp;
+use slipguard::io::{
     ReadOptions, SourceRows, joint_csv, mixed_joint_csv, read_trajectory, write_text,
 };
-use slipguard::robot::ik::joint_trajectory_through;
+use slipguard::robot::joint_trajectory_through;
 use slipguard::robot::{Chain, panda};
 use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 
@@ -63,7 +61,7 @@ pub struct OptimizeArgs {
     pub dt: Option<f64>,
 }
 
-/// `--strategy` (see [`slipguard::guard::plan::Strategy`]).
+/// `--strategy` (see [`slipguard::guard::Strategy`]).
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StrategyArg {
     /// Reorient where possible, slow down locally where not.
@@ -173,7 +171,7 @@ fn output_text(
         .filter_map(|s| chain.forward_kinematics(&mut data, s.q).ok().copied())
         .collect();
     match CartesianTrajectory::new(r.trajectory.t0(), r.trajectory.dt(), poses) {
-        Ok(c) => slipguard::io::trajectory_csv::cartesian_csv(&c),
+        Ok(c) => slipguard::io::cartesian_csv(&c),
         Err(_) => joint_csv(&r.trajectory, true),
     }
 }

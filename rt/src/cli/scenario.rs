@@ -5,7 +5,7 @@ use crate::cli::CliError;
 use std::path::PathBuf;
 
 use slipguard::io::InputError;
-use slipguard::io::trajectory_csv::{joint_csv, write_text};
+use slipguard::io::{joint_csv, write_text};
 use slipguard::scenario::{FAST_STARTS, Scenario, Task, fast_start, pick_and_place, scenario};
 
 /// Arguments of `slipguard scenario`.
@@ -120,7 +120,7 @@ pub fn run(args: &ScenarioArgs) -> Result<(), CliError> {
     let grasp_text = s
         .grasp_toml
         .replacen(line, &format!("robot = \"{}\"", args.robot), 1);
-    if let Some((i, v)) = slipguard::guard::plan::first_limit_violation(&chain, &s.trajectory) {
+    if let Some((i, v)) = slipguard::guard::first_limit_violation(&chain, &s.trajectory) {
         return Err(InputError::file(
             &args.out,
             format!(
