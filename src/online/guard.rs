@@ -387,6 +387,66 @@ const HOLD_TOL: f64 = 1e-9;
 /// Nothing inside the *commit window* (`commit_ns` ahead of now) is ever changed by a
 /// correction: every move starts at or after the first sample past it and is C2 at its
 /// edges. The work is spread over cycles, one heavy step per cycle (see [`Work`]).
+///
+/// # Example
+///
+/// Task 1 driven as the 1 kHz loop drives it: each cycle the planner's lookahead (up to
+/// 1024 samples 1 ms apart) slides on by one sample, the guard ingests it and does one
+/// cycle's work, and the robot executes the output's sample for now. The plan slips at
+/// 0.86–1.06 s; what the robot executes, predicted again from scratch, does not.
+///
+/// ```
+/// use slipguard::grasp::Gsfs;
+/// use slipguard::io::parse_grasp;
+/// use slipguard::margin::evaluate;
+/// use slipguard::online::{Joints, LookaheadRef, OnlineGuard, OnlineOptions};
+/// use slipguard::predict::Predictor;
+/// use slipguard::robot::panda;
+/// use slipguard::scenario::{Task, scenario};
+/// use slipguard::trajectory::JointTrajectory;
+///
+/// let s = scenario(Task::Task1)?;
+/// let grasp = parse_grasp(s.grasp_toml, std::path::Path::new("task1_cube.toml"))?;
+/// let (gsfs, _) = Gsfs::build(&grasp.contacts, &grasp.gsfs)?;
+/// let mut guard =
+///     OnlineGuard::new(panda::chain(), grasp.object(), gsfs.clone(), OnlineOptions::default())?;
+///
+/// // The plan in the payloads' rows of 7 slots.
+/// let rows = |x: &[f64]| -> Vec<Joints> {
+///     x.chunks_exact(7).map(|r| std::array::from_fn(|j| r[j])).collect()
+/// };
+/// let t = &s.trajectory;
+/// let (q, dq, ddq) = (rows(t.positions()), rows(t.velocities()), rows(t.accelerations()));
+/// let (n, dt_ns, start_ns) = (q.len(), 1_000_000, 1_000_000_000);
+/// let (mut oq, mut odq, mut oddq, mut flags) = (q.clone(), q.clone(), q.clone(), vec![0; n]);
+/// let mut executed = Vec::with_capacity(n);
+/// for c in 0..n - 16 {
+///     // (A lookahead is at least a few samples long: stop before the plan runs out.)
+///     let (now, w) = (start_ns + c as u64 * dt_ns, c..n.min(c + 1024));
+///     let la = LookaheadRef {
+///         t0_ns: now,
+///         dt_ns,
+///         q: &q[w.clone()],
+///         dq: &dq[w.clone()],
+///         ddq: &ddq[w],
+///         revision: None,
+///     };
+///     guard.ingest(&la, now)?;
+///     guard.step(now);
+///     guard.write_output(&mut oq, &mut odq, &mut oddq, &mut flags);
+///     executed.push([oq[0], odq[0], oddq[0]]);
+/// }
+/// assert!(guard.total_corrections() > 0);
+/// assert_eq!(guard.total_slowdowns(), 0, "reoriented, not slowed down");
+///
+/// let flat = |k: usize| executed.iter().flat_map(|s| s[k]).collect::<Vec<f64>>();
+/// let exec = JointTrajectory::new(0.0, 1e-3, 7, flat(0), Some(flat(1)), Some(flat(2)))?;
+/// let (chain, object) = (panda::chain(), grasp.object());
+/// let mut p = Predictor::new(&chain, &object);
+/// assert!(evaluate(&gsfs, &p.predict_joint_trajectory(t)?).worst_margin > 0.0);
+/// assert!(evaluate(&gsfs, &p.predict_joint_trajectory(&exec)?).worst_margin <= 0.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug)]
 pub struct OnlineGuard {
     /// What stays fixed: chain, object, grasp space, settings, batch layout (shared, read only).
