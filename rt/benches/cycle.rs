@@ -396,7 +396,7 @@ fn correcting(c: &mut Criterion) {
         0,
         900_000_000,
         &[
-            (Work::Target, "reorient_ik"),
+            (Work::Reorient, "reorient_ik"),
             (Work::Apply, "retime"),
             (Work::Repredict, "repredict"),
         ],
@@ -414,7 +414,7 @@ fn correcting(c: &mut Criterion) {
         420,
         1_000_000_000,
         &[
-            (Work::Target, "reorient_ik"),
+            (Work::Reorient, "reorient_ik"),
             (Work::Apply, "failed_reach"),
             (Work::Apply, "slow_down_plan"),
             (Work::Repredict, "slow_down_check"),
@@ -437,7 +437,7 @@ fn failing(c: &mut Criterion) {
         420,
         1_000_000_000,
         &[
-            (Work::Target, "reorientation_fails_all_starts"),
+            (Work::Reorient, "reorientation_fails_all_starts"),
             (Work::Apply, "slow_down_plan"),
         ],
     );

@@ -127,8 +127,8 @@ pub struct IngestReport {
     /// Cached samples compared bit for bit with the new ones (the others were new, or
     /// vouched for by the planner's [`Revision`](super::Revision)).
     pub compared: usize,
-    /// The planner's [`Revision`](super::Revision) was refused: a sample it vouched for differed (every
-    /// sample was compared instead).
+    /// The planner's [`Revision`](super::Revision) was refused: a sample it vouched for differed
+    /// (every sample was compared instead).
     pub revision_refused: bool,
 }
 
@@ -170,8 +170,8 @@ pub struct OnlineCorrection {
 pub enum Work {
     /// None: the nominal cycle.
     None,
-    /// Reoriented the object at a violation and solved IK for it.
-    Target,
+    /// Reoriented the object at a violation and solved IK for it (the reach's target).
+    Reorient,
     /// Tried a reach (a correction made when it fits), or planned the slow-down for a run
     /// no reach fits.
     Apply,
@@ -326,9 +326,13 @@ enum Phase {
         hi: i64,
         release: Option<Release>,
     },
-    /// No reorientation could be placed for the run `rs..=re` (absolute, worst sample `k`):
-    /// a slow-down is planned for it in this cycle.
-    SlowPlan { rs: i64, k: i64, re: i64 },
+    /// No reorientation could be placed for the run `run_start..=run_end` (absolute, worst sample
+    /// `k`): a slow-down is planned for it in this cycle.
+    SlowPlan {
+        run_start: i64,
+        k: i64,
+        run_end: i64,
+    },
     /// The slow-down just planned is checked: absolute plan samples `next..=end` are
     /// predicted as the robot will execute them (time-scaled), `repredict_per_cycle` a cycle.
     SlowCheck { next: i64, end: i64, worst: f64 },
@@ -363,9 +367,9 @@ const HOLD_TOL: f64 = 1e-9;
 /// in buffers allocated once by [`OnlineGuard::new`] or [`OnlineGuard::with_model`].
 ///
 /// Samples are cached by their absolute index on the lookahead's time grid (a ring of
-/// [`CAPACITY`](crate::online::CAPACITY) slots): a sample whose input (q, dq, ddq) is bit-for-bit the one cached
-/// for its time keeps its prediction, margin and offset; only new or changed samples are
-/// predicted. A sliding window that advances one sample per cycle therefore costs one
+/// [`CAPACITY`](crate::online::CAPACITY) slots): a sample whose input (q, dq, ddq) is bit-for-bit
+/// the one cached for its time keeps its prediction, margin and offset; only new or changed samples
+/// are predicted. A sliding window that advances one sample per cycle therefore costs one
 /// prediction per cycle.
 ///
 /// # Receding-horizon corrections
@@ -626,8 +630,9 @@ impl OnlineGuard {
         self.ring.margin[self.k(i)]
     }
 
-    /// Index of the first sample at or after `now_ns + commit_ns` (clamped to the horizon).
-    fn boundary(&self, now_ns: u64) -> usize {
+    /// Index of the first sample at or after `now_ns + commit_ns` (clamped to the horizon):
+    /// the first sample a correction may change, `free` where it is used.
+    fn first_free(&self, now_ns: u64) -> usize {
         if self.len == 0 || self.dt_ns == 0 {
             return 0;
         }
@@ -1121,13 +1126,12 @@ impl OnlineGuard {
         Ok(report)
     }
 
-    /// How many leading samples of `la` the planner's [`Revision`](super::Revision) vouches for, so that
-    /// they need no comparison: none without one, off the grid, or unless its number is
-    /// the last taken one's (all) or one more (those before `changed_from`); never past
-    /// the last taken horizon's end (samples cached from earlier, longer horizons are
-    /// compared). The first and the last vouched-for samples are compared anyway; if
-    /// either differs the account is refused (`report.revision_refused`) and none is
-    /// trusted.
+    /// How many leading samples of `la` the planner's [`Revision`](super::Revision) vouches for, so
+    /// that they need no comparison: none without one, off the grid, or unless its number is the
+    /// last taken one's (all) or one more (those before `changed_from`); never past the last taken
+    /// horizon's end (samples cached from earlier, longer horizons are compared). The first and the
+    /// last vouched-for samples are compared anyway; if either differs the account is refused
+    /// (`report.revision_refused`) and none is trusted.
     fn trusted_prefix(
         &self,
         la: &LookaheadRef<'_>,
@@ -1183,19 +1187,21 @@ impl OnlineGuard {
         unresolved: &mut bool,
     ) -> Option<(usize, usize, usize)> {
         let mut from = from;
-        while let Some((rs, k, re)) = first_unsafe(|i| self.margin_at(i), from, self.len, safety) {
+        while let Some((run_start, k, run_end)) =
+            first_unsafe(|i| self.margin_at(i), from, self.len, safety)
+        {
             // A run is known by its start: its end and worst sample move while it grows
             // at the horizon's end.
-            let start = self.base + rs as i64;
+            let start = self.base + run_start as i64;
             if self.slowed.covers(start) {
-                from = re + 1; // a slow-down takes care of it
+                from = run_end + 1; // a slow-down takes care of it
                 continue;
             }
             if !self.failed.covers(start) {
-                return Some((rs, k, re));
+                return Some((run_start, k, run_end));
             }
             *unresolved = true;
-            from = re + 1;
+            from = run_end + 1;
         }
         None
     }
@@ -1222,22 +1228,29 @@ impl OnlineGuard {
             self.slow_worst = f64::NEG_INFINITY;
             self.slow_cap = 1.0;
         }
-        let ib = self.boundary(now_ns);
+        let free = self.first_free(now_ns);
         let mut unresolved = false;
         match self.phase {
-            Phase::SlowPlan { rs, k, re } => {
+            Phase::SlowPlan {
+                run_start,
+                k,
+                run_end,
+            } => {
                 self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
                 let rel = |abs: i64| usize::try_from(abs - base).ok();
-                let planned = match (rel(rs), rel(k), rel(re)) {
-                    (Some(rs), Some(k), Some(re)) if rs >= ib && re < self.len => {
-                        self.try_slow(now_ns, rs, k, re, &mut report)
+                let planned = match (rel(run_start), rel(k), rel(run_end)) {
+                    (Some(run_start), Some(k), Some(run_end))
+                        if run_start >= free && run_end < self.len =>
+                    {
+                        self.try_slow(now_ns, run_start, k, run_end, &mut report)
                     }
                     _ => false,
                 };
-                if !planned && let (Some(rs), Some(re)) = (rel(rs), rel(re)) {
-                    self.fail(rs, re);
+                if !planned && let (Some(run_start), Some(run_end)) = (rel(run_start), rel(run_end))
+                {
+                    self.fail(run_start, run_end);
                     unresolved = true;
                 }
             }
@@ -1297,18 +1310,19 @@ impl OnlineGuard {
                 if self.phase == Phase::Idle
                     && let Some(rel) = release
                 {
-                    report.last_correction = self.check_release(&rel, ib, safety);
+                    report.last_correction = self.check_release(&rel, free, safety);
                 }
             }
             Phase::Targeted(target) => {
                 self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
-                if let Some((rs, _, re)) = self.first_open_run(ib, safety, &mut unresolved)
-                    && base + rs as i64 <= target.k_abs
-                    && target.k_abs <= base + re as i64
+                if let Some((run_start, _, run_end)) =
+                    self.first_open_run(free, safety, &mut unresolved)
+                    && base + run_start as i64 <= target.k_abs
+                    && target.k_abs <= base + run_end as i64
                 {
-                    match self.reach(ib, rs, &target) {
+                    match self.reach(free, run_start, &target) {
                         Some(window_ns) => {
                             report.corrections = 1;
                             self.total_corrections += 1;
@@ -1321,7 +1335,7 @@ impl OnlineGuard {
                                 window_ns,
                             });
                         }
-                        None => self.slow_next(rs, target.k_abs - base, re),
+                        None => self.slow_next(run_start, target.k_abs - base, run_end),
                     }
                 }
                 // Otherwise the run moved since it was targeted: targeted afresh next cycle.
@@ -1329,9 +1343,9 @@ impl OnlineGuard {
             Phase::Idle => {
                 if self.extend_slow(now_ns, safety) {
                     report.work = Work::Repredict;
-                    return self.summarise(report, ib, unresolved);
+                    return self.summarise(report, free, unresolved);
                 }
-                let run = self.first_open_run(ib, safety, &mut unresolved);
+                let run = self.first_open_run(free, safety, &mut unresolved);
                 // A run where the plan is safe and the output is not is the held offset's
                 // doing: releasing it before the run is the cure, not another reach —
                 // unless the run is too near for a release to be placed first. So is a run
@@ -1342,44 +1356,45 @@ impl OnlineGuard {
                     / (self.dt_ns.max(1) as f64 * 1e-9))
                     .round() as usize;
                 let held_at_end = self.ring.modified[self.k(self.len - 1)];
-                let induced = run.is_some_and(|(rs, k, _)| {
+                let induced = run.is_some_and(|(run_start, k, _)| {
                     let kk = self.k(k);
                     held_at_end
                         && self.ring.modified[kk]
                         && (self.ring.in_margin[kk] <= -safety
                             || self.ring.margin[kk] > self.ring.in_margin[kk] + safety)
-                        && rs > ib + urgent_within
+                        && run_start > free + urgent_within
                 });
                 if induced {
                     // Released when it can be; else waits for the horizon to make room
                     // (until the run becomes urgent and is corrected like any other).
-                    if let Some(c) = self.release(ib) {
+                    if let Some(c) = self.release(free) {
                         report.work = Work::Release;
                         report.last_correction = Some(c);
                     }
-                } else if let Some((rs, k, re)) = run
-                    && (re + 1 < self.len || rs <= ib + self.samples(self.model.opts.wait_s))
+                } else if let Some((run_start, k, run_end)) = run
+                    && (run_end + 1 < self.len
+                        || run_start <= free + self.samples(self.model.opts.wait_s))
                 {
                     // A run still growing at the horizon's end waits for its end while
                     // its start is more than `wait_s` past the commit window.
-                    report.work = Work::Target;
-                    match self.target(ib, k) {
+                    report.work = Work::Reorient;
+                    match self.target(free, k) {
                         Some(t) => self.phase = Phase::Targeted(t),
-                        None => self.slow_next(rs, k as i64, re),
+                        None => self.slow_next(run_start, k as i64, run_end),
                     }
                 } else if run.is_none()
-                    && let Some(c) = self.release(ib)
+                    && let Some(c) = self.release(free)
                 {
                     report.work = Work::Release;
                     report.last_correction = Some(c);
                 }
             }
         }
-        self.summarise(report, ib, unresolved)
+        self.summarise(report, free, unresolved)
     }
 
     /// The horizon's state after a cycle's work: margins, first violation, state.
-    fn summarise(&self, mut report: CycleReport, ib: usize, unresolved: bool) -> CycleReport {
+    fn summarise(&self, mut report: CycleReport, free: usize, unresolved: bool) -> CycleReport {
         let safety = self.model.opts.guard.reorient.safety;
         let mut unresolved = unresolved;
         let mut modified = self.speed.event.is_some();
@@ -1398,7 +1413,7 @@ impl OnlineGuard {
             if m > 0.0 && report.first_violation_ns.is_none() {
                 report.first_violation_ns = Some(self.t_ns(i));
             }
-            if i < ib && m > -safety {
+            if i < free && m > -safety {
                 unresolved = true;
             }
         }
@@ -1416,11 +1431,11 @@ impl OnlineGuard {
         report
     }
 
-    /// Remembers that the run `rs..=re` could not be corrected.
-    fn fail(&mut self, rs: usize, re: usize) {
+    /// Remembers that the run `run_start..=run_end` could not be corrected.
+    fn fail(&mut self, run_start: usize, run_end: usize) {
         self.failed.push(Span {
-            start: self.base + rs as i64,
-            end: self.base + re as i64,
+            start: self.base + run_start as i64,
+            end: self.base + run_end as i64,
         });
     }
 }

@@ -138,7 +138,7 @@ pub fn play(
                 && (r.last_correction.is_some()
                     || matches!(
                         r.work,
-                        slipguard::online::Work::Target | slipguard::online::Work::Apply
+                        slipguard::online::Work::Reorient | slipguard::online::Work::Apply
                     ))
             {
                 println!(

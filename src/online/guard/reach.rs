@@ -6,8 +6,8 @@ use super::*;
 impl OnlineGuard {
     /// The reorientation of the object at sample `k` (paper eq. 10) and its joint offset by
     /// IK; `None` when no rotation within the limits is safe or IK fails.
-    pub(super) fn target(&mut self, ib: usize, k: usize) -> Option<Target> {
-        if k == 0 || k <= ib || k >= self.len {
+    pub(super) fn target(&mut self, free: usize, k: usize) -> Option<Target> {
+        if k == 0 || k <= free || k >= self.len {
             return None;
         }
         // The two samples' poses and the wrench, from the scalar path (the horizon keeps
@@ -120,16 +120,21 @@ impl OnlineGuard {
     /// guard's choice) is tried the same way: the run's first samples then carry part of
     /// the offset, and the re-prediction tells whether that is enough. Returns the move's
     /// first and last sample times (ns); nothing changes on failure.
-    pub(super) fn reach(&mut self, ib: usize, rs: usize, target: &Target) -> Option<(u64, u64)> {
+    pub(super) fn reach(
+        &mut self,
+        free: usize,
+        run_start: usize,
+        target: &Target,
+    ) -> Option<(u64, u64)> {
         let dt = self.dt_ns as f64 * 1e-9;
         let rt = self.model.opts.guard.retime;
         let last = self.len.checked_sub(1)?;
-        let hs = rs.max(ib + 1);
+        let hs = run_start.max(free + 1);
         if hs > last {
             return None;
         }
         let wmax = (rt.max_half_window / dt).round() as usize;
-        let lo = ib.max(hs.saturating_sub(wmax));
+        let lo = free.max(hs.saturating_sub(wmax));
         let n = self.copy_window(lo, last);
         let k = usize::try_from(target.k_abs - self.base).unwrap_or(0);
         let later = if k > hs && k <= last {
@@ -163,7 +168,7 @@ impl OnlineGuard {
                 // that is still shorter than the next width: the shortest window that fits
                 // overlaps the least of the motion before it.
                 for _ in 0..2 {
-                    let start = ib.max(lo).max(arrive.saturating_sub(w));
+                    let start = free.max(lo).max(arrive.saturating_sub(w));
                     if start >= arrive {
                         continue 'widths;
                     }
@@ -174,7 +179,7 @@ impl OnlineGuard {
                         }
                         Err(e) => note(e, &mut need),
                     }
-                    if start == ib.max(lo) {
+                    if start == free.max(lo) {
                         break 'widths; // wider windows start there too
                     }
                     let exact = (need / dt).ceil() as usize + 1;

@@ -21,12 +21,12 @@ impl OnlineGuard {
     /// the cycles its check takes, nor than `release_after`), over `release_s` or what the
     /// horizon holds (at least `min_release_s`). `None` when there is nothing to release or
     /// it cannot be placed yet.
-    pub(super) fn release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+    pub(super) fn release(&mut self, free: usize) -> Option<OnlineCorrection> {
         if self.release_wait > 0 {
             self.release_wait -= 1;
             return None;
         }
-        let placed = self.try_release(ib);
+        let placed = self.try_release(free);
         if placed.is_none() {
             self.release_wait = RELEASE_RETRY_CYCLES;
         }
@@ -34,7 +34,7 @@ impl OnlineGuard {
     }
 
     /// One release attempt (see [`OnlineGuard::release`]).
-    pub(super) fn try_release(&mut self, ib: usize) -> Option<OnlineCorrection> {
+    pub(super) fn try_release(&mut self, free: usize) -> Option<OnlineCorrection> {
         let last = self.len.checked_sub(1)?;
         let kl = self.k(last);
         if !self.ring.modified[kl] {
@@ -69,14 +69,14 @@ impl OnlineGuard {
                 .unwrap_or(i0);
             from = worst + 1;
         }
-        let r = from.max(ib + lead).max(after);
+        let r = from.max(free + lead).max(after);
         let dt = self.dt_ns as f64 * 1e-9;
         let want = ((self.model.opts.release_s / dt).round() as usize).max(self.release_min);
         let min = ((self.model.opts.min_release_s / dt).round() as usize).max(1);
         let w = want.min(last.saturating_sub(r));
         // A shorter move than wanted only when waiting longer would let the commit window
         // push the start later.
-        if w < min || (w < want && r > ib + lead) {
+        if w < min || (w < want && r > free + lead) {
             return None;
         }
         let worst_before = (r..=last)
@@ -131,14 +131,14 @@ impl OnlineGuard {
     pub(super) fn check_release(
         &mut self,
         rel: &Release,
-        ib: usize,
+        free: usize,
         safety: f64,
     ) -> Option<OnlineCorrection> {
         let from = usize::try_from(rel.start - self.base).ok()?;
         let end = (from + rel.len).min(self.len);
         let u = (from..end).max_by(|&a, &b| self.margin_at(a).total_cmp(&self.margin_at(b)))?;
         let m = self.margin_at(u);
-        if m <= -safety || m <= rel.worst_before || from < ib {
+        if m <= -safety || m <= rel.worst_before || from < free {
             // Kept: safe, or better than the hold. (Too late to undo otherwise: what is
             // unsafe is corrected like any other run.)
             return None;

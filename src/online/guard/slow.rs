@@ -33,18 +33,17 @@ impl OnlineGuard {
         }
     }
 
-    /// The last resort for the run `rs..=re` (worst sample `k`) when no reorientation can be
-    /// in place in time: slows the plan down from the commit window on — the largest speed
-    /// factor (of `slow_factors`, below any that failed its check) at which the worst sample
-    /// is safe, reached before the run starts, held until it ends, then back to full speed —
-    /// and checks it over the next cycles. `false` when none fits (or one is already
-    /// planned).
+    /// The last resort for the run `run_start..=run_end` (worst sample `k`) when no reorientation
+    /// can be in place in time: slows the plan down from the commit window on — the largest speed
+    /// factor (of `slow_factors`, below any that failed its check) at which the worst sample is
+    /// safe, reached before the run starts, held until it ends, then back to full speed — and
+    /// checks it over the next cycles. `false` when none fits (or one is already planned).
     pub(super) fn try_slow(
         &mut self,
         now_ns: u64,
-        rs: usize,
+        run_start: usize,
         k: usize,
-        re: usize,
+        run_end: usize,
         report: &mut CycleReport,
     ) -> bool {
         if !self.model.opts.slow_down || self.speed.event.is_some() || k >= self.len {
@@ -72,14 +71,14 @@ impl OnlineGuard {
         let Some(c) = chosen else { return false };
         let w_s = now_ns.saturating_add(self.model.opts.commit_ns);
         let tau_s = self.speed.plan_time(w_s);
-        let tau_rs = self.t_ns(rs) as f64;
+        let tau_rs = self.t_ns(run_start) as f64;
         let avail = (tau_rs - tau_s) * 1e-9;
         // A ramp adds `p′·ṡ` to the acceleration (|ṡ| ≤ 1.875·(1 − c)/T): each ramp is at
         // least as long as the acceleration headroom of the samples it may run over allows.
-        let ib = self.boundary(now_ns);
+        let free = self.first_free(now_ns);
         let (Some(t_down_min), Some(t_up_min)) = (
-            self.ramp_floor(ib, rs, c),
-            self.ramp_floor(re, self.len.saturating_sub(1), c),
+            self.ramp_floor(free, run_start, c),
+            self.ramp_floor(run_end, self.len.saturating_sub(1), c),
         ) else {
             return false;
         };
@@ -94,14 +93,14 @@ impl OnlineGuard {
         }
         let t_up = self.model.opts.slow_ramp_s.max(t_up_min);
         let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
-        let tau_re = self.t_ns(re) as f64 + self.dt_ns as f64;
+        let tau_re = self.t_ns(run_end) as f64 + self.dt_ns as f64;
         let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
         let ev = SlowDown::quantized(w_s, c, t_down, hold, t_up, self.dt_ns);
         self.speed.event = Some(ev);
         self.total_slowdowns += 1;
         self.slowed.push(Span {
-            start: self.base + rs as i64,
-            end: self.base + re as i64,
+            start: self.base + run_start as i64,
+            end: self.base + run_end as i64,
         });
         // Check every plan sample the event touches that the horizon holds.
         let first = self.base + ((tau_s - self.t_ns(0) as f64) / self.dt_ns as f64).floor() as i64;
@@ -165,18 +164,18 @@ impl OnlineGuard {
         true
     }
 
-    /// No reorientation for the run `rs..=re` (horizon indices, worst `k`): its slow-down is
-    /// planned next cycle (one heavy step per cycle), or it fails now when slowing down is
-    /// off or one is already planned.
-    pub(super) fn slow_next(&mut self, rs: usize, k: i64, re: usize) {
+    /// No reorientation for the run `run_start..=run_end` (horizon indices, worst `k`): its
+    /// slow-down is planned next cycle (one heavy step per cycle), or it fails now when slowing
+    /// down is off or one is already planned.
+    pub(super) fn slow_next(&mut self, run_start: usize, k: i64, run_end: usize) {
         if self.model.opts.slow_down && self.speed.event.is_none() {
             self.phase = Phase::SlowPlan {
-                rs: self.base + rs as i64,
-                k: self.base + k.max(rs as i64),
-                re: self.base + re as i64,
+                run_start: self.base + run_start as i64,
+                k: self.base + k.max(run_start as i64),
+                run_end: self.base + run_end as i64,
             };
         } else {
-            self.fail(rs, re);
+            self.fail(run_start, run_end);
         }
     }
 
