@@ -1,6 +1,7 @@
 //! Faults injected *while the guard is correcting* Task 1 (1024 samples 1 ms apart; its
 //! correction is live from about 0.48 s to the end), as processes: `slipguard sidecar` and
-//! `slipguard sim --fault …`, and the sidecar killed (SIGKILL) and restarted mid-correction.
+//! `slipguard sim --fault …`, and the sidecar killed (SIGKILL) and restarted
+//! mid-correction, at once and 250 ms later.
 //! For each: every executed step within v·dt, a·dt and j·dt of the Panda's limits (the
 //! robot never sees a step), the documented state seen, the guard alive afterwards. For the
 //! message faults the guard keeps its word, and a restarted sidecar takes over the
@@ -9,7 +10,8 @@
 //!
 //! Then 50 sidecar and 50 sim kill/restart rounds on a long moving plan: every restarted
 //! process opens its ports (no exhausted publisher slots: dead nodes are cleaned up), the
-//! shared-memory files do not grow, and the robot's executed trajectory has no step.
+//! shared memory does not grow, at most a few dead nodes are left (iceoryx2's own limit),
+//! and the robot's executed trajectory has no step.
 
 mod common;
 
@@ -282,10 +284,27 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
 
 #[test]
 fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
+    kill_and_restart_the_sidecar(0);
+}
+
+/// A supervisor that restarts the sidecar after a delay (250 ms: longer than the robot's
+/// silent-guard threshold, 20 ms, and longer than Task 1's correction has left to run
+/// `blend_s` = 0.2 s before its end). The robot goes on executing the killed sidecar's last
+/// horizon, which ends on the plan, to its end instead of blending back to the plan that
+/// slips; the restarted sidecar takes that horizon over.
+#[test]
+fn a_sidecar_restarted_late_leaves_the_robot_on_the_correction_it_executes() {
+    kill_and_restart_the_sidecar(250);
+}
+
+/// Kills the sidecar 0.7 s into Task 1 (inside its correction) and starts another one
+/// `delay_ms` later; checks the executed trajectory and the takeover.
+fn kill_and_restart_the_sidecar(delay_ms: u64) {
     let _one = one_at_a_time();
-    let f = files("fault-kill", Task::Task1);
-    let prefix = format!("slipguard_fdc_kill_{}", std::process::id());
-    let first = sidecar(&prefix, &f.grasp, &tmp("fault-kill", "first.json"));
+    let tag = format!("fault-kill-{delay_ms}");
+    let f = files(&tag, Task::Task1);
+    let prefix = format!("slipguard_fdc_kill{delay_ms}_{}", std::process::id());
+    let first = sidecar(&prefix, &f.grasp, &tmp(&tag, "first.json"));
     std::thread::sleep(Duration::from_millis(300));
     let mut robot = Proc(sim(&prefix, &f, &["--preroll-ms", "300"]).spawn().unwrap());
     // Kill it 0.7 s into the plan (inside the correction), restart it at once.
@@ -293,6 +312,7 @@ fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
     let mut first = first;
     first.kill().unwrap();
     first.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(delay_ms));
     let second = sidecar(&prefix, &f.grasp, &f.stats);
     let st = robot.wait().unwrap();
     assert!(st.success(), "sim exit {st}");
@@ -304,7 +324,7 @@ fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
     let (m, clean) = worst_margin(&exec);
     let stats = json(&f.stats);
     println!(
-        "sidecar SIGKILL + restart at {FAULT_AT_MS} ms: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; |dq|/limit {:.3}, |ddq|/limit {:.3}; worst margin {m:+.4} (clean: {clean}); blends {}, guard lost {}; offset taken over {} from {}",
+        "sidecar SIGKILL at {FAULT_AT_MS} ms, restart {delay_ms} ms later: steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; |dq|/limit {:.3}, |ddq|/limit {:.3}; worst margin {m:+.4} (clean: {clean}); blends {}, guard lost {}; offset taken over {} from {}",
         w[0],
         w[1],
         w[2],
@@ -390,12 +410,29 @@ fn swing(path: &Path, secs: f64) {
     write_text(path, &joint_csv(&t, true)).unwrap();
 }
 
+/// Files in the shared-memory file system: the memory the iceoryx2 processes hold.
 fn shm_files() -> usize {
-    ["/dev/shm", "/tmp/iceoryx2"]
-        .iter()
-        .map(|d| walk(Path::new(d)))
-        .sum()
+    walk(Path::new("/dev/shm"))
 }
+
+/// iceoryx2's node directories (`/tmp/iceoryx2/nodes/<id>/`): one per node, alive or dead
+/// and not yet cleaned up.
+fn node_dirs() -> usize {
+    std::fs::read_dir("/tmp/iceoryx2/nodes").map_or(0, |r| {
+        r.flatten()
+            .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+            .count()
+    })
+}
+
+/// Dead nodes that iceoryx2 0.10 leaves behind, allowed over 100 kills. The kills here land
+/// at start-up, while a process creates its node or cleans up another's; some nodes then
+/// keep a tag file or their `node.details` and nothing else, and every later cleanup fails
+/// on them (`InternalError`; upstream's eclipse-iceoryx/iceoryx2#1967 describes the port-tag
+/// case). Such a node is a directory of small files and three monitor files; it holds no
+/// shared memory (asserted separately). Seen here: 1 to 8 per 100 kills, in four runs. A
+/// node leaked by every kill would be 100.
+const UNCLEANABLE_NODES_PER_100_KILLS: usize = 25;
 
 fn walk(d: &Path) -> usize {
     std::fs::read_dir(d).map_or(0, |r| {
@@ -423,6 +460,7 @@ fn fifty_sidecar_and_fifty_sim_kill_restart_rounds() {
     swing(&f.plan, 40.0);
     let prefix = format!("slipguard_fdc_rounds_{}", std::process::id());
     let shm_before = shm_files();
+    let nodes_before = node_dirs();
     // 50 sidecar rounds under one robot.
     let mut car = sidecar(&prefix, &f.grasp, &tmp(tag, "car0.json"));
     std::thread::sleep(Duration::from_millis(300));
@@ -491,10 +529,18 @@ fn fifty_sidecar_and_fifty_sim_kill_restart_rounds() {
         "the guard follows the last robot: {sum}"
     );
     stop(car);
-    let shm_after = shm_files();
-    println!("shared-memory files: {shm_before} before, {shm_after} after");
+    let (shm_after, nodes_after) = (shm_files(), node_dirs());
+    println!(
+        "/dev/shm files: {shm_before} before, {shm_after} after; iceoryx2 node directories: {nodes_before} before, {nodes_after} after"
+    );
+    // Every dead process's shared memory is removed by the next one that starts (one file
+    // more at most: the machine-wide management segment the first node creates).
     assert!(
-        shm_after <= shm_before + 16,
-        "shared memory leaks: {shm_before} files before, {shm_after} after"
+        shm_after <= shm_before + 1,
+        "shared memory leaks: {shm_before} files in /dev/shm before, {shm_after} after"
+    );
+    assert!(
+        nodes_after <= nodes_before + UNCLEANABLE_NODES_PER_100_KILLS,
+        "dead nodes are not cleaned up: {nodes_before} node directories before, {nodes_after} after 100 kills"
     );
 }

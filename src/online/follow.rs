@@ -110,7 +110,7 @@ pub fn check_corrected(limits: &JointLimits, c: &CorrectedRef<'_>) -> Result<(),
 pub struct FollowOptions {
     /// Ticks without a fresh valid corrected horizon after which the guard is silent
     /// (default 20): its last horizon is then executed only while it reaches `blend_s`
-    /// ahead, and the robot returns to its plan.
+    /// ahead (to its end when it ends on the plan), and the robot returns to its plan.
     pub silent_ticks: u64,
     /// The duration a blend first aims at (s, default 0.2): it arrives then, or as soon
     /// after as the limits allow.
@@ -198,7 +198,9 @@ enum Target {
 /// The guard is *silent* after [`FollowOptions::silent_ticks`] ticks without a fresh,
 /// valid corrected horizon. Its last horizon is still its word (checked, with its
 /// corrections): the robot executes it while it reaches [`FollowOptions::blend_s`] ahead,
-/// then blends back to its plan. A guard that comes back is joined by a blend too.
+/// then blends back to its plan — or, when the horizon ends on the plan (its last sample one
+/// continuous step from the plan's next), to its end, and goes on with the plan without a
+/// blend. A guard that comes back is joined by a blend too.
 pub struct Follower {
     v: Joints,
     a: Joints,
@@ -368,10 +370,13 @@ impl Follower {
             self.stats.guard_lost += 1;
         }
         // A silent guard's last horizon is still its word: it is executed while it reaches
-        // `blend_s` ahead; then the robot blends back to its plan.
+        // `blend_s` ahead, or to its end when it ends on the plan; then the robot goes back
+        // to its plan (blending when the two differ).
         let margin_ns = (self.opts.blend_s * 1e9) as u64;
         let live = if silent {
-            guard.filter(|g| g.end_ns() > t_ns.saturating_add(margin_ns))
+            guard.filter(|g| {
+                g.end_ns() > t_ns.saturating_add(margin_ns) || self.rejoins_plan(g, t_ns, plan)
+            })
         } else {
             guard
         };
@@ -418,6 +423,26 @@ impl Follower {
         let next = self.blend_step(&last, t_ns, tau, live, plan, &now);
         self.last = Some(next);
         out(next, self.blend.is_some())
+    }
+
+    /// Whether a held horizon that still covers now (`t_ns`) ends on the robot's plan: the
+    /// plan's state one tick after the horizon's last sample is a step the robot can make
+    /// from that sample ([`Follower::continuous`]). Such a horizon — a correction that has
+    /// rejoined the plan, or that comes to rest with it at the plan's end — is executed to
+    /// its end by a silent guard and handed to the plan there without a blend; blending back
+    /// to the plan earlier would leave a correction the guard checked for a plan it found
+    /// unsafe.
+    fn rejoins_plan(
+        &self,
+        g: &CorrectedRef<'_>,
+        t_ns: u64,
+        plan: &dyn Fn(u64) -> [Joints; 3],
+    ) -> bool {
+        let end = g.end_ns();
+        end >= t_ns
+            && g.at(end).is_some_and(|(last, _)| {
+                self.continuous(&last, &plan(end.saturating_add(self.dt_ns)))
+            })
     }
 
     /// The target's state at wall time `t` (ns): the guard's horizon (clamped to what it
@@ -523,5 +548,102 @@ impl Follower {
             }
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::panda;
+
+    const DT: u64 = 1_000_000;
+    const N: usize = 500;
+
+    /// A held horizon of `N` samples from t = 0 on joint 1: a bump of 0.05 rad (zero
+    /// velocity and acceleration at both ends) and, with `end_off`, a quintic move to
+    /// `end_off` rad at rest.
+    fn horizon(end_off: f64) -> (Vec<Joints>, Vec<Joints>, Vec<Joints>) {
+        let t_end = (N - 1) as f64 * 1e-3;
+        let (mut q, mut dq, mut ddq) = (vec![], vec![], vec![]);
+        for i in 0..N {
+            let s = i as f64 * 1e-3 / t_end;
+            let bump = [
+                64.0 * (s * (1.0 - s)).powi(3),
+                192.0 * (s * (1.0 - s)).powi(2) * (1.0 - 2.0 * s) / t_end,
+                384.0 * s * (1.0 - s) * ((1.0 - 2.0 * s).powi(2) - s * (1.0 - s)) / t_end.powi(2),
+            ];
+            let step = [
+                s.powi(3) * (10.0 - 15.0 * s + 6.0 * s * s),
+                30.0 * (s * (1.0 - s)).powi(2) / t_end,
+                60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / t_end.powi(2),
+            ];
+            let (mut a, mut b, mut c) = (panda::Q_READY, [0.0; DOF], [0.0; DOF]);
+            a[0] += 0.05 * bump[0] + end_off * step[0];
+            b[0] = 0.05 * bump[1] + end_off * step[1];
+            c[0] = 0.05 * bump[2] + end_off * step[2];
+            q.push(a);
+            dq.push(b);
+            ddq.push(c);
+        }
+        (q, dq, ddq)
+    }
+
+    /// Plays a guard that sends one horizon at t = 0 and falls silent, against a plan at
+    /// rest at the ready pose; returns the sources per tick and the follower's statistics.
+    fn play(end_off: f64) -> (Vec<SetpointSource>, FollowStats) {
+        let (q, dq, ddq) = horizon(end_off);
+        let flags = vec![0u8; N];
+        let g = CorrectedRef {
+            t0_ns: 0,
+            dt_ns: DT,
+            q: &q,
+            dq: &dq,
+            ddq: &ddq,
+            flags: &flags,
+        };
+        let mut f = Follower::new(&panda::limits(), DT, FollowOptions::default()).unwrap();
+        let rest = [panda::Q_READY, [0.0; DOF], [0.0; DOF]];
+        let plan = |_t: u64| rest;
+        let mut last: Option<[Joints; 3]> = None;
+        let mut sources = vec![];
+        for k in 0..N as u64 + 600 {
+            let sp = f.tick(k * DT, Some(&g), k == 0, &plan);
+            let now = [sp.q, sp.dq, sp.ddq];
+            if let Some(l) = last {
+                assert!(f.continuous(&l, &now), "a step at tick {k}");
+            }
+            last = Some(now);
+            sources.push(sp.source);
+        }
+        (sources, f.stats())
+    }
+
+    #[test]
+    fn a_silent_guards_horizon_that_ends_on_the_plan_is_executed_to_its_end() {
+        let (src, stats) = play(0.0);
+        assert_eq!(stats.guard_lost, 1);
+        assert!(
+            src[..N].iter().all(|s| *s == SetpointSource::Guard),
+            "left before its end"
+        );
+        assert!(src[N..].iter().all(|s| *s == SetpointSource::Plan));
+        assert_eq!(stats.blends, 0, "{stats:?}");
+    }
+
+    #[test]
+    fn a_silent_guards_horizon_that_ends_off_the_plan_is_left_by_a_blend_before_its_end() {
+        let (src, stats) = play(0.02);
+        let blend_from = src
+            .iter()
+            .position(|s| *s == SetpointSource::BlendToPlan)
+            .expect("a blend back to the plan");
+        // Left `blend_s` (0.2 s) before the end, not later.
+        assert!(blend_from <= N - 199, "blend from tick {blend_from}");
+        assert!(
+            src[..blend_from]
+                .iter()
+                .all(|s| *s == SetpointSource::Guard)
+        );
+        assert!(stats.blends >= 1 && *src.last().unwrap() == SetpointSource::Plan);
     }
 }
