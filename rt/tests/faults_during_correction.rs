@@ -287,11 +287,10 @@ fn a_sidecar_killed_during_a_correction_and_restarted_never_makes_a_step() {
     kill_and_restart_the_sidecar(0);
 }
 
-/// A supervisor that restarts the sidecar after a delay (250 ms: longer than the robot's
-/// silent-guard threshold, 20 ms, and longer than Task 1's correction has left to run
-/// `blend_s` = 0.2 s before its end). The robot goes on executing the killed sidecar's last
-/// horizon, which ends on the plan, to its end instead of blending back to the plan that
-/// slips; the restarted sidecar takes that horizon over.
+/// A supervisor that restarts the sidecar after a delay (250 ms, far past the robot's
+/// silent-guard threshold of 20 ms): the robot goes on executing the killed sidecar's last
+/// horizon (1024 samples: the rest of Task 1's correction, then its end pose held), and the
+/// restarted sidecar takes that horizon over.
 #[test]
 fn a_sidecar_restarted_late_leaves_the_robot_on_the_correction_it_executes() {
     kill_and_restart_the_sidecar(250);
