@@ -137,6 +137,23 @@ fn bench(c: &mut Criterion) {
                 black_box(out4[0])
             })
         });
+        // The same margins bit for bit through an exact scan that skips the rows that cannot
+        // bind (`Gsfs::margins4_scan`, the guard's since issue 11); its reference is kept
+        // from one pass to the next, so each pass starts with a jump back to wrench 0.
+        let mut scan = g.margin_scan();
+        group.bench_function(BenchmarkId::new("fma_4wide_scan", name), |b| {
+            b.iter(|| {
+                for (w, o) in ws
+                    .as_chunks::<4>()
+                    .0
+                    .iter()
+                    .zip(out4.as_chunks_mut::<4>().0)
+                {
+                    *o = g.margins4_scan(black_box(w), &mut scan);
+                }
+                black_box(out4[0])
+            })
+        });
         // faer: A (F×6) · W (6×512), then the maximum of each column.
         let rows: Vec<([f64; 6], f64)> = g.rows().collect();
         let a = Mat::<f64>::from_fn(rows.len(), 6, |i, j| rows[i].0[j]);

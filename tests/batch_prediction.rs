@@ -223,3 +223,55 @@ fn a_samples_batched_result_does_not_depend_on_its_lane_or_its_neighbours() {
             .is_err()
     );
 }
+
+/// The exact margin scan (`Gsfs::margins4_scan`) along Task 1's trajectory, forwards and
+/// then backwards, with Task 1's grasp (a cone) and the three-finger grasp (a polytope):
+/// every margin is `Gsfs::margins4`'s bit for bit, and few wrenches need every row.
+#[test]
+fn scanned_margins_along_task1_are_the_full_margins_bit_for_bit() {
+    let chain = panda::chain();
+    let traj = scenario(Task::Task1).unwrap().trajectory;
+    let (q, dq, ddq) = (traj.positions(), traj.velocities(), traj.accelerations());
+    let n = q.len() / 7;
+    let sample = |i: usize| {
+        let r = 7 * i..7 * i + 7;
+        (&q[r.clone()], &dq[r.clone()], &ddq[r])
+    };
+    for name in ["task1_cube.toml", "three_finger.toml"] {
+        let g = slipguard::io::read_grasp(&common::data(name)).unwrap();
+        let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+        let batch = BatchPredictor::new(&chain, &g.object()).unwrap();
+        let mut scan = gs.margin_scan();
+        let (mut positive, mut count) = (0, 0);
+        let order: Vec<usize> = (0..n - 3)
+            .step_by(4)
+            .chain((0..n - 3).step_by(4).rev())
+            .collect();
+        for k in order {
+            let w = batch
+                .wrenches4([sample(k), sample(k + 1), sample(k + 2), sample(k + 3)])
+                .unwrap();
+            let want = gs.margins4(&w);
+            let got = gs.margins4_scan(&w, &mut scan);
+            assert_eq!(
+                want.map(f64::to_bits),
+                got.map(f64::to_bits),
+                "{name}, samples {k}..{}",
+                k + 4
+            );
+            positive += want.iter().filter(|m| **m > 0.0).count();
+            count += 4;
+        }
+        let full = scan.full_evaluations() as f64 / scan.scanned() as f64;
+        println!(
+            "{name} ({} rows): {count} wrenches, {positive} unsafe, {:.1} % evaluated over every row",
+            gs.facets(),
+            100.0 * full
+        );
+        assert_eq!(scan.scanned(), count as u64);
+        assert!(full < 0.1, "{name}: {full}");
+        if name == "task1_cube.toml" {
+            assert!(positive > 0, "Task 1's plan slips");
+        }
+    }
+}

@@ -471,7 +471,8 @@ fn ipc_lookahead(c: &mut Criterion) {
 
 /// The full re-check alone, as the guard runs it when every sample of a 1024-sample
 /// lookahead changed: prediction and margin of each sample, four per pass
-/// (`BatchPredictor::wrenches4`, `Gsfs::margins4`), over Task 1's corrected trajectory
+/// (`BatchPredictor::wrenches4`, `Gsfs::margins4_scan`: exact margins with the rows that
+/// cannot bind skipped), over Task 1's corrected trajectory
 /// sliding one sample per iteration; with Task 1's GSFS (108 facets) and with the
 /// three-finger grasp's (534 facets, its own object on the same motion).
 fn recheck(c: &mut Criterion) {
@@ -489,6 +490,7 @@ fn recheck(c: &mut Criterion) {
         let mut hist = Histogram::new();
         let mut pos = 0;
         let span = plan.q.len() - 1024;
+        let mut scan = gsfs.margin_scan();
         grp.bench_function(&name, |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
@@ -501,7 +503,7 @@ fn recheck(c: &mut Criterion) {
                         let w = batch
                             .wrenches4([s(k), s(k + 1), s(k + 2), s(k + 3)])
                             .unwrap();
-                        for m in gsfs.margins4(&w) {
+                        for m in gsfs.margins4_scan(&w, &mut scan) {
                             worst = worst.max(m);
                         }
                     }
@@ -514,6 +516,12 @@ fn recheck(c: &mut Criterion) {
             })
         });
         report(&format!("full_recheck_1024/{name}"), &hist);
+        println!(
+            "full_recheck_1024/{name}: {} of {} wrenches evaluated over every row ({:.1} %)",
+            scan.full_evaluations(),
+            scan.scanned(),
+            100.0 * scan.full_evaluations() as f64 / scan.scanned().max(1) as f64
+        );
     }
     grp.finish();
 }

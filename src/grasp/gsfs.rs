@@ -9,6 +9,9 @@ use super::contact::{Contact, ScaledWrench};
 use super::hull::{HullError, HullRows, Row6, hull};
 use crate::spatial::Force;
 
+mod scan;
+pub use scan::MarginScan;
+
 /// Options of the grasp spatial force space (a grasp file's `[gsfs]` table).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GsfsOptions {
@@ -266,6 +269,32 @@ pub struct Gsfs {
     eq_a: Vec<Row6>,
     eq_b: Vec<f64>,
     vertices: usize,
+    /// The largest Euclidean norm of an inequality row's coefficients (1 for unit rows).
+    row_norm_max: f64,
+    /// The largest finite `|b_k|` (N, scaled-wrench units).
+    offset_max: f64,
+    /// Which GSFS a [`MarginScan`]'s reference belongs to.
+    id: BuildId,
+}
+
+/// A number given to each GSFS when it is made (clones keep it: they hold the same rows), so
+/// that a [`MarginScan`] used with another GSFS starts afresh instead of trusting rows that
+/// are not this one's. Not part of a GSFS's value: two GSFSs with the same rows compare
+/// equal whatever their ids.
+#[derive(Debug, Clone, Copy)]
+struct BuildId(u64);
+
+impl PartialEq for BuildId {
+    fn eq(&self, _: &BuildId) -> bool {
+        true
+    }
+}
+
+impl BuildId {
+    fn next() -> BuildId {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        BuildId(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// Four rows of the H-representation side by side: `[b, a_0, …, a_5]`, each four rows wide,
@@ -397,6 +426,12 @@ impl Gsfs {
             eq_a: eq_a.to_vec(),
             eq_b: eq_b.to_vec(),
             vertices,
+            row_norm_max: a.iter().map(|r| dot(r, r).sqrt()).fold(0.0, f64::max),
+            offset_max: b
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0, |m: f64, x| m.max(x.abs())),
+            id: BuildId::next(),
         }
     }
 
@@ -623,17 +658,21 @@ impl Gsfs {
         let mut out = [0.0; 4];
         for ((o, p), m) in out.iter_mut().zip(p).zip(m) {
             *o = match p {
-                Ok(x) => {
-                    let mut m = m;
-                    for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
-                        m = m.max((dot(e, &x) - d).abs());
-                    }
-                    m
-                }
+                Ok(x) => self.finish1(&x, m),
                 Err(m) => m,
             };
         }
         out
+    }
+
+    /// A prepared wrench's margin from its rows' maximum `m` and the equality rows.
+    #[inline]
+    fn finish1(&self, x: &Row6, m: f64) -> f64 {
+        let mut m = m;
+        for (e, d) in self.eq_a.iter().zip(&self.eq_b) {
+            m = m.max((dot(e, x) - d).abs());
+        }
+        m
     }
 
     /// The scaled (and, for a cone, normalised) wrench the rows act on, or the margin itself
@@ -650,14 +689,7 @@ impl Gsfs {
         }
         match self.kind {
             GsfsKind::Polytope => Ok(w),
-            GsfsKind::Cone => {
-                let n = dot(&w, &w).sqrt();
-                if n == 0.0 {
-                    Err(0.0)
-                } else {
-                    Ok(w.map(|x| x / n))
-                }
-            }
+            GsfsKind::Cone => normalise_cone(w),
         }
     }
 
@@ -712,6 +744,20 @@ impl Gsfs {
             return 0.0;
         }
         self.b.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// A cone's wrench on the unit sphere (`Err(0)` at the apex). Never inlined: inlined, the
+/// compiler computed its square root and six divisions for every polytope's wrench too and
+/// kept the polytope's result (a branch turned into a select), which on this project's AMD
+/// EPYC (Zen 1) VM cost more than the scanned margin itself.
+#[inline(never)]
+fn normalise_cone(w: Row6) -> Result<Row6, f64> {
+    let n = dot(&w, &w).sqrt();
+    if n == 0.0 {
+        Err(0.0)
+    } else {
+        Ok(w.map(|x| x / n))
     }
 }
 

@@ -10,7 +10,9 @@ pub(crate) mod oracle;
 pub(crate) mod utilisation;
 
 pub use contact::{Contact, ScaledWrench};
-pub use gsfs::{BuildStats, FACET_TOLERANCE, Generators, Gsfs, GsfsError, GsfsKind, GsfsOptions};
+pub use gsfs::{
+    BuildStats, FACET_TOLERANCE, Generators, Gsfs, GsfsError, GsfsKind, GsfsOptions, MarginScan,
+};
 pub use hull::{HullError, Row6};
 pub use oracle::{ExactOracle, OracleError, PyramidOracle, Ray};
 pub use utilisation::{FrictionModel, KAPPA_MAX, Utilisation, friction_utilisation};

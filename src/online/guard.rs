@@ -3,7 +3,7 @@
 //! in buffers allocated once by [`OnlineGuard::new`].
 
 use crate::dynamics::GraspedObject;
-use crate::grasp::Gsfs;
+use crate::grasp::{Gsfs, MarginScan};
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
 use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
@@ -460,6 +460,10 @@ pub struct OnlineGuard {
     /// Slots waiting for a batched prediction (slot, with its input's margin).
     pending: [(usize, bool); LANES],
     n_pending: usize,
+    /// The exact margin scans along the outputs and along the inputs (two sequences, each
+    /// with its own reference wrench: interleaved, they would keep displacing each other's).
+    scan_out: MarginScan,
+    scan_in: MarginScan,
     ik: IkSolver,
     retimer: Retimer,
     ring: Ring,
@@ -529,6 +533,8 @@ impl OnlineGuard {
             data: ChainData::new(&m.chain),
             pending: [(0, false); LANES],
             n_pending: 0,
+            scan_out: m.gsfs.margin_scan(),
+            scan_in: m.gsfs.margin_scan(),
             retimer,
             ring: Ring::new(),
             changed: vec![0; CAPACITY],
@@ -933,7 +939,7 @@ impl OnlineGuard {
             )
         };
         let m = match self.model.batch.wrenches4(slots.map(out)) {
-            Ok(w) => self.model.gsfs.margins4(&w),
+            Ok(w) => self.model.gsfs.margins4_scan(&w, &mut self.scan_out),
             Err(_) => [f64::INFINITY; LANES],
         };
         for (&(k, _), m) in slots.iter().zip(m).take(n) {
@@ -969,7 +975,7 @@ impl OnlineGuard {
                 )
             };
             let m = match self.model.batch.wrenches4(inputs.map(inp)) {
-                Ok(w) => self.model.gsfs.margins4(&w),
+                Ok(w) => self.model.gsfs.margins4_scan(&w, &mut self.scan_in),
                 Err(_) => [f64::INFINITY; LANES],
             };
             for (&k, m) in inputs.iter().zip(m).take(ni) {
