@@ -20,7 +20,9 @@
 //!   then none is written (the robot side returns to its plan with a jerk-limited blend).
 //!   Also a starting guard that finds the robot off its plan (executing an earlier guard's
 //!   correction) and waits, at most [`ADOPT_WAIT_CYCLES`], for the horizon the robot
-//!   executes (`PREFIX/executing`) to take it over: none is written meanwhile.
+//!   executes (`PREFIX/executing`) to take it over: none is written meanwhile. None is
+//!   written either by a starting guard before a cycle brings it both a lookahead and a
+//!   joint state (until then it cannot tell whether the robot is on its plan).
 //! - `UNRESOLVED`: a sample stays unsafe (inside the commit window, or no correction found);
 //!   such samples are flagged `UNSAFE` and otherwise passed as the guard has them.
 //! - `CORRECTED` / `OK`: the horizon holds corrections / is clean.
@@ -619,10 +621,20 @@ impl GuardCycle {
     /// has arrived the cycle publishes no `Corrected` (the robot goes on executing that
     /// horizon) for up to [`ADOPT_WAIT_CYCLES`]; then, or when it disagrees with the joint
     /// state, the robot's offset state is settled to rest ([`OnlineGuard::adopt_state`]).
-    /// Returns whether the cycle waits.
+    /// Until a cycle brings both a horizon and a joint state the cycle waits too: a guard
+    /// restarted mid-correction whose first lookahead arrived a cycle before the robot's
+    /// joint state would otherwise publish the uncorrected plan, which the robot would
+    /// blend to. Returns whether the cycle waits.
     fn adopt(&mut self, executing: Option<&Corrected>) -> bool {
-        if !self.adopt_pending || self.guard.horizon().is_none() || self.js.cycle != self.cycle {
+        if !self.adopt_pending || self.guard.horizon().is_none() {
             return false;
+        }
+        // A horizon, but no joint state of this cycle (none yet, or one that was refused):
+        // whether the robot executes an earlier guard's correction cannot be told, so
+        // nothing is published. What would be published is the plan as the guard holds it,
+        // and a robot executing a correction would blend away from it toward the plan.
+        if self.js.cycle != self.cycle {
+            return true;
         }
         if self.guard.total_corrections() > 0 {
             self.adopt_pending = false;
