@@ -933,31 +933,22 @@ fn cone_hull(sets: &[Vec<ScaledWrench>]) -> Result<HullRows, GsfsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A SplitMix64 stream mapped to `[-1, 1)`.
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
+    use slipguard_test_support::Rng;
 
     /// Every row-maximum kernel gives, bit for bit, the maximum of the rows' values computed
     /// one at a time with the same fused chain, for row counts that fill no block exactly.
     #[test]
     fn row_maximum_kernels_equal_the_fused_chain_row_by_row() {
-        let mut seed = 7;
+        let mut rng = Rng::new(7);
         for rows in [1, 5, 8, 37, 108, WIDE8_MIN_ROWS + 3] {
             let a: Vec<Row6> = (0..rows)
-                .map(|_| std::array::from_fn(|_| uniform(&mut seed)))
+                .map(|_| std::array::from_fn(|_| rng.uniform(-1.0, 1.0)))
                 .collect();
-            let b: Vec<f64> = (0..rows).map(|_| uniform(&mut seed) + 1.0).collect();
+            let b: Vec<f64> = (0..rows).map(|_| rng.uniform(-1.0, 1.0) + 1.0).collect();
             let g = Gsfs::from_rows(GsfsKind::Polytope, 1.0, &a, &b, &[], &[], 0);
             for _ in 0..50 {
                 let x: [Row6; 4] =
-                    std::array::from_fn(|_| std::array::from_fn(|_| 3.0 * uniform(&mut seed)));
+                    std::array::from_fn(|_| std::array::from_fn(|_| 3.0 * rng.uniform(-1.0, 1.0)));
                 let want = x.map(|x| {
                     a.iter().zip(&b).fold(f64::NEG_INFINITY, |m, (r, bk)| {
                         let v = r[0].mul_add(x[0], -bk);

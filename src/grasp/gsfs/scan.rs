@@ -261,29 +261,22 @@ fn splat6(x: &Row6) -> [wide::f64x4; 6] {
 mod tests {
     use super::*;
     use nalgebra::Vector3;
-
-    /// A SplitMix64 stream mapped to `[-1, 1)`.
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
+    use slipguard_test_support::Rng;
 
     /// A polytope (or cone) of `rows` random unit rows, the origin inside (offsets 0.5–1.5,
     /// or 0 for a cone).
-    fn random_gsfs(rows: usize, kind: GsfsKind, seed: &mut u64) -> Gsfs {
+    fn random_gsfs(rows: usize, kind: GsfsKind, rng: &mut Rng) -> Gsfs {
         let a: Vec<Row6> = (0..rows)
             .map(|_| {
-                let r: Row6 = std::array::from_fn(|_| uniform(seed));
+                let r: Row6 = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
                 let n = dot(&r, &r).sqrt();
                 r.map(|x| x / n)
             })
             .collect();
         let b: Vec<f64> = match kind {
-            GsfsKind::Polytope => (0..rows).map(|_| 1.0 + 0.5 * uniform(seed)).collect(),
+            GsfsKind::Polytope => (0..rows)
+                .map(|_| 1.0 + 0.5 * rng.uniform(-1.0, 1.0))
+                .collect(),
             GsfsKind::Cone => vec![0.0; rows],
         };
         Gsfs::from_rows(kind, 0.05, &a, &b, &[], &[], 0)
@@ -302,23 +295,23 @@ mod tests {
     /// the walks most wrenches are not evaluated in full.
     #[test]
     fn scanned_margins_equal_the_full_margins_bit_for_bit() {
-        let mut seed = 11;
+        let mut rng = Rng::new(11);
         for kind in [GsfsKind::Polytope, GsfsKind::Cone] {
             for rows in [1, 5, 8, 9, 37, 108, 300] {
-                let g = random_gsfs(rows, kind, &mut seed);
+                let g = random_gsfs(rows, kind, &mut rng);
                 let mut scan = g.margin_scan();
                 let mut x = [0.0; 6];
                 for i in 0..4000 {
                     let ws: [Force; 4] = std::array::from_fn(|_| {
                         for v in &mut x {
-                            *v += 0.002 * uniform(&mut seed);
+                            *v += 0.002 * rng.uniform(-1.0, 1.0);
                         }
                         force(&x)
                     });
                     let mut ws = ws;
                     if i % 97 == 13 {
                         // A jump to somewhere else entirely.
-                        x = std::array::from_fn(|_| 2.0 * uniform(&mut seed));
+                        x = std::array::from_fn(|_| 2.0 * rng.uniform(-1.0, 1.0));
                         ws[2] = force(&x);
                     }
                     if i % 131 == 7 {
@@ -347,10 +340,10 @@ mod tests {
     /// reference (or, with a buffer too short for the other's rows, without the scan).
     #[test]
     fn a_scan_used_with_another_gsfs_gives_that_gsfs_margins() {
-        let mut seed = 3;
-        let small = random_gsfs(20, GsfsKind::Polytope, &mut seed);
-        let big = random_gsfs(200, GsfsKind::Polytope, &mut seed);
-        let other = random_gsfs(20, GsfsKind::Polytope, &mut seed);
+        let mut rng = Rng::new(3);
+        let small = random_gsfs(20, GsfsKind::Polytope, &mut rng);
+        let big = random_gsfs(200, GsfsKind::Polytope, &mut rng);
+        let other = random_gsfs(20, GsfsKind::Polytope, &mut rng);
         let mut scan = small.margin_scan();
         let ws: [Force; 4] = std::array::from_fn(|l| force(&[0.1 * l as f64; 6]));
         for g in [&small, &other, &big, &small, &other] {
