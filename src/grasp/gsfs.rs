@@ -749,8 +749,9 @@ impl Gsfs {
 
 /// A cone's wrench on the unit sphere (`Err(0)` at the apex). Never inlined: inlined, the
 /// compiler computed its square root and six divisions for every polytope's wrench too and
-/// kept the polytope's result (a branch turned into a select), which on this project's AMD
-/// EPYC (Zen 1) VM cost more than the scanned margin itself.
+/// kept the polytope's result (a branch turned into a select); on this project's AMD EPYC
+/// (Zen 1) VM those instructions and the stall after them took about 45 % of the profile's
+/// samples in a polytope's margins (`full_recheck_1024`, 534 facets).
 #[inline(never)]
 fn normalise_cone(w: Row6) -> Result<Row6, f64> {
     let n = dot(&w, &w).sqrt();
