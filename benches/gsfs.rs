@@ -47,6 +47,19 @@ fn horizon(n: usize) -> Vec<Force> {
         .collect()
 }
 
+/// The margins of `ws` four at a time through `margins` (a `Gsfs::margins4` variant), into
+/// `out`; returns the first, for `black_box`.
+fn by_fours(
+    ws: &[Force],
+    out: &mut [f64],
+    mut margins: impl FnMut(&[Force; 4]) -> [f64; 4],
+) -> f64 {
+    for (w, o) in ws.as_chunks::<4>().0.iter().zip(out.as_chunks_mut::<4>().0) {
+        *o = margins(black_box(w));
+    }
+    black_box(out[0])
+}
+
 fn aos_margin(rows: &[([f64; 6], f64)], w: &[f64; 6]) -> f64 {
     let mut m = f64::NEG_INFINITY;
     for (a, b) in rows {
@@ -125,34 +138,14 @@ fn bench(c: &mut Criterion) {
         // Four wrenches per 4-wide fused multiply-add pass (the batched prediction path's).
         let mut out4 = vec![0.0; ws.len()];
         group.bench_function(BenchmarkId::new("fma_4wide", name), |b| {
-            b.iter(|| {
-                for (w, o) in ws
-                    .as_chunks::<4>()
-                    .0
-                    .iter()
-                    .zip(out4.as_chunks_mut::<4>().0)
-                {
-                    *o = g.margins4(black_box(w));
-                }
-                black_box(out4[0])
-            })
+            b.iter(|| by_fours(&ws, &mut out4, |w| g.margins4(w)))
         });
         // The same margins bit for bit through an exact scan that skips the rows that cannot
         // bind (`Gsfs::margins4_scan`, the guard's since issue 11); its reference is kept
         // from one pass to the next, so each pass starts with a jump back to wrench 0.
         let mut scan = g.margin_scan();
         group.bench_function(BenchmarkId::new("fma_4wide_scan", name), |b| {
-            b.iter(|| {
-                for (w, o) in ws
-                    .as_chunks::<4>()
-                    .0
-                    .iter()
-                    .zip(out4.as_chunks_mut::<4>().0)
-                {
-                    *o = g.margins4_scan(black_box(w), &mut scan);
-                }
-                black_box(out4[0])
-            })
+            b.iter(|| by_fours(&ws, &mut out4, |w| g.margins4_scan(w, &mut scan)))
         });
         // faer: A (F×6) · W (6×512), then the maximum of each column.
         let rows: Vec<([f64; 6], f64)> = g.rows().collect();
