@@ -1,7 +1,7 @@
 //! Exact margins of a horizon's wrenches with most of the GSFS's rows skipped
 //! ([`MarginScan`], [`Gsfs::margins4_scan`]).
 
-use super::{Gsfs, GsfsKind, Row6, RowBlock, dot};
+use super::{Gsfs, GsfsKind, Row6, RowBlock};
 use crate::spatial::Force;
 
 /// Row blocks (four rows each) kept as candidates. Measured in `full_recheck_1024` on this
@@ -43,6 +43,8 @@ pub struct MarginScan {
     gsfs: u64,
     /// The candidates' rows, in the layout of [`Gsfs::margins4`]'s blocks.
     cand: [RowBlock; CANDIDATE_BLOCKS],
+    /// Their indices among the GSFS's rows (`usize::MAX` for a slot with no row).
+    cand_rows: [usize; CANDIDATES],
     /// The reference wrench (scaled, and normalised for a cone), as the rows act on it.
     reference: Row6,
     /// The largest value at the reference of a row that is not a candidate; `−∞` when every
@@ -50,7 +52,8 @@ pub struct MarginScan {
     rest: f64,
     /// The reference's 1-norm.
     reference_l1: f64,
-    /// Scratch: every row's value at a wrench evaluated in full (padding rows included).
+    /// Scratch: every row's value at a wrench evaluated in full (padding rows included; the
+    /// last candidates' rows are marked `−∞` once they are in the new list).
     values: Vec<f64>,
     /// Wrenches scanned, and of those evaluated in full.
     scanned: u64,
@@ -83,6 +86,7 @@ impl Gsfs {
         MarginScan {
             gsfs: 0,
             cand: [RowBlock([[0.0; 4]; 7]); CANDIDATE_BLOCKS],
+            cand_rows: [usize::MAX; CANDIDATES],
             reference: [0.0; 6],
             reference_l1: 0.0,
             rest: f64::INFINITY,
@@ -122,22 +126,53 @@ impl Gsfs {
                 }
             }
             GsfsKind::Cone => {
-                for (o, w) in out.iter_mut().zip(ws) {
-                    let x = self.scale(w);
-                    let n = dot(&x, &x).sqrt();
-                    *o = if !x.iter().all(|v| v.is_finite()) {
-                        f64::INFINITY
-                    } else if n == 0.0 {
+                // The four wrenches' divisions and square roots side by side, not a chain
+                // of their latencies per wrench.
+                let (xs, norm) = self.normalise4(ws);
+                for ((o, x), n) in out.iter_mut().zip(&xs).zip(norm) {
+                    // The apex first: its normalised values are 0/0. A zero norm means a
+                    // finite wrench, so the order of the two tests is `prepare`'s.
+                    *o = if n == 0.0 {
                         0.0
+                    } else if !x.iter().all(|v| v.is_finite()) {
+                        f64::INFINITY
                     } else {
-                        let x = x.map(|v| v / n);
-                        let m = self.max_rows_scan(&x, scan);
-                        self.finish1(&x, m)
+                        let m = self.max_rows_scan(x, scan);
+                        self.finish1(x, m)
                     };
                 }
             }
         }
         out
+    }
+
+    /// The four wrenches as [`Gsfs::prepare`] gives them for a cone, computed lane by lane
+    /// (one wrench per lane): scaled ([`Gsfs::scale`]) and divided by their norm; with each
+    /// scaled wrench's norm. Division and square root are correctly rounded in every lane and
+    /// the squares are summed in `dot`'s order, so each wrench is the scalar preparation bit
+    /// for bit. For a non-finite wrench or the apex the values are not used (their margins
+    /// are fixed). Away from the apex a normalised wrench is finite exactly when the scaled
+    /// one is: a finite scaled wrench divided by its (non-zero, possibly overflowed) norm
+    /// stays finite, and a non-finite one makes the norm non-finite and the quotient NaN.
+    #[inline]
+    fn normalise4(&self, ws: &[Force; 4]) -> ([Row6; 4], [f64; 4]) {
+        use wide::f64x4;
+        let [w0, w1, w2, w3] = ws;
+        let lanes = |f: fn(&Force) -> f64| f64x4::new([f(w0), f(w1), f(w2), f(w3)]);
+        let s = f64x4::splat(self.torque_scale);
+        let x = [
+            lanes(|w| w.angular.x) / s,
+            lanes(|w| w.angular.y) / s,
+            lanes(|w| w.angular.z) / s,
+            lanes(|w| w.linear.x),
+            lanes(|w| w.linear.y),
+            lanes(|w| w.linear.z),
+        ];
+        let [x0, x1, x2, x3, x4, x5] = x;
+        let norm = (x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3 + x4 * x4 + x5 * x5).sqrt();
+        let c = x.map(|v| (v / norm).to_array());
+        let row = |l: usize| -> Row6 { std::array::from_fn(|j| c[j][l]) };
+        ([row(0), row(1), row(2), row(3)], norm.to_array())
     }
 
     /// `max_k (a_k·x − b_k)` of a prepared wrench through `scan`.
@@ -188,21 +223,24 @@ impl Gsfs {
             let v = f64x4::new(*a4).mul_add(xs[4], v);
             *out = f64x4::new(*a5).mul_add(xs[5], v).to_array();
         }
-        // The CANDIDATES + 1 largest values, in descending order, and their rows.
+        // The CANDIDATES + 1 largest values, in descending order, and their rows. The last
+        // reference's candidates go in first: they are most likely still among the largest,
+        // so the list's last place is soon high and few of the other rows displace anything
+        // (a row in the list is marked in the scratch values so that it goes in once).
         let mut top = [(f64::NEG_INFINITY, usize::MAX); CANDIDATES + 1];
-        for (k, &v) in scan.values.iter().enumerate() {
-            if v > top[CANDIDATES].0 {
-                // Carried down the sorted list: it takes the first place it beats, and each
-                // value it displaces moves one place on (the last falls off).
-                let mut carry = (v, k);
-                for slot in top.iter_mut() {
-                    if carry.0 > slot.0 {
-                        std::mem::swap(slot, &mut carry);
-                    }
-                }
+        for &k in &scan.cand_rows {
+            if let Some(v) = scan.values.get_mut(k) {
+                insert_sorted(&mut top, (*v, k));
+                *v = f64::NEG_INFINITY;
             }
         }
+        for (k, &v) in scan.values.iter().enumerate() {
+            insert_sorted(&mut top, (v, k));
+        }
         for (slot, &(_, k)) in top.iter().take(CANDIDATES).enumerate() {
+            if let Some(r) = scan.cand_rows.get_mut(slot) {
+                *r = k;
+            }
             let Some(blk) = scan.cand.get_mut(slot / 4) else {
                 continue;
             };
@@ -220,6 +258,32 @@ impl Gsfs {
         scan.reference_l1 = x.iter().map(|v| v.abs()).sum();
         scan.rest = top[CANDIDATES].0;
         top[0].0
+    }
+}
+
+/// Puts `item` (a row's value and index) into the descending list `top` when its value is
+/// above the last one's, which then falls off. From the bottom up, since a row that gets in
+/// mostly gets in near the bottom; after the entries of equal value already there.
+#[inline]
+fn insert_sorted(top: &mut [(f64, usize); CANDIDATES + 1], item: (f64, usize)) {
+    let mut pos = CANDIDATES;
+    if top.get(pos).is_none_or(|last| item.0 <= last.0) {
+        return;
+    }
+    // Each entry above that `item` beats moves one place down.
+    while let Some(p) = pos.checked_sub(1) {
+        match top.get(p) {
+            Some(&above) if above.0 < item.0 => {
+                if let Some(t) = top.get_mut(pos) {
+                    *t = above;
+                }
+                pos = p;
+            }
+            _ => break,
+        }
+    }
+    if let Some(t) = top.get_mut(pos) {
+        *t = item;
     }
 }
 
@@ -259,6 +323,7 @@ fn splat6(x: &Row6) -> [wide::f64x4; 6] {
 
 #[cfg(test)]
 mod tests {
+    use super::super::dot;
     use super::*;
     use nalgebra::Vector3;
     use slipguard_test_support::Rng;
