@@ -6,12 +6,15 @@
 //! sines and cosines are taken four at a time (`sin_cos4`: fdlibm's polynomials after a
 //! fused-multiply-add reduction).
 //!
-//! Three things make it cheaper than four scalar predictions beyond the lanes:
+//! Four things make it cheaper than four scalar predictions beyond the lanes:
 //! - a joint about `z` whose frame is a signed permutation of its parent's (modified DH's
 //!   `Rx(0, ±π/2, π)`, the UR URDFs' quarter turns) is compiled as what it is: its rotation
 //!   is a reordering and four multiplications, not a 3×3 product;
 //! - gravity enters as the base's acceleration (`a_0 = −a_g`, Featherstone's device), so the
 //!   recursion carries `a − a_g` and no chain of base-frame rotations is needed;
+//! - the first joint moves its link from the base at rest, so its link's motion is the
+//!   joint's own and its acceleration a rotation of `−g`, three multiply-adds per component
+//!   ([`FirstLink`]);
 //! - it returns the wrench only, not the object's pose, velocity and acceleration: the
 //!   margin needs nothing else, and the online guard predicts the few samples a
 //!   reorientation needs (their pose) with the scalar path.
@@ -281,6 +284,63 @@ pub struct BatchPredictor {
     rot_com: [[f64; 3]; 3],
     /// The base's acceleration that stands for gravity, `−g` in base coordinates (m/s²).
     minus_g: [f64; 3],
+    /// The first link's share of it, for the first joint's angle; `None` for a chain of no
+    /// joints.
+    first: Option<FirstLink>,
+}
+
+/// The first joint moves its link from the base at rest (`ω = v = ω̇ = 0`, `v̇ = −g`), so
+/// the link's velocity is `k q̇`, its angular acceleration `k q̈` (`k q̇ × k q̇ = 0`), its linear
+/// velocity 0, and its linear acceleration `Rᵀ(−g)` with `R = R0 Rk(q)`. With `u = R0ᵀ(−g)`,
+/// `Rk(q)ᵀ u = cos q (u − (k·u) k) + sin q (u × k) + (k·u) k` (Rodrigues, transposed):
+/// three fused multiply-adds per component instead of a joint's whole transform.
+#[derive(Debug, Clone, Copy)]
+struct FirstLink {
+    /// `u − (k·u) k` (m/s²).
+    cos: [f64; 3],
+    /// `u × k` (m/s²).
+    sin: [f64; 3],
+    /// `(k·u) k` (m/s²).
+    fixed: [f64; 3],
+}
+
+impl FirstLink {
+    fn of(joint: &JointModel, minus_g: &[f64; 3]) -> FirstLink {
+        let r = Matrix3::from_fn(|i, j| joint.r0[i][j]);
+        let k = Vector3::from(joint.axis);
+        let u = r.transpose() * Vector3::from(*minus_g);
+        let ku = k.dot(&u);
+        FirstLink {
+            cos: arr3(&(u - ku * k)),
+            sin: arr3(&u.cross(&k)),
+            fixed: arr3(&(ku * k)),
+        }
+    }
+
+    /// The first link's `(ω, v, ω̇, v̇ − g)` in its own coordinates.
+    #[inline(always)]
+    fn motion(&self, j: &JointModel, sn: f64x4, cs: f64x4, dq: f64x4, ddq: f64x4) -> [V3; 4] {
+        let k = |i: usize| s(j.axis[i]);
+        let g = |i: usize| cs.mul_add(s(self.cos[i]), sn.mul_add(s(self.sin[i]), s(self.fixed[i])));
+        [
+            V3 {
+                x: k(0) * dq,
+                y: k(1) * dq,
+                z: k(2) * dq,
+            },
+            V3::ZERO,
+            V3 {
+                x: k(0) * ddq,
+                y: k(1) * ddq,
+                z: k(2) * ddq,
+            },
+            V3 {
+                x: g(0),
+                y: g(1),
+                z: g(2),
+            },
+        ]
+    }
 }
 
 /// Joint positions, velocities and accelerations of one sample (rad, rad/s, rad/s²), each
@@ -297,7 +357,7 @@ impl BatchPredictor {
                 found: chain.dof(),
             });
         }
-        let joints = chain
+        let joints: Vec<JointModel> = chain
             .joints()
             .iter()
             .map(|j| {
@@ -314,14 +374,16 @@ impl BatchPredictor {
             .collect();
         let l_t_b = chain.tip() * object.mount;
         let e = Transform::from_pose(&l_t_b);
+        let minus_g = arr3(&(-object.gravity));
         Ok(Self {
+            first: joints.first().map(|j| FirstLink::of(j, &minus_g)),
             joints,
             e_bl: mat3(&e.rot),
             p_lb: arr3(&l_t_b.translation.vector),
             mass: object.inertia.mass,
             com: arr3(&object.inertia.com),
             rot_com: mat3(&object.inertia.rot_com),
-            minus_g: arr3(&(-object.gravity)),
+            minus_g,
         })
     }
 
@@ -345,13 +407,19 @@ impl BatchPredictor {
                 }
             }
         }
-        // Joint `i`'s q, q̇, q̈ of the four lanes side by side (the lengths were checked).
-        let lane = |x: [&[f64]; LANES], i: usize| -> f64x4 {
+        // The four lanes' joint slots, read in place (or padded), and joint `i`'s q, q̇, q̈
+        // of the four lanes side by side.
+        let mut pad = [[[0.0; MAX_JOINTS]; LANES]; 3];
+        let [pq, pdq, pddq] = &mut pad;
+        let qs = joint_slots(samples.map(|s| s.0), pq);
+        let dqs = joint_slots(samples.map(|s| s.1), pdq);
+        let ddqs = joint_slots(samples.map(|s| s.2), pddq);
+        let lane = |x: &[&[f64; MAX_JOINTS]; LANES], i: usize| -> f64x4 {
             f64x4::new(x.map(|v| v.get(i).copied().unwrap_or(0.0)))
         };
-        let qs = samples.map(|s| s.0);
-        let dqs = samples.map(|s| s.1);
-        let ddqs = samples.map(|s| s.2);
+        let mut joints = (0..MAX_JOINTS)
+            .zip(&self.joints)
+            .map(|(i, j)| (j, lane(&qs, i), lane(&dqs, i), lane(&ddqs, i)));
         // Each link's velocity and acceleration (minus gravity's) in its own coordinates:
         // angular, linear. The base: at rest, accelerating at −g.
         let (mut w, mut v, mut dw) = (V3::ZERO, V3::ZERO, V3::ZERO);
@@ -360,89 +428,37 @@ impl BatchPredictor {
             y: s(self.minus_g[1]),
             z: s(self.minus_g[2]),
         };
-        for (i, j) in self.joints.iter().enumerate() {
-            let (qi, dqi, ddqi) = (lane(qs, i), lane(dqs, i), lane(ddqs, i));
+        if let Some(first) = &self.first
+            && let Some((j, q, dq, ddq)) = joints.next()
+        {
+            let (sn, cs) = sin_cos4(q);
+            [w, v, dw, dv] = first.motion(j, sn, cs, dq, ddq);
+        }
+        for (j, qi, dqi, ddqi) in joints {
             let (sn, cs) = sin_cos4(qi);
-            if j.z_axis {
-                let link = (w, v, dw, dv);
-                let next = match j.frame0 {
-                    Frame0::Identity => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| u)),
-                    Frame0::RxPlus90 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
-                        x: u.x,
-                        y: u.z,
-                        z: -u.y,
-                    })),
-                    Frame0::RxMinus90 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
-                        x: u.x,
-                        y: -u.z,
-                        z: u.y,
-                    })),
-                    Frame0::Rx180 => Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
-                        x: u.x,
-                        y: -u.y,
-                        z: -u.z,
-                    })),
-                    Frame0::Perm(p) => {
-                        Some(z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| p.apply_t(u)))
-                    }
-                    Frame0::General => None,
-                };
-                if let Some(n) = next {
-                    (w, v, dw, dv) = n;
-                    continue;
+            let link = (w, v, dw, dv);
+            (w, v, dw, dv) = match (j.z_axis, j.frame0) {
+                (true, Frame0::Identity) => z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| u),
+                (true, Frame0::RxPlus90) => z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                    x: u.x,
+                    y: u.z,
+                    z: -u.y,
+                }),
+                (true, Frame0::RxMinus90) => z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                    x: u.x,
+                    y: -u.z,
+                    z: u.y,
+                }),
+                (true, Frame0::Rx180) => z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| V3 {
+                    x: u.x,
+                    y: -u.y,
+                    z: -u.z,
+                }),
+                (true, Frame0::Perm(p)) => {
+                    z_joint(link, &j.p0, sn, cs, dqi, ddqi, |u| p.apply_t(u))
                 }
-            }
-            // The joint's rotation in its parent, R = R0 · Rk(q).
-            let r = if j.z_axis {
-                let mut m = [[f64x4::ZERO; 3]; 3];
-                for (mr, r0) in m.iter_mut().zip(&j.r0) {
-                    mr[0] = s(r0[0]).mul_add(cs, s(r0[1]) * sn);
-                    mr[1] = s(r0[1]).mul_sub(cs, s(r0[0]) * sn);
-                    mr[2] = s(r0[2]);
-                }
-                M3 { m }
-            } else {
-                // Rodrigues: Rk = c·I + s·[k]× + (1 − c)·k kᵀ.
-                let k = j.axis;
-                let omc = s(1.0) - cs;
-                let kx = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
-                let mut rk = [[f64x4::ZERO; 3]; 3];
-                for (a, (ra, kxa)) in rk.iter_mut().zip(&kx).enumerate() {
-                    for (b, (rab, kxab)) in ra.iter_mut().zip(kxa).enumerate() {
-                        let id = if a == b { cs } else { f64x4::ZERO };
-                        let kk =
-                            k.get(a).copied().unwrap_or(0.0) * k.get(b).copied().unwrap_or(0.0);
-                        *rab = omc.mul_add(s(kk), s(*kxab).mul_add(sn, id));
-                    }
-                }
-                let [rk0, rk1, rk2] = rk;
-                let mut m = [[f64x4::ZERO; 3]; 3];
-                for (ma, r0) in m.iter_mut().zip(&j.r0) {
-                    for (((mab, x0), x1), x2) in ma.iter_mut().zip(rk0).zip(rk1).zip(rk2) {
-                        *mab = s(r0[0]).mul_add(x0, s(r0[1]).mul_add(x1, s(r0[2]) * x2));
-                    }
-                }
-                M3 { m }
+                _ => general_joint(j, link, sn, cs, dqi, ddqi),
             };
-            // X = [E 0; −E r× E] with E = Rᵀ, r = p0; v_i = X v_{i−1} + S q̇.
-            let t = |ang: V3, lin: V3| -> (V3, V3) {
-                (
-                    r.tr_mul_v(ang),
-                    r.tr_mul_v(sub_const_cross(lin, &j.p0, ang)),
-                )
-            };
-            let (w1, v1) = t(w, v);
-            let (dw1, dv1) = t(dw, dv);
-            w = w1.add_scaled_const(&j.axis, dqi);
-            v = v1;
-            // a_i = X a_{i−1} + S q̈ + v_i × S q̇.
-            let sdq = V3 {
-                x: s(j.axis[0]) * dqi,
-                y: s(j.axis[1]) * dqi,
-                z: s(j.axis[2]) * dqi,
-            };
-            dw = dw1.add_scaled_const(&j.axis, ddqi).add(w.cross(sdq));
-            dv = dv1.add(v.cross(sdq));
         }
         // The object frame: v_B = B_X_L v_L, and the same for a − a_g.
         let e = |x: V3| -> V3 { const_mat_v(&self.e_bl, x) };
@@ -480,6 +496,29 @@ impl BatchPredictor {
     }
 }
 
+/// Each lane's joint slots: a lane of at least [`MAX_JOINTS`] values (as the guard's ring
+/// holds them) read in place, a shorter one copied into its `pad` and padded with 0.
+#[inline(always)]
+fn joint_slots<'a>(
+    x: [&'a [f64]; LANES],
+    pad: &'a mut [[f64; MAX_JOINTS]; LANES],
+) -> [&'a [f64; MAX_JOINTS]; LANES] {
+    let slots = |v: &'a [f64], p: &'a mut [f64; MAX_JOINTS]| -> &'a [f64; MAX_JOINTS] {
+        match v.first_chunk::<MAX_JOINTS>() {
+            Some(a) => a,
+            None => {
+                for (p, v) in p.iter_mut().zip(v) {
+                    *p = *v;
+                }
+                p
+            }
+        }
+    };
+    let [p0, p1, p2, p3] = pad;
+    let [x0, x1, x2, x3] = x;
+    [slots(x0, p0), slots(x1, p1), slots(x2, p2), slots(x3, p3)]
+}
+
 /// `C · v` for a constant matrix `C`.
 #[inline(always)]
 fn const_mat_v(c: &[[f64; 3]; 3], v: V3) -> V3 {
@@ -490,6 +529,70 @@ fn const_mat_v(c: &[[f64; 3]; 3], v: V3) -> V3 {
         y: r(c1),
         z: r(c2),
     }
+}
+
+/// One joint of any axis and frame: the link's `(ω, v, ω̇, v̇ − g)` from its parent's, with
+/// the joint's rotation `R = R0 · Rk(q)` built in full (`Rz(q)` directly for an axis `z`,
+/// Rodrigues for any other).
+#[inline(always)]
+fn general_joint(
+    j: &JointModel,
+    (w, v, dw, dv): (V3, V3, V3, V3),
+    sn: f64x4,
+    cs: f64x4,
+    dqi: f64x4,
+    ddqi: f64x4,
+) -> (V3, V3, V3, V3) {
+    // The joint's rotation in its parent, R = R0 · Rk(q).
+    let r = if j.z_axis {
+        let mut m = [[f64x4::ZERO; 3]; 3];
+        for (mr, r0) in m.iter_mut().zip(&j.r0) {
+            mr[0] = s(r0[0]).mul_add(cs, s(r0[1]) * sn);
+            mr[1] = s(r0[1]).mul_sub(cs, s(r0[0]) * sn);
+            mr[2] = s(r0[2]);
+        }
+        M3 { m }
+    } else {
+        // Rodrigues: Rk = c·I + s·[k]× + (1 − c)·k kᵀ.
+        let k = j.axis;
+        let omc = s(1.0) - cs;
+        let kx = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
+        let mut rk = [[f64x4::ZERO; 3]; 3];
+        for (a, (ra, kxa)) in rk.iter_mut().zip(&kx).enumerate() {
+            for (b, (rab, kxab)) in ra.iter_mut().zip(kxa).enumerate() {
+                let id = if a == b { cs } else { f64x4::ZERO };
+                let kk = k.get(a).copied().unwrap_or(0.0) * k.get(b).copied().unwrap_or(0.0);
+                *rab = omc.mul_add(s(kk), s(*kxab).mul_add(sn, id));
+            }
+        }
+        let [rk0, rk1, rk2] = rk;
+        let mut m = [[f64x4::ZERO; 3]; 3];
+        for (ma, r0) in m.iter_mut().zip(&j.r0) {
+            for (((mab, x0), x1), x2) in ma.iter_mut().zip(rk0).zip(rk1).zip(rk2) {
+                *mab = s(r0[0]).mul_add(x0, s(r0[1]).mul_add(x1, s(r0[2]) * x2));
+            }
+        }
+        M3 { m }
+    };
+    // X = [E 0; −E r× E] with E = Rᵀ, r = p0; v_i = X v_{i−1} + S q̇.
+    let t = |ang: V3, lin: V3| -> (V3, V3) {
+        (
+            r.tr_mul_v(ang),
+            r.tr_mul_v(sub_const_cross(lin, &j.p0, ang)),
+        )
+    };
+    let (w1, v1) = t(w, v);
+    let (dw1, dv1) = t(dw, dv);
+    let w = w1.add_scaled_const(&j.axis, dqi);
+    // a_i = X a_{i−1} + S q̈ + v_i × S q̇.
+    let sdq = V3 {
+        x: s(j.axis[0]) * dqi,
+        y: s(j.axis[1]) * dqi,
+        z: s(j.axis[2]) * dqi,
+    };
+    let dw = dw1.add_scaled_const(&j.axis, ddqi).add(w.cross(sdq));
+    let dv = dv1.add(v1.cross(sdq));
+    (w, v1, dw, dv)
 }
 
 /// One joint about `z` whose frame at `q = 0` is a signed permutation of its parent's:
