@@ -148,6 +148,9 @@ typedef struct slipguard_robot_stats {
     uint64_t samples, from_guard, from_plan, blended, modified;
     uint64_t corrected_taken, corrected_refused, blends, guard_lost;
     uint64_t lag_ns;
+    /* Ticks more than one tick after the last (the robot's clock moved on by 2 ms or more),
+     * and the ticks lost in them (commands the control box extrapolated). */
+    uint64_t late_ticks, lost_ticks;
 } slipguard_robot_stats;
 
 /* The plan: n rows of 7 doubles each (row-major), one row per tick of dt_ns, on a Panda.
@@ -175,7 +178,10 @@ void slipguard_robot_close(slipguard_robot *robot);
 int slipguard_robot_set_plan_start(slipguard_robot *robot, uint64_t t_plan_ns);
 /* 1 once a guard status has arrived, 0 before. */
 int slipguard_robot_guard_seen(slipguard_robot *robot);
-/* One tick at t_ns: the setpoint to command now. */
+/* One tick at the robot's time t_ns: the setpoint to command now. A libfranka loop passes
+ * its start (CLOCK_MONOTONIC) plus the sum of readOnce's Durations; a tick 2 ms or more after
+ * the last means lost commands, which the control box extrapolated at frozen acceleration,
+ * and the setpoint continues from there. */
 int slipguard_robot_tick(slipguard_robot *robot, uint64_t t_ns, slipguard_setpoint *out);
 /* 1 when the plan's last row has been executed by t_ns. */
 int slipguard_robot_done(const slipguard_robot *robot, uint64_t t_ns);

@@ -55,7 +55,7 @@ class RobotStats(ctypes.Structure):
     """slipguard_robot_stats (rt/include/slipguard.h)."""
     _fields_ = [(f, ctypes.c_uint64) for f in (
         "samples", "from_guard", "from_plan", "blended", "modified", "corrected_taken",
-        "corrected_refused", "blends", "guard_lost", "lag_ns")]
+        "corrected_refused", "blends", "guard_lost", "lag_ns", "late_ticks", "lost_ticks")]
 
 
 def load(path):

@@ -15,6 +15,13 @@
 //! 3. writes its `JointState` (the setpoint executed) and its `Lookahead` (the plan ahead,
 //!    from a few samples before its plan position) for the guard.
 //!
+//! Every time here is the robot's (ns): the time of its tick as its controller counts it —
+//! for a libfranka loop, the sum of the `Duration`s `readOnce` returns from a start taken on
+//! `CLOCK_MONOTONIC` — never the caller's wall clock. A tick of 2 ms or more after the last
+//! is a normal event: the control box extrapolated the commands it did not get (the
+//! acceleration frozen), and the setpoint continues from where that left the command, within
+//! the limits and the box's backward-difference checks ([`slipguard::online::Follower`]).
+//!
 //! [`RobotNode`] is the same over iceoryx2: it opens the four services and runs a whole
 //! tick. `RobotSide` allocates nothing after construction (counted in
 //! `rt/tests/no_alloc_cycle.rs`); `RobotNode` adds iceoryx2's 48-byte allocation per publish,
@@ -131,6 +138,11 @@ pub struct RobotStats {
     pub guard_lost: u64,
     /// The lag followed (ns).
     pub lag_ns: u64,
+    /// Ticks that came more than one tick after the last (the robot's clock moved on by
+    /// 2 ms or more: the control box extrapolated the commands in between).
+    pub late_ticks: u64,
+    /// Ticks lost in those (commands the control box extrapolated).
+    pub lost_ticks: u64,
 }
 
 /// The plan on the plan clock.
@@ -147,7 +159,7 @@ struct PlanClock {
 }
 
 impl PlanClock {
-    /// The plan sample index the robot is at at wall time `t_ns`.
+    /// The plan sample index the robot is at at the robot's time `t_ns`.
     fn index(&self, t_ns: u64) -> usize {
         let k = t_ns
             .saturating_sub(self.t_plan_ns)
@@ -158,7 +170,7 @@ impl PlanClock {
             .min(self.q.len().saturating_sub(1))
     }
 
-    /// The plan's state at wall time `t_ns` (its first pose, at rest, before it starts).
+    /// The plan's state at the robot's time `t_ns` (its first pose, at rest, before it starts).
     fn at(&self, t_ns: u64) -> [Joints; 3] {
         let start = self.t_plan_ns.saturating_add(self.lag_ns);
         let k = self.index(t_ns);
@@ -321,6 +333,8 @@ impl RobotSide {
         RobotStats {
             blends: f.blends,
             guard_lost: f.guard_lost,
+            late_ticks: f.late_ticks,
+            lost_ticks: f.lost_ticks,
             lag_ns: self.plan.lag_ns,
             ..self.stats
         }
@@ -336,7 +350,7 @@ impl RobotSide {
         self.plan.q.is_empty()
     }
 
-    /// Whether the plan's last sample has been executed by wall time `t_ns`.
+    /// Whether the plan's last sample has been executed by the robot's time `t_ns`.
     pub fn done(&self, t_ns: u64) -> bool {
         t_ns >= self
             .plan
@@ -346,7 +360,7 @@ impl RobotSide {
     }
 
     /// Replans: adds `bump` to the plan from `lead_ns` after the robot's plan position at
-    /// wall time `t_ns` on (see [`slipguard::perturb::add_bump`]: smooth, halved until it
+    /// the robot's time `t_ns` on (see [`slipguard::perturb::add_bump`]: smooth, halved until it
     /// stays within 90% of the velocity and acceleration limits). The next lookahead
     /// carries the changed plan. Returns the amplitude used (rad), `None` when the bump did
     /// not fit or starts past the plan's end.
@@ -441,7 +455,7 @@ impl RobotSide {
         }
     }
 
-    /// The setpoint to execute at wall time `t_ns` (the robot's tick). Before the plan
+    /// The setpoint to execute at the robot's time `t_ns` (the robot's tick). Before the plan
     /// starts, the plan's first pose at rest.
     pub fn tick(&mut self, t_ns: u64) -> Setpoint {
         let fresh = std::mem::take(&mut self.fresh);
@@ -489,7 +503,7 @@ impl RobotSide {
         m.ddq = sp.ddq;
     }
 
-    /// Writes the plan ahead of wall time `t_ns` into `m`: every `lookahead_step`-th plan
+    /// Writes the plan ahead of the robot's time `t_ns` into `m`: every `lookahead_step`-th plan
     /// sample from [`LAG_SLACK`] samples before the one the robot reaches next (never
     /// back), `horizon` samples, on the plan clock; past the plan's end its last pose at
     /// rest when the plan ends at rest. Returns whether there was anything to send.
@@ -592,7 +606,7 @@ impl RobotNode {
         self.last_status.is_some()
     }
 
-    /// One tick at wall time `t_ns`: takes the newest `Corrected` and `Status`, picks the
+    /// One tick at the robot's time `t_ns`: takes the newest `Corrected` and `Status`, picks the
     /// setpoint, publishes the joint state (the setpoint) and the lookahead. Returns the
     /// setpoint.
     pub fn tick(&mut self, t_ns: u64) -> Setpoint {

@@ -9,7 +9,7 @@ use crate::online::flags;
 use crate::robot::JointLimits;
 use crate::trajectory::hermite5_joints;
 
-/// A corrected horizon as the robot holds it (borrowed): sample `i` is for wall time
+/// A corrected horizon as the robot holds it (borrowed): sample `i` is for the robot's time
 /// `t0_ns + i·dt_ns` (ns, CLOCK_MONOTONIC), positions `q[i]` (rad), velocities `dq[i]`
 /// (rad/s), accelerations `ddq[i]` (rad/s²) and [`flags`] bits `flags[i]`.
 #[derive(Debug, Clone, Copy)]
@@ -56,7 +56,7 @@ impl CorrectedRef<'_> {
         Some([*self.q.get(i)?, *self.dq.get(i)?, *self.ddq.get(i)?])
     }
 
-    /// The state at wall time `t_ns` (interpolated) and whether the guard modified it;
+    /// The state at the robot's time `t_ns` (interpolated) and whether the guard modified it;
     /// `None` when the horizon does not cover `t_ns` with samples the guard checked.
     pub fn at(&self, t_ns: u64) -> Option<([Joints; 3], bool)> {
         if t_ns < self.t0_ns || self.dt_ns == 0 {
@@ -103,6 +103,90 @@ pub fn check_corrected(limits: &JointLimits, c: &CorrectedRef<'_>) -> Result<(),
         check_joints(limits, i, q, dq, ddq)?;
     }
     Ok(())
+}
+
+/// The most ticks in a row the control box extrapolates: at the 20th lost command in a row
+/// it stops the motion (`communication_constraints_violation`, libfranka's
+/// `docs/overview.rst`), so a longer gap ends no motion that goes on.
+pub const MAX_LOST_TICKS: u64 = 19;
+
+/// The commanded positions as a Franka control box differences them: the last command and
+/// its first and second backward differences over one tick (libfranka's FCI; franka-sim's
+/// `limits/differencing.py` does the same). A command is judged by the three differences it
+/// makes with this history (velocity, acceleration, jerk against the joint limits), and a
+/// lost one is replaced by extrapolating the history at frozen acceleration.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct FciHistory {
+    /// The last command (rad).
+    q: Joints,
+    /// Its first backward difference (rad/s).
+    v: Joints,
+    /// Its second backward difference (rad/s²).
+    a: Joints,
+    /// Whether there is a history (a first command has been recorded).
+    seeded: bool,
+}
+
+impl FciHistory {
+    /// Records the command `s[0]` executed one tick (`dt_ns`) after the last. The first
+    /// command seeds the differences from the state's own velocity and acceleration (zero
+    /// for a robot at rest, where a libfranka motion starts).
+    fn advance(&mut self, s: &[Joints; 3], dt_ns: u64) {
+        let h = dt_ns as f64 * 1e-9;
+        let [q, dq, ddq] = s;
+        let seeded = self.seeded;
+        let hist = self.q.iter_mut().zip(&mut self.v).zip(&mut self.a);
+        for (((hq, hv), ha), ((q, dq), ddq)) in hist.zip(q.iter().zip(dq).zip(ddq)) {
+            if seeded {
+                let v = (q - *hq) / h;
+                *ha = (v - *hv) / h;
+                *hv = v;
+            } else {
+                // The backward difference of a smooth motion is its velocity half a tick ago.
+                *hv = dq - 0.5 * h * ddq;
+                *ha = *ddq;
+            }
+            *hq = *q;
+        }
+        self.seeded = true;
+    }
+
+    /// The command the control box substitutes for a lost one after `last` (the state one
+    /// tick of `h` s earlier): velocity advanced by the frozen acceleration, then position by
+    /// the velocity (`v += a·h; q += v·h`), recorded as the history. Returned as a state
+    /// (the quadratic's velocity at the sample, and its acceleration).
+    fn extrapolate(&mut self, last: &[Joints; 3], h: f64) -> [Joints; 3] {
+        if !self.seeded {
+            self.advance(last, (h * 1e9) as u64);
+        }
+        let [mut q, mut dq, mut ddq] = [[0.0; DOF]; 3];
+        let hist = self.q.iter_mut().zip(&mut self.v).zip(&self.a);
+        for (((hq, hv), ha), ((q, dq), ddq)) in hist.zip(q.iter_mut().zip(&mut dq).zip(&mut ddq)) {
+            *hv += ha * h;
+            *hq += *hv * h;
+            *q = *hq;
+            *dq = *hv + 0.5 * h * ha;
+            *ddq = *ha;
+        }
+        [q, dq, ddq]
+    }
+
+    /// Whether the command `q` one tick after the history passes the control box's checks:
+    /// per joint, the first, second and third backward differences within `f`'s velocity,
+    /// acceleration and jerk limits (to rounding).
+    fn accepts(&self, q: &Joints, f: &Follower) -> bool {
+        if !self.seeded {
+            return true;
+        }
+        let h = f.dt_ns as f64 * 1e-9;
+        let within = |x: f64, lim: f64| x.abs() <= lim * (1.0 + 1e-6) + 1e-9;
+        (0..DOF).all(|k| {
+            let v = (q[k] - self.q[k]) / h;
+            let a = (v - self.v[k]) / h;
+            let j = (a - self.a[k]) / h;
+            within(v, f.v[k]) && within(a, f.a[k]) && within(j, f.j[k])
+        })
+    }
 }
 
 /// Settings of the [`Follower`].
@@ -173,6 +257,16 @@ pub struct FollowStats {
     pub guard_lost: u64,
     /// Blend ticks on which Ruckig found no move (the state then coasts within the limits).
     pub blend_failures: u64,
+    /// Ticks that came more than one tick after the last (a libfranka `Duration` of 2 ms or
+    /// more: the control box lost the commands in between and extrapolated them).
+    pub late_ticks: u64,
+    /// Ticks the control box extrapolated (lost commands), summed over the late ticks.
+    pub lost_ticks: u64,
+    /// The longest time between two ticks (ns).
+    pub longest_tick_ns: u64,
+    /// Ticks at the time of the last one or before it (executed as a repeat of the last
+    /// setpoint: no step).
+    pub repeated_ticks: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -213,6 +307,10 @@ pub struct Follower {
     input: InputParameter<DOF>,
     traj: Trajectory<DOF>,
     last: Option<[Joints; 3]>,
+    /// When `last` was executed (ns, the robot's clock).
+    last_t: Option<u64>,
+    /// The commanded positions as the control box differences them.
+    fci: FciHistory,
     target: Target,
     /// While blending: the time (s) after the last tick at which the blend aims to arrive.
     blend: Option<f64>,
@@ -302,6 +400,8 @@ impl Follower {
             input,
             traj: Trajectory::new(None),
             last: None,
+            last_t: None,
+            fci: FciHistory::default(),
             target: Target::Plan,
             blend: None,
             silent: u64::MAX / 2,
@@ -328,13 +428,20 @@ impl Follower {
     /// passes what the robot executes, so that its first setpoint continues from it).
     pub fn start_from(&mut self, state: [Joints; 3]) {
         self.last = Some(state);
+        self.last_t = None;
+        self.fci = FciHistory::default();
         self.blend = None;
     }
 
     /// Whether the step from `a` to `b` is one the robot can make in one tick (the test in
     /// [`Follower`]'s documentation).
     pub fn continuous(&self, a: &[Joints; 3], b: &[Joints; 3]) -> bool {
-        let dt = self.dt_ns as f64 * 1e-9;
+        self.continuous_over(a, b, self.dt_ns)
+    }
+
+    /// [`Follower::continuous`] for a step of `h_ns` ns instead of one tick.
+    fn continuous_over(&self, a: &[Joints; 3], b: &[Joints; 3], h_ns: u64) -> bool {
+        let dt = h_ns as f64 * 1e-9;
         (0..DOF).all(|k| {
             let (dq, ddq, dddq) = (b[0][k] - a[0][k], b[1][k] - a[1][k], b[2][k] - a[2][k]);
             let q_pred = 0.5 * dt * (a[1][k] + b[1][k]) + dt * dt / 12.0 * (a[2][k] - b[2][k]);
@@ -348,9 +455,9 @@ impl Follower {
         })
     }
 
-    /// One tick at wall time `t_ns` (ns): `guard` is the newest valid corrected horizon the
+    /// One tick at the robot's time `t_ns` (ns): `guard` is the newest valid corrected horizon the
     /// robot holds (checked with [`check_corrected`]), `fresh` whether it arrived this tick,
-    /// and `plan(t)` the robot's own plan state at wall time `t` (for `t ≥ t_ns`).
+    /// and `plan(t)` the robot's own plan state at the robot's time `t` (for `t ≥ t_ns`).
     pub fn tick(
         &mut self,
         t_ns: u64,
@@ -359,6 +466,29 @@ impl Follower {
         plan: &dyn Fn(u64) -> [Joints; 3],
     ) -> Setpoint {
         self.stats.ticks += 1;
+        // The step from the last executed state: one tick, or — after ticks the control box
+        // extrapolated — one tick from where its extrapolation left the command.
+        let h_ns = match self.catch_up(t_ns) {
+            Some(h) => h,
+            None => {
+                // The same time again (or earlier): the last setpoint, no step.
+                self.stats.repeated_ticks += 1;
+                if let Some(l) = self.last {
+                    return Setpoint {
+                        q: l[0],
+                        dq: l[1],
+                        ddq: l[2],
+                        source: match self.target {
+                            Target::Guard => SetpointSource::Guard,
+                            Target::Plan => SetpointSource::Plan,
+                        },
+                        modified: false,
+                        guard_silent: self.silent >= self.opts.silent_ticks,
+                    };
+                }
+                self.dt_ns
+            }
+        };
         let was_silent = self.silent >= self.opts.silent_ticks;
         self.silent = if fresh {
             0
@@ -400,29 +530,84 @@ impl Follower {
             guard_silent: silent,
         };
         let Some(last) = self.last else {
-            self.last = Some(now);
+            self.executed(t_ns, now, h_ns);
             self.target = target;
             return out(now, false);
         };
-        if target != self.target {
-            self.target = target;
-            if self.blend.is_none() && !self.continuous(&last, &now) {
-                self.blend = Some(self.opts.blend_s);
-                self.stats.blends += 1;
-            }
-        }
-        if self.blend.is_none() && !self.continuous(&last, &now) {
+        // A step the robot can make, and one the control box's differencing accepts.
+        let steps = |f: &Self| {
+            f.continuous_over(&last, &now, h_ns) && (!f.on_grid(h_ns) || f.fci.accepts(&now[0], f))
+        };
+        self.target = target;
+        if self.blend.is_none() && !steps(self) {
             self.blend = Some(self.opts.blend_s);
             self.stats.blends += 1;
         }
         let Some(tau) = self.blend else {
-            self.last = Some(now);
+            self.executed(t_ns, now, h_ns);
             return out(now, false);
         };
         self.stats.blend_ticks += 1;
-        let next = self.blend_step(&last, t_ns, tau, live, plan, &now);
-        self.last = Some(next);
+        let next = self.blend_step(&last, t_ns, h_ns, tau, live, plan, &now);
+        self.executed(t_ns, next, h_ns);
         out(next, self.blend.is_some())
+    }
+
+    /// Records `s` as executed at `t_ns`.
+    /// Records `s` as executed at `t_ns`, `h_ns` after the last state. The control box's
+    /// history follows a robot that ticks on its grid (one tick, or whole ticks lost); a
+    /// step off the grid (another kind of robot) starts it afresh from `s`.
+    fn executed(&mut self, t_ns: u64, s: [Joints; 3], h_ns: u64) {
+        self.last = Some(s);
+        self.last_t = Some(t_ns);
+        if !self.on_grid(h_ns) {
+            self.fci.seeded = false;
+        }
+        self.fci.advance(&s, self.dt_ns);
+    }
+
+    /// Whether a step of `h_ns` is one tick (to 1 %).
+    fn on_grid(&self, h_ns: u64) -> bool {
+        h_ns.abs_diff(self.dt_ns) <= self.dt_ns / 100
+    }
+
+    /// Brings the last executed state to one tick before `t_ns` when the robot's clock
+    /// moved on by more than a tick since it (ticks lost, as a libfranka `Duration` of
+    /// 2 ms or more says): the control box extrapolated the commands it did not get, the
+    /// acceleration frozen (libfranka: "the robot takes the previous waypoints and performs
+    /// a linear extrapolation (keep acceleration constant and integrate) for the missed
+    /// time step"), and the next command is judged against that. Returns the step from the
+    /// (extrapolated) last state to `t_ns` (ns), or `None` when `t_ns` is not after the
+    /// last tick.
+    fn catch_up(&mut self, t_ns: u64) -> Option<u64> {
+        let (Some(lt), Some(last)) = (self.last_t, self.last) else {
+            return Some(self.dt_ns);
+        };
+        if t_ns <= lt {
+            return None;
+        }
+        let gap = t_ns - lt;
+        self.stats.longest_tick_ns = self.stats.longest_tick_ns.max(gap);
+        let dt = self.dt_ns;
+        if gap <= dt + dt / 2 {
+            return Some(gap);
+        }
+        // Whole ticks lost; what is left of the gap is this tick's step (½ to 1½ ticks).
+        let lost = ((gap + dt / 2) / dt).saturating_sub(1);
+        self.stats.late_ticks += 1;
+        self.stats.lost_ticks = self.stats.lost_ticks.saturating_add(lost);
+        // Past MAX_LOST_TICKS the control box has stopped the motion anyway; extrapolating
+        // further would only run the state away.
+        let n = lost.min(MAX_LOST_TICKS);
+        let h = dt as f64 * 1e-9;
+        let mut s = last;
+        for _ in 0..n {
+            s = self.fci.extrapolate(&s, h);
+        }
+        self.last = Some(s);
+        let at = lt.saturating_add(lost.saturating_mul(dt));
+        self.last_t = Some(at);
+        Some(t_ns - at)
     }
 
     /// Whether a held horizon that still covers now (`t_ns`) ends on the robot's plan: the
@@ -445,7 +630,7 @@ impl Follower {
             })
     }
 
-    /// The target's state at wall time `t` (ns): the guard's horizon (clamped to what it
+    /// The target's state at the robot's time `t` (ns): the guard's horizon (clamped to what it
     /// covers) or the plan.
     fn target_at(
         &self,
@@ -463,19 +648,21 @@ impl Follower {
         }
     }
 
-    /// One blend tick from `last` (executed one tick before `t_ns`), aiming to arrive `tau`
-    /// seconds after that tick; `now` is the target's state at `t_ns`.
+    /// One blend step from `last` (executed `h_ns` before `t_ns`), aiming to arrive `tau`
+    /// seconds after it; `now` is the target's state at `t_ns`.
+    #[allow(clippy::too_many_arguments)]
     fn blend_step(
         &mut self,
         last: &[Joints; 3],
         t_ns: u64,
+        h_ns: u64,
         tau: f64,
         guard: Option<&CorrectedRef<'_>>,
         plan: &dyn Fn(u64) -> [Joints; 3],
         now: &[Joints; 3],
     ) -> [Joints; 3] {
-        let dt = self.dt_ns as f64 * 1e-9;
-        let t_last = t_ns.saturating_sub(self.dt_ns);
+        let dt = h_ns as f64 * 1e-9;
+        let t_last = t_ns.saturating_sub(h_ns);
         let mut tau = tau.max(dt);
         for _ in 0..4 {
             let aim = t_last.saturating_add((tau * 1e9).round() as u64);
@@ -616,6 +803,130 @@ mod tests {
             sources.push(sp.source);
         }
         (sources, f.stats())
+    }
+
+    /// The plan of the robot-clock tests: joint 6 swings up to 0.05 rad at 3 Hz from the
+    /// ready pose for 1.5 s, then rests (well inside the Panda's 2.61 rad/s, 20 rad/s² and
+    /// 10 000 rad/s³).
+    fn swing(t_ns: u64) -> [Joints; 3] {
+        let t = (t_ns as f64 * 1e-9).min(1.5);
+        let w = 2.0 * std::f64::consts::PI * 3.0;
+        let moving = t_ns < 1_500_000_000;
+        let (mut q, mut dq, mut ddq) = (panda::Q_READY, [0.0; DOF], [0.0; DOF]);
+        // A sine under the window 16 s²(1 − s)², s = t / 1.5 s: at rest at both ends.
+        let s = t / 1.5;
+        let win = 16.0 * (s * (1.0 - s)).powi(2);
+        let dwin = 32.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / 1.5;
+        let ddwin = 32.0 * (1.0 - 6.0 * s + 6.0 * s * s) / (1.5 * 1.5);
+        if moving {
+            let (sn, cs) = (w * t).sin_cos();
+            q[5] += 0.05 * win * sn;
+            dq[5] = 0.05 * (dwin * sn + win * w * cs);
+            ddq[5] = 0.05 * (ddwin * sn + 2.0 * dwin * w * cs - win * w * w * sn);
+        }
+        [q, dq, ddq]
+    }
+
+    /// Plays the swing on the robot's clock with the ticks `gaps(k)` ticks long (1 = on
+    /// time; 2, 3, 20 = that many milliseconds since the last, the control box extrapolating
+    /// the commands in between) and returns the commanded position of every 1 ms cycle (the
+    /// lost ones as the box extrapolates them: `3q₀ − 3q₁ + q₂`, written out here) and the
+    /// follower's statistics.
+    fn play_on_robot_clock(gaps: &dyn Fn(u64) -> u64) -> (Vec<Joints>, FollowStats) {
+        let mut f = Follower::new(&panda::limits(), DT, FollowOptions::default()).unwrap();
+        let mut cycles: Vec<Joints> = vec![];
+        let (mut t, mut k) = (0u64, 0u64);
+        while t <= 1_700_000_000 {
+            let sp = f.tick(t, None, false, &swing);
+            cycles.push(sp.q);
+            let g = gaps(k).max(1);
+            for _ in 1..g {
+                let n = cycles.len();
+                let x = if n >= 3 {
+                    std::array::from_fn(|j| {
+                        3.0 * cycles[n - 1][j] - 3.0 * cycles[n - 2][j] + cycles[n - 3][j]
+                    })
+                } else {
+                    cycles[n - 1]
+                };
+                cycles.push(x);
+            }
+            t += g * DT;
+            k += 1;
+        }
+        (cycles, f.stats())
+    }
+
+    /// The largest backward differences of the commanded positions per 1 ms cycle, as
+    /// fractions of the Panda's velocity, acceleration and jerk limits (what a Franka
+    /// control box checks every cycle).
+    #[allow(clippy::needless_range_loop)]
+    fn worst_differences(cycles: &[Joints]) -> [f64; 3] {
+        let l = panda::limits();
+        let h = DT as f64 * 1e-9;
+        let mut w = [0.0f64; 3];
+        for i in 3..cycles.len() {
+            for k in 0..DOF {
+                let x: [f64; 4] = std::array::from_fn(|m| cycles[i - m][k]);
+                let v = (x[0] - x[1]) / h;
+                let a = (x[0] - 2.0 * x[1] + x[2]) / (h * h);
+                let j = (x[0] - 3.0 * x[1] + 3.0 * x[2] - x[3]) / (h * h * h);
+                w[0] = w[0].max(v.abs() / l.dq_max[k]);
+                w[1] = w[1].max(a.abs() / l.ddq_max[k]);
+                w[2] = w[2].max(j.abs() / l.dddq_max[k]);
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn ticks_of_one_two_and_three_ms_follow_the_plan_without_a_blend_or_a_step() {
+        let end = swing(2_000_000_000)[0];
+        for (name, gaps) in [
+            ("1 ms", &(|_k: u64| 1u64) as &dyn Fn(u64) -> u64),
+            ("every 7th 2 ms", &|k: u64| if k % 7 == 3 { 2 } else { 1 }),
+            ("every 11th 3 ms", &|k: u64| if k % 11 == 5 { 3 } else { 1 }),
+        ] {
+            let (cycles, st) = play_on_robot_clock(gaps);
+            let w = worst_differences(&cycles);
+            println!("{name}: worst v/a/j {w:.3?}, {st:?}");
+            assert!(w.iter().all(|x| *x <= 1.0), "{name}: {w:?}");
+            assert_eq!(st.blends, 0, "{name}: {st:?}");
+            let last = cycles.last().unwrap();
+            assert!(
+                last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9),
+                "{name}"
+            );
+            if name != "1 ms" {
+                assert!(
+                    st.late_ticks > 10 && st.lost_ticks >= st.late_ticks,
+                    "{st:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_tick_of_twenty_ms_mid_swing_rejoins_the_plan_by_a_blend_within_the_limits() {
+        // 19 commands lost at 0.6 s, where the swing moves fastest through its turn.
+        let (cycles, st) = play_on_robot_clock(&|k| if k == 600 { 20 } else { 1 });
+        let w = worst_differences(&cycles[600 + 19..]);
+        println!("20 ms: worst v/a/j after the gap {w:.3?}, {st:?}");
+        assert_eq!((st.late_ticks, st.lost_ticks), (1, 19), "{st:?}");
+        assert!(w.iter().all(|x| *x <= 1.0), "{w:?}");
+        assert!(st.blends >= 1, "the extrapolation left the plan: {st:?}");
+        let end = swing(2_000_000_000)[0];
+        let last = cycles.last().unwrap();
+        assert!(last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9));
+    }
+
+    #[test]
+    fn the_same_time_twice_repeats_the_last_setpoint() {
+        let mut f = Follower::new(&panda::limits(), DT, FollowOptions::default()).unwrap();
+        let a = f.tick(100 * DT, None, false, &swing);
+        let b = f.tick(100 * DT, None, false, &swing);
+        assert_eq!((a.q, a.dq), (b.q, b.dq));
+        assert_eq!(f.stats().repeated_ticks, 1);
     }
 
     #[test]

@@ -73,8 +73,8 @@ pub struct SlipguardSetpoint {
 /// `#[repr(C)]` statistics.
 pub type SlipguardRobotStats = RobotStats;
 
-// The header's `slipguard_robot_stats`: ten `uint64_t`.
-const _: () = assert!(std::mem::size_of::<RobotStats>() == 10 * 8);
+// The header's `slipguard_robot_stats`: twelve `uint64_t`.
+const _: () = assert!(std::mem::size_of::<RobotStats>() == 12 * 8);
 
 fn guarded(f: impl FnOnce() -> i32) -> i32 {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(SLIPGUARD_ROBOT_PANIC)
@@ -285,7 +285,9 @@ pub unsafe extern "C" fn slipguard_robot_guard_seen(robot: *mut SlipguardRobot) 
     })
 }
 
-/// One tick at wall time `t_ns` (ns, CLOCK_MONOTONIC): reads the guard, writes the setpoint
+/// One tick at the robot's time `t_ns` (ns: a libfranka loop passes its start on
+/// CLOCK_MONOTONIC plus the sum of `readOnce`'s Durations; 2 ms or more after the last tick
+/// means lost commands, which the control box extrapolated): reads the guard, writes the setpoint
 /// to command into `out`, publishes the joint state (that setpoint) and the lookahead.
 ///
 /// # Safety
@@ -320,7 +322,7 @@ pub unsafe extern "C" fn slipguard_robot_tick(
     })
 }
 
-/// 1 when the plan's last sample has been executed by wall time `t_ns`, else 0.
+/// 1 when the plan's last sample has been executed by the robot's time `t_ns`, else 0.
 ///
 /// # Safety
 /// `robot` is a handle from [`slipguard_robot_open`].
