@@ -110,7 +110,8 @@ pub struct Rejection {
 /// publisher's id.
 #[derive(Debug, Clone, Copy)]
 pub struct CycleInput<'a> {
-    /// The guard's clock (ns, CLOCK_MONOTONIC).
+    /// The sidecar's clock at this cycle (ns, CLOCK_MONOTONIC). It paces the cycle; the
+    /// guard's "now" is the robot's, from its joint state (see [`GuardCycle::run`]).
     pub now_ns: u64,
     /// The newest joint state and its publisher.
     pub joint_state: Option<(&'a JointState, u128)>,
@@ -351,6 +352,9 @@ pub struct GuardCycle {
     max_cycle_ns: u64,
     overruns: u64,
     robot_now_ns: u64,
+    /// The guard's clock at the last cycle (ns, the robot's clock once a joint state has
+    /// been accepted; it never goes back while one robot is followed).
+    clock_ns: u64,
     /// The last accepted joint state: positions (rad), velocities (rad/s), accelerations
     /// (rad/s²).
     robot_q: Joints,
@@ -400,6 +404,7 @@ impl GuardCycle {
             max_cycle_ns: 0,
             overruns: 0,
             robot_now_ns: 0,
+            clock_ns: 0,
             robot_q: [0.0; DOF],
             robot_dq: [0.0; DOF],
             robot_ddq: [0.0; DOF],
@@ -457,6 +462,29 @@ impl GuardCycle {
             .flatten()
     }
 
+    /// The guard's clock for this cycle (ns): the robot's. The robot's controller owns
+    /// time — a libfranka loop's ticks are the robot's, 2 ms or more after a lost command,
+    /// and a simulated FCI server may run slower or faster than the sidecar — so once a
+    /// joint state has been accepted, "now" is the time of the newest one (the robot's
+    /// last tick), never the sidecar's monotonic clock, which only paces the cycle. A robot
+    /// that has sent no joint state for [`CycleConfig::stale_cycles`] cycles is gone: its
+    /// clock is then carried on by one cycle per cycle, so that what the guard holds runs
+    /// out as it would for a robot that stopped. Before the first joint state, the wall
+    /// clock `wall_ns` (the project's own robots start their plans on it). It never goes
+    /// back while one robot is followed.
+    fn clock(&mut self, wall_ns: u64) -> u64 {
+        let now = if self.js.cycle == 0 {
+            wall_ns
+        } else {
+            let silent = self.cycle.saturating_sub(self.js.cycle);
+            let gone = silent.saturating_sub(self.cfg.stale_cycles);
+            self.robot_now_ns
+                .saturating_add(gone.saturating_mul(self.cfg.cycle_ns))
+        };
+        self.clock_ns = self.clock_ns.max(now);
+        self.clock_ns
+    }
+
     /// Records the duration (ns) of the cycle just finished and whether it overran its
     /// period; the next `Status` reports them.
     pub fn record_timing(&mut self, cycle_ns: u64, overrun: bool) {
@@ -491,9 +519,15 @@ impl GuardCycle {
             // A new robot: it executes nothing of what the old one was given (its horizon,
             // corrections and lag are dropped; its own first lookahead starts afresh).
             self.guard.reset();
+            // Its clock is its own: the guard's follows it from its first joint state.
+            self.clock_ns = 0;
             self.adopt_pending = true;
             self.adopt_waited = 0;
             self.robot_resets += 1;
+        }
+        if self.js.cycle == 0 {
+            // The first robot: the guard's clock is its from now on.
+            self.clock_ns = 0;
         }
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
@@ -685,7 +719,11 @@ impl GuardCycle {
     }
 
     /// Runs one cycle on `input`, writing `corrected` (when the outcome says so) and
-    /// `status` completely.
+    /// `status` completely. The guard's "now" — the commit window, the robot's plan
+    /// position, the lag — is the robot's clock: the time of its newest accepted joint
+    /// state (its last tick), carried on by a cycle per cycle only once the robot has been
+    /// silent for `stale_cycles`; the sidecar's `now_ns` counts only before the first joint
+    /// state.
     pub fn run(
         &mut self,
         input: CycleInput<'_>,
@@ -702,12 +740,7 @@ impl GuardCycle {
             }
             bad = true;
         }
-        // The robot's clock may run a little ahead of the guard's wake-up, never more than
-        // two cycles (a joint state's time is only believed that far).
-        let now = input.now_ns.max(
-            self.robot_now_ns
-                .min(input.now_ns.saturating_add(2 * self.cfg.cycle_ns)),
-        );
+        let now = self.clock(input.now_ns);
         if let Some((la, publisher)) = input.lookahead
             && let Err(r) = self.take_lookahead(la, publisher, now)
         {
@@ -800,7 +833,7 @@ impl GuardCycle {
             state: st,
             seq: self.status_seq,
             cycle: self.cycle,
-            t_ns: input.now_ns,
+            t_ns: now,
             last_cycle_ns: self.last_cycle_ns,
             max_cycle_ns: self.max_cycle_ns,
             overruns: self.overruns,
@@ -810,7 +843,7 @@ impl GuardCycle {
                 .map_or(-1, |t| i64::try_from(t).unwrap_or(i64::MAX)),
             corrections: self.guard.total_corrections(),
             rejected_inputs: self.rejected,
-            lag_ns: self.guard.lag_ns(input.now_ns),
+            lag_ns: self.guard.lag_ns(now),
         };
         CycleOutcome {
             state: st,
