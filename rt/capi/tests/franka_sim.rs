@@ -1,0 +1,377 @@
+//! slipguard on a real Franka control loop: libfranka (pylibfranka, from PyPI) against
+//! franka-sim (PyPI), the FCI server that aborts a motion with the robot's own reflexes
+//! (`--enforce-motion-limits --enforce-comm-constraints`), the robot side of the guard in
+//! the loop through libslipguard_robot (`rt/python/franka_loop.py`) and a real `slipguard
+//! sidecar`. The FR3's Task 1 (the plan slips: worst margin +0.083):
+//! - through the guard, three runs;
+//! - the sidecar SIGKILLed mid-correction and restarted;
+//! - a guard that never starts (the robot plays its plan);
+//! - through the guard with a CPU hog on the other core (more late ticks);
+//! - through the guard with every 50th answer 1.5 ms late (commands the box loses).
+//!
+//! Each run finishes with no reflex and reports `control_command_success_rate`; every
+//! commanded cycle (the lost ones as the control box extrapolated them) is within the FR3's
+//! v·Δt, a·Δt, j·Δt by backward differences over 1 ms; the commanded trajectory, re-analysed
+//! from scratch by `slipguard analyze`, keeps every margin ≤ 0 (the plan's own where no
+//! guard ran); the run ends on the plan's last pose.
+//!
+//! Needs `$SLIPGUARD_FRANKA_PYTHON`, an interpreter with franka-sim and pylibfranka
+//! (`.ci/run` makes one, and sets `SLIPGUARD_REQUIRE_FRANKA_SIM=1` so that the test cannot
+//! be skipped there); `$FR3_MJCF` may name the FR3 model, else it is made with
+//! `rt/python/franka_sim/fr3_model.py`. libfranka always uses port 1337, so the runs are one
+//! test, in sequence.
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use slipguard::io::{joint_csv, write_text};
+use slipguard::robot::fr3;
+use slipguard::scenario::{Task, scenario};
+
+fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
+}
+
+fn python_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../python")
+}
+
+fn slipguard_bin() -> PathBuf {
+    let p = target_dir().join("slipguard");
+    assert!(
+        p.exists(),
+        "{} is missing: run cargo test --workspace",
+        p.display()
+    );
+    p
+}
+
+fn library() -> PathBuf {
+    let release = target_dir().ends_with("release");
+    let mut c = Command::new(env!("CARGO"));
+    c.args(["build", "--quiet", "-p", "slipguard-capi", "--lib"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+    if release {
+        c.arg("--release");
+    }
+    assert!(c.status().unwrap().success());
+    target_dir().join("libslipguard_robot.so")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("slipguard-franka-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn sidecar(prefix: &str, grasp: &Path) -> Proc {
+    Proc(
+        Command::new(slipguard_bin())
+            .args(["sidecar", "--quiet", "--prefix", prefix, "--grasp"])
+            .arg(grasp)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// franka-sim on 127.0.0.1:1337, once the port accepts connections.
+fn server(python: &Path, mjcf: &Path) -> Proc {
+    let p = Proc(
+        Command::new(python)
+            .arg(python_dir().join("franka_sim/server.py"))
+            .env("FR3_MJCF", mjcf)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let t0 = Instant::now();
+    while TcpStream::connect(("127.0.0.1", 1337)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "franka-sim did not start"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    // Let it take its connection back (it serves one client at a time).
+    std::thread::sleep(Duration::from_millis(1500));
+    p
+}
+
+/// One run's files and what the loop said.
+struct Run {
+    name: &'static str,
+    summary: serde_json::Value,
+    log: PathBuf,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Case {
+    Guarded,
+    KillAndRestart,
+    NoGuard,
+    CpuHog,
+    LateAnswers,
+}
+
+fn run_case(
+    python: &Path,
+    name: &'static str,
+    case: Case,
+    grasp: &Path,
+    plan: &Path,
+    n: usize,
+) -> Run {
+    let prefix = format!("sg-franka-{}-{n}", std::process::id());
+    let (log, sum) = (tmp(&format!("{n}.csv")), tmp(&format!("{n}.json")));
+    let mut car = (case != Case::NoGuard).then(|| sidecar(&prefix, grasp));
+    let _hog = (case == Case::CpuHog).then(|| {
+        Proc(
+            Command::new("sh")
+                .args(["-c", "while :; do :; done"])
+                .spawn()
+                .unwrap(),
+        )
+    });
+    let mut child = Command::new(python)
+        .arg(python_dir().join("franka_loop.py"))
+        .arg("--lib")
+        .arg(library())
+        .arg("--trajectory")
+        .arg(plan)
+        .args(["--robot", "fr3", "--prefix", &prefix, "--move-s", "1.0"])
+        .args([
+            "--wait-guard-ms",
+            if case == Case::NoGuard { "300" } else { "5000" },
+        ])
+        .arg("--log")
+        .arg(&log)
+        .arg("--summary")
+        .arg(&sum)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let mut lines = BufReader::new(stderr).lines();
+    let mut text = String::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        text.push_str(&line);
+        text.push('\n');
+        if line.contains("the plan starts") {
+            break;
+        }
+    }
+    if case == Case::KillAndRestart {
+        // 0.3 s of preroll, then the guard's reach is under way about 0.1 s into the plan
+        // and its correction lasts past 0.6 s: kill it at about 0.45 s (wall time, the
+        // server runs a little slower than real time), restart it at once.
+        std::thread::sleep(Duration::from_millis(750));
+        drop(car.take());
+        car = Some(sidecar(&prefix, grasp));
+    }
+    for line in lines {
+        text.push_str(&line.unwrap());
+        text.push('\n');
+    }
+    let st = child.wait().unwrap();
+    drop(car);
+    // Exit 1 is a reflex, which the summary names; anything else is the loop's own failure.
+    assert!(
+        st.success() || st.code() == Some(1),
+        "{name}: franka_loop exited {st}:\n{text}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sum).unwrap()).unwrap();
+    Run { name, summary, log }
+}
+
+/// The commanded positions of a loop's log (one row per 1 ms cycle of the robot).
+fn read_log(path: &Path) -> Vec<[f64; 7]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            std::array::from_fn(|k| v[k])
+        })
+        .collect()
+}
+
+/// The largest first, second and third backward differences over 1 ms, as fractions of the
+/// FR3's velocity, acceleration and jerk limits.
+#[allow(clippy::needless_range_loop)]
+fn worst_differences(q: &[[f64; 7]]) -> [f64; 3] {
+    let (v_max, a_max, j_max) = (fr3::DQ_MAX, fr3::DDQ_MAX, fr3::DDDQ_MAX);
+    let h = 1e-3;
+    let mut w = [0.0f64; 3];
+    for i in 3..q.len() {
+        for k in 0..7 {
+            let x: [f64; 4] = std::array::from_fn(|m| q[i - m][k]);
+            w[0] = w[0].max(((x[0] - x[1]) / h).abs() / v_max[k]);
+            w[1] = w[1].max(((x[0] - 2.0 * x[1] + x[2]) / (h * h)).abs() / a_max[k]);
+            let j = (x[0] - 3.0 * x[1] + 3.0 * x[2] - x[3]) / (h * h * h);
+            w[2] = w[2].max(j.abs() / j_max[k]);
+        }
+    }
+    w
+}
+
+/// `slipguard analyze`'s worst margin of `traj` on `grasp`.
+fn analyze(grasp: &Path, traj: &Path) -> f64 {
+    let json = traj.with_extension("report.json");
+    let out = Command::new(slipguard_bin())
+        .args(["analyze", "--grasp"])
+        .arg(grasp)
+        .arg("--trajectory")
+        .arg(traj)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "analyze {}: {}",
+        traj.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    r["min_margin"].as_f64().unwrap()
+}
+
+#[test]
+fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_holds_the_object() {
+    let Some(python) = std::env::var_os("SLIPGUARD_FRANKA_PYTHON").map(PathBuf::from) else {
+        assert!(
+            std::env::var_os("SLIPGUARD_REQUIRE_FRANKA_SIM").is_none(),
+            "SLIPGUARD_REQUIRE_FRANKA_SIM is set but SLIPGUARD_FRANKA_PYTHON is not"
+        );
+        eprintln!("skipped: SLIPGUARD_FRANKA_PYTHON is not set (no franka-sim)");
+        return;
+    };
+    let mjcf = match std::env::var_os("FR3_MJCF") {
+        Some(p) => PathBuf::from(p),
+        None => {
+            let p = tmp("fr3.xml");
+            let st = Command::new(&python)
+                .arg(python_dir().join("franka_sim/fr3_model.py"))
+                .arg(&p)
+                .status()
+                .unwrap();
+            assert!(st.success(), "fr3_model.py: {st}");
+            p
+        }
+    };
+    let s = scenario(Task::Task1).unwrap();
+    let (grasp, plan) = (tmp("grasp.toml"), tmp("plan.csv"));
+    write_text(
+        &grasp,
+        &s.grasp_toml
+            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1),
+    )
+    .unwrap();
+    write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
+    let plan_margin = analyze(&grasp, &plan);
+    let q_end: [f64; 7] = {
+        let p = s.trajectory.positions();
+        std::array::from_fn(|k| p[p.len() - 7 + k])
+    };
+    let _server = server(&python, &mjcf);
+    let cases = [
+        ("guarded, run 1", Case::Guarded),
+        ("guarded, run 2", Case::Guarded),
+        ("guarded, run 3", Case::Guarded),
+        (
+            "sidecar killed and restarted mid-correction",
+            Case::KillAndRestart,
+        ),
+        ("guard never starts", Case::NoGuard),
+        ("guarded, CPU hog on the other core", Case::CpuHog),
+        ("guarded, every 50th answer 1.5 ms late", Case::LateAnswers),
+    ];
+    let mut failures = vec![];
+    for (n, (name, case)) in cases.into_iter().enumerate() {
+        let r = run_case(&python, name, case, &grasp, &plan, n);
+        if !r.summary["reflex"].is_null() || !r.log.exists() {
+            println!("{name}: {}", r.summary);
+            failures.push(format!("{name}: reflex {}", r.summary["reflex"]));
+            continue;
+        }
+        let q = read_log(&r.log);
+        let w = worst_differences(&q);
+        let margin = analyze(&grasp, &r.log);
+        let end = q.last().unwrap();
+        let end_error = end
+            .iter()
+            .zip(&q_end)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let s = &r.summary;
+        println!(
+            "{}: reflex {}, ticks {}, late {}, longest {} ms, robot/wall time {}/{} s, success rate ≥ {}, setpoints {}, guard's last state {} ({} corrections); commanded: worst v/a/j {:.3?} of the limits, worst margin {:+.4} (plan {:+.4}), end {:.1e} rad",
+            r.name,
+            s["reflex"],
+            s["ticks"],
+            s["late_ticks"],
+            s["longest_tick_ms"],
+            s["robot_time_s"],
+            s["wall_time_s"],
+            s["control_command_success_rate_min"],
+            s["setpoints"],
+            s["guard_last_state"],
+            s["guard_corrections"],
+            w,
+            margin,
+            plan_margin,
+            end_error
+        );
+        let mut fail = |why: String| failures.push(format!("{}: {why}", r.name));
+        if !s["control_command_success_rate_min"].is_number() {
+            fail("no control_command_success_rate".into());
+        }
+        if case == Case::LateAnswers
+            && s["control_command_success_rate_min"]
+                .as_f64()
+                .is_some_and(|r| r >= 1.0)
+        {
+            fail("no command was lost".into());
+        }
+        if w.iter().any(|x| *x > 1.0) {
+            fail(format!("a commanded cycle past the limits: {w:?}"));
+        }
+        if end_error > 1e-6 {
+            fail(format!("ends {end_error:e} rad from the plan's last pose"));
+        }
+        if case == Case::NoGuard {
+            // No guard: the robot side plays the plan, every setpoint from it, no blend.
+            let sp = &s["setpoints"];
+            if sp["from_guard"] != 0 || sp["blends"] != 0 {
+                fail(format!("not the plan: {sp}"));
+            }
+        } else if margin > 0.0 {
+            fail(format!("the commanded trajectory slips: {margin:+.4}"));
+        }
+    }
+    assert!(plan_margin > 0.0, "the plan does not slip: {plan_margin}");
+    assert!(failures.is_empty(), "{failures:#?}");
+}

@@ -1,0 +1,284 @@
+"""slipguard on a real Franka control loop: libfranka's 1 kHz joint-position loop through
+pylibfranka, with the robot side of the guard's services (libslipguard_robot, through ctypes)
+deciding every command.
+
+    python rt/python/franka_loop.py --lib target/release/libslipguard_robot.so \\
+        --robot-ip 172.16.0.2 --trajectory task1/trajectory.csv --robot fr3
+
+Needs a running `slipguard sidecar --grasp GRASP.toml` with the same prefix (without one the
+plan is played as it is, after --wait-guard-ms). The arm first moves to the plan's first pose
+(a quintic of --move-s seconds, commanded directly), holds it for --preroll-ms while the guard
+sees its joint state and lookahead, then plays the plan: each tick's time is the robot's — the
+sum of the `Duration`s libfranka's readOnce returns, 2 ms or more after a lost command — and
+the command is the setpoint slipguard_robot_tick returns for that time (the guard's corrected
+sample, the plan's, or a jerk-limited blend). The robot side knows what the control box does
+with a lost command (it extrapolates it at frozen acceleration) and continues from there.
+
+Prints a JSON summary (ticks, late ticks, lost ticks, where the setpoints came from, the
+guard's state and corrections, the lowest control_command_success_rate, the reflex if any)
+and, with --log, writes the commanded trajectory at every 1 ms cycle of the robot (the lost
+ones as the control box extrapolated them) as a joint CSV that `slipguard analyze` reads.
+Exits 0 when the motion finished without a reflex, 1 when the robot stopped it, 2 for bad
+input.
+"""
+import argparse
+import csv
+import ctypes
+import json
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from client import RobotStats, Setpoint, STATE_NAMES, SOURCES, load  # noqa: E402
+from slipguard_msgs import DOF, Status  # noqa: E402
+
+DT_NS = 1_000_000
+
+
+def read_plan(path):
+    """The joint trajectory of a slipguard joint CSV (t, q1..q7[, dq1..dq7, ddq1..ddq7]):
+    rows of q, dq, ddq; derivatives by central differences when the file has none."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}: empty file, expected a header t,q1,...,q7")
+    head = [h.strip() for h in rows[0]]
+    need = ["t"] + [f"q{k}" for k in range(1, 8)]
+    if head[:8] != need:
+        raise ValueError(f"{path}: line 1: expected the header {','.join(need)}[,dq1..,ddq1..], "
+                         f"found {','.join(head)}")
+    data = []
+    for i, r in enumerate(rows[1:], start=2):
+        try:
+            data.append([float(x) for x in r])
+        except ValueError as e:
+            raise ValueError(f"{path}: line {i}: {e}") from None
+        if len(data[-1]) != len(head):
+            raise ValueError(f"{path}: line {i}: expected {len(head)} values, found {len(r)}")
+    if len(data) < 2:
+        raise ValueError(f"{path}: expected at least 2 samples, found {len(data)}")
+    dt = data[1][0] - data[0][0]
+    if abs(dt - DT_NS * 1e-9) > 1e-9:
+        raise ValueError(f"{path}: the time step is {dt} s; a Franka loop needs 0.001 s")
+    q = [r[1:8] for r in data]
+    if len(head) >= 22:
+        dq = [r[8:15] for r in data]
+        ddq = [r[15:22] for r in data]
+    else:
+        n = len(q)
+
+        def diff(x):
+            return [[(x[min(i + 1, n - 1)][k] - x[max(i - 1, 0)][k]) /
+                     ((min(i + 1, n - 1) - max(i - 1, 0)) * dt) for k in range(7)]
+                    for i in range(n)]
+        dq = diff(q)
+        ddq = diff(dq)
+    return q, dq, ddq
+
+
+def quintic_move(q0, q1, duration):
+    """Positions of a rest-to-rest quintic from q0 to q1 at every 1 ms tick."""
+    n = max(1, int(round(duration * 1000)))
+    out = []
+    for i in range(n + 1):
+        s = i / n
+        b = s ** 3 * (10 - 15 * s + 6 * s * s)
+        out.append([a + (c - a) * b for a, c in zip(q0, q1)])
+    return out
+
+
+class CommandLog:
+    """The commanded positions at every 1 ms cycle of the robot: the ones sent, and for
+    each lost cycle the command the control box substituted (constant acceleration,
+    ``v += a dt; q += v dt`` on the backward differences)."""
+
+    def __init__(self):
+        self.t, self.q, self.extrapolated = [], [], 0
+
+    def sent(self, t_ns, q, cycles):
+        for _ in range(max(0, cycles - 1)):
+            if len(self.q) >= 3:
+                h0, h1, h2 = self.q[-1], self.q[-2], self.q[-3]
+                x = [3 * a - 3 * b + c for a, b, c in zip(h0, h1, h2)]
+            else:
+                x = list(self.q[-1])
+            self.t.append(self.t[-1] + DT_NS)
+            self.q.append(x)
+            self.extrapolated += 1
+        self.t.append(t_ns)
+        self.q.append(list(q))
+
+    def worst_steps(self, v_max, a_max, j_max):
+        """The largest first, second and third backward differences of the commanded
+        positions, as fractions of the limits (what the control box checks)."""
+        h = DT_NS * 1e-9
+        worst = [0.0, 0.0, 0.0]
+        for i in range(3, len(self.q)):
+            for k in range(7):
+                x = [self.q[i - m][k] for m in range(4)]
+                v = (x[0] - x[1]) / h
+                a = (x[0] - 2 * x[1] + x[2]) / h ** 2
+                j = (x[0] - 3 * x[1] + 3 * x[2] - x[3]) / h ** 3
+                worst[0] = max(worst[0], abs(v) / v_max[k])
+                worst[1] = max(worst[1], abs(a) / a_max[k])
+                worst[2] = max(worst[2], abs(j) / j_max[k])
+        return worst
+
+    def write(self, path, t0_ns):
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t"] + [f"q{k}" for k in range(1, 8)])
+            for t, q in zip(self.t, self.q):
+                w.writerow([repr((t - t0_ns) * 1e-9)] + [repr(x) for x in q])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--lib", required=True, help="path of libslipguard_robot.so")
+    ap.add_argument("--robot-ip", default="127.0.0.1")
+    ap.add_argument("--trajectory", required=True, help="joint CSV at 1 ms (slipguard's format)")
+    ap.add_argument("--robot", default="fr3", help="panda or fr3 (the robot side's limits)")
+    ap.add_argument("--prefix", default="slipguard")
+    ap.add_argument("--move-s", type=float, default=3.0, help="time to reach the first pose (s)")
+    ap.add_argument("--preroll-ms", type=int, default=300)
+    ap.add_argument("--wait-guard-ms", type=int, default=3000)
+    ap.add_argument("--no-guard", action="store_true",
+                    help="command the plan itself (the same loop without slipguard)")
+    ap.add_argument("--realtime", action="store_true",
+                    help="require a real-time kernel (libfranka's kEnforce)")
+    ap.add_argument("--late-every", type=int, default=0, metavar="N",
+                    help="commissioning: answer every N-th tick of the plan --late-ms late, so "
+                         "that the control box loses the command (0: never)")
+    ap.add_argument("--late-ms", type=float, default=1.5)
+    ap.add_argument("--log", help="write the commanded trajectory here (joint CSV)")
+    ap.add_argument("--summary", help="write the summary here (JSON) as well as to stdout")
+    args = ap.parse_args()
+    try:
+        q, dq, ddq = read_plan(args.trajectory)
+    except (OSError, ValueError) as e:
+        print(f"franka_loop: {e}", file=sys.stderr)
+        return 2
+    import pylibfranka as franka
+
+    lib = load(args.lib)
+    lib.slipguard_robot_get_stats.argtypes = [ctypes.c_void_p, ctypes.POINTER(RobotStats)]
+    n = len(q)
+    flat = [(ctypes.c_double * (7 * n))(*[x for row in m for x in row]) for m in (q, dq, ddq)]
+    err = ctypes.create_string_buffer(512)
+    robot_side = lib.slipguard_robot_open_on(
+        args.robot.encode(), args.prefix.encode(), b"franka-loop", flat[0], flat[1], flat[2],
+        n, DT_NS, None, err, len(err))
+    if not robot_side:
+        print(f"franka_loop: {err.value.decode()}", file=sys.stderr)
+        return 2
+
+    summary = {"trajectory": args.trajectory, "samples": n, "guard": not args.no_guard}
+    cfg = franka.RealtimeConfig.kEnforce if args.realtime else franka.RealtimeConfig.kIgnore
+    robot = franka.Robot(args.robot_ip, cfg)
+    move = None
+
+    guard_seen = False
+    if not args.no_guard:
+        t_wait = lib.slipguard_now_ns() + args.wait_guard_ms * 1_000_000
+        while lib.slipguard_now_ns() < t_wait:
+            if lib.slipguard_robot_guard_seen(robot_side) == 1:
+                guard_seen = True
+                break
+            lib.slipguard_sleep_until(lib.slipguard_now_ns() + 1_000_000)
+    summary["guard_seen"] = guard_seen
+
+    log = CommandLog()
+    ticks = late = longest = 0
+    lowest_rate = rate = None
+    durations = {}
+    sp = Setpoint()
+    t_ns = t0 = wall0 = lib.slipguard_now_ns()
+    plan_start = None
+    k = 0
+    reflex = None
+    control = robot.start_joint_position_control(franka.ControllerMode.JointImpedance)
+    try:
+        while True:
+            st, d = control.readOnce()
+            step = int(round(d.to_sec() * 1000)) * DT_NS
+            t_ns += step
+            ticks += 1
+            cycles = step // DT_NS
+            durations[cycles] = durations.get(cycles, 0) + 1
+            if ticks > 1:
+                late += int(cycles > 1)
+                longest = max(longest, step)
+            rate = st.control_command_success_rate
+            if plan_start is not None and t_ns >= plan_start:
+                # Over the last 100 commands: read from the plan's start on.
+                lowest_rate = rate if lowest_rate is None else min(lowest_rate, rate)
+            if move is None:
+                # From where the robot's command is (q_d; the measured q lags it a little, and
+                # a first step from there would be a discontinuity).
+                move = quintic_move(list(st.q_d), q[0], args.move_s)
+            if k < len(move):
+                # The move to the first pose, one sample per robot tick (lost ones skipped).
+                k = min(k + max(1, cycles) if ticks > 1 else 1, len(move))
+                cmd_q = move[k - 1]
+                finished = False
+            else:
+                if plan_start is None:
+                    plan_start = t_ns + args.preroll_ms * 1_000_000
+                    lib.slipguard_robot_set_plan_start(robot_side, plan_start)
+                    log = CommandLog()
+                    print(f"franka_loop: at the first pose; the plan starts in "
+                          f"{args.preroll_ms} ms", file=sys.stderr, flush=True)
+                lib.slipguard_robot_tick(robot_side, t_ns, ctypes.byref(sp))
+                cmd_q = list(sp.q)
+                if args.no_guard:
+                    i = min(max(0, (t_ns - plan_start) // DT_NS), n - 1) if t_ns >= plan_start \
+                        else 0
+                    cmd_q = list(q[i])
+                finished = lib.slipguard_robot_done(robot_side, t_ns) == 1
+                log.sent(t_ns, cmd_q, cycles if log.q else 1)
+            if args.late_every and plan_start is not None and t_ns >= plan_start \
+                    and ticks % args.late_every == 0:
+                time.sleep(args.late_ms * 1e-3)
+            cmd = franka.JointPositions(cmd_q)
+            cmd.motion_finished = bool(finished)
+            control.writeOnce(cmd)
+            if finished:
+                break
+    except franka.ControlException as e:
+        reflex = str(e)
+    stats = RobotStats()
+    lib.slipguard_robot_get_stats(robot_side, ctypes.byref(stats))
+    status = Status()
+    have_status = lib.slipguard_robot_last_status(robot_side, ctypes.byref(status)) == 1
+    lib.slipguard_robot_close(robot_side)
+    summary.update({
+        "reflex": reflex,
+        "ticks": ticks,
+        "late_ticks": late,
+        "longest_tick_ms": longest / 1e6,
+        "tick_ms_histogram": {str(c): m for c, m in sorted(durations.items())},
+        "robot_time_s": (t_ns - t0) * 1e-9,
+        "wall_time_s": (lib.slipguard_now_ns() - wall0) * 1e-9,
+        "control_command_success_rate_min": lowest_rate,
+        "control_command_success_rate_last": rate,
+        "setpoints": {f: getattr(stats, f) for f, _ in RobotStats._fields_},
+        "commanded_cycles": len(log.q),
+        "extrapolated_cycles": log.extrapolated,
+        "guard_last_state": STATE_NAMES.get(status.state, status.state) if have_status else None,
+        "guard_corrections": status.corrections if have_status else 0,
+        "sources": SOURCES,
+    })
+    if args.log and log.q:
+        log.write(args.log, plan_start or t0)
+    text = json.dumps(summary, indent=2)
+    print(text)
+    if args.summary:
+        with open(args.summary, "w") as f:
+            f.write(text)
+    return 1 if reflex else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
