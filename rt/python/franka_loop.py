@@ -7,8 +7,9 @@ deciding every command.
 
 Needs a running `slipguard sidecar --grasp GRASP.toml` with the same prefix (without one the
 plan is played as it is, after --wait-guard-ms). The arm first moves to the plan's first pose
-(a quintic of --move-s seconds, commanded directly), holds it for --preroll-ms while the guard
-sees its joint state and lookahead, then plays the plan: each tick's time is the robot's — the
+(a quintic of --move-s seconds from the commanded position q_d), holds it for --preroll-ms, then
+plays the plan, all of it through the robot side (the guard checks the move too): each tick's
+time is the robot's — the
 sum of the `Duration`s libfranka's readOnce returns, 2 ms or more after a lost command — and
 the command is the setpoint slipguard_robot_tick returns for that time (the guard's corrected
 sample, the plan's, or a jerk-limited blend). The robot side knows what the control box does
@@ -79,14 +80,19 @@ def read_plan(path):
 
 
 def quintic_move(q0, q1, duration):
-    """Positions of a rest-to-rest quintic from q0 to q1 at every 1 ms tick."""
+    """A rest-to-rest quintic from q0 to q1 at every 1 ms tick: rows of q, dq, ddq."""
     n = max(1, int(round(duration * 1000)))
-    out = []
+    T = n * DT_NS * 1e-9
+    q, dq, ddq = [], [], []
     for i in range(n + 1):
         s = i / n
         b = s ** 3 * (10 - 15 * s + 6 * s * s)
-        out.append([a + (c - a) * b for a, c in zip(q0, q1)])
-    return out
+        db = 30 * s * s * (1 - s) ** 2 / T
+        ddb = 60 * s * (1 - s) * (1 - 2 * s) / T ** 2
+        q.append([a + (c - a) * b for a, c in zip(q0, q1)])
+        dq.append([(c - a) * db for a, c in zip(q0, q1)])
+        ddq.append([(c - a) * ddb for a, c in zip(q0, q1)])
+    return q, dq, ddq
 
 
 class CommandLog:
@@ -165,19 +171,25 @@ def main():
     lib = load(args.lib)
     lib.slipguard_robot_get_stats.argtypes = [ctypes.c_void_p, ctypes.POINTER(RobotStats)]
     n = len(q)
-    flat = [(ctypes.c_double * (7 * n))(*[x for row in m for x in row]) for m in (q, dq, ddq)]
+    cfg = franka.RealtimeConfig.kEnforce if args.realtime else franka.RealtimeConfig.kIgnore
+    robot = franka.Robot(args.robot_ip, cfg)
+    # The robot side plays the move to the first pose (from where the robot's command is,
+    # q_d: the measured q lags it a little) and the hold before the plan as part of its plan,
+    # so that every command, lost ticks and all, comes from it.
+    mq, mdq, mddq = quintic_move(list(robot.read_once().q_d), q[0], args.move_s)
+    hold = args.preroll_ms
+    lead = len(mq) + hold
+    rest = [0.0] * 7
+    full = (mq + [q[0]] * hold + q, mdq + [rest] * hold + dq, mddq + [rest] * hold + ddq)
+    flat = [(ctypes.c_double * (7 * len(m)))(*[x for row in m for x in row]) for m in full]
     err = ctypes.create_string_buffer(512)
     robot_side = lib.slipguard_robot_open_on(
         args.robot.encode(), args.prefix.encode(), b"franka-loop", flat[0], flat[1], flat[2],
-        n, DT_NS, None, err, len(err))
+        len(full[0]), DT_NS, None, err, len(err))
     if not robot_side:
         print(f"franka_loop: {err.value.decode()}", file=sys.stderr)
         return 2
-
     summary = {"trajectory": args.trajectory, "samples": n, "guard": not args.no_guard}
-    cfg = franka.RealtimeConfig.kEnforce if args.realtime else franka.RealtimeConfig.kIgnore
-    robot = franka.Robot(args.robot_ip, cfg)
-    move = None
 
     guard_seen = False
     if not args.no_guard:
@@ -195,14 +207,17 @@ def main():
     durations = {}
     sp = Setpoint()
     t_ns = t0 = wall0 = lib.slipguard_now_ns()
-    plan_start = None
-    k = 0
+    # The robot's first tick is the full plan's first sample; the given plan starts `lead`
+    # ticks later.
+    lib.slipguard_robot_set_plan_start(robot_side, t0 + DT_NS)
+    plan_start = t0 + DT_NS + lead * DT_NS
+    at_first_pose = False
     reflex = None
     control = robot.start_joint_position_control(franka.ControllerMode.JointImpedance)
     try:
         while True:
             st, d = control.readOnce()
-            step = int(round(d.to_sec() * 1000)) * DT_NS
+            step = max(1, int(round(d.to_sec() * 1000))) * DT_NS
             t_ns += step
             ticks += 1
             cycles = step // DT_NS
@@ -211,34 +226,21 @@ def main():
                 late += int(cycles > 1)
                 longest = max(longest, step)
             rate = st.control_command_success_rate
-            if plan_start is not None and t_ns >= plan_start:
+            if t_ns >= plan_start:
                 # Over the last 100 commands: read from the plan's start on.
                 lowest_rate = rate if lowest_rate is None else min(lowest_rate, rate)
-            if move is None:
-                # From where the robot's command is (q_d; the measured q lags it a little, and
-                # a first step from there would be a discontinuity).
-                move = quintic_move(list(st.q_d), q[0], args.move_s)
-            if k < len(move):
-                # The move to the first pose, one sample per robot tick (lost ones skipped).
-                k = min(k + max(1, cycles) if ticks > 1 else 1, len(move))
-                cmd_q = move[k - 1]
-                finished = False
-            else:
-                if plan_start is None:
-                    plan_start = t_ns + args.preroll_ms * 1_000_000
-                    lib.slipguard_robot_set_plan_start(robot_side, plan_start)
-                    log = CommandLog()
-                    print(f"franka_loop: at the first pose; the plan starts in "
-                          f"{args.preroll_ms} ms", file=sys.stderr, flush=True)
-                lib.slipguard_robot_tick(robot_side, t_ns, ctypes.byref(sp))
-                cmd_q = list(sp.q)
-                if args.no_guard:
-                    i = min(max(0, (t_ns - plan_start) // DT_NS), n - 1) if t_ns >= plan_start \
-                        else 0
-                    cmd_q = list(q[i])
-                finished = lib.slipguard_robot_done(robot_side, t_ns) == 1
-                log.sent(t_ns, cmd_q, cycles if log.q else 1)
-            if args.late_every and plan_start is not None and t_ns >= plan_start \
+            if not at_first_pose and t_ns >= plan_start - hold * DT_NS:
+                at_first_pose = True
+                print(f"franka_loop: at the first pose; the plan starts in {hold} ms",
+                      file=sys.stderr, flush=True)
+            lib.slipguard_robot_tick(robot_side, t_ns, ctypes.byref(sp))
+            cmd_q = list(sp.q)
+            if args.no_guard:
+                i = min((t_ns - t0 - DT_NS) // DT_NS, len(full[0]) - 1)
+                cmd_q = list(full[0][i])
+            finished = lib.slipguard_robot_done(robot_side, t_ns) == 1
+            log.sent(t_ns, cmd_q, cycles if log.q else 1)
+            if args.late_every and t_ns >= plan_start \
                     and ticks % args.late_every == 0:
                 time.sleep(args.late_ms * 1e-3)
             cmd = franka.JointPositions(cmd_q)
@@ -271,7 +273,7 @@ def main():
         "sources": SOURCES,
     })
     if args.log and log.q:
-        log.write(args.log, plan_start or t0)
+        log.write(args.log, plan_start)
     text = json.dumps(summary, indent=2)
     print(text)
     if args.summary:

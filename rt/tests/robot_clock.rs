@@ -24,6 +24,7 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::worst_backward_differences;
 
 const DT_NS: u64 = 1_000_000;
 
@@ -51,7 +52,6 @@ struct Run {
     lost_ticks: u64,
 }
 
-#[allow(clippy::needless_range_loop)]
 /// Plays the FR3's Task 1: the robot's tick `k` comes `wall_per_tick_ns` of the sidecar's
 /// clock after the last and is `gap(k)` robot ticks long; the sidecar runs a cycle every
 /// 1 ms of its own clock on what the robot published last.
@@ -146,18 +146,7 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
     }
     let l = chain.limits();
     let h = DT_NS as f64 * 1e-9;
-    let mut worst = [0.0f64; 3];
-    for i in 3..cycles.len() {
-        for j in 0..7 {
-            let x: [f64; 4] = std::array::from_fn(|m| cycles[i - m][j]);
-            let v = (x[0] - x[1]) / h;
-            let a = (x[0] - 2.0 * x[1] + x[2]) / (h * h);
-            let jk = (x[0] - 3.0 * x[1] + 3.0 * x[2] - x[3]) / (h * h * h);
-            worst[0] = worst[0].max(v.abs() / l.dq_max[j]);
-            worst[1] = worst[1].max(a.abs() / l.ddq_max[j]);
-            worst[2] = worst[2].max(jk.abs() / l.dddq_max[j]);
-        }
-    }
+    let worst = worst_backward_differences(&cycles, h, &l.dq_max, &l.ddq_max, &l.dddq_max);
     let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
     let executed = JointTrajectory::new(0.0, h, 7, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
     let object = g.object();

@@ -860,23 +860,15 @@ mod tests {
     /// The largest backward differences of the commanded positions per 1 ms cycle, as
     /// fractions of the Panda's velocity, acceleration and jerk limits (what a Franka
     /// control box checks every cycle).
-    #[allow(clippy::needless_range_loop)]
     fn worst_differences(cycles: &[Joints]) -> [f64; 3] {
         let l = panda::limits();
-        let h = DT as f64 * 1e-9;
-        let mut w = [0.0f64; 3];
-        for i in 3..cycles.len() {
-            for k in 0..DOF {
-                let x: [f64; 4] = std::array::from_fn(|m| cycles[i - m][k]);
-                let v = (x[0] - x[1]) / h;
-                let a = (x[0] - 2.0 * x[1] + x[2]) / (h * h);
-                let j = (x[0] - 3.0 * x[1] + 3.0 * x[2] - x[3]) / (h * h * h);
-                w[0] = w[0].max(v.abs() / l.dq_max[k]);
-                w[1] = w[1].max(a.abs() / l.ddq_max[k]);
-                w[2] = w[2].max(j.abs() / l.dddq_max[k]);
-            }
-        }
-        w
+        slipguard_test_support::worst_backward_differences(
+            cycles,
+            DT as f64 * 1e-9,
+            &l.dq_max,
+            &l.ddq_max,
+            &l.dddq_max,
+        )
     }
 
     #[test]

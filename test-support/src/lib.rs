@@ -1,12 +1,15 @@
 //! Test machinery shared by slipguard's tests (a dev-dependency only): [`Rng`], the one
-//! deterministic generator, and [`CountingAlloc`], the one counting global allocator.
+//! deterministic generator, [`CountingAlloc`], the one counting global allocator, and
+//! [`worst_backward_differences`], a command stream judged as a Franka control box judges it.
 
 #![warn(missing_docs)]
 
 mod alloc;
+mod differences;
 mod rng;
 
 pub use alloc::{CountingAlloc, counted, live_bytes, peak_bytes, reset_peak};
+pub use differences::worst_backward_differences;
 pub use rng::Rng;
 
 use std::path::{Path, PathBuf};

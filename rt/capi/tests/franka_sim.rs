@@ -21,72 +21,23 @@
 //! `rt/python/franka_sim/fr3_model.py`. libfranka always uses port 1337, so the runs are one
 //! test, in sequence.
 
+mod common;
+
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use slipguard::io::{joint_csv, write_text};
 use slipguard::robot::fr3;
 use slipguard::scenario::{Task, scenario};
+use slipguard_test_support::worst_backward_differences;
 
-fn target_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
-}
+use common::{Proc, library, sidecar, sidecar_bin, tmp};
 
 fn python_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../python")
-}
-
-fn slipguard_bin() -> PathBuf {
-    let p = target_dir().join("slipguard");
-    assert!(
-        p.exists(),
-        "{} is missing: run cargo test --workspace",
-        p.display()
-    );
-    p
-}
-
-fn library() -> PathBuf {
-    let release = target_dir().ends_with("release");
-    let mut c = Command::new(env!("CARGO"));
-    c.args(["build", "--quiet", "-p", "slipguard-capi", "--lib"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"));
-    if release {
-        c.arg("--release");
-    }
-    assert!(c.status().unwrap().success());
-    target_dir().join("libslipguard_robot.so")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("slipguard-franka-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn sidecar(prefix: &str, grasp: &Path) -> Proc {
-    Proc(
-        Command::new(slipguard_bin())
-            .args(["sidecar", "--quiet", "--prefix", prefix, "--grasp"])
-            .arg(grasp)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    )
 }
 
 /// franka-sim on 127.0.0.1:1337, once the port accepts connections.
@@ -217,29 +168,10 @@ fn read_log(path: &Path) -> Vec<[f64; 7]> {
         .collect()
 }
 
-/// The largest first, second and third backward differences over 1 ms, as fractions of the
-/// FR3's velocity, acceleration and jerk limits.
-#[allow(clippy::needless_range_loop)]
-fn worst_differences(q: &[[f64; 7]]) -> [f64; 3] {
-    let (v_max, a_max, j_max) = (fr3::DQ_MAX, fr3::DDQ_MAX, fr3::DDDQ_MAX);
-    let h = 1e-3;
-    let mut w = [0.0f64; 3];
-    for i in 3..q.len() {
-        for k in 0..7 {
-            let x: [f64; 4] = std::array::from_fn(|m| q[i - m][k]);
-            w[0] = w[0].max(((x[0] - x[1]) / h).abs() / v_max[k]);
-            w[1] = w[1].max(((x[0] - 2.0 * x[1] + x[2]) / (h * h)).abs() / a_max[k]);
-            let j = (x[0] - 3.0 * x[1] + 3.0 * x[2] - x[3]) / (h * h * h);
-            w[2] = w[2].max(j.abs() / j_max[k]);
-        }
-    }
-    w
-}
-
 /// `slipguard analyze`'s worst margin of `traj` on `grasp`.
 fn analyze(grasp: &Path, traj: &Path) -> f64 {
     let json = traj.with_extension("report.json");
-    let out = Command::new(slipguard_bin())
+    let out = Command::new(sidecar_bin())
         .args(["analyze", "--grasp"])
         .arg(grasp)
         .arg("--trajectory")
@@ -318,7 +250,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
             continue;
         }
         let q = read_log(&r.log);
-        let w = worst_differences(&q);
+        let w = worst_backward_differences(&q, 1e-3, &fr3::DQ_MAX, &fr3::DDQ_MAX, &fr3::DDDQ_MAX);
         let margin = analyze(&grasp, &r.log);
         let end = q.last().unwrap();
         let end_error = end

@@ -9,74 +9,15 @@
 //! sets it, and `SLIPGUARD_REQUIRE_PYTHON=1`, so that in CI the test cannot be skipped),
 //! else `python3`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
+
+use common::{Proc, library, sidecar, target_dir, tmp};
 
 use slipguard::io::{joint_csv, write_text};
 use slipguard::scenario::{Task, scenario};
-
-/// The workspace's target folder for this profile (`target/release`).
-fn target_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
-}
-
-fn sidecar_bin() -> PathBuf {
-    let p = target_dir().join("slipguard");
-    assert!(
-        p.exists(),
-        "{} is missing: run the workspace's tests (cargo test --workspace)",
-        p.display()
-    );
-    p
-}
-
-/// The shared library. `cargo test` builds this package's library only as an rlib, so the
-/// test asks cargo for the cdylib (a no-op when it is up to date).
-fn library() -> PathBuf {
-    static BUILT: std::sync::Once = std::sync::Once::new();
-    BUILT.call_once(|| {
-        let release = target_dir().ends_with("release");
-        let mut c = Command::new(env!("CARGO"));
-        c.args(["build", "--quiet", "-p", "slipguard-capi", "--lib"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"));
-        if release {
-            c.arg("--release");
-        }
-        let st = c.status().unwrap();
-        assert!(st.success(), "cargo build -p slipguard-capi: {st}");
-    });
-    let p = target_dir().join("libslipguard_robot.so");
-    assert!(p.exists(), "{} is missing", p.display());
-    p
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("slipguard-capi-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn sidecar(prefix: &str, grasp: &Path) -> Proc {
-    Proc(
-        Command::new(sidecar_bin())
-            .args(["sidecar", "--quiet", "--prefix", prefix, "--grasp"])
-            .arg(grasp)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap(),
-    )
-}
 
 fn task1_files() -> (PathBuf, PathBuf) {
     let s = scenario(Task::Task1).unwrap();
