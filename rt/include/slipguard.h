@@ -151,6 +151,8 @@ typedef struct slipguard_robot_stats {
     /* Ticks more than one tick after the last (the robot's clock moved on by 2 ms or more),
      * and the ticks lost in them (commands the control box extrapolated). */
     uint64_t late_ticks, lost_ticks;
+    /* Setpoints not sent because they were already late (slipguard_robot_not_sent). */
+    uint64_t unsent_ticks;
 } slipguard_robot_stats;
 
 /* The plan: n rows of 7 doubles each (row-major), one row per tick of dt_ns, on a Panda.
@@ -183,6 +185,11 @@ int slipguard_robot_guard_seen(slipguard_robot *robot);
  * the last means lost commands, which the control box extrapolated at frozen acceleration,
  * and the setpoint continues from there. */
 int slipguard_robot_tick(slipguard_robot *robot, uint64_t t_ns, slipguard_setpoint *out);
+/* The setpoint the last tick returned was not sent: it was already late (the robot's next
+ * state was out), and the control box drops a late command and extrapolates that tick at
+ * frozen acceleration; the next tick continues from there. A loop that finds itself a tick
+ * behind before writeOnce skips the write and calls this. */
+int slipguard_robot_not_sent(slipguard_robot *robot);
 /* 1 when the plan's last row has been executed by t_ns. */
 int slipguard_robot_done(const slipguard_robot *robot, uint64_t t_ns);
 int slipguard_robot_get_stats(const slipguard_robot *robot, slipguard_robot_stats *out);

@@ -55,7 +55,8 @@ class RobotStats(ctypes.Structure):
     """slipguard_robot_stats (rt/include/slipguard.h)."""
     _fields_ = [(f, ctypes.c_uint64) for f in (
         "samples", "from_guard", "from_plan", "blended", "modified", "corrected_taken",
-        "corrected_refused", "blends", "guard_lost", "lag_ns", "late_ticks", "lost_ticks")]
+        "corrected_refused", "blends", "guard_lost", "lag_ns", "late_ticks", "lost_ticks",
+        "unsent_ticks")]
 
 
 def load(path):
@@ -70,7 +71,7 @@ def load(path):
         lib.slipguard_robot_open.argtypes
     for name, args in [("set_plan_start", [ctypes.c_uint64]), ("guard_seen", []),
                        ("tick", [ctypes.c_uint64, ctypes.POINTER(Setpoint)]),
-                       ("done", [ctypes.c_uint64]),
+                       ("done", [ctypes.c_uint64]), ("not_sent", []),
                        ("get_stats", [ctypes.POINTER(RobotStats)]),
                        ("last_status", [ctypes.POINTER(Status)])]:
         f = getattr(lib, "slipguard_robot_" + name)

@@ -9,11 +9,16 @@ Needs a running `slipguard sidecar --grasp GRASP.toml` with the same prefix (wit
 plan is played as it is, after --wait-guard-ms). The arm first moves to the plan's first pose
 (a quintic of --move-s seconds from the commanded position q_d), holds it for --preroll-ms, then
 plays the plan, all of it through the robot side (the guard checks the move too): each tick's
-time is the robot's — the
-sum of the `Duration`s libfranka's readOnce returns, 2 ms or more after a lost command — and
-the command is the setpoint slipguard_robot_tick returns for that time (the guard's corrected
-sample, the plan's, or a jerk-limited blend). The robot side knows what the control box does
-with a lost command (it extrapolates it at frozen acceleration) and continues from there.
+time is the robot's — the sum of the `Duration`s libfranka's readOnce returns, 2 ms or more
+after a lost command — and the command is the setpoint slipguard_robot_tick returns for that
+time (the guard's corrected sample, the plan's, or a jerk-limited blend). The robot side knows
+what the control box does with a lost command (it extrapolates it at frozen acceleration) and
+continues from there. A command not ready within --send-within-ms of its state's arrival is
+late (the next state is out; the box would drop it): it is not sent, and the robot side is
+told so (slipguard_robot_not_sent). Run it at real-time priority (--rt-priority, or
+--realtime, libfranka's kEnforce on a real-time kernel): franka-sim applies a late answer
+after lost ticks over the whole gap (the robot drops it), and the next command then trips a
+discontinuity reflex.
 
 Prints a JSON summary (ticks, late ticks, lost ticks, where the setpoints came from, the
 guard's state and corrections, the lowest control_command_success_rate, the reflex if any)
@@ -36,6 +41,8 @@ from client import RobotStats, Setpoint, STATE_NAMES, SOURCES, load  # noqa: E40
 from slipguard_msgs import DOF, Status  # noqa: E402
 
 DT_NS = 1_000_000
+# A readOnce that returned sooner than this had its state waiting (the loop is behind).
+WAITED_NS = 100_000
 
 
 def read_plan(path):
@@ -103,18 +110,26 @@ class CommandLog:
     def __init__(self):
         self.t, self.q, self.extrapolated = [], [], 0
 
+    def _extrapolation(self):
+        if len(self.q) >= 3:
+            h0, h1, h2 = self.q[-1], self.q[-2], self.q[-3]
+            return [3 * a - 3 * b + c for a, b, c in zip(h0, h1, h2)]
+        return list(self.q[-1])
+
     def sent(self, t_ns, q, cycles):
         for _ in range(max(0, cycles - 1)):
-            if len(self.q) >= 3:
-                h0, h1, h2 = self.q[-1], self.q[-2], self.q[-3]
-                x = [3 * a - 3 * b + c for a, b, c in zip(h0, h1, h2)]
-            else:
-                x = list(self.q[-1])
             self.t.append(self.t[-1] + DT_NS)
-            self.q.append(x)
+            self.q.append(self._extrapolation())
             self.extrapolated += 1
         self.t.append(t_ns)
         self.q.append(list(q))
+
+    def not_sent(self):
+        """The last command logged was not sent: the box extrapolated that cycle."""
+        if len(self.q) >= 2:
+            self.q.pop()
+            self.q.append(self._extrapolation())
+            self.extrapolated += 1
 
     def worst_steps(self, v_max, a_max, j_max):
         """The largest first, second and third backward differences of the commanded
@@ -154,10 +169,16 @@ def main():
                     help="command the plan itself (the same loop without slipguard)")
     ap.add_argument("--realtime", action="store_true",
                     help="require a real-time kernel (libfranka's kEnforce)")
+    ap.add_argument("--rt-priority", type=int, default=0, metavar="P",
+                    help="run the loop at SCHED_FIFO priority P (1-99; what libfranka's kEnforce "
+                         "does on a real-time kernel; 0: leave the scheduling as it is)")
     ap.add_argument("--late-every", type=int, default=0, metavar="N",
-                    help="commissioning: answer every N-th tick of the plan --late-ms late, so "
-                         "that the control box loses the command (0: never)")
+                    help="commissioning: be --late-ms late on every N-th tick of the plan, so "
+                         "that the control box loses that command (0: never)")
     ap.add_argument("--late-ms", type=float, default=1.5)
+    ap.add_argument("--send-within-ms", type=float, default=0.9,
+                    help="a command not ready this long after its state arrived is late (the "
+                         "next state is out, the control box drops it) and is not sent")
     ap.add_argument("--log", help="write the commanded trajectory here (joint CSV)")
     ap.add_argument("--summary", help="write the summary here (JSON) as well as to stdout")
     args = ap.parse_args()
@@ -166,6 +187,18 @@ def main():
     except (OSError, ValueError) as e:
         print(f"franka_loop: {e}", file=sys.stderr)
         return 2
+    if not 0 <= args.rt_priority <= 99:
+        print(f"franka_loop: --rt-priority: expected 0 to 99, found {args.rt_priority}",
+              file=sys.stderr)
+        return 2
+    sched_fifo = False
+    if args.rt_priority:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+            sched_fifo = True
+        except OSError as e:
+            print(f"franka_loop: SCHED_FIFO {args.rt_priority} refused ({e}); the loop runs "
+                  "at normal priority", file=sys.stderr)
     import pylibfranka as franka
 
     lib = load(args.lib)
@@ -189,7 +222,8 @@ def main():
     if not robot_side:
         print(f"franka_loop: {err.value.decode()}", file=sys.stderr)
         return 2
-    summary = {"trajectory": args.trajectory, "samples": n, "guard": not args.no_guard}
+    summary = {"trajectory": args.trajectory, "samples": n, "guard": not args.no_guard,
+               "sched_fifo_priority": args.rt_priority if sched_fifo else None}
 
     guard_seen = False
     if not args.no_guard:
@@ -202,7 +236,9 @@ def main():
     summary["guard_seen"] = guard_seen
 
     log = CommandLog()
-    ticks = late = longest = 0
+    send_within_ns = int(args.send_within_ms * 1e6)
+    ticks = late = longest = unsent = 0
+    fresh_ns = fresh_t = None
     lowest_rate = rate = None
     durations = {}
     sp = Setpoint()
@@ -216,11 +252,20 @@ def main():
     control = robot.start_joint_position_control(franka.ControllerMode.JointImpedance)
     try:
         while True:
+            call_ns = lib.slipguard_now_ns()
             st, d = control.readOnce()
+            read_ns = lib.slipguard_now_ns()
             step = max(1, int(round(d.to_sec() * 1000))) * DT_NS
             t_ns += step
             ticks += 1
             cycles = step // DT_NS
+            # When the state arrived: as readOnce returned if it waited for it; if the state
+            # was already there (the loop is behind), the robot sends one a tick, so it came
+            # (robot time since) after the last one we waited for — and not after we got it.
+            if read_ns - call_ns >= WAITED_NS or fresh_ns is None:
+                arrived_ns, fresh_ns, fresh_t = read_ns, read_ns, t_ns
+            else:
+                arrived_ns = min(read_ns, fresh_ns + (t_ns - fresh_t))
             durations[cycles] = durations.get(cycles, 0) + 1
             if ticks > 1:
                 late += int(cycles > 1)
@@ -245,6 +290,17 @@ def main():
                 time.sleep(args.late_ms * 1e-3)
             cmd = franka.JointPositions(cmd_q)
             cmd.motion_finished = bool(finished)
+            if lib.slipguard_now_ns() - arrived_ns > send_within_ns and len(log.q) >= 2:
+                # Late: the robot's next state is (about to be) out, so the control box would
+                # drop this command and extrapolate the tick. Not sending it keeps the box's
+                # history and the robot side's the same (franka-sim, which applies a late
+                # command over the whole gap before it, would otherwise judge the next ones
+                # against it and stop the robot), and the next readOnce brings the newest
+                # state.
+                lib.slipguard_robot_not_sent(robot_side)
+                log.not_sent()
+                unsent += 1
+                continue
             control.writeOnce(cmd)
             if finished:
                 break
@@ -259,6 +315,7 @@ def main():
         "reflex": reflex,
         "ticks": ticks,
         "late_ticks": late,
+        "unsent_commands": unsent,
         "longest_tick_ms": longest / 1e6,
         "tick_ms_histogram": {str(c): m for c, m in sorted(durations.items())},
         "robot_time_s": (t_ns - t0) * 1e-9,

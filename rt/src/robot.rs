@@ -143,6 +143,9 @@ pub struct RobotStats {
     pub late_ticks: u64,
     /// Ticks lost in those (commands the control box extrapolated).
     pub lost_ticks: u64,
+    /// Setpoints the robot did not send because they were already late
+    /// ([`RobotSide::not_sent`]; the control box extrapolated those ticks).
+    pub unsent_ticks: u64,
 }
 
 /// The plan on the plan clock.
@@ -335,6 +338,7 @@ impl RobotSide {
             guard_lost: f.guard_lost,
             late_ticks: f.late_ticks,
             lost_ticks: f.lost_ticks,
+            unsent_ticks: f.unsent_ticks,
             lag_ns: self.plan.lag_ns,
             ..self.stats
         }
@@ -482,6 +486,14 @@ impl RobotSide {
             self.stats.modified += u64::from(sp.modified);
         }
         sp
+    }
+
+    /// The setpoint the last [`RobotSide::tick`] returned was not sent: it was already late
+    /// (the robot's next state was out), and the control box drops a late command and
+    /// extrapolates that tick. The next tick continues from the box's extrapolation.
+    /// Returns whether there was a setpoint to take back.
+    pub fn not_sent(&mut self) -> bool {
+        self.follower.not_sent()
     }
 
     /// The corrected horizon the robot is executing — the held `Corrected` while the last

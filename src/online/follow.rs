@@ -267,6 +267,9 @@ pub struct FollowStats {
     /// Ticks at the time of the last one or before it (executed as a repeat of the last
     /// setpoint: no step).
     pub repeated_ticks: u64,
+    /// Setpoints the robot did not send ([`Follower::not_sent`]: already late, which the
+    /// control box drops), replaced by the box's extrapolation.
+    pub unsent_ticks: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -311,6 +314,9 @@ pub struct Follower {
     last_t: Option<u64>,
     /// The commanded positions as the control box differences them.
     fci: FciHistory,
+    /// The history and the state before the last setpoint was executed, for
+    /// [`Follower::not_sent`] (`None` once used, or after a repeated tick).
+    before: Option<(FciHistory, [Joints; 3])>,
     target: Target,
     /// While blending: the time (s) after the last tick at which the blend aims to arrive.
     blend: Option<f64>,
@@ -402,6 +408,7 @@ impl Follower {
             last: None,
             last_t: None,
             fci: FciHistory::default(),
+            before: None,
             target: Target::Plan,
             blend: None,
             silent: u64::MAX / 2,
@@ -430,7 +437,28 @@ impl Follower {
         self.last = Some(state);
         self.last_t = None;
         self.fci = FciHistory::default();
+        self.before = None;
         self.blend = None;
+    }
+
+    /// The setpoint the last tick returned never reached the control box: the robot did not
+    /// send it because it was already late (past the next state; the control box drops a
+    /// late command, libfranka's "Packet Handling"), so the box extrapolated that tick at
+    /// frozen acceleration from the commands before it, and the next tick continues from
+    /// that extrapolation. Returns whether there was such a setpoint to take back (not
+    /// after a repeated tick, nor twice, nor for a first command, which the box has no
+    /// history to extrapolate from and holds).
+    pub fn not_sent(&mut self) -> bool {
+        let Some((fci, prev)) = self.before.take() else {
+            return false;
+        };
+        if !fci.seeded {
+            return false;
+        }
+        self.fci = fci;
+        self.last = Some(self.fci.extrapolate(&prev, self.dt_ns as f64 * 1e-9));
+        self.stats.unsent_ticks += 1;
+        true
     }
 
     /// Whether the step from `a` to `b` is one the robot can make in one tick (the test in
@@ -473,6 +501,7 @@ impl Follower {
             None => {
                 // The same time again (or earlier): the last setpoint, no step.
                 self.stats.repeated_ticks += 1;
+                self.before = None;
                 if let Some(l) = self.last {
                     return Setpoint {
                         q: l[0],
@@ -553,11 +582,11 @@ impl Follower {
         out(next, self.blend.is_some())
     }
 
-    /// Records `s` as executed at `t_ns`.
     /// Records `s` as executed at `t_ns`, `h_ns` after the last state. The control box's
     /// history follows a robot that ticks on its grid (one tick, or whole ticks lost); a
     /// step off the grid (another kind of robot) starts it afresh from `s`.
     fn executed(&mut self, t_ns: u64, s: [Joints; 3], h_ns: u64) {
+        self.before = self.last.map(|l| (self.fci, l));
         self.last = Some(s);
         self.last_t = Some(t_ns);
         if !self.on_grid(h_ns) {
@@ -833,23 +862,46 @@ mod tests {
     /// lost ones as the box extrapolates them: `3q₀ − 3q₁ + q₂`, written out here) and the
     /// follower's statistics.
     fn play_on_robot_clock(gaps: &dyn Fn(u64) -> u64) -> (Vec<Joints>, FollowStats) {
+        play_with_unsent(gaps, &|_| false, true)
+    }
+
+    /// The box's substitute for a lost command after `cycles`: `3q₀ − 3q₁ + q₂` (frozen
+    /// acceleration), or the last command while there are fewer than three.
+    fn box_extrapolation(cycles: &[Joints]) -> Joints {
+        let n = cycles.len();
+        if n >= 3 {
+            std::array::from_fn(|j| {
+                3.0 * cycles[n - 1][j] - 3.0 * cycles[n - 2][j] + cycles[n - 3][j]
+            })
+        } else {
+            cycles[n - 1]
+        }
+    }
+
+    /// [`play_on_robot_clock`] where the robot does not send the setpoint of tick `k` when
+    /// `unsent(k)` (the box extrapolates that cycle instead), telling the follower so when
+    /// `tell`.
+    fn play_with_unsent(
+        gaps: &dyn Fn(u64) -> u64,
+        unsent: &dyn Fn(u64) -> bool,
+        tell: bool,
+    ) -> (Vec<Joints>, FollowStats) {
         let mut f = Follower::new(&panda::limits(), DT, FollowOptions::default()).unwrap();
         let mut cycles: Vec<Joints> = vec![];
         let (mut t, mut k) = (0u64, 0u64);
         while t <= 1_700_000_000 {
             let sp = f.tick(t, None, false, &swing);
-            cycles.push(sp.q);
+            if unsent(k) && !cycles.is_empty() {
+                cycles.push(box_extrapolation(&cycles));
+                if tell {
+                    f.not_sent();
+                }
+            } else {
+                cycles.push(sp.q);
+            }
             let g = gaps(k).max(1);
             for _ in 1..g {
-                let n = cycles.len();
-                let x = if n >= 3 {
-                    std::array::from_fn(|j| {
-                        3.0 * cycles[n - 1][j] - 3.0 * cycles[n - 2][j] + cycles[n - 3][j]
-                    })
-                } else {
-                    cycles[n - 1]
-                };
-                cycles.push(x);
+                cycles.push(box_extrapolation(&cycles));
             }
             t += g * DT;
             k += 1;
@@ -910,6 +962,30 @@ mod tests {
         let end = swing(2_000_000_000)[0];
         let last = cycles.last().unwrap();
         assert!(last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9));
+    }
+
+    #[test]
+    fn setpoints_not_sent_mid_blend_are_continued_from_the_boxs_extrapolation() {
+        // A 20 ms gap at 0.6 s starts a blend back to the swing (jerk near the limits); the
+        // robot then sends none of every 5th setpoint for the next 300 ms, which the box
+        // replaces by its extrapolation. Told so, the follower continues from what the box
+        // commanded, and every 1 ms cycle stays within the limits.
+        let gaps = |k: u64| if k == 600 { 20 } else { 1 };
+        let unsent = |k: u64| (601..900).contains(&k) && k.is_multiple_of(5);
+        let (cycles, st) = play_with_unsent(&gaps, &unsent, true);
+        let w = worst_differences(&cycles[600 + 19..]);
+        println!("told: worst v/a/j {w:.3?}, {st:?}");
+        assert!(w.iter().all(|x| *x <= 1.0), "{w:?}");
+        let n = (0..2000).filter(|k| unsent(*k)).count() as u64;
+        assert!(st.blends >= 1 && st.unsent_ticks == n, "{st:?}");
+        let end = swing(2_000_000_000)[0];
+        let last = cycles.last().unwrap();
+        assert!(last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9));
+        // Not told, it differences its next setpoints against a command the box never got.
+        let (cycles, _) = play_with_unsent(&gaps, &unsent, false);
+        let w = worst_differences(&cycles[600 + 19..]);
+        println!("not told: worst v/a/j {w:.3?}");
+        assert!(w.iter().any(|x| *x > 1.0), "{w:?}");
     }
 
     #[test]

@@ -73,8 +73,8 @@ pub struct SlipguardSetpoint {
 /// `#[repr(C)]` statistics.
 pub type SlipguardRobotStats = RobotStats;
 
-// The header's `slipguard_robot_stats`: twelve `uint64_t`.
-const _: () = assert!(std::mem::size_of::<RobotStats>() == 12 * 8);
+// The header's `slipguard_robot_stats`: thirteen `uint64_t`.
+const _: () = assert!(std::mem::size_of::<RobotStats>() == 13 * 8);
 
 fn guarded(f: impl FnOnce() -> i32) -> i32 {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(SLIPGUARD_ROBOT_PANIC)
@@ -318,6 +318,25 @@ pub unsafe extern "C" fn slipguard_robot_tick(
             guard_silent: u32::from(sp.guard_silent),
             _pad: 0,
         };
+        SLIPGUARD_ROBOT_OK
+    })
+}
+
+/// The setpoint the last [`slipguard_robot_tick`] returned was not sent: it was already
+/// late (the robot's next state was out: a libfranka loop that is a tick behind), and the
+/// control box drops a late command and extrapolates that tick at frozen acceleration. The
+/// next tick continues from the box's extrapolation. Returns 0 (`SLIPGUARD_ROBOT_OK`).
+///
+/// # Safety
+/// `robot` is a handle from [`slipguard_robot_open`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn slipguard_robot_not_sent(robot: *mut SlipguardRobot) -> i32 {
+    guarded(|| {
+        // SAFETY: a live handle per the contract.
+        let Some(r) = (unsafe { robot.as_mut() }) else {
+            return SLIPGUARD_ROBOT_BAD_ARGUMENT;
+        };
+        r.node.side.not_sent();
         SLIPGUARD_ROBOT_OK
     })
 }
