@@ -5,6 +5,7 @@
 //! The submodules are private; what they hold is used from here
 //! (`slipguard::online::OnlineGuard`).
 
+pub(crate) mod commanded;
 pub(crate) mod follow;
 pub(crate) mod guard;
 pub(crate) mod input;
@@ -12,6 +13,7 @@ pub(crate) mod model;
 pub(crate) mod ring;
 pub(crate) mod speed;
 
+pub use commanded::CommandedCycles;
 pub use follow::{
     CorrectedRef, FollowError, FollowOptions, FollowStats, Follower, Setpoint, SetpointSource,
     check_corrected,

@@ -76,7 +76,7 @@ fn server(python: &Path, mjcf: &Path, log: &Path) -> Proc {
 
 /// One run's files and what the loop said.
 struct Run {
-    name: &'static str,
+    name: String,
     summary: serde_json::Value,
     log: PathBuf,
 }
@@ -90,9 +90,18 @@ enum Case {
     LateAnswers,
 }
 
+/// The two loops a Franka user runs: libfranka through pylibfranka (`franka_loop.py` on
+/// libslipguard_robot) and franka-rs (`slipguard franka`, the robot side in-process).
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Loop {
+    Pylibfranka,
+    FrankaRs,
+}
+
 fn run_case(
     python: &Path,
-    name: &'static str,
+    lp: Loop,
+    name: &str,
     case: Case,
     grasp: &Path,
     plan: &Path,
@@ -109,10 +118,21 @@ fn run_case(
                 .unwrap(),
         )
     });
-    let mut child = Command::new(python)
-        .arg(python_dir().join("franka_loop.py"))
-        .arg("--lib")
-        .arg(library())
+    let mut cmd = match lp {
+        Loop::Pylibfranka => {
+            let mut c = Command::new(python);
+            c.arg(python_dir().join("franka_loop.py"))
+                .arg("--lib")
+                .arg(library());
+            c
+        }
+        Loop::FrankaRs => {
+            let mut c = Command::new(sidecar_bin());
+            c.arg("franka");
+            c
+        }
+    };
+    let mut child = cmd
         .arg("--trajectory")
         .arg(plan)
         .args(["--robot", "fr3", "--prefix", &prefix, "--move-s", "1.0"])
@@ -167,7 +187,11 @@ fn run_case(
     );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&sum).unwrap()).unwrap();
-    Run { name, summary, log }
+    Run {
+        name: name.to_string(),
+        summary,
+        log,
+    }
 }
 
 /// The commanded positions of a loop's log (one row per 1 ms cycle of the robot).
@@ -266,13 +290,22 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
         ("guarded, CPU hog on the other core", Case::CpuHog),
         ("guarded, 2.2 ms late on every 37th tick", Case::LateAnswers),
     ];
+    let runs: Vec<(Loop, String, Case)> = [Loop::Pylibfranka, Loop::FrankaRs]
+        .into_iter()
+        .flat_map(|lp| {
+            cases
+                .iter()
+                .map(move |(name, case)| (lp, format!("{lp:?}, {name}"), *case))
+        })
+        .collect();
     let mut failures = vec![];
     let worst = |q: &[[f64; 7]]| {
         worst_backward_differences(q, 1e-3, &fr3::DQ_MAX, &fr3::DDQ_MAX, &fr3::DDDQ_MAX)
     };
     let mut not_judged = vec![];
-    let n_cases = cases.len();
-    for (n, (name, case)) in cases.into_iter().enumerate() {
+    let n_cases = runs.len();
+    for (n, (lp, name, case)) in runs.into_iter().enumerate() {
+        let name = name.as_str();
         // franka-sim is a robot only while it keeps its 1 kHz. On a starved machine (a VM whose
         // host deschedules it: this one's steal time reaches 30 %, its sleeps overshoot and
         // the server publishes at 400 Hz) it applies late answers over several cycles — what
@@ -285,7 +318,15 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
         let mut retried = vec![];
         let r = loop {
             let before = late_answer_notes(&server_log);
-            let r = run_case(&python, name, case, &grasp, &plan, 10 * n + retried.len());
+            let r = run_case(
+                &python,
+                lp,
+                name,
+                case,
+                &grasp,
+                &plan,
+                10 * n + retried.len(),
+            );
             let notes = late_answer_notes(&server_log) - before;
             let s = &r.summary;
             let rate = s["robot_time_s"].as_f64().unwrap_or(0.0)
@@ -313,7 +354,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
         }
         if retried.len() == 4 {
             println!("{name}: not judged (franka-sim stopped every run on its own)");
-            not_judged.push(name);
+            not_judged.push(name.to_string());
             continue;
         }
         if !r.summary["reflex"].is_null() || !r.log.exists() {

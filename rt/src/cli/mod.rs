@@ -5,6 +5,8 @@
 mod analyze;
 mod demo;
 mod demo_online;
+#[cfg(feature = "franka")]
+mod franka;
 mod gsfs;
 mod optimize;
 mod plot;
@@ -40,6 +42,10 @@ enum Command {
     Sidecar(slipguard_rt::sidecar::SidecarArgs),
     /// A simulated robot that plays a trajectory on the same services.
     Sim(slipguard_rt::sim::SimArgs),
+    /// A real Franka's 1 kHz joint-position loop (franka-rs) with the robot side in-process:
+    /// moves to the plan's first pose and plays the plan through the guard.
+    #[cfg(feature = "franka")]
+    Franka(franka::FrankaArgs),
     /// Run the guard end to end on a built-in scenario: sidecar and simulated robot as two
     /// processes (or, with --offline, the offline guard).
     Demo {
@@ -128,6 +134,10 @@ pub enum CliError {
     /// (exit code 1: the demo did not show a clean run).
     #[error("demo: {0}")]
     Demo(String),
+    /// `slipguard franka` could not run (2 bad input, 3 the robot or the services).
+    #[cfg(feature = "franka")]
+    #[error("franka: {0}")]
+    Franka(#[from] franka::FrankaRunError),
 }
 
 impl CliError {
@@ -140,6 +150,10 @@ impl CliError {
             Self::Sim(SimError::Input(_) | SimError::Output(_)) => 2,
             Self::Sidecar(SidecarError::Ipc(_)) | Self::Sim(SimError::Ipc(_)) => 3,
             Self::Demo(_) => 1,
+            #[cfg(feature = "franka")]
+            Self::Franka(franka::FrankaRunError::Input(_) | franka::FrankaRunError::Output(_)) => 2,
+            #[cfg(feature = "franka")]
+            Self::Franka(franka::FrankaRunError::Setup(_)) => 3,
         }
     }
 
@@ -169,6 +183,8 @@ pub fn run() -> ExitCode {
         }),
         Command::Sidecar(a) => done(slipguard_rt::sidecar::run(&a).map(drop).map_err(Into::into)),
         Command::Sim(a) => done(slipguard_rt::sim::run(&a).map(drop).map_err(Into::into)),
+        #[cfg(feature = "franka")]
+        Command::Franka(a) => franka::run(&a).map_err(Into::into),
     };
     match result {
         Ok(code) => ExitCode::from(code),
