@@ -57,6 +57,10 @@ pub struct RobotOptions {
     pub horizon: usize,
     /// The setpoint selector's settings (silent guard, blends).
     pub follow: FollowOptions,
+    /// Plan samples the lookahead starts before the one the robot reaches next (default
+    /// [`LAG_SLACK`]; 0: from the robot's next sample on, as a robot written from the
+    /// protocol page alone sends it).
+    pub lookahead_slack: u64,
 }
 
 impl Default for RobotOptions {
@@ -65,6 +69,7 @@ impl Default for RobotOptions {
             lookahead_step: 1,
             horizon: H,
             follow: FollowOptions::default(),
+            lookahead_slack: LAG_SLACK,
         }
     }
 }
@@ -516,7 +521,7 @@ impl RobotSide {
     }
 
     /// Writes the plan ahead of the robot's time `t_ns` into `m`: every `lookahead_step`-th plan
-    /// sample from [`LAG_SLACK`] samples before the one the robot reaches next (never
+    /// sample from `lookahead_slack` samples before the one the robot reaches next (never
     /// back), `horizon` samples, on the plan clock; past the plan's end its last pose at
     /// rest when the plan ends at rest. Returns whether there was anything to send.
     pub fn write_lookahead(&mut self, t_ns: u64, m: &mut Lookahead) -> bool {
@@ -526,7 +531,8 @@ impl RobotSide {
         let next = (t_ns.saturating_add(p.dt_ns))
             .saturating_sub(p.t_plan_ns.saturating_add(p.lag_ns))
             / p.dt_ns.max(1);
-        let next = usize::try_from(next.saturating_sub(LAG_SLACK)).unwrap_or(usize::MAX);
+        let next =
+            usize::try_from(next.saturating_sub(self.opts.lookahead_slack)).unwrap_or(usize::MAX);
         let first = (next / step * step).max(self.last_first).min(n - 1);
         self.last_first = first;
         // A plan that ends at rest is held there: the window goes on with its last pose at

@@ -308,6 +308,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
             silent_ticks: args.silent_ticks,
             ..FollowOptions::default()
         },
+        ..RobotOptions::default()
     };
     let dof = chain.dof();
     let side = RobotSide::new(

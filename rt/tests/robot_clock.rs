@@ -22,7 +22,7 @@ use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status};
-use slipguard_rt::robot::{RobotOptions, RobotSide};
+use slipguard_rt::robot::{LAG_SLACK, RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::worst_backward_differences;
 
@@ -50,18 +50,51 @@ struct Run {
     lag_ms: f64,
     blends: u64,
     lost_ticks: u64,
+    /// Plan ticks executed from the robot's own plan (the guard's stream did not cover them).
+    from_plan: u64,
+    /// `Corrected` messages (from the plan's start on) that do not cover the robot's next
+    /// tick.
+    uncovered: u64,
 }
 
 /// Plays the FR3's Task 1: the robot's tick `k` comes `wall_per_tick_ns` of the sidecar's
 /// clock after the last and is `gap(k)` robot ticks long; the sidecar runs a cycle every
 /// 1 ms of its own clock on what the robot published last.
 fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
-    let s = scenario(Task::Task1).unwrap();
-    let text = s
-        .grasp_toml
-        .replacen("robot = \"panda\"", "robot = \"fr3\"", 1);
+    play_task(
+        Task::Task1,
+        true,
+        RobotOptions::default(),
+        0,
+        wall_per_tick_ns,
+        gap,
+    )
+}
+
+/// [`play`] for `task` on the FR3 (`fr3`) or the Panda, with the robot side's `opts`, each
+/// `Corrected` reaching the robot `delay` of its ticks after the guard's cycle wrote it (0:
+/// at its next tick).
+fn play_task(
+    task: Task,
+    fr3: bool,
+    opts: RobotOptions,
+    delay: u64,
+    wall_per_tick_ns: u64,
+    gap: &dyn Fn(u64) -> u64,
+) -> Run {
+    let s = scenario(task).unwrap();
+    let text = if fr3 {
+        s.grasp_toml
+            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
+    } else {
+        s.grasp_toml.to_string()
+    };
     let g = parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
-    let chain = fr3::chain();
+    let chain = if fr3 {
+        fr3::chain()
+    } else {
+        slipguard::robot::panda::chain()
+    };
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let guard = OnlineGuard::new(
         chain.clone(),
@@ -78,7 +111,7 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
         rows(t.accelerations()),
         DT_NS,
         chain.limits(),
-        RobotOptions::default(),
+        opts,
     )
     .unwrap();
     let start = 10_000_000_000u64;
@@ -89,6 +122,9 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
     let mut status: Status = zeroed();
     let mut js: JointState = zeroed();
     let (mut new_js, mut new_la, mut new_corrected) = (false, false, false);
+    // `Corrected` messages on their way to the robot, with the robot tick they arrive at.
+    let mut in_flight: std::collections::VecDeque<(u64, Box<Corrected>)> = Default::default();
+    let mut uncovered = 0u64;
     // Commanded positions per robot cycle from the plan's start on, the lost ones filled in
     // as the control box extrapolates them (3q₀ − 3q₁ + q₂, written out here), and the
     // commanded states for the re-analysis.
@@ -106,6 +142,13 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
             };
             if cycle.run(input, &mut corrected, &mut status).corrected {
                 new_corrected = true;
+                // The robot's next tick: the guard's stream must start at it or before.
+                if robot_t >= t_plan && corrected.len > 0 && corrected.t0_ns > robot_t + DT_NS {
+                    uncovered += 1;
+                }
+                if delay > 0 {
+                    in_flight.push_back((k + delay, corrected.clone()));
+                }
             }
             guard_wall += DT_NS;
             continue;
@@ -114,8 +157,16 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
         k += 1;
         robot_t += g * DT_NS;
         robot_wall += g * wall_per_tick_ns;
-        if std::mem::take(&mut new_corrected) {
-            let _ = robot.take_corrected(&corrected, robot_t);
+        if delay == 0 {
+            if std::mem::take(&mut new_corrected) {
+                let _ = robot.take_corrected(&corrected, robot_t);
+            }
+        } else {
+            while in_flight.front().is_some_and(|(due, _)| *due <= k) {
+                if let Some((_, c)) = in_flight.pop_front() {
+                    let _ = robot.take_corrected(&c, robot_t);
+                }
+            }
         }
         let sp = robot.tick(robot_t);
         robot.write_joint_state(robot_t, &sp, &mut js);
@@ -169,6 +220,8 @@ fn play(wall_per_tick_ns: u64, gap: &dyn Fn(u64) -> u64) -> Run {
         lag_ms: robot.lag_ns() as f64 * 1e-6,
         blends: st.blends,
         lost_ticks: st.lost_ticks,
+        from_plan: st.from_plan,
+        uncovered,
     }
 }
 
@@ -219,4 +272,41 @@ fn lost_commands_of_two_and_three_ms_on_a_slow_robot_clock_pass_the_control_boxs
     });
     assert!(r.lost_ticks > 20, "{r:?}");
     check("10 % slow, 2 and 3 ms ticks", &r);
+}
+
+#[test]
+fn a_lookahead_from_the_robots_next_sample_on_is_covered_on_every_tick() {
+    // Task 2 on the Panda, 1024 samples 1 ms apart: the guard slows the plan down. A robot
+    // that sends its plan from its next sample on (no slack for the lag the guard adds
+    // meanwhile) and executes the newest checked sample for now must find one for its tick in
+    // every `Corrected`, also when the message reaches it ticks late. Before the guard's
+    // cache kept samples before a full horizon, 570 of them began after the robot's next
+    // tick (1519 with the message 12 ticks late); the robot side here falls back to the
+    // `Corrected` it holds, a robot written from the page to its plan.
+    for (slack, delay) in [(LAG_SLACK, 0), (0, 0), (0, 3), (0, 12)] {
+        let opts = RobotOptions {
+            lookahead_slack: slack,
+            ..RobotOptions::default()
+        };
+        let r = play_task(Task::Task2, false, opts, delay, DT_NS, &|_| 1);
+        let name =
+            format!("lookahead from {slack} samples before now, Corrected {delay} ticks late");
+        println!("Task 2, {name}: {r:?}");
+        assert_eq!(
+            r.uncovered, 0,
+            "{name}: Corrected after the robot's tick: {r:?}"
+        );
+        assert!(r.lag_ms > 0.0, "{name}: no slow-down: {r:?}");
+        assert!(
+            r.from_plan <= 2,
+            "{name}: ticks off the guard's stream: {r:?}"
+        );
+        assert_eq!(r.blends, 0, "{name}: {r:?}");
+        assert!(r.worst.iter().all(|w| *w <= 1.0), "{name}: {r:?}");
+        assert!(
+            r.worst_margin <= 0.0,
+            "{name}: the executed motion slips: {r:?}"
+        );
+        assert!(r.end_error < 1e-6, "{name}: ends off the plan: {r:?}");
+    }
 }

@@ -10,7 +10,7 @@ use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
 use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::model::GuardModel;
-use crate::online::ring::{CAPACITY, Ring, copy_ring, idx, same_bits};
+use crate::online::ring::{CAPACITY, Ring, SLOTS, copy_ring, idx, same_bits};
 use crate::online::speed::{SlowDown, SpeedProfile};
 use crate::predict::LANES;
 use crate::robot::ik::IkSolver;
@@ -1014,7 +1014,7 @@ impl OnlineGuard {
         // The horizon occupies the ring from slot idx(base) on, wrapping once: two contiguous
         // runs of slots, compared without index arithmetic per sample.
         let k0 = idx(base);
-        let split = la.len().min(CAPACITY - k0);
+        let split = la.len().min(SLOTS - k0);
         for (offset, slots) in [(0, k0..k0 + split), (split, 0..la.len() - split)] {
             let r = &self.ring;
             let (Some(abs), Some(cq), Some(cdq), Some(cddq)) = (

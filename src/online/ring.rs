@@ -1,5 +1,6 @@
-//! The online guard's sample cache: a ring of [`CAPACITY`] slots, structure of arrays, keyed
-//! by each sample's absolute index on the lookahead's time grid (`slot = abs mod CAPACITY`).
+//! The online guard's sample cache: a ring of [`SLOTS`] slots (a full horizon and some
+//! history), structure of arrays, keyed by each sample's absolute index on the lookahead's
+//! time grid (`slot = abs mod SLOTS`).
 //! A slot holds the sample as received (the plan), the sample as output (plan + the guard's
 //! joint offset) and the margins of both. The per-cycle comparison touches
 //! only the inputs, the output copy only the outputs.
@@ -9,13 +10,22 @@ use crate::online::input::{DOF, Joints};
 /// Lookahead capacity of the guard (samples), `H` of the shared-memory payloads.
 pub const CAPACITY: usize = 1024;
 
+/// Samples the ring keeps before a full horizon's first: a robot that sends its plan from
+/// its next sample on while a slow-down adds lag (the robot learns the lag a cycle late)
+/// is behind its own lookahead by a few samples, and the output must still start at its
+/// tick, from samples of earlier lookaheads.
+pub(crate) const HISTORY: usize = 64;
+
+/// Slots of the ring: a full horizon and [`HISTORY`] samples before it.
+pub(crate) const SLOTS: usize = CAPACITY + HISTORY;
+
 /// The slot of absolute sample `abs`.
 #[inline]
 pub(crate) fn idx(abs: i64) -> usize {
-    abs.rem_euclid(CAPACITY as i64) as usize
+    abs.rem_euclid(SLOTS as i64) as usize
 }
 
-/// The cache (see the module documentation). Every vector has [`CAPACITY`] entries.
+/// The cache (see the module documentation). Every vector has [`SLOTS`] entries.
 #[derive(Debug, Clone)]
 pub(crate) struct Ring {
     /// Absolute index on the time grid; −1 when empty.
@@ -40,18 +50,18 @@ pub(crate) struct Ring {
 impl Ring {
     /// An empty ring.
     pub fn new() -> Self {
-        let z = vec![[0.0; DOF]; CAPACITY];
+        let z = vec![[0.0; DOF]; SLOTS];
         Self {
-            abs: vec![-1; CAPACITY],
+            abs: vec![-1; SLOTS],
             in_q: z.clone(),
             in_dq: z.clone(),
             in_ddq: z.clone(),
             out_q: z.clone(),
             out_dq: z.clone(),
             out_ddq: z,
-            modified: vec![false; CAPACITY],
-            margin: vec![f64::INFINITY; CAPACITY],
-            in_margin: vec![f64::INFINITY; CAPACITY],
+            modified: vec![false; SLOTS],
+            margin: vec![f64::INFINITY; SLOTS],
+            in_margin: vec![f64::INFINITY; SLOTS],
         }
     }
 

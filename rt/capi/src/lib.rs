@@ -219,6 +219,7 @@ pub unsafe extern "C" fn slipguard_robot_open_on(
                     },
                     ..d.follow
                 },
+                ..d
             };
             let side = RobotSide::new(rows(q), rows(dq), rows(ddq), dt_ns, chain.limits(), ro)
                 .map_err(|e| e.to_string())?;

@@ -18,7 +18,7 @@ impl OnlineGuard {
         while a > want
             && a > 0
             && self.ring.holds(idx(a - 1), a - 1)
-            && self.base + self.len as i64 - (a - 1) <= CAPACITY as i64
+            && self.base + self.len as i64 - (a - 1) <= SLOTS as i64
         {
             a -= 1;
         }
