@@ -1,0 +1,285 @@
+"""A robot written from docs/protocol.md alone: iceoryx2 from PyPI and ctypes, nothing of
+slipguard's. It plays a joint plan at 1 kHz against a running `slipguard sidecar`.
+
+    python rt/python/reference_robot.py --prefix slipguard --trajectory plan.csv \\
+        --log executed.csv --summary summary.json
+
+Each tick, as the page says: it publishes its joint state (the setpoint it commands now) and
+its plan from its next tick on (plan time t + dt - lag_ns), takes the newest valid Corrected,
+and executes the Corrected sample for now (the previous Corrected when the newest does not
+cover now, else its plan at t - lag_ns). It holds the plan's first pose for --preroll-ms
+before the plan starts, and keeps ticking past the plan's end until the guard's stream has
+brought it to the plan's last pose. Its clock is CLOCK_MONOTONIC, one tick a millisecond.
+
+Writes the executed trajectory (a joint CSV with q, dq, ddq at every tick from the plan's
+start) and a JSON summary (ticks, where the setpoints came from, the guard's last state).
+Exit 0 when it ran to the end, 2 for bad input, 3 when the services could not be opened.
+"""
+import argparse
+import csv
+import ctypes
+import json
+import math
+import sys
+import time
+
+H = 1024
+DOF = 7
+VERSION = 3
+J7 = ctypes.c_double * DOF
+HJ = J7 * H
+
+
+def _named(name):
+    def wrap(cls):
+        cls.type_name = classmethod(lambda c: name)
+        return cls
+    return wrap
+
+
+@_named("slipguard::JointState")
+class JointState(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("_pad", ctypes.c_uint32),
+                ("seq", ctypes.c_uint64), ("t_ns", ctypes.c_uint64),
+                ("q", J7), ("dq", J7), ("ddq", J7)]
+
+
+@_named("slipguard::Lookahead")
+class Lookahead(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("len", ctypes.c_uint32),
+                ("seq", ctypes.c_uint64), ("t0_ns", ctypes.c_uint64),
+                ("dt_ns", ctypes.c_uint64), ("revision", ctypes.c_uint64),
+                ("changed_from", ctypes.c_uint32), ("_pad", ctypes.c_uint32),
+                ("q", HJ), ("dq", HJ), ("ddq", HJ)]
+
+
+@_named("slipguard::Corrected")
+class Corrected(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("len", ctypes.c_uint32),
+                ("seq", ctypes.c_uint64), ("source_seq", ctypes.c_uint64),
+                ("t0_ns", ctypes.c_uint64), ("dt_ns", ctypes.c_uint64),
+                ("state", ctypes.c_uint32), ("_pad", ctypes.c_uint32),
+                ("lag_ns", ctypes.c_int64),
+                ("q", HJ), ("dq", HJ), ("ddq", HJ), ("flags", ctypes.c_uint8 * H)]
+
+
+@_named("slipguard::Status")
+class Status(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_uint32), ("state", ctypes.c_uint32),
+                ("seq", ctypes.c_uint64), ("cycle", ctypes.c_uint64), ("t_ns", ctypes.c_uint64),
+                ("last_cycle_ns", ctypes.c_uint64), ("max_cycle_ns", ctypes.c_uint64),
+                ("overruns", ctypes.c_uint64), ("min_margin", ctypes.c_double),
+                ("first_violation_ns", ctypes.c_int64), ("corrections", ctypes.c_uint64),
+                ("rejected_inputs", ctypes.c_uint64), ("lag_ns", ctypes.c_int64)]
+
+
+STATES = ["OK", "CORRECTED", "UNRESOLVED", "STALE_INPUT", "BAD_INPUT"]
+# The page's service table: name, payload, subscriber buffer.
+SERVICES = {"joint_state": (JointState, 4), "lookahead": (Lookahead, 2),
+            "corrected": (Corrected, 2), "status": (Status, 16)}
+MAX_LAG_NS = 10_000_000_000
+
+
+def read_plan(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    head = [h.strip() for h in rows[0]]
+    if head[:8] != ["t"] + [f"q{k}" for k in range(1, 8)] or len(head) != 22:
+        raise ValueError(f"{path}: line 1: expected t,q1..q7,dq1..dq7,ddq1..ddq7")
+    data = [[float(x) for x in r] for r in rows[1:] if r]
+    dt = data[1][0] - data[0][0]
+    return dt, [r[1:8] for r in data], [r[8:15] for r in data], [r[15:22] for r in data]
+
+
+def valid(c, last_seq):
+    """The page's checks of a Corrected's header (the values are checked per sample, as they
+    are executed: see finite)."""
+    if c.version != VERSION or c.len > H or c.dt_ns == 0 or c.seq == last_seq:
+        return False
+    return 0 <= c.lag_ns <= MAX_LAG_NS
+
+
+def finite(sp):
+    return sp is not None and all(math.isfinite(x) for v in sp for x in v)
+
+
+def sample_at(c, t_ns):
+    """The Corrected's sample for robot time t_ns, or None when it does not cover it."""
+    if c is None or c.len == 0 or t_ns < c.t0_ns:
+        return None
+    off = t_ns - c.t0_ns
+    i, rem = divmod(off, c.dt_ns)
+    if i >= c.len or (rem and i + 1 >= c.len):
+        return None
+    if rem == 0:
+        return list(c.q[i]), list(c.dq[i]), list(c.ddq[i])
+    # Between samples: quintic Hermite of the two neighbours.
+    h = c.dt_ns * 1e-9
+    s = rem / c.dt_ns
+    out = ([], [], [])
+    for k in range(DOF):
+        p0, v0, a0 = c.q[i][k], c.dq[i][k] * h, c.ddq[i][k] * h * h
+        p1, v1, a1 = c.q[i + 1][k], c.dq[i + 1][k] * h, c.ddq[i + 1][k] * h * h
+        s2, s3 = s * s, s * s * s
+        s4, s5 = s3 * s, s3 * s2
+        pos = ((1 - 10 * s3 + 15 * s4 - 6 * s5) * p0 + (s - 6 * s3 + 8 * s4 - 3 * s5) * v0
+               + 0.5 * (s2 - 3 * s3 + 3 * s4 - s5) * a0 + 0.5 * (s3 - 2 * s4 + s5) * a1
+               + (-4 * s3 + 7 * s4 - 3 * s5) * v1 + (10 * s3 - 15 * s4 + 6 * s5) * p1)
+        vel = ((-30 * s2 + 60 * s3 - 30 * s4) * p0 + (1 - 18 * s2 + 32 * s3 - 15 * s4) * v0
+               + 0.5 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4) * a0
+               + 0.5 * (3 * s2 - 8 * s3 + 5 * s4) * a1
+               + (-12 * s2 + 28 * s3 - 15 * s4) * v1 + (30 * s2 - 60 * s3 + 30 * s4) * p1)
+        acc = ((-60 * s + 180 * s2 - 120 * s3) * p0 + (-36 * s + 96 * s2 - 60 * s3) * v0
+               + 0.5 * (2 - 18 * s + 36 * s2 - 20 * s3) * a0
+               + 0.5 * (6 * s - 24 * s2 + 20 * s3) * a1
+               + (-24 * s + 84 * s2 - 60 * s3) * v1 + (60 * s - 180 * s2 + 120 * s3) * p1)
+        out[0].append(pos)
+        out[1].append(vel / h)
+        out[2].append(acc / (h * h))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--prefix", default="slipguard")
+    ap.add_argument("--trajectory", required=True)
+    ap.add_argument("--preroll-ms", type=int, default=300)
+    ap.add_argument("--wait-guard-ms", type=int, default=5000)
+    ap.add_argument("--log")
+    ap.add_argument("--summary")
+    args = ap.parse_args()
+    try:
+        dt, pq, pdq, pddq = read_plan(args.trajectory)
+    except (OSError, ValueError, IndexError) as e:
+        print(f"reference_robot: {e}", file=sys.stderr)
+        return 2
+    dt_ns = int(round(dt * 1e9))
+    n = len(pq)
+
+    import iceoryx2 as iox2
+    try:
+        node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
+        ports = {}
+        for name, (t, buf) in SERVICES.items():
+            svc = (node.service_builder(iox2.ServiceName.new(f"{args.prefix}/{name}"))
+                   .publish_subscribe(t).max_publishers(4).max_subscribers(8)
+                   .subscriber_max_buffer_size(buf).history_size(0)
+                   .enable_safe_overflow(True).open_or_create())
+            ports[name] = svc
+        pub_js = ports["joint_state"].publisher_builder().create()
+        pub_la = ports["lookahead"].publisher_builder().create()
+        sub_c = ports["corrected"].subscriber_builder().create()
+        sub_s = ports["status"].subscriber_builder().create()
+    except Exception as e:  # iceoryx2's errors are plain exceptions
+        print(f"reference_robot: the services under {args.prefix}: {e}", file=sys.stderr)
+        return 3
+
+    def now():
+        return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+
+    status = None
+    t_wait = now() + args.wait_guard_ms * 1_000_000
+    while status is None and now() < t_wait:
+        s = sub_s.receive()
+        if s is not None:
+            status = Status.from_buffer_copy(s.payload().contents)
+        time.sleep(0.001)
+
+    # The plan as three flat arrays, copied into one reused lookahead each tick.
+    # A plan that ends at rest goes on as its last pose at rest (a full horizon to the end).
+    at_rest = all(abs(x) < 1e-12 for x in pdq[-1] + pddq[-1])
+    pad = H if at_rest else 0
+    ext = (pq + [pq[-1]] * pad, pdq + [[0.0] * DOF] * pad, pddq + [[0.0] * DOF] * pad)
+    flat = [(ctypes.c_double * (DOF * (n + pad)))(*[x for r in m for x in r]) for m in ext]
+    la = Lookahead(version=VERSION, dt_ns=dt_ns)
+    held = prev = None
+    last_seq = None
+    lag = 0
+    js_seq = la_seq = 0
+    t0 = now()
+    t_plan = t0 + args.preroll_ms * 1_000_000
+    ticks = from_guard = from_plan = 0
+    executed = []
+    t = t0
+    plan_end_ns = None
+    while True:
+        t += dt_ns
+        ahead = (t - now()) * 1e-9
+        if ahead > 3e-4:
+            time.sleep(ahead - 2.5e-4)
+        while now() < t:
+            pass
+        # The newest valid Corrected.
+        while True:
+            s = sub_c.receive()
+            if s is None:
+                break
+            c = Corrected.from_buffer_copy(s.payload().contents)
+            if valid(c, last_seq):
+                prev, held, last_seq = held, c, c.seq
+                lag = max(lag, c.lag_ns)
+        while True:
+            s = sub_s.receive()
+            if s is None:
+                break
+            status = Status.from_buffer_copy(s.payload().contents)
+        # The sample for now.
+        sp = sample_at(held, t)
+        if not finite(sp):
+            sp = sample_at(prev, t)
+        if not finite(sp):
+            sp = None
+        if sp is not None:
+            from_guard += int(t >= t_plan)
+        else:
+            i = (t - t_plan - lag) // dt_ns if t >= t_plan + lag else -1
+            i = min(max(i, 0), n - 1)
+            rest = [0.0] * DOF
+            sp = (pq[i], pdq[i] if 0 <= i < n - 1 else rest, pddq[i] if 0 <= i < n - 1 else rest)
+            if t < t_plan:
+                sp = (pq[0], rest, rest)
+            from_plan += int(t >= t_plan)
+        ticks += 1
+        js_seq += 1
+        js = JointState(version=VERSION, seq=js_seq, t_ns=t, q=J7(*sp[0]), dq=J7(*sp[1]),
+                        ddq=J7(*sp[2]))
+        pub_js.send_copy(js)
+        # The plan from the next tick on, on the plan clock.
+        first = max(0, (t + dt_ns - t_plan - lag) // dt_ns)
+        first = min(first, n - 2)
+        m = H if at_rest else min(H, n - first)
+        la_seq += 1
+        la.len, la.seq, la.t0_ns = m, la_seq, t_plan + first * dt_ns
+        row = ctypes.sizeof(J7)
+        for dst, src in ((la.q, flat[0]), (la.dq, flat[1]), (la.ddq, flat[2])):
+            ctypes.memmove(ctypes.addressof(dst), ctypes.addressof(src) + first * row, m * row)
+        pub_la.send_copy(la)
+        if t >= t_plan:
+            executed.append((t - t_plan, sp))
+        # The end: past the plan's last sample on the robot's clock, at its last pose.
+        if t >= t_plan + lag + (n - 1) * dt_ns:
+            if plan_end_ns is None:
+                plan_end_ns = t
+            at_end = max(abs(a - b) for a, b in zip(sp[0], pq[-1])) < 1e-9
+            if at_end or t > plan_end_ns + 2_000_000_000:
+                break
+    summary = {"ticks": ticks, "samples": n, "from_guard": from_guard, "from_plan": from_plan,
+               "lag_ns": lag, "guard_seen": status is not None,
+               "guard_last_state": STATES[status.state] if status and status.state < 5 else None,
+               "guard_corrections": status.corrections if status else 0}
+    if args.log:
+        with open(args.log, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t"] + [f"{g}{k}" for g in ("q", "dq", "ddq") for k in range(1, 8)])
+            for tt, (q, dq, ddq) in executed:
+                w.writerow([repr(tt * 1e-9)] + [repr(x) for x in list(q) + list(dq) + list(ddq)])
+    text = json.dumps(summary, indent=2)
+    print(text)
+    if args.summary:
+        with open(args.summary, "w") as f:
+            f.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+//! `docs/protocol.md` is the robot protocol a third party implements: its payload tables
+//! (every field's name and byte offset, every payload's size, the layout version) must be the
+//! Rust layout's, so that the page cannot drift from the code (`rt/tests/layout.rs` holds the C
+//! header and the Python module to the same layout).
+
+use slipguard_rt::messages::{VERSION, layouts};
+
+/// The page's payload sections: (name, size from the heading, [(field, offset)]).
+fn page_tables(text: &str) -> Vec<(String, usize, Vec<(String, usize)>)> {
+    let mut out: Vec<(String, usize, Vec<(String, usize)>)> = vec![];
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("### ") {
+            // "### Name (12 345 bytes)"
+            let (name, rest) = h.split_once(" (").expect("a payload heading with its size");
+            let size: String = rest.chars().filter(char::is_ascii_digit).collect();
+            out.push((name.to_string(), size.parse().unwrap(), vec![]));
+        } else if let Some(last) = out.last_mut()
+            && line.starts_with('|')
+        {
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            // | field | type | offset | meaning |
+            if let (Some(f), Some(off)) = (cells.get(1), cells.get(3))
+                && let Ok(o) = off.parse::<usize>()
+            {
+                last.2.push((f.to_string(), o));
+            }
+        } else if line.starts_with("## ") && !out.is_empty() {
+            // Past the payloads.
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_protocol_pages_payload_tables_are_the_rust_layout() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/protocol.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(
+        text.starts_with(&format!("# The robot protocol (layout version {VERSION})")),
+        "docs/protocol.md names another layout version than {VERSION}"
+    );
+    let page = page_tables(&text);
+    let code = layouts();
+    assert_eq!(
+        page.iter().map(|p| p.0.as_str()).collect::<Vec<_>>(),
+        code.iter().map(|c| c.0).collect::<Vec<_>>(),
+        "the page's payloads"
+    );
+    for ((name, size, fields), (cname, csize, cfields)) in page.iter().zip(code.iter()) {
+        assert_eq!(
+            size, csize,
+            "{name}: size on the page vs in rt/src/messages.rs"
+        );
+        let want: Vec<(String, usize)> = cfields.iter().map(|(f, o)| (f.to_string(), *o)).collect();
+        assert_eq!(fields, &want, "{cname}: fields and offsets on the page");
+    }
+}
