@@ -5,9 +5,13 @@
 
 use slipguard_rt::messages::{VERSION, layouts};
 
-/// The page's payload sections: (name, size from the heading, [(field, offset)]).
-fn page_tables(text: &str) -> Vec<(String, usize, Vec<(String, usize)>)> {
-    let mut out: Vec<(String, usize, Vec<(String, usize)>)> = vec![];
+/// One payload section of the page: its name, its size from the heading, and its fields with
+/// their offsets.
+type PageTable = (String, usize, Vec<(String, usize)>);
+
+/// The page's payload sections.
+fn page_tables(text: &str) -> Vec<PageTable> {
+    let mut out: Vec<PageTable> = vec![];
     for line in text.lines() {
         if let Some(h) = line.strip_prefix("### ") {
             // "### Name (12 345 bytes)"
