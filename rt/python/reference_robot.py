@@ -143,6 +143,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--prefix", default="slipguard")
     ap.add_argument("--trajectory", required=True)
+    ap.add_argument("--horizon", type=int, default=H, help="lookahead samples (2 to 1024)")
     ap.add_argument("--preroll-ms", type=int, default=300)
     ap.add_argument("--wait-guard-ms", type=int, default=5000)
     ap.add_argument("--log")
@@ -155,6 +156,10 @@ def main():
         return 2
     dt_ns = int(round(dt * 1e9))
     n = len(pq)
+    if not 2 <= args.horizon <= H or n < 2:
+        print(f"reference_robot: --horizon: expected 2 to {H} (and a plan of 2 samples or "
+              f"more), found {args.horizon} ({n} samples)", file=sys.stderr)
+        return 2
 
     import iceoryx2 as iox2
     try:
@@ -247,7 +252,7 @@ def main():
         # The plan from the next tick on, on the plan clock.
         first = max(0, (t + dt_ns - t_plan - lag) // dt_ns)
         first = min(first, n - 2)
-        m = H if at_rest else min(H, n - first)
+        m = args.horizon if at_rest else min(args.horizon, n - first)
         la_seq += 1
         la.len, la.seq, la.t0_ns = m, la_seq, t_plan + first * dt_ns
         row = ctypes.sizeof(J7)

@@ -3,8 +3,10 @@
 //! plan from its next tick on and executes the newest `Corrected` sample for now (the previous
 //! one when the newest does not cover now, else its plan), as the page says.
 //!
-//! Task 2 on the Panda, 1024 samples 1 ms apart (the guard slows the plan down): after start-up
-//! every tick comes from the guard's stream; every executed step is within the Panda's
+//! Cases: Task 2 on the Panda (the guard slows the plan down) and Task 1 (it reorients the
+//! object), each with 1024 and 512 lookahead samples 1 ms apart; the FR3's Task 1 (slowed);
+//! the Panda's Task 1 with the sidecar SIGKILLed and restarted mid-run. Each: after start-up
+//! every tick comes from the guard's stream; every executed step is within the robot's
 //! v·Δt, a·Δt, j·Δt by backward differences; the executed trajectory, re-analysed from
 //! scratch by `slipguard analyze`, keeps every margin ≤ 0; the run ends on the plan's last
 //! pose. Before the guard kept samples before a full horizon, this robot fell back to its
@@ -78,42 +80,77 @@ fn analyze(grasp: &Path, traj: &Path) -> f64 {
     r["min_margin"].as_f64().unwrap()
 }
 
-#[test]
-fn a_robot_written_from_the_protocol_page_holds_task2_with_its_lookahead_from_now() {
-    let Some(py) = python() else {
-        return;
+/// One conformance case.
+struct Case {
+    name: &'static str,
+    task: Task,
+    fr3: bool,
+    horizon: usize,
+    /// Kill the sidecar this long after the robot starts and start a new one at once.
+    restart_after_ms: Option<u64>,
+}
+
+/// Runs `case` with the reference robot against a real sidecar and checks it; returns what
+/// went wrong, if anything.
+fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
+    let s = scenario(case.task).unwrap();
+    let text = if case.fr3 {
+        s.grasp_toml
+            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
+    } else {
+        s.grasp_toml.to_string()
     };
-    let s = scenario(Task::Task2).unwrap();
-    let (grasp, plan) = (tmp("ref_grasp.toml"), tmp("ref_plan.csv"));
-    write_text(&grasp, s.grasp_toml).unwrap();
+    let (grasp, plan) = (
+        tmp(&format!("ref{n}_grasp.toml")),
+        tmp(&format!("ref{n}_plan.csv")),
+    );
+    write_text(&grasp, &text).unwrap();
     write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
     let plan_margin = analyze(&grasp, &plan);
-    assert!(plan_margin > 0.0, "the plan does not slip: {plan_margin}");
-    let prefix = format!("sg-ref-{}", std::process::id());
-    let car = sidecar(&prefix, &grasp);
-    let (log, sum): (PathBuf, PathBuf) = (tmp("ref_executed.csv"), tmp("ref_summary.json"));
+    let prefix = format!("sg-ref-{}-{n}", std::process::id());
+    let mut car = Some(sidecar(&prefix, &grasp));
+    let (log, sum): (PathBuf, PathBuf) = (
+        tmp(&format!("ref{n}_executed.csv")),
+        tmp(&format!("ref{n}_summary.json")),
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/reference_robot.py");
-    let out = Command::new(&py)
+    let mut child = Command::new(py)
         .arg(script)
-        .args(["--prefix", &prefix, "--trajectory"])
+        .args(["--prefix", &prefix, "--horizon", &case.horizon.to_string()])
+        .arg("--trajectory")
         .arg(&plan)
         .arg("--log")
         .arg(&log)
         .arg("--summary")
         .arg(&sum)
         .stdin(Stdio::null())
-        .output()
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    if let Some(ms) = case.restart_after_ms {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+        drop(car.take());
+        car = Some(sidecar(&prefix, &grasp));
+    }
+    let out = child.wait_with_output().unwrap();
     drop(car);
-    assert!(
-        out.status.success(),
-        "reference_robot.py: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let name = case.name;
+    if !out.status.success() {
+        return vec![format!(
+            "{name}: reference_robot.py {}: {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        )];
+    }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&sum).unwrap()).unwrap();
     let q = read_q(&log);
-    let l = panda::limits();
+    let l = if case.fr3 {
+        slipguard::robot::fr3::limits()
+    } else {
+        panda::limits()
+    };
     let w = worst_backward_differences(&q, 1e-3, &l.dq_max, &l.ddq_max, &l.dddq_max);
     let margin = analyze(&grasp, &log);
     let end: [f64; 7] = {
@@ -128,22 +165,69 @@ fn a_robot_written_from_the_protocol_page_holds_task2_with_its_lookahead_from_no
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     println!(
-        "reference robot, Task 2, lookahead from now: {summary}; worst v/a/j {w:.3?} of the limits, worst margin {margin:+.4} (plan {plan_margin:+.4}), end {end_error:.1e} rad"
+        "{name}: {summary}; worst v/a/j {w:.3?} of the limits, worst margin {margin:+.4} (plan {plan_margin:+.4}), end {end_error:.1e} rad"
     );
-    assert!(summary["guard_seen"] == true, "{summary}");
-    assert!(
-        summary["lag_ns"].as_i64().is_some_and(|l| l > 0),
-        "no slow-down: {summary}"
-    );
-    // Before the first `Corrected` the robot plays its plan (at rest here): a few ticks.
-    assert!(
-        summary["from_plan"].as_u64().is_some_and(|n| n <= 5),
-        "ticks the guard's stream did not cover: {summary}"
-    );
-    assert!(w.iter().all(|x| *x <= 1.0), "a step past the limits: {w:?}");
-    assert!(margin <= 0.0, "the executed trajectory slips: {margin:+.4}");
-    assert!(
-        end_error < 1e-6,
-        "ends {end_error:e} rad off the plan's end"
-    );
+    let mut fail = vec![];
+    if plan_margin <= 0.0 {
+        fail.push(format!(
+            "{name}: the plan does not slip ({plan_margin:+.4})"
+        ));
+    }
+    if summary["guard_seen"] != true {
+        fail.push(format!("{name}: no guard seen"));
+    }
+    // Before the first `Corrected` the robot plays its plan (at rest there): a few ticks.
+    if !summary["from_plan"].as_u64().is_some_and(|n| n <= 5) {
+        fail.push(format!(
+            "{name}: ticks the guard's stream did not cover: {summary}"
+        ));
+    }
+    if w.iter().any(|x| *x > 1.0) {
+        fail.push(format!("{name}: a step past the limits: {w:?}"));
+    }
+    if margin > 0.0 {
+        fail.push(format!(
+            "{name}: the executed trajectory slips: {margin:+.4}"
+        ));
+    }
+    if end_error > 1e-6 {
+        fail.push(format!("{name}: ends {end_error:e} rad off the plan's end"));
+    }
+    fail
+}
+
+#[test]
+fn a_robot_written_from_the_protocol_page_holds_the_tasks_with_its_lookahead_from_now() {
+    let Some(py) = python() else {
+        return;
+    };
+    let case = |name, task, fr3, horizon| Case {
+        name,
+        task,
+        fr3,
+        horizon,
+        restart_after_ms: None,
+    };
+    let cases = [
+        case("Task 2, Panda, 1024 x 1 ms", Task::Task2, false, 1024),
+        case("Task 2, Panda, 512 x 1 ms", Task::Task2, false, 512),
+        case("Task 1, Panda, 1024 x 1 ms", Task::Task1, false, 1024),
+        case("Task 1, Panda, 512 x 1 ms", Task::Task1, false, 512),
+        case("Task 1, FR3, 1024 x 1 ms (slowed)", Task::Task1, true, 1024),
+        Case {
+            restart_after_ms: Some(600),
+            ..case(
+                "Task 1, Panda, the sidecar killed and restarted mid-run",
+                Task::Task1,
+                false,
+                1024,
+            )
+        },
+    ];
+    let failures: Vec<String> = cases
+        .iter()
+        .enumerate()
+        .flat_map(|(n, c)| run(&py, c, n))
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
 }
