@@ -114,7 +114,7 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
         tmp(&format!("ref{n}_summary.json")),
     );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/reference_robot.py");
-    let mut child = Command::new(py)
+    let child = Command::new(py)
         .arg(script)
         .args(["--prefix", &prefix, "--horizon", &case.horizon.to_string()])
         .arg("--trajectory")
@@ -177,7 +177,7 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
         fail.push(format!("{name}: no guard seen"));
     }
     // Before the first `Corrected` the robot plays its plan (at rest there): a few ticks.
-    if !summary["from_plan"].as_u64().is_some_and(|n| n <= 5) {
+    if summary["from_plan"].as_u64().is_none_or(|n| n > 5) {
         fail.push(format!(
             "{name}: ticks the guard's stream did not cover: {summary}"
         ));
