@@ -5,7 +5,8 @@ slipguard's. It plays a joint plan at 1 kHz against a running `slipguard sidecar
         --log executed.csv --summary summary.json
 
 Each tick, as the page says: it publishes its joint state (the setpoint it commands now) and
-its plan from its next tick on (plan time t + dt - lag_ns), takes the newest valid Corrected,
+its plan from its next tick on (plan time t + dt - lag_ns, never starting before the last one),
+takes the newest valid Corrected,
 and executes the Corrected sample for now (the previous Corrected when the newest does not
 cover now, else its plan at t - lag_ns). It holds the plan's first pose for --preroll-ms
 before the plan starts, and keeps ticking past the plan's end until the guard's stream has
@@ -78,6 +79,11 @@ STATES = ["OK", "CORRECTED", "UNRESOLVED", "STALE_INPUT", "BAD_INPUT"]
 SERVICES = {"joint_state": (JointState, 4), "lookahead": (Lookahead, 2),
             "corrected": (Corrected, 2), "status": (Status, 16)}
 MAX_LAG_NS = 10_000_000_000
+# Faults the robot can inject (the failure table's classes): a NaN in the lookahead, a
+# lookahead position past joint 4's upper limit, a len past the capacity, seq 5 back, seq
+# jumping 1000 ahead, the joint state's time 5 s ahead, no lookahead, a NaN in the joint state.
+FAULTS = ["nan-lookahead", "limit-lookahead", "len-lookahead", "seq-back", "seq-forward",
+          "time-jump", "stale-lookahead", "nan-joint-state"]
 
 
 def read_plan(path):
@@ -146,6 +152,10 @@ def main():
     ap.add_argument("--horizon", type=int, default=H, help="lookahead samples (2 to 1024)")
     ap.add_argument("--preroll-ms", type=int, default=300)
     ap.add_argument("--wait-guard-ms", type=int, default=5000)
+    ap.add_argument("--fault", choices=FAULTS,
+                    help="inject a fault into the messages while the guard is busy (tests)")
+    ap.add_argument("--fault-at-ms", type=int, default=0, help="from the plan's t = 0 (ms)")
+    ap.add_argument("--fault-ticks", type=int, default=4)
     ap.add_argument("--log")
     ap.add_argument("--summary")
     args = ap.parse_args()
@@ -203,7 +213,9 @@ def main():
     js_seq = la_seq = 0
     t0 = now()
     t_plan = t0 + args.preroll_ms * 1_000_000
-    ticks = from_guard = from_plan = 0
+    ticks = from_guard = from_plan = fault_tick = 0
+    states_seen = set()
+    last_first = 0
     executed = []
     t = t0
     plan_end_ns = None
@@ -228,6 +240,8 @@ def main():
             if s is None:
                 break
             status = Status.from_buffer_copy(s.payload().contents)
+            if status.state < len(STATES):
+                states_seen.add(STATES[status.state])
         # The sample for now.
         sp = sample_at(held, t)
         if not finite(sp):
@@ -245,20 +259,42 @@ def main():
                 sp = (pq[0], rest, rest)
             from_plan += int(t >= t_plan)
         ticks += 1
+        fault = None
+        if args.fault and t >= t_plan + args.fault_at_ms * 1_000_000:
+            fault_tick += 1
+            if fault_tick <= args.fault_ticks:
+                fault = args.fault
         js_seq += 1
         js = JointState(version=VERSION, seq=js_seq, t_ns=t, q=J7(*sp[0]), dq=J7(*sp[1]),
                         ddq=J7(*sp[2]))
+        if fault == "time-jump":
+            js.t_ns = t + 5_000_000_000
+        elif fault == "nan-joint-state":
+            js.q[0] = float("nan")
         pub_js.send_copy(js)
         # The plan from the next tick on, on the plan clock.
         first = max(0, (t + dt_ns - t_plan - lag) // dt_ns)
-        first = min(first, n - 2)
+        # Sample 0's time never goes back, also when the lag grows faster than a tick.
+        first = min(max(first, last_first), n - 2)
+        last_first = first
         m = args.horizon if at_rest else min(args.horizon, n - first)
         la_seq += 1
+        if fault == "seq-forward" and fault_tick == 1:
+            la_seq += 1000
         la.len, la.seq, la.t0_ns = m, la_seq, t_plan + first * dt_ns
         row = ctypes.sizeof(J7)
         for dst, src in ((la.q, flat[0]), (la.dq, flat[1]), (la.ddq, flat[2])):
             ctypes.memmove(ctypes.addressof(dst), ctypes.addressof(src) + first * row, m * row)
-        pub_la.send_copy(la)
+        if fault == "nan-lookahead":
+            la.dq[m // 2][0] = float("nan")
+        elif fault == "limit-lookahead":
+            la.q[m // 2][3] = 10.0
+        elif fault == "len-lookahead":
+            la.len = H + 1
+        elif fault == "seq-back":
+            la.seq = la_seq - 5
+        if fault != "stale-lookahead":
+            pub_la.send_copy(la)
         if t >= t_plan:
             executed.append((t - t_plan, sp))
         # The end: past the plan's last sample on the robot's clock, at its last pose.
@@ -271,7 +307,9 @@ def main():
     summary = {"ticks": ticks, "samples": n, "from_guard": from_guard, "from_plan": from_plan,
                "lag_ns": lag, "guard_seen": status is not None,
                "guard_last_state": STATES[status.state] if status and status.state < 5 else None,
-               "guard_corrections": status.corrections if status else 0}
+               "guard_corrections": status.corrections if status else 0,
+               "guard_rejected_inputs": status.rejected_inputs if status else 0,
+               "guard_states_seen": sorted(states_seen)}
     if args.log:
         with open(args.log, "w", newline="") as f:
             w = csv.writer(f)

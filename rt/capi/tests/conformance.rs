@@ -5,7 +5,10 @@
 //!
 //! Cases: Task 2 on the Panda (the guard slows the plan down) and Task 1 (it reorients the
 //! object), each with 1024 and 512 lookahead samples 1 ms apart; the FR3's Task 1 (slowed);
-//! the Panda's Task 1 with the sidecar SIGKILLed and restarted mid-run. Each: after start-up
+//! the Panda's Task 1 with the sidecar SIGKILLed and restarted mid-run, and with each fault
+//! class of the README's failure table injected by the robot while the guard corrects (a
+//! NaN, a limit, a bad `len` in the lookahead, its `seq` back and ahead, the joint state's
+//! time ahead, no lookahead for 50 ticks, a NaN in the joint state). Each: after start-up
 //! every tick comes from the guard's stream; every executed step is within the robot's
 //! v·Δt, a·Δt, j·Δt by backward differences; the executed trajectory, re-analysed from
 //! scratch by `slipguard analyze`, keeps every margin ≤ 0; the run ends on the plan's last
@@ -88,6 +91,9 @@ struct Case {
     horizon: usize,
     /// Kill the sidecar this long after the robot starts and start a new one at once.
     restart_after_ms: Option<u64>,
+    /// A fault the robot injects: its kind (`reference_robot.py --fault`) and for how many
+    /// ticks, from 400 ms into the plan (the guard's correction of Task 1 is under way).
+    fault: Option<(&'static str, u64)>,
 }
 
 /// Runs `case` with the reference robot against a real sidecar and checks it; returns what
@@ -117,6 +123,16 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
     let child = Command::new(py)
         .arg(script)
         .args(["--prefix", &prefix, "--horizon", &case.horizon.to_string()])
+        .args(case.fault.map_or(vec![], |(kind, ticks)| {
+            vec![
+                "--fault".to_string(),
+                kind.to_string(),
+                "--fault-at-ms".to_string(),
+                "400".to_string(),
+                "--fault-ticks".to_string(),
+                ticks.to_string(),
+            ]
+        }))
         .arg("--trajectory")
         .arg(&plan)
         .arg("--log")
@@ -182,6 +198,23 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
             "{name}: ticks the guard's stream did not cover: {summary}"
         ));
     }
+    // The robot's own messages are accepted (a fault's are refused).
+    let rejected = summary["guard_rejected_inputs"]
+        .as_u64()
+        .unwrap_or(u64::MAX);
+    let refuses = case
+        .fault
+        .is_some_and(|(kind, _)| kind != "stale-lookahead");
+    if refuses && rejected == 0 {
+        fail.push(format!(
+            "{name}: the guard took the faulty message: {summary}"
+        ));
+    }
+    if !refuses && rejected != 0 {
+        fail.push(format!(
+            "{name}: the guard refused the robot's messages: {summary}"
+        ));
+    }
     if w.iter().any(|x| *x > 1.0) {
         fail.push(format!("{name}: a step past the limits: {w:?}"));
     }
@@ -207,6 +240,11 @@ fn a_robot_written_from_the_protocol_page_holds_the_tasks_with_its_lookahead_fro
         fr3,
         horizon,
         restart_after_ms: None,
+        fault: None,
+    };
+    let fault = |name, kind, ticks| Case {
+        fault: Some((kind, ticks)),
+        ..case(name, Task::Task1, false, 1024)
     };
     let cases = [
         case("Task 2, Panda, 1024 x 1 ms", Task::Task2, false, 1024),
@@ -223,6 +261,22 @@ fn a_robot_written_from_the_protocol_page_holds_the_tasks_with_its_lookahead_fro
                 1024,
             )
         },
+        fault("Task 1, a NaN in the lookahead", "nan-lookahead", 4),
+        fault(
+            "Task 1, a lookahead past a joint limit",
+            "limit-lookahead",
+            4,
+        ),
+        fault(
+            "Task 1, a lookahead len past the capacity",
+            "len-lookahead",
+            4,
+        ),
+        fault("Task 1, the lookahead's seq 5 back", "seq-back", 4),
+        fault("Task 1, the lookahead's seq 1000 ahead", "seq-forward", 4),
+        fault("Task 1, the joint state 5 s ahead", "time-jump", 4),
+        fault("Task 1, no lookahead for 50 ticks", "stale-lookahead", 50),
+        fault("Task 1, a NaN in the joint state", "nan-joint-state", 4),
     ];
     let failures: Vec<String> = cases
         .iter()
