@@ -207,12 +207,12 @@ fn read_log(path: &Path) -> Vec<[f64; 7]> {
         .collect()
 }
 
-/// How many times franka-sim has said so far that it applied a late answer over more than
-/// one cycle (`server.py`'s note).
-fn late_answer_notes(server_log: &Path) -> usize {
+/// How many times franka-sim has said so far that it differenced a command over more than
+/// one cycle (`server.py`'s note; the robot never does).
+fn long_difference_notes(server_log: &Path) -> usize {
     std::fs::read_to_string(server_log)
         .unwrap_or_default()
-        .matches("franka-sim applied a late answer over")
+        .matches("franka-sim differenced a command over")
         .count()
 }
 
@@ -308,16 +308,16 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
         let name = name.as_str();
         // franka-sim is a robot only while it keeps its 1 kHz. On a starved machine (a VM whose
         // host deschedules it: this one's steal time reaches 30 %, its sleeps overshoot and
-        // the server publishes at 400 Hz) it applies late answers over several cycles — what
-        // the robot never does (rt/python/franka_sim/server.py, note_late_answers) — and stops
-        // conforming streams. A reflex in a run where the server fell below 90 % of real time
-        // or noted such an answer, while every cycle the robot's control box would have
-        // commanded is within the limits, is the simulator's: the run is repeated, at most
+        // the server publishes at 400 Hz) it differences commands over several cycles, late
+        // answers above all — what the robot never does (rt/python/franka_sim/server.py,
+        // note_long_differences) — and stops conforming streams. A reflex in a run where the
+        // server fell below 90 % of real time or noted such a difference, while every cycle
+        // the robot's control box would have commanded is within the limits, is the simulator's: the run is repeated, at most
         // three times, and says so; a case whose every run was stopped so is not judged.
         // Any other reflex fails, and so does a test in which no case was judged.
         let mut retried = vec![];
         let r = loop {
-            let before = late_answer_notes(&server_log);
+            let before = long_difference_notes(&server_log);
             let r = run_case(
                 &python,
                 lp,
@@ -327,7 +327,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
                 &plan,
                 10 * n + retried.len(),
             );
-            let notes = late_answer_notes(&server_log) - before;
+            let notes = long_difference_notes(&server_log) - before;
             let s = &r.summary;
             let rate = s["robot_time_s"].as_f64().unwrap_or(0.0)
                 / s["wall_time_s"].as_f64().unwrap_or(f64::INFINITY);
@@ -340,7 +340,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
                 break r;
             }
             retried.push(format!(
-                "{} with the server at {:.0} % of real time, {notes} late answer(s) applied over several cycles, the box's commands within {:.3?} of the limits",
+                "{} with the server at {:.0} % of real time, {notes} command(s) differenced over several cycles, the box's commands within {:.3?} of the limits",
                 s["reflex"],
                 100.0 * rate,
                 w.unwrap_or_default()
