@@ -29,7 +29,7 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard_test_support::worst_backward_differences;
 
-use common::{sidecar, sidecar_bin, tmp};
+use common::{analyze, read_joint_log as read_q, sidecar, tmp};
 
 /// An interpreter with iceoryx2, or `None` (the test is skipped and says so) without one.
 fn python() -> Option<String> {
@@ -47,40 +47,6 @@ fn python() -> Option<String> {
         return None;
     }
     Some(py)
-}
-
-/// The executed trajectory the reference robot logged: rows of q (rad).
-fn read_q(path: &Path) -> Vec<[f64; 7]> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            std::array::from_fn(|k| v[k])
-        })
-        .collect()
-}
-
-fn analyze(grasp: &Path, traj: &Path) -> f64 {
-    let json = traj.with_extension("report.json");
-    let out = Command::new(sidecar_bin())
-        .args(["analyze", "--grasp"])
-        .arg(grasp)
-        .arg("--trajectory")
-        .arg(traj)
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "analyze: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    r["min_margin"].as_f64().unwrap()
 }
 
 /// One conformance case.

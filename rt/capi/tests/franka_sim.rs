@@ -39,7 +39,7 @@ use slipguard::robot::fr3;
 use slipguard::scenario::{Task, scenario};
 use slipguard_test_support::worst_backward_differences;
 
-use common::{Proc, library, sidecar, sidecar_bin, tmp};
+use common::{Proc, analyze, library, read_joint_log as read_log, sidecar, sidecar_bin, tmp};
 
 fn python_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../python")
@@ -194,19 +194,6 @@ fn run_case(
     }
 }
 
-/// The commanded positions of a loop's log (one row per 1 ms cycle of the robot).
-fn read_log(path: &Path) -> Vec<[f64; 7]> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            std::array::from_fn(|k| v[k])
-        })
-        .collect()
-}
-
 /// How many times franka-sim has said so far that it differenced a command over more than
 /// one cycle (`server.py`'s note; the robot never does).
 fn long_difference_notes(server_log: &Path) -> usize {
@@ -214,29 +201,6 @@ fn long_difference_notes(server_log: &Path) -> usize {
         .unwrap_or_default()
         .matches("franka-sim differenced a command over")
         .count()
-}
-
-/// `slipguard analyze`'s worst margin of `traj` on `grasp`.
-fn analyze(grasp: &Path, traj: &Path) -> f64 {
-    let json = traj.with_extension("report.json");
-    let out = Command::new(sidecar_bin())
-        .args(["analyze", "--grasp"])
-        .arg(grasp)
-        .arg("--trajectory")
-        .arg(traj)
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "analyze {}: {}",
-        traj.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    r["min_margin"].as_f64().unwrap()
 }
 
 #[test]

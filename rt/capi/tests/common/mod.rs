@@ -68,3 +68,40 @@ pub fn sidecar(prefix: &str, grasp: &Path) -> Proc {
             .unwrap(),
     )
 }
+
+/// The joint positions (rad) of a joint CSV a robot loop logged (`t,q1..q7[,..]`): one row
+/// per cycle.
+pub fn read_joint_log(path: &Path) -> Vec<[f64; 7]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            std::array::from_fn(|k| v[k])
+        })
+        .collect()
+}
+
+/// `slipguard analyze`'s worst margin of `traj` on `grasp`, re-analysed from scratch.
+pub fn analyze(grasp: &Path, traj: &Path) -> f64 {
+    let json = traj.with_extension("report.json");
+    let out = Command::new(sidecar_bin())
+        .args(["analyze", "--grasp"])
+        .arg(grasp)
+        .arg("--trajectory")
+        .arg(traj)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "analyze {}: {}",
+        traj.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    r["min_margin"].as_f64().unwrap()
+}
