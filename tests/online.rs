@@ -385,7 +385,7 @@ fn receding(task: Task, step: usize, horizon: usize) -> Receding {
     )
 }
 
-/// The README's reach table: every case is continuous within the Panda's limits and ends
+/// The reach table (`docs/online.md`, "The lookahead's reach"): every case is continuous within the Panda's limits and ends
 /// where the plan ends, whether or not its slip could be corrected in time.
 #[test]
 fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {

@@ -1,4 +1,4 @@
-/* slipguard shared-memory payloads, layout version 3 (README "Shared-memory messages" and changelog),
+/* slipguard shared-memory payloads, layout version 4 (docs/protocol.md),
  * and the robot-side library libslipguard_robot (rt/capi) at the end of this file.
  * #[repr(C)] in Rust (rt/src/messages.rs); native-endian; times in CLOCK_MONOTONIC ns;
  * joints in rad, rad/s, rad/s². Checked against the Rust layout by rt/tests/layout.rs. */
@@ -8,7 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SLIPGUARD_VERSION 3u
+#define SLIPGUARD_VERSION 4u
 /* Joint slots of every payload: the Panda's and the FR3's 7 joints. A 6-joint arm uses
  * slots 0-5 and leaves slot 6 at exactly 0 in every q, dq and ddq; the guard refuses a
  * message with anything else there (BAD_INPUT) and writes 0 there in Corrected. */
@@ -79,7 +79,7 @@ typedef struct slipguard_corrected {
     uint8_t flags[SLIPGUARD_H];
 } slipguard_corrected;
 
-/* "slipguard::Status", guard -> anyone, every cycle (96 bytes). */
+/* "slipguard::Status", guard -> anyone, every cycle (120 bytes). */
 typedef struct slipguard_status {
     uint32_t version;
     uint32_t state;
@@ -94,10 +94,14 @@ typedef struct slipguard_status {
     uint64_t corrections;
     uint64_t rejected_inputs;
     int64_t lag_ns; /* robot behind the plan clock now (slow-down), >= 0; version 2 */
+    /* Contract breaches so far (version 4; docs/protocol.md "Contract checks"): */
+    uint64_t skipped_ticks;        /* robot ticks without a joint state */
+    uint64_t off_clock_lookaheads; /* lookaheads not covering the robot's next tick */
+    uint64_t off_stream_ticks;     /* ticks the robot executed other than the guard's sample */
 } slipguard_status;
 
 _Static_assert(sizeof(slipguard_joint_state) == 192, "JointState size");
-_Static_assert(sizeof(slipguard_status) == 96, "Status size");
+_Static_assert(sizeof(slipguard_status) == 120, "Status size");
 _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
 
 /* ---- libslipguard_robot: the robot side of the services (link -lslipguard_robot) ----
@@ -108,7 +112,7 @@ _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SL
  * Every 10 ticks it also copies the corrected horizon it is executing onto
  * PREFIX/executing (payload slipguard_corrected), from which a restarted sidecar takes the
  * correction in progress over; a robot loop written without this library should do the
- * same (README, "Restarts"), or a restarted guard only knows the robot's joint state.
+ * same (docs/protocol.md, "Restarts"), or a restarted guard only knows the robot's joint state.
  * After slipguard_robot_open the only allocations are iceoryx2's own, 48 bytes per publish
  * (two per tick, a third every 10th), freed on send; the setpoint selection allocates
  * nothing. */

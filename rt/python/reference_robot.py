@@ -4,6 +4,9 @@ slipguard's. It plays a joint plan at 1 kHz against a running `slipguard sidecar
     python rt/python/reference_robot.py --prefix slipguard --trajectory plan.csv \\
         --log executed.csv --summary summary.json
 
+The plan is a joint CSV of 6 or 7 joints (t, q1..qN, dq1..dqN, ddq1..ddqN); a 6-joint arm
+rides in the payloads' 7 slots with the seventh at 0.
+
 Each tick, as the page says: it publishes its joint state (the setpoint it commands now) and
 its plan from its next tick on (plan time t + dt - lag_ns, never starting before the last one),
 takes the newest valid Corrected,
@@ -26,7 +29,7 @@ import time
 
 H = 1024
 DOF = 7
-VERSION = 3
+VERSION = 4
 J7 = ctypes.c_double * DOF
 HJ = J7 * H
 
@@ -71,7 +74,9 @@ class Status(ctypes.Structure):
                 ("last_cycle_ns", ctypes.c_uint64), ("max_cycle_ns", ctypes.c_uint64),
                 ("overruns", ctypes.c_uint64), ("min_margin", ctypes.c_double),
                 ("first_violation_ns", ctypes.c_int64), ("corrections", ctypes.c_uint64),
-                ("rejected_inputs", ctypes.c_uint64), ("lag_ns", ctypes.c_int64)]
+                ("rejected_inputs", ctypes.c_uint64), ("lag_ns", ctypes.c_int64),
+                ("skipped_ticks", ctypes.c_uint64), ("off_clock_lookaheads", ctypes.c_uint64),
+                ("off_stream_ticks", ctypes.c_uint64)]
 
 
 STATES = ["OK", "CORRECTED", "UNRESOLVED", "STALE_INPUT", "BAD_INPUT"]
@@ -82,19 +87,31 @@ MAX_LAG_NS = 10_000_000_000
 # Faults the robot can inject (the failure table's classes): a NaN in the lookahead, a
 # lookahead position past joint 4's upper limit, a len past the capacity, seq 5 back, seq
 # jumping 1000 ahead, the joint state's time 5 s ahead, no lookahead, a NaN in the joint state.
+# And breaches of the contract the guard reports (not faults it refuses): no joint state on
+# every other tick, a lookahead on a clock 50 ms ahead, the plan executed instead of the
+# guard's sample.
 FAULTS = ["nan-lookahead", "limit-lookahead", "len-lookahead", "seq-back", "seq-forward",
           "time-jump", "stale-lookahead", "nan-joint-state"]
+BREACHES = ["skip-ticks", "off-clock-lookahead", "ignore-guard"]
 
 
 def read_plan(path):
+    """A joint CSV of 6 or 7 joints (t, q1..qN, dq1..dqN, ddq1..ddqN): its spacing, joint
+    count and the samples on 7 slots (a 6-joint arm's seventh at exactly 0, as the page
+    says)."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     head = [h.strip() for h in rows[0]]
-    if head[:8] != ["t"] + [f"q{k}" for k in range(1, 8)] or len(head) != 22:
-        raise ValueError(f"{path}: line 1: expected t,q1..q7,dq1..dq7,ddq1..ddq7")
+    dof = (len(head) - 1) // 3
+    want = ["t"] + [f"{g}{k}" for g in ("q", "dq", "ddq") for k in range(1, dof + 1)]
+    if dof not in (6, 7) or head != want:
+        raise ValueError(f"{path}: line 1: expected t,q1..qN,dq1..dqN,ddq1..ddqN for 6 or 7 "
+                         f"joints, found {','.join(head)}")
     data = [[float(x) for x in r] for r in rows[1:] if r]
     dt = data[1][0] - data[0][0]
-    return dt, [r[1:8] for r in data], [r[8:15] for r in data], [r[15:22] for r in data]
+    pad = [0.0] * (DOF - dof)
+    cols = [[r[1 + g * dof:1 + (g + 1) * dof] + pad for r in data] for g in range(3)]
+    return dt, dof, cols[0], cols[1], cols[2]
 
 
 def valid(c, last_seq):
@@ -152,15 +169,16 @@ def main():
     ap.add_argument("--horizon", type=int, default=H, help="lookahead samples (2 to 1024)")
     ap.add_argument("--preroll-ms", type=int, default=300)
     ap.add_argument("--wait-guard-ms", type=int, default=5000)
-    ap.add_argument("--fault", choices=FAULTS,
-                    help="inject a fault into the messages while the guard is busy (tests)")
+    ap.add_argument("--fault", choices=FAULTS + BREACHES,
+                    help="inject a fault into the messages while the guard is busy, or break "
+                         "the contract (tests)")
     ap.add_argument("--fault-at-ms", type=int, default=0, help="from the plan's t = 0 (ms)")
     ap.add_argument("--fault-ticks", type=int, default=4)
     ap.add_argument("--log")
     ap.add_argument("--summary")
     args = ap.parse_args()
     try:
-        dt, pq, pdq, pddq = read_plan(args.trajectory)
+        dt, dof, pq, pdq, pddq = read_plan(args.trajectory)
     except (OSError, ValueError, IndexError) as e:
         print(f"reference_robot: {e}", file=sys.stderr)
         return 2
@@ -219,6 +237,12 @@ def main():
     executed = []
     t = t0
     plan_end_ns = None
+    fault_from = t_plan + args.fault_at_ms * 1_000_000
+
+    def fault_now(tt):
+        """The fault of the tick at tt, if one is injected then."""
+        k = (tt - fault_from) // dt_ns
+        return args.fault if args.fault and 0 <= k < args.fault_ticks else None
     while True:
         t += dt_ns
         ahead = (t - now()) * 1e-9
@@ -248,6 +272,8 @@ def main():
             sp = sample_at(prev, t)
         if not finite(sp):
             sp = None
+        if fault_now(t) == "ignore-guard":
+            sp = None
         if sp is not None:
             from_guard += int(t >= t_plan)
         else:
@@ -259,19 +285,18 @@ def main():
                 sp = (pq[0], rest, rest)
             from_plan += int(t >= t_plan)
         ticks += 1
-        fault = None
-        if args.fault and t >= t_plan + args.fault_at_ms * 1_000_000:
-            fault_tick += 1
-            if fault_tick <= args.fault_ticks:
-                fault = args.fault
-        js_seq += 1
+        fault = fault_now(t)
+        fault_tick += int(t >= fault_from)
         js = JointState(version=VERSION, seq=js_seq, t_ns=t, q=J7(*sp[0]), dq=J7(*sp[1]),
                         ddq=J7(*sp[2]))
         if fault == "time-jump":
             js.t_ns = t + 5_000_000_000
         elif fault == "nan-joint-state":
             js.q[0] = float("nan")
-        pub_js.send_copy(js)
+        if fault != "skip-ticks" or fault_tick % 2:
+            js_seq += 1
+            js.seq = js_seq
+            pub_js.send_copy(js)
         # The plan from the next tick on, on the plan clock.
         first = max(0, (t + dt_ns - t_plan - lag) // dt_ns)
         # Sample 0's time never goes back, also when the lag grows faster than a tick.
@@ -282,6 +307,8 @@ def main():
         if fault == "seq-forward" and fault_tick == 1:
             la_seq += 1000
         la.len, la.seq, la.t0_ns = m, la_seq, t_plan + first * dt_ns
+        if fault == "off-clock-lookahead":
+            la.t0_ns += 50_000_000
         row = ctypes.sizeof(J7)
         for dst, src in ((la.q, flat[0]), (la.dq, flat[1]), (la.ddq, flat[2])):
             ctypes.memmove(ctypes.addressof(dst), ctypes.addressof(src) + first * row, m * row)
@@ -309,13 +336,16 @@ def main():
                "guard_last_state": STATES[status.state] if status and status.state < 5 else None,
                "guard_corrections": status.corrections if status else 0,
                "guard_rejected_inputs": status.rejected_inputs if status else 0,
+               "guard_skipped_ticks": status.skipped_ticks if status else 0,
+               "guard_off_clock_lookaheads": status.off_clock_lookaheads if status else 0,
+               "guard_off_stream_ticks": status.off_stream_ticks if status else 0,
                "guard_states_seen": sorted(states_seen)}
     if args.log:
         with open(args.log, "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["t"] + [f"{g}{k}" for g in ("q", "dq", "ddq") for k in range(1, 8)])
-            for tt, (q, dq, ddq) in executed:
-                w.writerow([repr(tt * 1e-9)] + [repr(x) for x in list(q) + list(dq) + list(ddq)])
+            w.writerow(["t"] + [f"{g}{k}" for g in ("q", "dq", "ddq") for k in range(1, dof + 1)])
+            for tt, sp in executed:
+                w.writerow([repr(tt * 1e-9)] + [repr(x) for v in sp for x in list(v)[:dof]])
     text = json.dumps(summary, indent=2)
     print(text)
     if args.summary:

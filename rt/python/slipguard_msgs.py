@@ -1,4 +1,4 @@
-"""slipguard shared-memory payloads (layout version 3; README "Shared-memory messages" and changelog)
+"""slipguard shared-memory payloads (layout version 4; docs/protocol.md)
 as ctypes structures.
 
 The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by
@@ -6,7 +6,7 @@ rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, r
 """
 import ctypes
 
-VERSION = 3
+VERSION = 4
 DOF = 7
 H = 1024
 
@@ -87,7 +87,7 @@ class Corrected(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """slipguard::Status, guard -> anyone, every cycle (96 bytes)."""
+    """slipguard::Status, guard -> anyone, every cycle (120 bytes)."""
 
     @staticmethod
     def type_name():
@@ -108,6 +108,10 @@ class Status(ctypes.Structure):
         ("corrections", ctypes.c_uint64),
         ("rejected_inputs", ctypes.c_uint64),
         ("lag_ns", ctypes.c_int64),  # robot behind the plan clock now; version 2
+        # contract breaches so far (version 4; docs/protocol.md "Contract checks")
+        ("skipped_ticks", ctypes.c_uint64),
+        ("off_clock_lookaheads", ctypes.c_uint64),
+        ("off_stream_ticks", ctypes.c_uint64),
     ]
 
 

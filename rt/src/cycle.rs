@@ -337,6 +337,47 @@ pub fn corrected_view(c: &Corrected) -> Option<CorrectedRef<'_>> {
 /// Rejections kept for the exit report (the newest overwrite the oldest).
 pub const REJECTIONS_KEPT: usize = 64;
 
+/// The largest difference (rad, any joint) between a joint state's setpoint and the sample
+/// the guard had published for its tick that is not counted in
+/// [`Status::off_stream_ticks`]: a robot that executes the guard's samples reports them
+/// exactly (they are copied, not recomputed).
+pub const OFF_STREAM_TOL: f64 = 1e-6;
+
+/// How many ticks after the robot's next tick a lookahead's sample 0 may move on the robot's
+/// clock before it counts in [`Status::off_clock_lookaheads`] (20, a stale input's cycles):
+/// the robot reckons the plan time from the lag of the newest `Corrected` it holds, older
+/// than the guard's by as many cycles as the guard was late, while a slow-down makes the lag
+/// grow by up to a tick a tick; and a robot catching up after a stall may publish several
+/// ticks between the guard's reads of its joint state and its lookahead. With 4 ticks,
+/// conforming robots were counted 1–3 times a run on a loaded machine. (A plan that starts
+/// later, sent before it starts, keeps its sample 0 where it is and is not counted.)
+pub const OFF_CLOCK_TICKS: u64 = 20;
+
+/// Ticks of published samples kept to compare with the robot's joint states (the first
+/// [`STREAM_SAMPLES`] samples of every `Corrected`, by robot time).
+const STREAM_KEPT: usize = 128;
+/// Samples of each `Corrected` kept (from its first).
+const STREAM_SAMPLES: usize = 64;
+
+/// A published sample: its robot time (ns) and positions (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Published {
+    t_ns: u64,
+    q: Joints,
+}
+
+/// The guard's contract checks of the robot (see [`Status::skipped_ticks`],
+/// [`Status::off_clock_lookaheads`], [`Status::off_stream_ticks`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Breaches {
+    /// Robot ticks without a joint state.
+    pub skipped_ticks: u64,
+    /// Lookaheads that do not cover the robot's next tick on its clock.
+    pub off_clock_lookaheads: u64,
+    /// Joint states whose setpoint is not the guard's published sample for their tick.
+    pub off_stream_ticks: u64,
+}
+
 /// The guard cycle. See the module documentation.
 #[derive(Debug)]
 pub struct GuardCycle {
@@ -375,6 +416,11 @@ pub struct GuardCycle {
     rejections: [Option<Rejection>; REJECTIONS_KEPT],
     corrections: [Option<OnlineCorrection>; REJECTIONS_KEPT],
     corrections_made: usize,
+    breaches: Breaches,
+    /// The samples published for the robot's next ticks, by `(t_ns / dt_ns) % STREAM_KEPT`.
+    published: [Option<Published>; STREAM_KEPT],
+    /// The spacing of the samples in `published` (ns; 0 before the first `Corrected`).
+    published_dt_ns: u64,
 }
 
 fn version(v: u32) -> Result<(), InputFault> {
@@ -421,6 +467,90 @@ impl GuardCycle {
             rejections: [None; REJECTIONS_KEPT],
             corrections: [None; REJECTIONS_KEPT],
             corrections_made: 0,
+            breaches: Breaches::default(),
+            published: [None; STREAM_KEPT],
+            published_dt_ns: 0,
+        }
+    }
+
+    /// The robot's contract breaches so far (also in every `Status`).
+    pub fn breaches(&self) -> Breaches {
+        self.breaches
+    }
+
+    /// Counts the contract breaches an accepted joint state shows, against the one before
+    /// it from the same robot (`last`: its `seq` and time) and what the guard published.
+    fn check_joint_state(&mut self, js: &JointState, last: Option<(u64, u64)>) {
+        if let (Some((seq, t_ns)), Some((_, dt, _))) = (last, self.guard.horizon())
+            && dt > 0
+        {
+            let ticks = (js.t_ns.saturating_sub(t_ns) + dt / 2) / dt;
+            self.breaches.skipped_ticks += ticks.saturating_sub(js.seq.saturating_sub(seq));
+        }
+        let dt = self.published_dt_ns;
+        if dt == 0 {
+            return;
+        }
+        let slot = usize::try_from((js.t_ns / dt) % STREAM_KEPT as u64).unwrap_or(0);
+        if let Some(Some(p)) = self.published.get(slot)
+            && p.t_ns == js.t_ns
+            && p.q
+                .iter()
+                .zip(&js.q)
+                .any(|(a, b)| (a - b).abs() > OFF_STREAM_TOL)
+        {
+            self.breaches.off_stream_ticks += 1;
+        }
+    }
+
+    /// Counts a lookahead (`len` ≥ 2 samples from `t0_ns`, `dt_ns` apart, on the plan clock)
+    /// that is off the robot's clock (the robot's, from a joint state of this cycle): it ends
+    /// more than a tick before the robot's tick (a plan's last lookahead ends at it, or
+    /// within a tick of it under a lag of a fraction of a tick), or its sample 0
+    /// moved on from the last lookahead's (`last_t0_ns`) to more than [`OFF_CLOCK_TICKS`]
+    /// ticks past the robot's next tick.
+    fn check_lookahead_clock(
+        &mut self,
+        la: (u64, u64, usize),
+        last_t0_ns: Option<u64>,
+        now_ns: u64,
+    ) {
+        let (t0_ns, dt_ns, len) = la;
+        // Judged against a joint state of this cycle only: the robot's clock is then known
+        // (after a refused one it is a tick or more behind the lookahead).
+        if self.js.cycle != self.cycle || dt_ns == 0 || len < 2 {
+            return;
+        }
+        let moved = last_t0_ns.is_some_and(|t| t0_ns > t);
+        let lag = u64::try_from(self.guard.lag_ns(now_ns)).unwrap_or(0);
+        let first = t0_ns.saturating_add(lag);
+        let last = first.saturating_add(dt_ns.saturating_mul(len as u64 - 1));
+        let next = self.robot_now_ns.saturating_add(dt_ns);
+        let ahead = first > next.saturating_add(OFF_CLOCK_TICKS.saturating_mul(dt_ns));
+        // A plan's last lookahead ends at the robot's tick, or within a tick before it
+        // when the lag is not a whole number of ticks.
+        let ended = last.saturating_add(dt_ns) < self.robot_now_ns;
+        if (moved && ahead) || ended {
+            self.breaches.off_clock_lookaheads += 1;
+        }
+    }
+
+    /// Keeps the first samples of the `Corrected` just written, for the robot's next ticks.
+    fn keep_published(&mut self, c: &Corrected) {
+        if c.dt_ns == 0 {
+            return;
+        }
+        if c.dt_ns != self.published_dt_ns {
+            self.published = [None; STREAM_KEPT];
+            self.published_dt_ns = c.dt_ns;
+        }
+        let n = (c.len as usize).min(STREAM_SAMPLES);
+        for (i, q) in c.q.iter().take(n).enumerate() {
+            let t_ns = c.t0_ns.saturating_add(c.dt_ns.saturating_mul(i as u64));
+            let slot = usize::try_from((t_ns / c.dt_ns) % STREAM_KEPT as u64).unwrap_or(0);
+            if let Some(p) = self.published.get_mut(slot) {
+                *p = Some(Published { t_ns, q: *q });
+            }
         }
     }
 
@@ -524,11 +654,16 @@ impl GuardCycle {
             self.adopt_pending = true;
             self.adopt_waited = 0;
             self.robot_resets += 1;
+            // What the guard published was for the old robot.
+            self.published = [None; STREAM_KEPT];
         }
         if self.js.cycle == 0 {
             // The first robot: the guard's clock is its from now on.
             self.clock_ns = 0;
         }
+        let last = (self.js.cycle > 0 && self.js.publisher == Some(publisher))
+            .then_some((self.js.seq, self.js.t_ns));
+        self.check_joint_state(js, last);
         self.js.accept(publisher, js.seq, js.t_ns, self.cycle);
         self.robot_now_ns = js.t_ns;
         self.robot_q = js.q;
@@ -594,6 +729,8 @@ impl GuardCycle {
                 }),
             };
             self.guard.ingest(&view, now_ns)?;
+            let last_t0 = (same_publisher && self.la.cycle > 0).then_some(self.la.t_ns);
+            self.check_lookahead_clock((la.t0_ns, la.dt_ns, len), last_t0, now_ns);
         }
         self.la.accept(publisher, la.seq, la.t0_ns, self.cycle);
         Ok(())
@@ -809,6 +946,9 @@ impl GuardCycle {
             corrected.lag_ns = self.guard.lag_ns(t0);
             corrected.dt_ns = dt;
             written = n > 0;
+            if written {
+                self.keep_published(corrected);
+            }
         }
         let horizon_state = report.map(|r| match r.state {
             HorizonState::Ok => state::OK,
@@ -844,6 +984,9 @@ impl GuardCycle {
             corrections: self.guard.total_corrections(),
             rejected_inputs: self.rejected,
             lag_ns: self.guard.lag_ns(now),
+            skipped_ticks: self.breaches.skipped_ticks,
+            off_clock_lookaheads: self.breaches.off_clock_lookaheads,
+            off_stream_ticks: self.breaches.off_stream_ticks,
         };
         CycleOutcome {
             state: st,

@@ -1,8 +1,8 @@
-//! The iceoryx2 publish-subscribe services of the README's "The online guard": `PREFIX/joint_state`,
+//! The iceoryx2 publish-subscribe services of `docs/protocol.md`: `PREFIX/joint_state`,
 //! `PREFIX/lookahead`, `PREFIX/corrected`, `PREFIX/status`, with the payloads of
 //! [`crate::messages`] and no user header; and `PREFIX/executing` (payload `Corrected`,
 //! robot → guard): the corrected horizon the robot is executing, which a restarted guard
-//! takes over (see the README's "Restarts"). Everything here is set-up or a thin wrapper; the
+//! takes over (see `docs/protocol.md`, "Restarts"). Everything here is set-up or a thin wrapper; the
 //! per-cycle calls are [`newest`] (drains a subscriber, keeps the newest sample) and
 //! [`publish`] (loans a sample, zeroes it, lets the caller fill it, sends it).
 //!

@@ -1,4 +1,4 @@
-//! Shared-memory payloads of the README's "Shared-memory messages" and "The online guard": `#[repr(C)]`,
+//! Shared-memory payloads of the robot protocol (`docs/protocol.md`): `#[repr(C)]`,
 //! fixed-size, native-endian (little-endian on every supported machine), `version` first.
 //! Times are `CLOCK_MONOTONIC` nanoseconds of the robot's machine; joint values are rad,
 //! rad/s, rad/s². `rt/include/slipguard.h` (C) and `rt/python/slipguard_msgs.py` (ctypes)
@@ -9,7 +9,7 @@ use std::mem::{offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of every payload.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 /// Joint slots of every payload: 7, the Panda's and the FR3's joints. A 6-joint arm (a UR5e
 /// from a URDF) uses slots 1–6 and leaves the seventh at exactly 0 in every `q`, `dq` and
 /// `ddq`; the guard refuses a message with anything else there (status `BAD_INPUT`) and
@@ -136,7 +136,7 @@ pub struct Corrected {
     pub flags: [u8; H],
 }
 
-/// `slipguard::Status`, guard → anyone, every cycle (96 bytes).
+/// `slipguard::Status`, guard → anyone, every cycle (120 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("slipguard::Status")]
@@ -170,6 +170,21 @@ pub struct Status {
     /// How far the robot runs behind the plan clock now because the guard slowed the plan
     /// down (ns, ≥ 0), as in [`Corrected::lag_ns`] (layout version 2).
     pub lag_ns: i64,
+    /// Contract breaches (layout version 4): robot ticks without a joint state so far —
+    /// accepted joint states whose time advanced by more ticks (of the lookahead's `dt_ns`)
+    /// than their `seq` did. A lost Franka command (a 2 ms `Duration`) counts.
+    pub skipped_ticks: u64,
+    /// Contract breaches (layout version 4): accepted lookaheads off the
+    /// robot's clock: the last sample (at `t0_ns + i·dt_ns + lag_ns`) more than a tick before
+    /// the robot's tick,
+    /// or sample 0 moved on to more than
+    /// [`crate::cycle::OFF_CLOCK_TICKS`] (20) ticks past the robot's next tick.
+    pub off_clock_lookaheads: u64,
+    /// Contract breaches (layout version 4): accepted joint states whose setpoint differs
+    /// (more than [`crate::cycle::OFF_STREAM_TOL`] rad on a joint) from the sample the guard
+    /// had published for that tick: the robot executed something else (its plan, a blend,
+    /// an extrapolation).
+    pub off_stream_ticks: u64,
 }
 
 /// One field's name and byte offset, for layout checks.
@@ -200,7 +215,7 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
         (
             "Status",
             size_of::<Status>(),
-            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns),
+            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns, skipped_ticks, off_clock_lookaheads, off_stream_ticks),
         ),
     ]
 }
@@ -211,5 +226,5 @@ const _: () = assert!(size_of::<Lookahead>() == 48 + 3 * H * DOF * 8);
 const _: () = assert!(offset_of!(Lookahead, q) == 48);
 const _: () = assert!(size_of::<Corrected>() == 56 + 3 * H * DOF * 8 + H);
 const _: () = assert!(offset_of!(Corrected, flags) == 56 + 3 * H * DOF * 8);
-const _: () = assert!(size_of::<Status>() == 96);
+const _: () = assert!(size_of::<Status>() == 120);
 const _: () = assert!(offset_of!(Status, min_margin) == 56);

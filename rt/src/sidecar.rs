@@ -133,6 +133,10 @@ pub struct SidecarStats {
     /// robot's offset state settled to rest (`RobotState`).
     #[serde(default)]
     pub adopted_from: Option<crate::cycle::Adoption>,
+    /// The robot's contract breaches (docs/protocol.md, "Contract checks"): ticks without a
+    /// joint state, lookaheads off the robot's clock, ticks off the guard's stream.
+    #[serde(default)]
+    pub breaches: crate::cycle::Breaches,
 }
 
 /// One correction, for the report.
@@ -332,6 +336,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         realtime: rt.to_string(),
         adopted_offset: cycle.adopted_offset(),
         adopted_from: cycle.adopted_from(),
+        breaches: cycle.breaches(),
         rejections: cycle
             .rejections()
             .map(|r| {
@@ -374,6 +379,13 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         );
         for r in &stats.rejections {
             eprintln!("  rejected: {r}");
+        }
+        let b = &stats.breaches;
+        if b.skipped_ticks + b.off_clock_lookaheads + b.off_stream_ticks > 0 {
+            eprintln!(
+                "  the robot broke the protocol (docs/protocol.md, \"Contract checks\"): {} ticks without a joint state, {} lookaheads off its clock, {} ticks off the guard's stream",
+                b.skipped_ticks, b.off_clock_lookaheads, b.off_stream_ticks
+            );
         }
     }
     if let Some(p) = &args.stats {

@@ -86,7 +86,7 @@ pub struct SimArgs {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.4))]
     pub replan_duration: f64,
     /// How far ahead of the robot's plan position a replan starts (ms). Changes that
-    /// start nearer than about 0.4 s leave the guard too little time on Task 1 (README,
+    /// start nearer than about 0.4 s leave the guard too little time on Task 1 (`docs/online.md`,
     /// "Replanning").
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 400))]
     pub replan_lead_ms: u64,

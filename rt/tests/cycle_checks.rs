@@ -303,3 +303,60 @@ fn a_plan_revision_is_trusted_only_from_the_publisher_whose_lookahead_came_last(
     assert!(taken, "publisher 3 never followed");
     assert_eq!(output_at(&r, 100)[0], panda::Q_READY[0] + 1e-6, "taken");
 }
+
+/// The contract checks (docs/protocol.md, "Contract checks"), counted exactly: a robot that
+/// keeps the page has none; a tick without a joint state, a lookahead whose sample 0 runs
+/// 30 ticks ahead of the robot's clock, and setpoints 1 mrad off the guard's samples are each
+/// counted once per occurrence; a guard that misses messages (their `seq` moves with their
+/// time) and a plan sent 300 ms before it starts are not breaches.
+#[test]
+fn contract_breaches_are_counted_exactly_and_a_conforming_robot_has_none() {
+    let mut c = cycle();
+    let mut r = Still::new();
+    for _ in 0..30 {
+        assert_eq!(r.cycle(&mut c, 2, |_| {}), state::OK);
+    }
+    let none = slipguard_rt::cycle::Breaches::default();
+    assert_eq!(c.breaches(), none);
+    // The guard missed two of the robot's messages: not the robot's doing.
+    r.now += 2 * DT;
+    r.seq += 2;
+    r.cycle(&mut c, 2, |_| {});
+    assert_eq!(c.breaches(), none);
+    // Three ticks the robot did not publish (its clock moved 4 ticks, its seq 1).
+    r.now += 3 * DT;
+    r.cycle(&mut c, 2, |_| {});
+    assert_eq!(c.breaches().skipped_ticks, 3);
+    assert_eq!(r.status.skipped_ticks, 3, "in Status");
+    // Setpoints 1 mrad off the guard's samples on five ticks.
+    let q0 = r.js.q[0];
+    for _ in 0..5 {
+        r.js.q[0] = q0 + 1e-3;
+        r.cycle(&mut c, 2, |_| {});
+    }
+    r.js.q[0] = q0;
+    for _ in 0..5 {
+        r.cycle(&mut c, 2, |_| {});
+    }
+    assert_eq!(c.breaches().off_stream_ticks, 5);
+    assert_eq!(r.status.off_stream_ticks, 5, "in Status");
+    // A lookahead 30 ticks ahead of the robot's clock on four ticks.
+    for _ in 0..4 {
+        r.cycle(&mut c, 2, |m| m.t0_ns += 30 * DT);
+    }
+    assert_eq!(c.breaches().off_clock_lookaheads, 4);
+    assert_eq!(r.status.off_clock_lookaheads, 4, "in Status");
+    assert_eq!(
+        (c.breaches().skipped_ticks, c.breaches().off_stream_ticks),
+        (3, 5)
+    );
+
+    // A plan that starts 300 ms from now, sent from now on: its sample 0 stays put.
+    let mut c = cycle();
+    let mut r = Still::new();
+    let start = r.now + 300 * DT;
+    for _ in 0..50 {
+        r.cycle(&mut c, 2, |m| m.t0_ns = start);
+    }
+    assert_eq!(c.breaches(), none);
+}

@@ -1,7 +1,7 @@
 //! What iceoryx2 0.10 allocates in the calls a guard cycle makes, measured with a counting
 //! allocator (this thread only): `receive()` on a connected subscriber, and a publisher's
 //! `loan_uninit()` + `send()` (through `ipc::publish`). The numbers are printed and written
-//! in the README; the test fails if receiving starts to allocate or if publishing allocates
+//! in `docs/online.md`; the test fails if receiving starts to allocate or if publishing allocates
 //! more than once per sample.
 
 mod counting;

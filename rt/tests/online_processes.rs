@@ -155,7 +155,7 @@ fn run_processes(
         assert_eq!(end_gap, 0.0, "ends where the plan ends");
     } else {
         // Not asserted under replanning: there the guard can end with an offset it never
-        // released (README, "Replanning"); printed so that the run says so.
+        // released (`docs/online.md`, "Replanning"); printed so that the run says so.
         println!("{tag}: the executed end is {end_gap:.4} rad from the plan's end");
     }
     // Continuity: every executed step within what the robot's limits allow in one step.
@@ -190,6 +190,12 @@ fn run_processes(
         "the guard did something"
     );
     assert_eq!(stats["rejected_inputs"].as_u64(), Some(0));
+    // The project's robot side keeps the protocol page: the guard reports no breach.
+    assert_eq!(
+        stats["breaches"],
+        serde_json::json!({"skipped_ticks": 0, "off_clock_lookaheads": 0, "off_stream_ticks": 0}),
+        "the guard's contract checks of sim ({tag})"
+    );
     sum
 }
 
@@ -229,7 +235,7 @@ fn sidecar_and_sim_processes_hold_the_ur5e_swing_on_six_joints() {
 /// from 0.4 s ahead of the robot on, 20 times a second, so that every lookahead after a
 /// replan differs from the one before over the rest of the horizon. The slip is still
 /// corrected; the executed trajectory is still clean from scratch and continuous within
-/// the limits. (With changes that start 0.1–0.3 s ahead it is not: README, "Replanning".)
+/// the limits. (With changes that start 0.1–0.3 s ahead it is not: `docs/online.md`, "Replanning".)
 #[test]
 fn a_plan_that_changes_every_50_ms_is_still_held_clean() {
     let s = scenario(Task::Task1).unwrap();

@@ -60,3 +60,75 @@ fn the_protocol_pages_payload_tables_are_the_rust_layout() {
         assert_eq!(fields, &want, "{cname}: fields and offsets on the page");
     }
 }
+
+/// The reference robot (`rt/python/reference_robot.py`, a robot written from the page alone)
+/// declares its own ctypes structs, layout version, state names and service buffers: they
+/// must be the page's, read from the page's tables.
+#[test]
+fn the_reference_robot_declares_what_the_page_says() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/python");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/protocol.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    // Importing it needs no iceoryx2 (imported in main).
+    let script = "import json, ctypes, reference_robot as r\n\
+        print(json.dumps({'version': r.VERSION, 'states': r.STATES,\n\
+          'payloads': [[c.__name__, ctypes.sizeof(c), [[f, getattr(c, f).offset] for f, _ in c._fields_]]\n\
+                       for c in (r.JointState, r.Lookahead, r.Corrected, r.Status)]}))";
+    let out = std::process::Command::new("python3")
+        .current_dir(dir)
+        .args(["-c", script])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "python3 reference_robot: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["version"], VERSION, "reference_robot.VERSION");
+    let page = page_tables(&text);
+    let robot: Vec<PageTable> = v["payloads"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let fields = p[2]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|f| {
+                    (
+                        f[0].as_str().unwrap().to_string(),
+                        f[1].as_u64().unwrap() as usize,
+                    )
+                })
+                .collect();
+            (
+                p[0].as_str().unwrap().to_string(),
+                p[1].as_u64().unwrap() as usize,
+                fields,
+            )
+        })
+        .collect();
+    assert_eq!(
+        robot, page,
+        "reference_robot.py's structs vs docs/protocol.md's tables"
+    );
+    // The Status table's state row: "0 OK, 1 CORRECTED, ...".
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| state | u32 | 4 |"))
+        .expect("the Status table's state row");
+    let names: Vec<&str> = row
+        .split('|')
+        .nth(4)
+        .unwrap()
+        .split(',')
+        .map(|s| s.trim().split_once(' ').unwrap().1)
+        .collect();
+    assert_eq!(
+        v["states"],
+        serde_json::json!(names),
+        "reference_robot.STATES"
+    );
+}

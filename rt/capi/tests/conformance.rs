@@ -6,7 +6,7 @@
 //! Cases: Task 2 on the Panda (the guard slows the plan down) and Task 1 (it reorients the
 //! object), each with 1024 and 512 lookahead samples 1 ms apart; the FR3's Task 1 (slowed);
 //! the Panda's Task 1 with the sidecar SIGKILLed and restarted mid-run, and with each fault
-//! class of the README's failure table injected by the robot while the guard corrects (a
+//! class of the failure table (`docs/online.md`) injected by the robot while the guard corrects (a
 //! NaN, a limit, a bad `len` in the lookahead, its `seq` back and ahead, the joint state's
 //! time ahead, no lookahead for 50 ticks, a NaN in the joint state). Each: after start-up
 //! every tick comes from the guard's stream; every executed step is within the robot's
@@ -24,8 +24,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use slipguard::io::{joint_csv, write_text};
-use slipguard::robot::panda;
+use slipguard::io::{joint_csv, read_grasp, write_text};
 use slipguard::scenario::{Task, scenario};
 use slipguard_test_support::worst_backward_differences;
 
@@ -49,35 +48,75 @@ fn python() -> Option<String> {
     Some(py)
 }
 
+/// The arm of a case.
+#[derive(Clone, Copy, PartialEq)]
+enum Arm {
+    Panda,
+    Fr3,
+    /// The UR5e swing (six joints, from a URDF; the case's task is not used).
+    Ur5e,
+}
+
+/// What a case breaks of the contract on purpose (`reference_robot.py --fault`), and what
+/// the guard must then report in `Status` (the summary's field, at least how many).
+struct Breach {
+    kind: &'static str,
+    /// From this far into the plan (ms), for this many ticks.
+    at_ms: u64,
+    ticks: u64,
+    field: &'static str,
+    at_least: u64,
+}
+
 /// One conformance case.
 struct Case {
     name: &'static str,
     task: Task,
-    fr3: bool,
+    arm: Arm,
     horizon: usize,
     /// Kill the sidecar this long after the robot starts and start a new one at once.
     restart_after_ms: Option<u64>,
     /// A fault the robot injects: its kind (`reference_robot.py --fault`) and for how many
     /// ticks, from 400 ms into the plan (the guard's correction of Task 1 is under way).
     fault: Option<(&'static str, u64)>,
+    /// A breach of the contract: the case then checks only that the guard reports it.
+    breach: Option<Breach>,
+}
+
+/// The grasp file and the plan of `case`, written to files: (grasp, plan, the plan's last
+/// pose in 7 slots).
+fn files(case: &Case, n: usize) -> (PathBuf, PathBuf, [f64; 7]) {
+    let (grasp, plan) = (
+        tmp(&format!("ref{n}_grasp.toml")),
+        tmp(&format!("ref{n}_plan.csv")),
+    );
+    let traj = if case.arm == Arm::Ur5e {
+        let (toml, urdf, traj) = slipguard::scenario::ur5e_swing().unwrap();
+        let arm = format!("ref{n}_ur5e.urdf");
+        write_text(&grasp, &toml.replace("ur5e.urdf", &arm)).unwrap();
+        write_text(&tmp(&arm), urdf).unwrap();
+        traj
+    } else {
+        let s = scenario(case.task).unwrap();
+        let text = if case.arm == Arm::Fr3 {
+            s.grasp_toml
+                .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
+        } else {
+            s.grasp_toml.to_string()
+        };
+        write_text(&grasp, &text).unwrap();
+        s.trajectory
+    };
+    write_text(&plan, &joint_csv(&traj, true)).unwrap();
+    let (p, dof) = (traj.positions(), traj.dof());
+    let end = std::array::from_fn(|k| if k < dof { p[p.len() - dof + k] } else { 0.0 });
+    (grasp, plan, end)
 }
 
 /// Runs `case` with the reference robot against a real sidecar and checks it; returns what
 /// went wrong, if anything.
 fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
-    let s = scenario(case.task).unwrap();
-    let text = if case.fr3 {
-        s.grasp_toml
-            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
-    } else {
-        s.grasp_toml.to_string()
-    };
-    let (grasp, plan) = (
-        tmp(&format!("ref{n}_grasp.toml")),
-        tmp(&format!("ref{n}_plan.csv")),
-    );
-    write_text(&grasp, &text).unwrap();
-    write_text(&plan, &joint_csv(&s.trajectory, true)).unwrap();
+    let (grasp, plan, end) = files(case, n);
     let plan_margin = analyze(&grasp, &plan);
     let prefix = format!("sg-ref-{}-{n}", std::process::id());
     let mut car = Some(sidecar(&prefix, &grasp));
@@ -89,16 +128,21 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
     let child = Command::new(py)
         .arg(script)
         .args(["--prefix", &prefix, "--horizon", &case.horizon.to_string()])
-        .args(case.fault.map_or(vec![], |(kind, ticks)| {
-            vec![
-                "--fault".to_string(),
-                kind.to_string(),
-                "--fault-at-ms".to_string(),
-                "400".to_string(),
-                "--fault-ticks".to_string(),
-                ticks.to_string(),
-            ]
-        }))
+        .args(
+            case.fault
+                .map(|(kind, ticks)| (kind, 400, ticks))
+                .or(case.breach.as_ref().map(|b| (b.kind, b.at_ms, b.ticks)))
+                .map_or(vec![], |(kind, at_ms, ticks)| {
+                    vec![
+                        "--fault".to_string(),
+                        kind.to_string(),
+                        "--fault-at-ms".to_string(),
+                        at_ms.to_string(),
+                        "--fault-ticks".to_string(),
+                        ticks.to_string(),
+                    ]
+                }),
+        )
         .arg("--trajectory")
         .arg(&plan)
         .arg("--log")
@@ -128,17 +172,10 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&sum).unwrap()).unwrap();
     let q = read_q(&log);
-    let l = if case.fr3 {
-        slipguard::robot::fr3::limits()
-    } else {
-        panda::limits()
-    };
+    let chain = read_grasp(&grasp).unwrap().chain(&grasp).unwrap();
+    let l = chain.limits();
     let w = worst_backward_differences(&q, 1e-3, &l.dq_max, &l.ddq_max, &l.dddq_max);
     let margin = analyze(&grasp, &log);
-    let end: [f64; 7] = {
-        let p = s.trajectory.positions();
-        std::array::from_fn(|k| p[p.len() - 7 + k])
-    };
     let end_error = q
         .last()
         .unwrap()
@@ -150,6 +187,28 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
         "{name}: {summary}; worst v/a/j {w:.3?} of the limits, worst margin {margin:+.4} (plan {plan_margin:+.4}), end {end_error:.1e} rad"
     );
     let mut fail = vec![];
+    let reported = |field: &str| summary[field].as_u64().unwrap_or(u64::MAX);
+    if let Some(b) = &case.breach {
+        // The run breaks the contract: the guard must say so (what it does to the motion
+        // is not judged; the robot broke the rules the guarantees rest on).
+        if reported(b.field) < b.at_least {
+            fail.push(format!(
+                "{name}: the guard did not report the breach ({} < {}): {summary}",
+                b.field, b.at_least
+            ));
+        }
+        return fail;
+    }
+    // A robot that keeps the contract is never reported as breaking it.
+    for field in [
+        "guard_skipped_ticks",
+        "guard_off_clock_lookaheads",
+        "guard_off_stream_ticks",
+    ] {
+        if reported(field) != 0 && case.restart_after_ms.is_none() {
+            fail.push(format!("{name}: reported as {field}: {summary}"));
+        }
+    }
     if plan_margin <= 0.0 {
         fail.push(format!(
             "{name}: the plan does not slip ({plan_margin:+.4})"
@@ -200,30 +259,52 @@ fn a_robot_written_from_the_protocol_page_holds_the_tasks_with_its_lookahead_fro
     let Some(py) = python() else {
         return;
     };
-    let case = |name, task, fr3, horizon| Case {
+    let case = |name, task, arm, horizon| Case {
         name,
         task,
-        fr3,
+        arm,
         horizon,
         restart_after_ms: None,
         fault: None,
+        breach: None,
     };
     let fault = |name, kind, ticks| Case {
         fault: Some((kind, ticks)),
-        ..case(name, Task::Task1, false, 1024)
+        ..case(name, Task::Task1, Arm::Panda, 1024)
+    };
+    let breach = |name, kind, at_ms, ticks, field, at_least| Case {
+        breach: Some(Breach {
+            kind,
+            at_ms,
+            ticks,
+            field,
+            at_least,
+        }),
+        ..case(name, Task::Task1, Arm::Panda, 1024)
     };
     let cases = [
-        case("Task 2, Panda, 1024 x 1 ms", Task::Task2, false, 1024),
-        case("Task 2, Panda, 512 x 1 ms", Task::Task2, false, 512),
-        case("Task 1, Panda, 1024 x 1 ms", Task::Task1, false, 1024),
-        case("Task 1, Panda, 512 x 1 ms", Task::Task1, false, 512),
-        case("Task 1, FR3, 1024 x 1 ms (slowed)", Task::Task1, true, 1024),
+        case("Task 2, Panda, 1024 x 1 ms", Task::Task2, Arm::Panda, 1024),
+        case("Task 2, Panda, 512 x 1 ms", Task::Task2, Arm::Panda, 512),
+        case("Task 1, Panda, 1024 x 1 ms", Task::Task1, Arm::Panda, 1024),
+        case("Task 1, Panda, 512 x 1 ms", Task::Task1, Arm::Panda, 512),
+        case(
+            "Task 1, FR3, 1024 x 1 ms (slowed)",
+            Task::Task1,
+            Arm::Fr3,
+            1024,
+        ),
+        case(
+            "UR5e swing, six joints, 1024 x 1 ms",
+            Task::Task1,
+            Arm::Ur5e,
+            1024,
+        ),
         Case {
             restart_after_ms: Some(600),
             ..case(
                 "Task 1, Panda, the sidecar killed and restarted mid-run",
                 Task::Task1,
-                false,
+                Arm::Panda,
                 1024,
             )
         },
@@ -243,6 +324,36 @@ fn a_robot_written_from_the_protocol_page_holds_the_tasks_with_its_lookahead_fro
         fault("Task 1, the joint state 5 s ahead", "time-jump", 4),
         fault("Task 1, no lookahead for 50 ticks", "stale-lookahead", 50),
         fault("Task 1, a NaN in the joint state", "nan-joint-state", 4),
+        // Breaches of the contract, reported in Status (the guard reads the newest message
+        // a cycle, so it sees some of the lookaheads and joint states only; a skipped tick
+        // shows in the next joint state's seq): no joint state on every other tick
+        // for 40 ticks (20 skipped), the lookahead 50 ms ahead of the robot's clock for 30 ticks, the
+        // plan executed instead of the guard's samples for 30 ticks of its correction (the
+        // executed run leaves the plan from 485 ms on).
+        breach(
+            "breach: a joint state skipped every other tick",
+            "skip-ticks",
+            400,
+            40,
+            "guard_skipped_ticks",
+            15,
+        ),
+        breach(
+            "breach: the lookahead on another clock",
+            "off-clock-lookahead",
+            400,
+            30,
+            "guard_off_clock_lookaheads",
+            5,
+        ),
+        breach(
+            "breach: the plan executed instead of the guard's samples",
+            "ignore-guard",
+            600,
+            30,
+            "guard_off_stream_ticks",
+            5,
+        ),
     ];
     let failures: Vec<String> = cases
         .iter()

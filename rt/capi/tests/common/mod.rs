@@ -69,16 +69,25 @@ pub fn sidecar(prefix: &str, grasp: &Path) -> Proc {
     )
 }
 
-/// The joint positions (rad) of a joint CSV a robot loop logged (`t,q1..q7[,..]`): one row
-/// per cycle.
+/// The joint positions (rad) of a joint CSV a robot loop logged (`t,q1..qN[,dq..,ddq..]`,
+/// N = 6 or 7): one row per cycle, in 7 slots (a 6-joint arm's seventh 0).
 pub fn read_joint_log(path: &Path) -> Vec<[f64; 7]> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .skip(1)
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap_or_default();
+    let dof = head
+        .split(',')
+        .filter(|h| h.trim().starts_with('q'))
+        .count();
+    assert!(
+        dof == 6 || dof == 7,
+        "{}: line 1: expected 6 or 7 q columns, found `{head}`",
+        path.display()
+    );
+    lines
         .map(|l| {
             let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-            std::array::from_fn(|k| v[k])
+            std::array::from_fn(|k| if k < dof { v[k] } else { 0.0 })
         })
         .collect()
 }
