@@ -533,16 +533,19 @@ impl RobotSide {
             / p.dt_ns.max(1);
         let next =
             usize::try_from(next.saturating_sub(self.opts.lookahead_slack)).unwrap_or(usize::MAX);
-        let first = (next / step * step).max(self.last_first).min(n - 1);
-        self.last_first = first;
         // A plan that ends at rest is held there: the window goes on with its last pose at
         // rest, so that the guard sees a full horizon to the end (one that does not end at
-        // rest shrinks to its last sample).
+        // rest shrinks to its last sample), and past the end it moves on with the robot's
+        // time, so that the guard can bring back what it still holds (an offset it could not
+        // release before the end) on a horizon that keeps reaching ahead.
         let (Some(q_end), Some(dq_end), Some(ddq_end)) = (p.q.last(), p.dq.last(), p.ddq.last())
         else {
             return false;
         };
         let at_rest = dq_end.iter().chain(ddq_end).all(|x| x.abs() < 1e-12);
+        let first = (next / step * step).max(self.last_first);
+        let first = if at_rest { first } else { first.min(n - 1) };
+        self.last_first = first;
         let len = if at_rest {
             self.opts.horizon
         } else {

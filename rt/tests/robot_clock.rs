@@ -12,50 +12,14 @@
 //! left the guard planning on the sidecar's clock: its slow-down was never in place and the
 //! executed worst margin was +0.105 (the plan's +0.083).
 
+mod common;
+
+use common::robot_loop::{self, DT_NS, Run, Setup};
 use slipguard::grasp::Gsfs;
 use slipguard::io::parse_grasp;
-use slipguard::margin::evaluate;
-use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
-use slipguard::predict::Predictor;
 use slipguard::robot::fr3;
 use slipguard::scenario::{Task, scenario};
-use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
-use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status};
-use slipguard_rt::robot::{LAG_SLACK, RobotOptions, RobotSide};
-use slipguard_rt::sidecar::zeroed;
-use slipguard_test_support::worst_backward_differences;
-
-const DT_NS: u64 = 1_000_000;
-
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
-}
-
-/// What one run did.
-#[derive(Debug)]
-struct Run {
-    /// Worst backward differences of the commanded positions per robot cycle, as fractions
-    /// of the FR3's velocity, acceleration and jerk limits.
-    worst: [f64; 3],
-    /// Worst margin of the commanded trajectory, re-analysed.
-    worst_margin: f64,
-    /// The plan's own worst margin.
-    plan_margin: f64,
-    /// Distance of the last command from the plan's last pose (rad).
-    end_error: f64,
-    corrections: u64,
-    lag_ms: f64,
-    blends: u64,
-    lost_ticks: u64,
-    /// Plan ticks executed from the robot's own plan (the guard's stream did not cover them).
-    from_plan: u64,
-    /// `Corrected` messages (from the plan's start on) that do not cover the robot's next
-    /// tick.
-    uncovered: u64,
-}
+use slipguard_rt::robot::{LAG_SLACK, RobotOptions};
 
 /// Plays the FR3's Task 1: the robot's tick `k` comes `wall_per_tick_ns` of the sidecar's
 /// clock after the last and is `gap(k)` robot ticks long; the sidecar runs a cycle every
@@ -96,133 +60,13 @@ fn play_task(
         slipguard::robot::panda::chain()
     };
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let guard = OnlineGuard::new(
-        chain.clone(),
-        g.object(),
-        gs.clone(),
-        OnlineOptions::default(),
-    )
-    .unwrap();
-    let mut cycle = GuardCycle::new(guard, CycleConfig::default());
-    let t = &s.trajectory;
-    let mut robot = RobotSide::new(
-        rows(t.positions()),
-        rows(t.velocities()),
-        rows(t.accelerations()),
-        DT_NS,
-        chain.limits(),
-        opts,
-    )
-    .unwrap();
-    let start = 10_000_000_000u64;
-    let t_plan = start + 300 * DT_NS;
-    robot.set_plan_start(t_plan);
-    let mut la: Box<Lookahead> = Box::new(zeroed());
-    let mut corrected: Box<Corrected> = Box::new(zeroed());
-    let mut status: Status = zeroed();
-    let mut js: JointState = zeroed();
-    let (mut new_js, mut new_la, mut new_corrected) = (false, false, false);
-    // `Corrected` messages on their way to the robot, with the robot tick they arrive at.
-    let mut in_flight: std::collections::VecDeque<(u64, Box<Corrected>)> = Default::default();
-    let mut uncovered = 0u64;
-    // Commanded positions per robot cycle from the plan's start on, the lost ones filled in
-    // as the control box extrapolates them (3q₀ − 3q₁ + q₂, written out here), and the
-    // commanded states for the re-analysis.
-    let mut cycles: Vec<Joints> = Vec::new();
-    let mut exec: Vec<[Joints; 3]> = Vec::new();
-    let (mut robot_t, mut robot_wall, mut guard_wall, mut k) = (start, start, start, 0u64);
-    let mut last_cmd: Option<[Joints; 3]> = None;
-    while !robot.done(robot_t) {
-        if guard_wall <= robot_wall {
-            let input = CycleInput {
-                now_ns: guard_wall,
-                joint_state: std::mem::take(&mut new_js).then_some((&js, 7)),
-                lookahead: std::mem::take(&mut new_la).then_some((&*la, 8)),
-                executing: None,
-            };
-            if cycle.run(input, &mut corrected, &mut status).corrected {
-                new_corrected = true;
-                // The robot's next tick: the guard's stream must start at it or before.
-                if robot_t >= t_plan && corrected.len > 0 && corrected.t0_ns > robot_t + DT_NS {
-                    uncovered += 1;
-                }
-                if delay > 0 {
-                    in_flight.push_back((k + delay, corrected.clone()));
-                }
-            }
-            guard_wall += DT_NS;
-            continue;
-        }
-        let g = gap(k).max(1);
-        k += 1;
-        robot_t += g * DT_NS;
-        robot_wall += g * wall_per_tick_ns;
-        if delay == 0 {
-            if std::mem::take(&mut new_corrected) {
-                let _ = robot.take_corrected(&corrected, robot_t);
-            }
-        } else {
-            while in_flight.front().is_some_and(|(due, _)| *due <= k) {
-                if let Some((_, c)) = in_flight.pop_front() {
-                    let _ = robot.take_corrected(&c, robot_t);
-                }
-            }
-        }
-        let sp = robot.tick(robot_t);
-        robot.write_joint_state(robot_t, &sp, &mut js);
-        new_js = true;
-        new_la |= robot.write_lookahead(robot_t, &mut la);
-        if robot_t >= t_plan {
-            for _ in 1..g {
-                let n = cycles.len();
-                if n >= 3 {
-                    let x = std::array::from_fn(|j| {
-                        3.0 * cycles[n - 1][j] - 3.0 * cycles[n - 2][j] + cycles[n - 3][j]
-                    });
-                    cycles.push(x);
-                    // The extrapolated command, with the quadratic's derivatives, for the
-                    // re-analysis at every cycle.
-                    let h = DT_NS as f64 * 1e-9;
-                    let v = std::array::from_fn(|j| (x[j] - cycles[n - 1][j]) / h);
-                    let a = std::array::from_fn(|j| {
-                        (x[j] - 2.0 * cycles[n - 1][j] + cycles[n - 2][j]) / (h * h)
-                    });
-                    exec.push([x, v, a]);
-                }
-            }
-            cycles.push(sp.q);
-            exec.push([sp.q, sp.dq, sp.ddq]);
-        }
-        last_cmd = Some([sp.q, sp.dq, sp.ddq]);
-    }
-    let l = chain.limits();
-    let h = DT_NS as f64 * 1e-9;
-    let worst = worst_backward_differences(&cycles, h, &l.dq_max, &l.ddq_max, &l.dddq_max);
-    let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
-    let executed = JointTrajectory::new(0.0, h, 7, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
-    let object = g.object();
-    let mut p = Predictor::new(&chain, &object);
-    let m = evaluate(&gs, &p.predict_joint_trajectory(&executed).unwrap());
-    let plan = evaluate(&gs, &p.predict_joint_trajectory(t).unwrap());
-    let q_end = rows(t.positions()).last().copied().unwrap();
-    let end = last_cmd.unwrap()[0];
-    let st = robot.stats();
-    Run {
-        worst,
-        worst_margin: m.worst_margin,
-        plan_margin: plan.worst_margin,
-        end_error: end
-            .iter()
-            .zip(&q_end)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max),
-        corrections: cycle.guard().total_corrections(),
-        lag_ms: robot.lag_ns() as f64 * 1e-6,
-        blends: st.blends,
-        lost_ticks: st.lost_ticks,
-        from_plan: st.from_plan,
-        uncovered,
-    }
+    let setup = Setup {
+        chain: &chain,
+        object: &g.object(),
+        gsfs: &gs,
+        plan: &s.trajectory,
+    };
+    robot_loop::play(&setup, opts, delay, wall_per_tick_ns, gap, 0)
 }
 
 fn check(name: &str, r: &Run) {

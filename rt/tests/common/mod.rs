@@ -1,5 +1,7 @@
-//! Helpers shared by the command-line tests.
+//! Helpers shared by the command-line tests, and the in-process robot loop.
 #![allow(dead_code)]
+
+pub mod robot_loop;
 
 use std::path::PathBuf;
 use std::process::Command;
