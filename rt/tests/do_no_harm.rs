@@ -323,11 +323,14 @@ fn generated_plans_on_the_fr3_stay_within_the_limits_and_end_on_the_plan_at_rest
 }
 
 /// Open (issue 26, "do no harm"): the same 200 plans, each also never less safe than the
-/// plan. On this commit 15 of the 200 are (6 on the Panda, 9 on the FR3: the guard's one
-/// reorientation, made near the commit window on a fast move, adds more inertial load
-/// than it removes, e.g. +0.584 against the plan's +0.313). Run with `--ignored`.
+/// plan. 5 of the 200 are, all on the FR3: the guard's one reorientation holds its offset
+/// past the run it corrects, and the hold makes a later stretch of the motion slip (e.g.
+/// +0.314 0.34 s after the run, the plan +0.137 at worst) where no release comes in time. (A
+/// reorientation that makes its own run or the time a release needs after it less safe than
+/// the plan is undone and the run slowed down instead: before that check, 15 of 200.) Run
+/// with `--ignored`.
 #[test]
-#[ignore = "open: 15 of 200 generated plans are made less safe (issue 26)"]
+#[ignore = "open: 5 of 200 generated plans are made less safe (issue 26)"]
 fn generated_plans_are_never_made_less_safe_than_the_plan() {
     let (mut fail, _) = campaign(26, 100, false, true);
     fail.extend(campaign(2026, 100, true, true).0);

@@ -489,6 +489,13 @@ pub struct OnlineGuard {
     /// A release starts no earlier than this absolute sample (after the unsafe sample that
     /// reverted the last one).
     release_after: i64,
+    /// A reorientation made from the plan itself (nothing else modified): its first changed
+    /// sample and the sample it targeted (absolute), checked once its re-prediction is done (do no harm: undone when
+    /// it leaves the samples it changed less safe than the plan, and unsafe).
+    reach_check: Option<(i64, i64)>,
+    /// Runs that start at or before this absolute sample are not reoriented again (a
+    /// reorientation there was undone as harmful): they are slowed down, or left as planned.
+    reach_blocked_to: i64,
     /// The shortest release tried next (samples): grown when a release is reverted or
     /// Ruckig finds none that short.
     release_min: usize,
@@ -552,6 +559,8 @@ impl OnlineGuard {
             total_slowdowns: 0,
             phase: Phase::Idle,
             release_after: i64::MIN,
+            reach_check: None,
+            reach_blocked_to: i64::MIN,
             release_min: 0,
             release_wait: 0,
             speed: SpeedProfile::default(),
@@ -686,6 +695,8 @@ impl OnlineGuard {
         self.slowed.clear();
         self.phase = Phase::Idle;
         self.release_after = i64::MIN;
+        self.reach_check = None;
+        self.reach_blocked_to = i64::MIN;
         self.release_min = 0;
         self.release_wait = 0;
         self.speed = SpeedProfile::default();
@@ -1066,6 +1077,8 @@ impl OnlineGuard {
             self.failed.clear();
             self.phase = Phase::Idle;
             self.release_after = i64::MIN;
+            self.reach_check = None;
+            self.reach_blocked_to = i64::MIN;
             self.release_min = 0;
             self.epoch_ns = la.t0_ns;
             self.dt_ns = la.dt_ns;
@@ -1318,6 +1331,17 @@ impl OnlineGuard {
                 {
                     report.last_correction = self.check_release(&rel, free, safety);
                 }
+                // A reorientation from the plan is judged on each chunk as it is re-predicted
+                // (its move is in the first), so that it can still be undone when it starts
+                // near the commit window.
+                if let Some(start) = self.reach_check {
+                    if let Some(c) = self.check_reach(start, free, end) {
+                        self.reach_check = None;
+                        report.last_correction = Some(c);
+                    } else if self.phase == Phase::Idle {
+                        self.reach_check = None;
+                    }
+                }
             }
             Phase::Targeted(target) => {
                 self.phase = Phase::Idle;
@@ -1384,7 +1408,8 @@ impl OnlineGuard {
                     // A run still growing at the horizon's end waits for its end while
                     // its start is more than `wait_s` past the commit window.
                     report.work = Work::Reorient;
-                    match self.target(free, k) {
+                    let blocked = self.base + run_start as i64 <= self.reach_blocked_to;
+                    match self.target(free, k).filter(|_| !blocked) {
                         Some(t) => self.phase = Phase::Targeted(t),
                         None => self.slow_next(run_start, k as i64, run_end),
                     }

@@ -191,6 +191,11 @@ impl OnlineGuard {
             }
         }
         let (start, hs) = found?;
+        // A reorientation of the plan itself (nothing else changed, no slow-down) is checked
+        // against the plan once re-predicted.
+        let from_plan =
+            self.speed.event.is_none() && (0..self.len).all(|i| !self.ring.modified[self.k(i)]);
+        self.reach_check = from_plan.then_some((self.base + start as i64, target.k_abs));
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
         }
@@ -199,6 +204,94 @@ impl OnlineGuard {
             hi: self.base + last as i64,
             release: None,
         };
+        // Judged at once — all of it when it starts before its re-prediction, a chunk a
+        // cycle, would be done (it could not be undone by then: a reorientation that starts
+        // at the commit window is executed from the next cycle on), else its first chunk.
+        if from_plan {
+            let per = self.model.opts.repredict_per_cycle.max(1);
+            let cycles = (last + 1 - start).div_ceil(per) as u64 + 2;
+            let lead = (cycles * self.model.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
+            let end = if start < free + lead {
+                last
+            } else {
+                (start + per).min(last)
+            };
+            for i in start + 1..=end {
+                let k = self.k(i);
+                self.queue_prediction(k, false);
+            }
+            self.flush_predictions();
+            if self
+                .check_reach(
+                    (self.base + start as i64, target.k_abs),
+                    free,
+                    self.base + end as i64,
+                )
+                .is_some()
+            {
+                self.reach_check = None;
+                return None;
+            }
+        }
         Some((self.t_ns(start), self.t_ns(hs)))
+    }
+
+    /// Do no harm: while a reorientation made from the plan (its first sample and the
+    /// sample it targeted, absolute) is re-predicted (up to absolute sample `upto` so far),
+    /// when the samples from its start to the end of the plan's unsafe run it targeted are
+    /// unsafe and their worst margin is above the plan's own worst there, the reorientation
+    /// made the plan less safe: it is undone (if it is still outside the commit window,
+    /// `free`), and the runs it was made for are slowed down or left as planned rather than
+    /// reoriented again. (What the held offset does past the run is a release's to cure.)
+    pub(super) fn check_reach(
+        &mut self,
+        (start, target): (i64, i64),
+        free: usize,
+        upto: i64,
+    ) -> Option<OnlineCorrection> {
+        let from = usize::try_from(start - self.base).ok()?;
+        if from < free || from >= self.len {
+            return None;
+        }
+        let safety = self.model.opts.guard.reorient.safety;
+        let k = usize::try_from(target - self.base)
+            .ok()?
+            .clamp(from, self.len - 1);
+        // The run's end, and as long after it as a release of the held offset needs (its
+        // shortest move and its check): what the hold does later, a release can still cure.
+        let run_end = (k..self.len)
+            .find(|&i| self.ring.in_margin[self.k(i)] <= -safety)
+            .unwrap_or(self.len - 1);
+        let opts = &self.model.opts;
+        let check_cycles = self.len.div_ceil(opts.repredict_per_cycle.max(1)) as u64 + 2;
+        let cure_ns = (opts.min_release_s * 1e9) as u64 + check_cycles * opts.cycle_ns;
+        let cure = usize::try_from(cure_ns / self.dt_ns.max(1)).unwrap_or(usize::MAX);
+        let run_end = run_end.saturating_add(cure).min(self.len - 1);
+        let seen = usize::try_from(upto - self.base).ok()?.min(run_end);
+        let worst = (from..=seen)
+            .map(|i| self.ring.margin[self.k(i)])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let plan = (from..=run_end)
+            .map(|i| self.ring.in_margin[self.k(i)])
+            .fold(f64::NEG_INFINITY, f64::max);
+        if worst <= 0.0 || worst <= plan {
+            return None;
+        }
+        // Back to the plan: each sample's margin is the plan's (a margin is its state's).
+        for i in from..self.len {
+            let k = self.k(i);
+            self.ring.revert(k);
+            self.ring.margin[k] = self.ring.in_margin[k];
+        }
+        self.reach_blocked_to = self.base + self.len as i64 - 1;
+        self.phase = Phase::Idle;
+        Some(OnlineCorrection {
+            kind: CorrectionKind::Revert,
+            t_ns: self.t_ns(from),
+            angle_deg: 0.0,
+            margin_before: plan,
+            margin_after: worst,
+            window_ns: (self.t_ns(from), self.t_ns(self.len - 1)),
+        })
     }
 }
