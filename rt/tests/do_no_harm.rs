@@ -15,12 +15,10 @@
 mod common;
 
 use common::robot_loop::{self, Run, Setup};
-use slipguard::grasp::Gsfs;
-use slipguard::io::parse_grasp;
 use slipguard::margin::evaluate;
 use slipguard::predict::Predictor;
-use slipguard::robot::{Chain, JointLimits, fr3, panda};
-use slipguard::scenario::{Task, scenario};
+use slipguard::robot::JointLimits;
+use slipguard::scenario::Task;
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::robot::RobotOptions;
 use slipguard_test_support::Rng;
@@ -225,24 +223,9 @@ fn judge(name: &str, r: &Run, strict: bool) -> Vec<String> {
     fail
 }
 
-/// The Task 1 grasp on `chain` (`fr3` names the FR3 in its file).
-fn setup_parts(fr3: bool) -> (Chain, slipguard::dynamics::GraspedObject, Gsfs, Vec<f64>) {
-    let s = scenario(Task::Task1).unwrap();
-    let text = if fr3 {
-        s.grasp_toml
-            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
-    } else {
-        s.grasp_toml.to_string()
-    };
-    let g = parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
-    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
-    let chain = if fr3 { fr3::chain() } else { panda::chain() };
-    let q0 = s.trajectory.positions()[..7].to_vec();
-    (chain, g.object(), gs, q0)
-}
-
 fn campaign(seed: u64, count: usize, fr3: bool, strict: bool) -> (Vec<String>, usize) {
-    let (chain, object, gs, q0) = setup_parts(fr3);
+    let (chain, object, gs, task1) = robot_loop::task_parts(Task::Task1, fr3);
+    let q0 = task1.positions()[..7].to_vec();
     let mut rng = Rng::new(seed);
     let mut fail = vec![];
     let mut slipping = 0;

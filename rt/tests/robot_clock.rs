@@ -15,10 +15,7 @@
 mod common;
 
 use common::robot_loop::{self, DT_NS, Run, Setup};
-use slipguard::grasp::Gsfs;
-use slipguard::io::parse_grasp;
-use slipguard::robot::fr3;
-use slipguard::scenario::{Task, scenario};
+use slipguard::scenario::Task;
 use slipguard_rt::robot::{LAG_SLACK, RobotOptions};
 
 /// Plays the FR3's Task 1: the robot's tick `k` comes `wall_per_tick_ns` of the sidecar's
@@ -46,25 +43,12 @@ fn play_task(
     wall_per_tick_ns: u64,
     gap: &dyn Fn(u64) -> u64,
 ) -> Run {
-    let s = scenario(task).unwrap();
-    let text = if fr3 {
-        s.grasp_toml
-            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
-    } else {
-        s.grasp_toml.to_string()
-    };
-    let g = parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
-    let chain = if fr3 {
-        fr3::chain()
-    } else {
-        slipguard::robot::panda::chain()
-    };
-    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let (chain, object, gs, plan) = robot_loop::task_parts(task, fr3);
     let setup = Setup {
         chain: &chain,
-        object: &g.object(),
+        object: &object,
         gsfs: &gs,
-        plan: &s.trajectory,
+        plan: &plan,
     };
     robot_loop::play(&setup, opts, delay, wall_per_tick_ns, gap, 0)
 }

@@ -17,6 +17,29 @@ use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::worst_backward_differences;
 
+/// A paper task's robot, object, GSFS and plan, on the FR3 (`fr3`, named so in its grasp
+/// file) or the Panda.
+pub fn task_parts(
+    task: slipguard::scenario::Task,
+    fr3: bool,
+) -> (Chain, GraspedObject, Gsfs, JointTrajectory) {
+    let s = slipguard::scenario::scenario(task).unwrap();
+    let text = if fr3 {
+        s.grasp_toml
+            .replacen("robot = \"panda\"", "robot = \"fr3\"", 1)
+    } else {
+        s.grasp_toml.to_string()
+    };
+    let g = slipguard::io::parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let chain = if fr3 {
+        slipguard::robot::fr3::chain()
+    } else {
+        slipguard::robot::panda::chain()
+    };
+    (chain, g.object(), gs, s.trajectory)
+}
+
 /// The robot's tick (ns).
 pub const DT_NS: u64 = 1_000_000;
 
