@@ -4,6 +4,12 @@
 //! plan is as continuous as the plan, with a jerk step of `384·A/T³` at its ends), and its
 //! amplitude is halved until the changed plan stays inside the limits. Used by
 //! `slipguard sim --replan-every N` and the replanning benchmark.
+//!
+//! A [`Shift`] is the other kind of change: a new goal. The plan from a given sample on moves
+//! by `A·s(u)`, `s(u) = 10u³ − 15u⁴ + 6u⁵` (zero velocity and acceleration at both ends), and
+//! holds `A` to its end, so that the changed plan ends `A` away, at rest. A planner that
+//! changes its target mid-motion makes one (`sim --goal-change-ms`); a teleoperation stream
+//! makes a small one every few milliseconds (`sim --teleop-every`).
 
 use crate::online::Joints;
 use crate::robot::JointLimits;
@@ -98,9 +104,157 @@ pub fn add_bump(
     None
 }
 
+/// A change of goal on one joint: the plan moves by `A·s(t/T)` and holds `A` after `T`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shift {
+    /// The joint (0-based).
+    pub joint: usize,
+    /// The goal's change `A` (rad; either sign).
+    pub amplitude: f64,
+    /// Duration `T` of the move to the new goal (s, > 0).
+    pub duration_s: f64,
+}
+
+impl Shift {
+    /// Offset, velocity and acceleration of the shift (rad, rad/s, rad/s²) `t` seconds after
+    /// it starts: zero before, `(A, 0, 0)` after `T`.
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let big_t = self.duration_s;
+        if big_t.is_nan() || big_t <= 0.0 || t.is_nan() || t < 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        if t >= big_t {
+            return (self.amplitude, 0.0, 0.0);
+        }
+        let u = t / big_t;
+        let v = 1.0 - u;
+        let a = self.amplitude;
+        // s = 10u³ − 15u⁴ + 6u⁵; s' = 30u²v²; s'' = 60uv(v − u).
+        (
+            a * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u),
+            a * 30.0 * u * u * v * v / big_t,
+            a * 60.0 * u * v * (v - u) / (big_t * big_t),
+        )
+    }
+}
+
+/// Adds `shifts` (one revision of the plan: a new goal on one or more joints) to the plan
+/// rows `[q, dq, ddq]` (one per `dt` s) from sample `from` on, each holding its amplitude to
+/// the plan's end. Each shift's amplitude is halved (up to 6 times) until every changed
+/// sample stays within `limit_factor` of the velocity and acceleration limits and inside the
+/// position limits. Returns the amplitudes used (0 for a shift that does not fit), or `None`
+/// when none fits (the plan is then unchanged), a joint is not the robot's, or a move would
+/// not end before the plan's last sample (which must stay at rest).
+pub fn add_shifts<const N: usize>(
+    plan: [&mut [Joints]; 3],
+    from: usize,
+    dt: f64,
+    shifts: &[Shift; N],
+    limits: &JointLimits,
+    limit_factor: f64,
+) -> Option<[f64; N]> {
+    let [q, dq, ddq] = plan;
+    let n = q.len().min(dq.len()).min(ddq.len());
+    let mut used = [0.0; N];
+    for (s, u) in shifts.iter().zip(used.iter_mut()) {
+        let j = s.joint;
+        let steps = (s.duration_s / dt).ceil() as usize;
+        if j >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
+            return None;
+        }
+        let lim = |v: &[f64]| v.get(j).copied().unwrap_or(f64::INFINITY);
+        let (lo, hi) = (lim(&limits.q_min), lim(&limits.q_max));
+        let (vmax, amax) = (
+            limit_factor * lim(&limits.dq_max),
+            limit_factor * lim(&limits.ddq_max),
+        );
+        let mut b = *s;
+        for _ in 0..7 {
+            let fits = (from..n).all(|k| {
+                let (d, dd, ddd) = b.at((k - from) as f64 * dt);
+                match (q.get(k), dq.get(k), ddq.get(k)) {
+                    (Some(q), Some(dq), Some(ddq)) => {
+                        let (x, v, a) = (q[j] + d, dq[j] + dd, ddq[j] + ddd);
+                        (lo..=hi).contains(&x) && v.abs() <= vmax && a.abs() <= amax
+                    }
+                    _ => true,
+                }
+            });
+            if fits {
+                *u = b.amplitude;
+                break;
+            }
+            b.amplitude *= 0.5;
+        }
+    }
+    if used.iter().all(|u| *u == 0.0) {
+        return None;
+    }
+    for (s, u) in shifts.iter().zip(used) {
+        let b = Shift { amplitude: u, ..*s };
+        for k in from..n {
+            let (d, dd, ddd) = b.at((k - from) as f64 * dt);
+            if let (Some(q), Some(dq), Some(ddq)) = (q.get_mut(k), dq.get_mut(k), ddq.get_mut(k)) {
+                q[s.joint] += d;
+                dq[s.joint] += dd;
+                ddq[s.joint] += ddd;
+            }
+        }
+    }
+    Some(used)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shift_is_c2_at_its_ends_holds_its_goal_and_its_derivatives_are_its_own() {
+        let s = Shift {
+            joint: 2,
+            amplitude: -0.05,
+            duration_s: 0.3,
+        };
+        assert_eq!(s.at(0.0), (0.0, 0.0, 0.0));
+        assert_eq!(s.at(-0.1), (0.0, 0.0, 0.0));
+        let (d, v, a) = s.at(0.3 - 1e-12);
+        assert!((d + 0.05).abs() < 1e-12 && v.abs() < 1e-12 && a.abs() < 1e-9);
+        assert_eq!(s.at(0.7), (-0.05, 0.0, 0.0));
+        assert!((s.at(0.15).0 + 0.025).abs() < 1e-15, "half way at T/2");
+        let h = 1e-6;
+        for t in [0.02, 0.1, 0.15, 0.22, 0.29] {
+            let (_, v, a) = s.at(t);
+            let fd_v = (s.at(t + h).0 - s.at(t - h).0) / (2.0 * h);
+            let fd_a = (s.at(t + h).1 - s.at(t - h).1) / (2.0 * h);
+            assert!((v - fd_v).abs() < 1e-8, "v at {t}: {v} vs {fd_v}");
+            assert!((a - fd_a).abs() < 1e-6, "a at {t}: {a} vs {fd_a}");
+        }
+    }
+
+    #[test]
+    fn a_shift_that_does_not_fit_is_halved_and_the_plan_ends_at_rest_on_the_new_goal() {
+        let limits = crate::robot::panda::chain().limits().clone();
+        let n = 600;
+        let mut q = vec![[0.0; 7]; n];
+        let (mut dq, mut ddq) = (q.clone(), q.clone());
+        // 1 rad in 0.2 s needs 5.77·1/0.04 = 144 rad/s² peak against 0.9 × 15: halved to 1/16
+        // (9.0 rad/s²).
+        let s = [Shift {
+            joint: 0,
+            amplitude: 1.0,
+            duration_s: 0.2,
+        }];
+        let used = add_shifts([&mut q, &mut dq, &mut ddq], 100, 1e-3, &s, &limits, 0.9).unwrap();
+        assert_eq!(used, [1.0 / 16.0]);
+        assert_eq!(q[99][0], 0.0);
+        assert_eq!(q[n - 1][0], 1.0 / 16.0);
+        assert_eq!((dq[n - 1][0], ddq[n - 1][0]), (0.0, 0.0));
+        assert!(ddq.iter().all(|r| r[0].abs() <= 0.9 * limits.ddq_max[0]));
+        // A move that would end past the plan's last sample is refused, the plan unchanged.
+        let before = q.clone();
+        assert!(add_shifts([&mut q, &mut dq, &mut ddq], 450, 1e-3, &s, &limits, 0.9).is_none());
+        assert_eq!(q, before);
+    }
 
     #[test]
     fn the_bump_is_c2_at_its_ends_and_its_derivatives_are_its_own() {

@@ -219,8 +219,9 @@ def main():
         time.sleep(0.001)
 
     # The plan as three flat arrays, copied into one reused lookahead each tick.
-    # A plan that ends at rest goes on as its last pose at rest (a full horizon to the end).
-    at_rest = all(abs(x) < 1e-12 for x in pdq[-1] + pddq[-1])
+    # A plan that ends at rest (speeds within 1e-6 rad/s, accelerations within 1e-4 rad/s^2)
+    # goes on as its last pose at rest (a full horizon to the end).
+    at_rest = all(abs(x) <= 1e-6 for x in pdq[-1]) and all(abs(x) <= 1e-4 for x in pddq[-1])
     pad = H if at_rest else 0
     ext = (pq + [pq[-1]] * pad, pdq + [[0.0] * DOF] * pad, pddq + [[0.0] * DOF] * pad)
     flat = [(ctypes.c_double * (DOF * (n + pad)))(*[x for r in m for x in r]) for m in ext]

@@ -153,6 +153,12 @@ pub struct RobotStats {
     pub unsent_ticks: u64,
 }
 
+/// A plan whose last sample's speeds and accelerations are all within these (rad/s, rad/s²)
+/// ends at rest: finite differences of a plan solved by IK leave ~1e-10 rad/s² there (Task 1,
+/// Task 2), which is rest by any physical measure (one tick at 1e-4 rad/s² moves a joint
+/// 5e-11 rad) and must not make the lookahead shrink to the plan's end.
+pub const AT_REST: [f64; 2] = [1e-6, 1e-4];
+
 /// The plan on the plan clock.
 #[derive(Debug)]
 struct PlanClock {
@@ -397,6 +403,43 @@ impl RobotSide {
         Some(used)
     }
 
+    /// Changes the goal, as a planner given a new target mid-motion does: adds `shifts` (one
+    /// revision) to the plan from `lead_ns` after the robot's plan position at the robot's
+    /// time `t_ns` on, each holding its change to the plan's end (see
+    /// [`slipguard::perturb::add_shifts`]: smooth, halved until it stays within 90% of the
+    /// velocity and acceleration limits), so that the plan ends on the new goal at rest. The
+    /// next lookahead carries the changed plan. Returns the amplitudes used (rad), `None` when
+    /// none fits or the change starts past the plan's end.
+    pub fn retarget<const N: usize>(
+        &mut self,
+        t_ns: u64,
+        lead_ns: u64,
+        shifts: &[slipguard::perturb::Shift; N],
+    ) -> Option<[f64; N]> {
+        let p = &mut self.plan;
+        let from = p.index(t_ns.saturating_add(lead_ns));
+        if t_ns.saturating_add(lead_ns) < p.t_plan_ns.saturating_add(p.lag_ns) {
+            return None;
+        }
+        let used = slipguard::perturb::add_shifts(
+            [&mut p.q, &mut p.dq, &mut p.ddq],
+            from,
+            p.dt_ns as f64 * 1e-9,
+            shifts,
+            &self.limits,
+            0.9,
+        )?;
+        self.revision += 1;
+        self.changed_at = from;
+        Some(used)
+    }
+
+    /// The plan as it stands (after every replan): positions, velocities, accelerations, one
+    /// row per tick (rad, rad/s, rad/s²).
+    pub fn plan(&self) -> [&[Joints]; 3] {
+        [&self.plan.q, &self.plan.dq, &self.plan.ddq]
+    }
+
     /// Starts from the robot's measured state (a robot side restarted mid-motion), so
     /// that the first setpoint continues from it.
     pub fn start_from(&mut self, state: [Joints; 3]) {
@@ -542,7 +585,8 @@ impl RobotSide {
         else {
             return false;
         };
-        let at_rest = dq_end.iter().chain(ddq_end).all(|x| x.abs() < 1e-12);
+        let at_rest = dq_end.iter().all(|x| x.abs() <= AT_REST[0])
+            && ddq_end.iter().all(|x| x.abs() <= AT_REST[1]);
         let first = (next / step * step).max(self.last_first);
         let first = if at_rest { first } else { first.min(n - 1) };
         self.last_first = first;

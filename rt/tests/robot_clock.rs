@@ -138,3 +138,43 @@ fn a_lookahead_from_the_robots_next_sample_on_is_covered_on_every_tick() {
         assert!(r.end_error < 1e-6, "{name}: ends off the plan: {r:?}");
     }
 }
+
+/// A plan solved by IK ends "at rest" to rounding (Task 1's last sample: speeds ~1e-14 rad/s,
+/// accelerations ~1e-10 rad/s²): past its end its lookahead still reaches a full horizon
+/// ahead, so that the guard can release what it holds there. With an exact-zero test the
+/// lookahead shrank to the plan's end, the guard could not release a 0.19 rad hold on the
+/// replanned Task 1 (`tests/replanning.rs`, bumps 400 ms ahead), and the robot blended back
+/// to the plan at its limits (the re-analysed margin +0.825 against the plan's +0.109).
+#[test]
+fn a_plan_that_ends_at_rest_to_rounding_gets_a_full_lookahead_past_its_end() {
+    use slipguard_rt::messages::Lookahead;
+    use slipguard_rt::robot::{AT_REST, RobotSide};
+    let (chain, _, _, t) = robot_loop::task_parts(Task::Task1, false);
+    let n = t.len();
+    let last_ddq = &t.accelerations()[(n - 1) * 7..];
+    assert!(
+        last_ddq.iter().any(|a| *a != 0.0) && last_ddq.iter().all(|a| a.abs() <= AT_REST[1]),
+        "Task 1 ends at rest to rounding: {last_ddq:?}"
+    );
+    let mut robot = RobotSide::new(
+        robot_loop::rows(t.positions()),
+        robot_loop::rows(t.velocities()),
+        robot_loop::rows(t.accelerations()),
+        DT_NS,
+        chain.limits(),
+        RobotOptions::default(),
+    )
+    .unwrap();
+    robot.set_plan_start(1_000_000_000);
+    let mut la: Box<Lookahead> = Box::new(slipguard_rt::sidecar::zeroed());
+    // 0.5 s past the plan's end: a full window at the last pose, at rest.
+    let t_end = 1_000_000_000 + (n as u64 + 500) * DT_NS;
+    assert!(robot.write_lookahead(t_end, &mut la));
+    assert_eq!(la.len as usize, RobotOptions::default().horizon);
+    assert!(
+        la.t0_ns > 1_000_000_000 + n as u64 * DT_NS,
+        "moves on with the robot's time past the plan's end"
+    );
+    let q_last = &t.positions()[(n - 1) * 7..];
+    assert!((0..la.len as usize).all(|i| la.q[i][..] == *q_last && la.dq[i] == [0.0; 7]));
+}
