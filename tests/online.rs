@@ -404,3 +404,62 @@ fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
         }
     }
 }
+
+/// A replan that, with the offset a reorientation is moving its samples by, would leave the
+/// robot's limits (the planner pushed joint acceleration near its limit where the offset
+/// accelerates the same way) does not pass through: every changed sample keeps the output
+/// it had — checked, continuous, within the limits — and the difference to the new plan is
+/// an offset like any other. Before, the sum was published (the wrist at −14.3 rad/s²
+/// against 12.5 on a replanned Task 1, and the robot side blended at its limits).
+#[test]
+fn a_replan_that_would_leave_the_limits_with_the_offset_keeps_the_checked_output() {
+    let (mut g, traj) = guard(Task::Task1, OnlineOptions::default());
+    // The whole plan in view (2 ms apart), so that the reorientation is made at once.
+    let plan = grid(&plan_of(&traj), 2);
+    let n = plan.q.len();
+    fn la(p: &Plan, n: usize) -> LookaheadRef<'_> {
+        LookaheadRef {
+            t0_ns: 0,
+            dt_ns: 2 * DT_NS,
+            q: &p.q[..n],
+            dq: &p.dq[..n],
+            ddq: &p.ddq[..n],
+            revision: None,
+        }
+    }
+    g.ingest(&la(&plan, n), 0).unwrap();
+    settle(&mut g, 0);
+    let before = output(&g, n);
+    // Where the reorientation's offset accelerates hardest, the plan's acceleration on that
+    // joint is pushed to 99 % of its limit, the offset's way.
+    let l = panda::limits();
+    let (i, j) = (0..n)
+        .flat_map(|i| (0..7).map(move |j| (i, j)))
+        .max_by(|&(a, x), &(b, y)| {
+            let o = |i: usize, j: usize| (before.2[i][j] - plan.ddq[i][j]).abs();
+            o(a, x).total_cmp(&o(b, y))
+        })
+        .unwrap();
+    let o = before.2[i][j] - plan.ddq[i][j];
+    assert!(o.abs() > 0.05 * l.ddq_max[j], "a reorientation moves: {o}");
+    let mut pushed = Plan {
+        q: plan.q.clone(),
+        dq: plan.dq.clone(),
+        ddq: plan.ddq.clone(),
+    };
+    pushed.ddq[i][j] = o.signum() * 0.99 * l.ddq_max[j];
+    let rep = g.ingest(&la(&pushed, n), 0).unwrap();
+    assert!(rep.kept && rep.replanned == 1, "{rep:?}");
+    let after = output(&g, n);
+    assert_eq!(after.0, before.0);
+    assert_eq!(after.1, before.1);
+    assert_eq!(after.2, before.2);
+    assert!(
+        after
+            .2
+            .iter()
+            .all(|a| (0..7).all(|j| a[j].abs() <= l.ddq_max[j]))
+    );
+    // The kept sample differs from its input: it counts as modified.
+    assert!(after.3[i] & flags::MODIFIED != 0);
+}

@@ -257,6 +257,10 @@ fn campaign(seed: u64, count: usize, fr3: bool, strict: bool) -> (Vec<String>, u
             gsfs: &gs,
             plan: &plan,
         };
+        // For a diagnosis: `SLIPGUARD_CASE=n` plays only case n (with `SLIPGUARD_TRACE`).
+        if std::env::var("SLIPGUARD_CASE").is_ok_and(|c| c.parse() != Ok(case)) {
+            continue;
+        }
         let r = robot_loop::play(
             &setup,
             RobotOptions::default(),
@@ -306,14 +310,16 @@ fn generated_plans_on_the_fr3_stay_within_the_limits_and_end_on_the_plan_at_rest
 }
 
 /// Open (issue 26, "do no harm"): the same 200 plans, each also never less safe than the
-/// plan. 5 of the 200 are, all on the FR3: the guard's one reorientation holds its offset
-/// past the run it corrects, and the hold makes a later stretch of the motion slip (e.g.
-/// +0.314 0.34 s after the run, the plan +0.137 at worst) where no release comes in time. (A
-/// reorientation that makes its own run or the time a release needs after it less safe than
-/// the plan is undone and the run slowed down instead: before that check, 15 of 200.) Run
-/// with `--ignored`.
+/// plan. 3 of the 200 are, all on the FR3, by a little (+0.099 against the plan's +0.072,
+/// +0.288 against +0.283, +0.101 against +0.090). A reorientation of the plan is undone
+/// and the run slowed down instead when it makes its own run (and the time a release needs
+/// after it) less safe than the plan, or when its hold makes the object slip where the plan
+/// does not, worse than the plan's worst in view, before the hold can be released (to the
+/// horizon's end when the plan leaves the joints no room for a release: FR3 #77 at 0.9 of its
+/// acceleration limits, +0.314 against +0.137 before this check). Without the first check 15
+/// of 200 were less safe, without the second 5. Run with `--ignored`.
 #[test]
-#[ignore = "open: 5 of 200 generated plans are made less safe (issue 26)"]
+#[ignore = "open: 3 of 200 generated plans are made less safe (issue 26)"]
 fn generated_plans_are_never_made_less_safe_than_the_plan() {
     let (mut fail, _) = campaign(26, 100, false, true);
     fail.extend(campaign(2026, 100, true, true).0);

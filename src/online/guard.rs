@@ -130,6 +130,9 @@ pub struct IngestReport {
     /// The planner's [`Revision`](super::Revision) was refused: a sample it vouched for differed
     /// (every sample was compared instead).
     pub revision_refused: bool,
+    /// The changed plan with the offsets its samples carried would have left the robot's
+    /// limits, so the changed samples kept the output they had (see [`OnlineGuard::ingest`]).
+    pub kept: bool,
 }
 
 /// What a correction did.
@@ -356,6 +359,13 @@ const SLOW_MARGIN: f64 = 0.002;
 /// Shortest ramp of the speed factor (s): a slip nearer than that is not slowed down.
 const MIN_SLOW_RAMP_S: f64 = 0.05;
 
+/// A reorientation's pose, at rest, keeps at least this share of the margin the plan's pose
+/// has at rest there (margins at rest are negative: the room gravity leaves). A hold that
+/// tilts the object toward its friction angle leaves none for what the plan does next: on
+/// a replanned Task 1, two reaches composed to a 20° tilt of the plate (μ 0.35: 19.3°), and
+/// the cube slid off in rapier.
+const HELD_REST_SHARE: f64 = 0.25;
+
 /// Cycles between two release attempts that could not be placed.
 const RELEASE_RETRY_CYCLES: u32 = 10;
 
@@ -496,6 +506,11 @@ pub struct OnlineGuard {
     /// Runs that start at or before this absolute sample are not reoriented again (a
     /// reorientation there was undone as harmful): they are slowed down, or left as planned.
     reach_blocked_to: i64,
+    /// Where the hold of the last reorientation of the plan will be released (absolute,
+    /// [`OnlineGuard::release_start`]): the hold is judged up to there (the release is judged
+    /// as any release is, and made slower or later when it does harm). `None`: no release
+    /// can be made there, and the hold is judged to the horizon's end.
+    release_from: Option<i64>,
     /// The shortest release tried next (samples): grown when a release is reverted or
     /// Ruckig finds none that short.
     release_min: usize,
@@ -561,6 +576,7 @@ impl OnlineGuard {
             release_after: i64::MIN,
             reach_check: None,
             reach_blocked_to: i64::MIN,
+            release_from: None,
             release_min: 0,
             release_wait: 0,
             speed: SpeedProfile::default(),
@@ -697,6 +713,7 @@ impl OnlineGuard {
         self.release_after = i64::MIN;
         self.reach_check = None;
         self.reach_blocked_to = i64::MIN;
+        self.release_from = None;
         self.release_min = 0;
         self.release_wait = 0;
         self.speed = SpeedProfile::default();
@@ -997,7 +1014,10 @@ impl OnlineGuard {
 
     /// Takes a new lookahead: validates it (nothing changes when it is rejected), then
     /// predicts the samples that are new or changed and reuses the rest. A new sample right
-    /// after a held offset inherits it; a changed sample keeps the offset it carried.
+    /// after a held offset inherits it; a changed sample keeps the offset it carried — unless
+    /// that would take some changed sample outside the robot's limits (a replan under a move
+    /// in progress): then every changed sample keeps the output it had, and the difference
+    /// to the new plan is an offset released later ([`IngestReport::kept`]).
     /// `now_ns` (ns, CLOCK_MONOTONIC) is the time of the cycle. Allocation-free.
     pub fn ingest(
         &mut self,
@@ -1069,6 +1089,13 @@ impl OnlineGuard {
                 }
             }
         }
+        // A replan under an offset that is moving (a reach or a release in progress) can add
+        // up to more than the robot can do: the changed plan plus the offset it carried leaves
+        // the limits. Then the checked output of every changed sample stays what it was (the
+        // offset absorbs the change: `out − in`), continuous as it was, and the guard brings it
+        // to the new plan afterwards by releases, checked like any other move.
+        let keep = on_grid && self.exceeds_with_offsets(la, base, n_changed);
+        report.kept = keep;
         // Pass 2: take it.
         self.now_ns = now_ns;
         if !on_grid {
@@ -1079,6 +1106,7 @@ impl OnlineGuard {
             self.release_after = i64::MIN;
             self.reach_check = None;
             self.reach_blocked_to = i64::MIN;
+            self.release_from = None;
             self.release_min = 0;
             self.epoch_ns = la.t0_ns;
             self.dt_ns = la.dt_ns;
@@ -1102,6 +1130,18 @@ impl OnlineGuard {
             let abs = base + i as i64;
             let k = idx(abs);
             let kp = idx(abs - 1);
+            // A changed sample whose output stays (see `keep` above).
+            if keep && self.ring.holds(k, abs) {
+                report.replanned += 1;
+                replan_from.get_or_insert(abs);
+                let r = &mut self.ring;
+                (r.in_q[k], r.in_dq[k], r.in_ddq[k]) = (*q, *dq, *ddq);
+                r.modified[k] = !same_bits(q, &r.out_q[k], dq, &r.out_dq[k], ddq, &r.out_ddq[k]);
+                self.queue_prediction(k, true);
+                self.check_arrival(abs, now_ns);
+                report.predicted += 1;
+                continue;
+            }
             // The offset this sample carries on: its own (a replan), or the hold of the
             // sample before it (a new sample at the horizon's end).
             let offset = if self.ring.holds(k, abs) {
@@ -1143,6 +1183,25 @@ impl OnlineGuard {
             self.failed.drop_from(from);
         }
         Ok(report)
+    }
+
+    /// Whether a changed sample of `la` (the first `n_changed` of `self.changed`) that the ring
+    /// holds with an offset would leave the robot's limits with that offset added.
+    fn exceeds_with_offsets(&self, la: &LookaheadRef<'_>, base: i64, n_changed: usize) -> bool {
+        let limits = self.model.chain.limits();
+        self.changed.iter().take(n_changed).any(|&i| {
+            let abs = base + i as i64;
+            let k = idx(abs);
+            if !(self.ring.holds(k, abs) && self.ring.modified[k]) {
+                return false;
+            }
+            let (Some(q), Some(dq), Some(ddq)) = (la.q.get(i), la.dq.get(i), la.ddq.get(i)) else {
+                return false;
+            };
+            let [d, dd, ddd] = self.ring.offset(k);
+            let add = |x: &Joints, o: &Joints| -> Joints { std::array::from_fn(|j| x[j] + o[j]) };
+            check_joints(limits, i, &add(q, &d), &add(dq, &dd), &add(ddq, &ddd)).is_err()
+        })
     }
 
     /// How many leading samples of `la` the planner's [`Revision`](super::Revision) vouches for, so

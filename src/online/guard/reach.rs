@@ -46,6 +46,23 @@ impl OnlineGuard {
             used(self.model.dof, &qk),
         )
         .ok()?;
+        // The offset is held once reached, into whatever the plan does next, and at rest where
+        // the motion ends: the reoriented pose must keep at rest at least half the room the
+        // plan's own pose has there (a tilt toward the friction angle is not held).
+        let zero = [0.0; DOF];
+        let at_rest = |g: &mut Self, q: &[f64]| -> Option<f64> {
+            let p = g
+                .model
+                .predict(&mut g.data, q, used(d, &zero), used(d, &zero))
+                .ok()?;
+            Some(g.model.gsfs.margin(&p.wrench))
+        };
+        let plan_q = self.ring.in_q[kk];
+        let room = at_rest(self, used(d, &plan_q))?;
+        let held = at_rest(self, t.q.get(..d)?)?;
+        if held > HELD_REST_SHARE * room {
+            return None;
+        }
         Some(Target {
             k_abs: self.base + k as i64,
             // `t.q` holds 0 past the chain's joints, as `qk` does (an unused slot moves 0).
@@ -199,6 +216,13 @@ impl OnlineGuard {
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
         }
+        // A reorientation of the plan is judged with the hold it leaves up to where its
+        // release would start (found now as it would be placed later), or to the horizon's
+        // end when no release can be made there (the plan leaves no room for one): so that
+        // what is judged is the correction as it will be executed, not only its own run.
+        if from_plan {
+            self.release_from = self.release_start(free);
+        }
         self.phase = Phase::Repredict {
             lo: self.base + start as i64 + 1,
             hi: self.base + last as i64,
@@ -238,11 +262,18 @@ impl OnlineGuard {
 
     /// Do no harm: while a reorientation made from the plan (its first sample and the
     /// sample it targeted, absolute) is re-predicted (up to absolute sample `upto` so far),
-    /// when the samples from its start to the end of the plan's unsafe run it targeted are
-    /// unsafe and their worst margin is above the plan's own worst there, the reorientation
-    /// made the plan less safe: it is undone (if it is still outside the commit window,
-    /// `free`), and the runs it was made for are slowed down or left as planned rather than
-    /// reoriented again. (What the held offset does past the run is a release's to cure.)
+    /// it made the plan less safe when
+    /// - the samples from its start to the end of the run it targeted, and as long after as
+    ///   a release needs (its shortest move and its check), are unsafe and their worst margin
+    ///   is above the plan's own worst there; or
+    /// - its hold makes the object slip where the plan does not, worse than the plan's worst
+    ///   in view, before the hold can be released ([`OnlineGuard::release_start`], or to the
+    ///   horizon's end when no release can be made: the plan leaves the joints no room). A
+    ///   slip no worse than that leaves the run no less safe, and the next correction may
+    ///   still cure it; one worse, only a release could — and none comes in time.
+    ///
+    /// Then it is undone (if it is still outside the commit window, `free`), and the runs it
+    /// was made for are slowed down or left as planned rather than reoriented again.
     pub(super) fn check_reach(
         &mut self,
         (start, target): (i64, i64),
@@ -257,8 +288,7 @@ impl OnlineGuard {
         let k = usize::try_from(target - self.base)
             .ok()?
             .clamp(from, self.len - 1);
-        // The run's end, and as long after it as a release of the held offset needs (its
-        // shortest move and its check): what the hold does later, a release can still cure.
+        // Its own run, and the time a release needs after it.
         let run_end = (k..self.len)
             .find(|&i| self.ring.in_margin[self.k(i)] <= -safety)
             .unwrap_or(self.len - 1);
@@ -267,16 +297,36 @@ impl OnlineGuard {
         let cure_ns = (opts.min_release_s * 1e9) as u64 + check_cycles * opts.cycle_ns;
         let cure = usize::try_from(cure_ns / self.dt_ns.max(1)).unwrap_or(usize::MAX);
         let run_end = run_end.saturating_add(cure).min(self.len - 1);
-        let seen = usize::try_from(upto - self.base).ok()?.min(run_end);
+        let upto = usize::try_from(upto - self.base).ok()?.min(self.len - 1);
+        let seen = upto.min(run_end);
         let worst = (from..=seen)
             .map(|i| self.ring.margin[self.k(i)])
             .fold(f64::NEG_INFINITY, f64::max);
         let plan = (from..=run_end)
             .map(|i| self.ring.in_margin[self.k(i)])
             .fold(f64::NEG_INFINITY, f64::max);
-        if worst <= 0.0 || worst <= plan {
+        let own_run = worst > 0.0 && worst > plan;
+        // A slip the hold makes where the plan has none, until it is released.
+        let plan_in_view = (from..self.len)
+            .map(|i| self.ring.in_margin[self.k(i)])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let induced_to = match self.release_from {
+            Some(r) => usize::try_from(r - self.base).unwrap_or(0).min(upto + 1),
+            None => upto + 1,
+        };
+        let induced = (from..induced_to)
+            .map(|i| self.k(i))
+            .filter(|&k| self.ring.modified[k] && self.ring.in_margin[k] <= -safety)
+            .map(|k| self.ring.margin[k])
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !own_run && induced <= plan_in_view.max(0.0) {
             return None;
         }
+        let (worst, plan) = if own_run {
+            (worst, plan)
+        } else {
+            (induced, plan_in_view)
+        };
         // Back to the plan: each sample's margin is the plan's (a margin is its state's).
         for i in from..self.len {
             let k = self.k(i);

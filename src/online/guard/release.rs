@@ -33,8 +33,13 @@ impl OnlineGuard {
         placed
     }
 
-    /// One release attempt (see [`OnlineGuard::release`]).
-    pub(super) fn try_release(&mut self, free: usize) -> Option<OnlineCorrection> {
+    /// Where a release of the offset held at the horizon's end would be placed now: the
+    /// offset, the move's first sample `r`, its length `w` (what the horizon holds, up to
+    /// `want`), the shortest length `min`, the lead its check needs, and the last sample.
+    /// From the first sample of the hold (no earlier than the commit window plus the cycles
+    /// its check takes, nor than `release_after`, nor than the worst sample of the first
+    /// run the hold protects, whose end must be in view). `None`: nothing to release.
+    fn release_placement(&self, free: usize) -> Option<Placement> {
         let last = self.len.checked_sub(1)?;
         let kl = self.k(last);
         if !self.ring.modified[kl] {
@@ -73,7 +78,44 @@ impl OnlineGuard {
         let dt = self.dt_ns as f64 * 1e-9;
         let want = ((self.model.opts.release_s / dt).round() as usize).max(self.release_min);
         let min = ((self.model.opts.min_release_s / dt).round() as usize).max(1);
-        let w = want.min(last.saturating_sub(r));
+        Some(Placement {
+            d,
+            r,
+            w: want.min(last.saturating_sub(r)),
+            want,
+            min,
+            lead,
+            last,
+        })
+    }
+
+    /// Where the hold a reach just made will be released (absolute sample), for judging
+    /// the hold up to there ([`OnlineGuard::check_reach`]): where a release would start now,
+    /// when a move as long as the horizon holds there can be made (a dry run; nothing is
+    /// placed, the release comes as any release does). `None` when none can: the plan leaves
+    /// the joints no room to bring the offset back there.
+    pub(super) fn release_start(&mut self, free: usize) -> Option<i64> {
+        let p = self.release_placement(free)?;
+        if p.w < p.min {
+            return None;
+        }
+        let n = self.copy_window(p.r, p.last);
+        let minus: Joints = std::array::from_fn(|j| -p.d[j]);
+        self.move_window(n, 0, p.w, &minus).ok()?;
+        Some(self.base + p.r as i64)
+    }
+
+    /// One release attempt (see [`OnlineGuard::release`]).
+    pub(super) fn try_release(&mut self, free: usize) -> Option<OnlineCorrection> {
+        let Placement {
+            d,
+            r,
+            w,
+            want,
+            min,
+            lead,
+            last,
+        } = self.release_placement(free)?;
         // A shorter move than wanted only when waiting longer would let the commit window
         // push the start later.
         if w < min || (w < want && r > free + lead) {
@@ -170,4 +212,23 @@ impl OnlineGuard {
             window_ns: (self.t_ns(from), self.t_ns(u)),
         })
     }
+}
+
+/// Where a release would be placed ([`OnlineGuard::release_placement`]); horizon samples.
+#[derive(Debug, Clone, Copy)]
+struct Placement {
+    /// The offset held at the horizon's end (rad).
+    d: Joints,
+    /// The move's first (unchanged) sample.
+    r: usize,
+    /// Its length: what the horizon holds, up to `want`.
+    w: usize,
+    /// The length wanted (`release_s`, or longer after a release that needed more).
+    want: usize,
+    /// The shortest length (`min_release_s`).
+    min: usize,
+    /// Samples its check needs ahead of the commit window.
+    lead: usize,
+    /// The horizon's last sample.
+    last: usize,
 }
