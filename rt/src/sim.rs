@@ -90,6 +90,11 @@ pub struct SimArgs {
     /// "Replanning").
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 400))]
     pub replan_lead_ms: u64,
+    /// How long past the plan's end (and the lag the guard added) the robot goes on at the
+    /// plan's last pose, as `docs/protocol.md` says, until its command is there at rest (ms):
+    /// the time the guard has to bring back an offset it still holds.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 3000))]
+    pub overtime_ms: u64,
     /// Print nothing but errors.
     #[cfg_attr(feature = "cli", arg(long))]
     pub quiet: bool,
@@ -247,6 +252,13 @@ pub struct SimSummary {
     /// Replans made (`--replan-every`).
     #[serde(default)]
     pub replans: u64,
+    /// How long the robot went on past the plan's end (and the lag) until its command was the
+    /// plan's last pose at rest (ns; `--overtime-ms` at most).
+    #[serde(default)]
+    pub overtime_ns: u64,
+    /// How far the last command is from the plan's last pose (rad, largest over the joints).
+    #[serde(default)]
+    pub end_error: f64,
 }
 
 /// The flat `n × dof` values in the payloads' 7 slots (an unused seventh slot 0).
@@ -357,7 +369,14 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         injected: 0,
     };
     let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(n + (n >> 1));
-    let max_ticks = preroll + n as u64 + MAX_LAG_NS / dt_ns;
+    let overtime_ticks = args.overtime_ms * 1_000_000 / dt_ns;
+    let max_ticks = preroll + n as u64 + MAX_LAG_NS / dt_ns + overtime_ticks;
+    // Whether the last command is the plan's last pose at rest (rad, rad/s).
+    let at_end = |side: &crate::robot::RobotSide, c: &[Joints; 3]| {
+        let q_end = side.plan()[0].last().copied().unwrap_or([0.0; 7]);
+        c[0].iter().zip(&q_end).all(|(a, b)| (a - b).abs() <= 1e-9)
+            && c[1].iter().all(|v| v.abs() <= 1e-9)
+    };
     // SLIPGUARD_TRACE prints where the setpoints come from whenever that changes.
     let trace = std::env::var_os("SLIPGUARD_TRACE").is_some();
     let mut last_source = slipguard::online::SetpointSource::Plan;
@@ -367,7 +386,13 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         }
         let t = t_begin + tick * dt_ns;
         if node.side.done(t) {
-            break;
+            // Past the end: on at the last pose until the command is there at rest.
+            if exec.last().is_none_or(|c| at_end(&node.side, c))
+                || sum.overtime_ns >= overtime_ticks * dt_ns
+            {
+                break;
+            }
+            sum.overtime_ns += dt_ns;
         }
         realtime::sleep_until(t);
         let late = realtime::now_ns().saturating_sub(t);
@@ -403,6 +428,13 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     }
     let st = node.side.stats();
     sum.samples = exec.len();
+    let q_end = node.side.plan()[0].last().copied().unwrap_or([0.0; 7]);
+    sum.end_error = exec.last().map_or(0.0, |c| {
+        c[0].iter()
+            .zip(&q_end)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    });
     sum.from_corrected = st.from_guard as usize;
     sum.from_plan = st.from_plan as usize;
     sum.blended = st.blended as usize;

@@ -140,10 +140,17 @@ fn run_processes(
     assert!(before.first_violation.is_some(), "the plan should slip");
     assert!(after.first_violation.is_none(), "{:?}", after.violations);
     assert!(after.worst_margin <= 0.0);
+    // The plan's duration, the lag its slow-downs added, and the time past its end until the
+    // guard had the robot on its last pose at rest.
+    let overtime_ns = sum["overtime_ns"].as_u64().unwrap();
     assert_eq!(
         exec.len(),
-        trajectory.len() + lag_ns.div_ceil(1_000_000) as usize,
-        "the plan's duration plus the reported lag"
+        trajectory.len() + lag_ns.div_ceil(1_000_000) as usize + (overtime_ns / 1_000_000) as usize,
+        "the plan's duration plus the reported lag and overtime"
+    );
+    assert!(
+        overtime_ns <= 3_000_000_000,
+        "{overtime_ns} ns past the end"
     );
     let n = exec.len();
     let end_gap = exec.positions()[(n - 1) * d..]
@@ -151,13 +158,12 @@ fn run_processes(
         .zip(&trajectory.positions()[(trajectory.len() - 1) * d..])
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f64, f64::max);
-    if extra.is_empty() {
-        assert_eq!(end_gap, 0.0, "ends where the plan ends");
-    } else {
-        // Not asserted under replanning: there the guard can end with an offset it never
-        // released (`docs/online.md`, "Replanning"); printed so that the run says so.
-        println!("{tag}: the executed end is {end_gap:.4} rad from the plan's end");
-    }
+    println!(
+        "{tag}: ends {end_gap:.1e} rad from the plan's last pose, {} ms past its end",
+        overtime_ns / 1_000_000
+    );
+    // On the plan's last pose (a replanned plan ends there too: its bumps end before).
+    assert!(end_gap <= 1e-6, "ends {end_gap} rad from the plan's end");
     // Continuity: every executed step within what the robot's limits allow in one step.
     let l = chain.limits();
     let (q, dq, ddq, dt) = (
