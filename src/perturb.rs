@@ -8,8 +8,8 @@
 //! A [`Shift`] is the other kind of change: a new goal. The plan from a given sample on moves
 //! by `A·s(u)`, `s(u) = 10u³ − 15u⁴ + 6u⁵` (zero velocity and acceleration at both ends), and
 //! holds `A` to its end, so that the changed plan ends `A` away, at rest. A planner that
-//! changes its target mid-motion makes one (`sim --goal-change-ms`); a teleoperation stream
-//! makes a small one every few milliseconds (`sim --teleop-every`).
+//! changes its target mid-motion makes one; a teleoperation stream makes a small one every few
+//! milliseconds (both in `rt/tests/replanning.rs`, through `RobotSide::retarget`).
 
 use crate::online::Joints;
 use crate::robot::JointLimits;

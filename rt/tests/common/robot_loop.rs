@@ -50,6 +50,23 @@ pub fn rows(v: &[f64]) -> Vec<Joints> {
         .collect()
 }
 
+/// Rows of the payloads' 7 slots from a flat slice of `dof` joints a row (unused slots 0).
+pub fn rows_of(v: &[f64], dof: usize) -> Vec<Joints> {
+    v.chunks_exact(dof.max(1))
+        .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
+        .collect()
+}
+
+/// A trajectory of `dof` joints 1 ms apart from rows of 7 slots.
+pub fn trajectory_of(rows: &[[Joints; 3]], dof: usize) -> JointTrajectory {
+    let flat = |f: usize| {
+        rows.iter()
+            .flat_map(|s| s[f].iter().take(dof).copied())
+            .collect::<Vec<_>>()
+    };
+    JointTrajectory::new(0.0, 1e-3, dof, flat(0), Some(flat(1)), Some(flat(2))).unwrap()
+}
+
 /// What one run did.
 #[derive(Debug)]
 pub struct Run {
@@ -60,7 +77,20 @@ pub struct Run {
     pub worst_margin: f64,
     /// The plan's own worst margin.
     pub plan_margin: f64,
-    /// Distance of the last command from the plan's last pose (rad).
+    /// The worst margin of the plan as it stood at the end, after every replan: what a robot
+    /// without the guard executes (each change starts ahead of the robot).
+    pub final_plan_margin: f64,
+    /// The commanded trajectory from the plan's start on (one row per robot cycle, lost ones
+    /// as the control box extrapolated them), of the robot's joints.
+    pub executed: JointTrajectory,
+    /// The plan as it stood at the end (the unguarded run), of the robot's joints.
+    pub final_plan: JointTrajectory,
+    /// Replans the planner made.
+    pub replans: u64,
+    /// Where the robot's setpoints came from: each change of source, with the robot cycle
+    /// (from the plan's start) it happened at.
+    pub sources: Vec<(usize, slipguard::online::SetpointSource)>,
+    /// Distance of the last command from the last pose of the plan as it stood at the end (rad).
     pub end_error: f64,
     /// The last command's largest joint speed (rad/s).
     pub end_speed: f64,
@@ -103,6 +133,29 @@ pub fn play(
     gap: &dyn Fn(u64) -> u64,
     overtime_ns: u64,
 ) -> Run {
+    play_replanned(
+        setup,
+        opts,
+        delay,
+        wall_per_tick_ns,
+        gap,
+        overtime_ns,
+        &mut |_, _| false,
+    )
+}
+
+/// [`play`] with a planner that may change the plan before each robot tick:
+/// `planner(t, robot)` is called with the robot's time of the tick to come and returns
+/// whether it changed the plan ([`RobotSide::replan`], [`RobotSide::retarget`]).
+pub fn play_replanned(
+    setup: &Setup<'_>,
+    opts: RobotOptions,
+    delay: u64,
+    wall_per_tick_ns: u64,
+    gap: &dyn Fn(u64) -> u64,
+    overtime_ns: u64,
+    planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
+) -> Run {
     let Setup {
         chain,
         object,
@@ -117,10 +170,11 @@ pub fn play(
     )
     .unwrap();
     let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+    let dof = chain.dof();
     let mut robot = RobotSide::new(
-        rows(t.positions()),
-        rows(t.velocities()),
-        rows(t.accelerations()),
+        rows_of(t.positions(), dof),
+        rows_of(t.velocities(), dof),
+        rows_of(t.accelerations(), dof),
         DT_NS,
         chain.limits(),
         opts,
@@ -145,17 +199,31 @@ pub fn play(
     let mut exec: Vec<[Joints; 3]> = Vec::new();
     let (mut robot_t, mut robot_wall, mut guard_wall, mut k) = (start, start, start, 0u64);
     let mut last_cmd: Option<[Joints; 3]> = None;
-    let q_last = rows(t.positions()).last().copied().unwrap();
-    let at_end = |c: &Option<[Joints; 3]>| {
+    let mut replans = 0u64;
+    let mut sources = Vec::new();
+    let at_end = |c: &Option<[Joints; 3]>, q_last: &Joints| {
         c.is_some_and(|[q, dq, _]| {
-            q.iter().zip(&q_last).all(|(a, b)| (a - b).abs() <= 1e-9)
+            q.iter().zip(q_last).all(|(a, b)| (a - b).abs() <= 1e-9)
                 && dq.iter().all(|v| v.abs() <= 1e-9)
+        })
+    };
+    let q_last = |r: &RobotSide| r.plan()[0].last().copied().unwrap_or([0.0; 7]);
+    // For a diagnosis: `SLIPGUARD_TRACE=a,b` prints every cycle of the guard and tick of the
+    // robot from `a` to `b` ms of the plan's time (the robot's clock starts 300 ms before).
+    let window = std::env::var("SLIPGUARD_TRACE").ok().and_then(|v| {
+        let (a, b) = v.split_once(',')?;
+        Some((a.trim().parse::<i64>().ok()?, b.trim().parse::<i64>().ok()?))
+    });
+    let traced = |t: u64| {
+        window.is_some_and(|(a, b)| {
+            let ms = (t as i64 - t_plan as i64) / DT_NS as i64;
+            (a..=b).contains(&ms)
         })
     };
     // Past the plan's end the robot goes on at its last pose (as the page says) until the
     // guard's stream has brought it there, for at most `overtime_ns`.
     let mut overtime = 0u64;
-    while !robot.done(robot_t) || (!at_end(&last_cmd) && overtime < overtime_ns) {
+    while !robot.done(robot_t) || (!at_end(&last_cmd, &q_last(&robot)) && overtime < overtime_ns) {
         if robot.done(robot_t) && guard_wall > robot_wall {
             overtime += DT_NS;
         }
@@ -167,6 +235,18 @@ pub fn play(
                 executing: None,
             };
             let out = cycle.run(input, &mut corrected, &mut status);
+            if traced(robot_t) {
+                let r = out.report;
+                eprintln!(
+                    "guard at {} ms: state {}, horizon from {} ms, {} samples, {:?}, {:?}",
+                    (robot_t as i64 - t_plan as i64) / DT_NS as i64,
+                    out.state,
+                    (corrected.t0_ns as i64 - t_plan as i64) / DT_NS as i64,
+                    corrected.len,
+                    r.map(|r| r.work),
+                    r.and_then(|r| r.last_correction)
+                );
+            }
             unresolved |= out.state == state::UNRESOLVED;
             if out.corrected {
                 new_corrected = true;
@@ -184,6 +264,7 @@ pub fn play(
         let g = gap(k).max(1);
         k += 1;
         robot_t += g * DT_NS;
+        replans += u64::from(planner(robot_t, &mut robot));
         robot_wall += g * wall_per_tick_ns;
         if delay == 0 {
             if std::mem::take(&mut new_corrected) {
@@ -197,6 +278,16 @@ pub fn play(
             }
         }
         let sp = robot.tick(robot_t);
+        if traced(robot_t) {
+            eprintln!(
+                "robot at {} ms: {:?} q {:?} dq {:?} ddq {:?}",
+                (robot_t as i64 - t_plan as i64) / DT_NS as i64,
+                sp.source,
+                sp.q,
+                sp.dq,
+                sp.ddq
+            );
+        }
         robot.write_joint_state(robot_t, &sp, &mut js);
         new_js = true;
         new_la |= robot.write_lookahead(robot_t, &mut la);
@@ -218,6 +309,9 @@ pub fn play(
                     exec.push([x, v, a]);
                 }
             }
+            if sources.last().is_none_or(|(_, s)| *s != sp.source) {
+                sources.push((cycles.len(), sp.source));
+            }
             cycles.push(sp.q);
             exec.push([sp.q, sp.dq, sp.ddq]);
         }
@@ -226,18 +320,31 @@ pub fn play(
     let l = chain.limits();
     let h = DT_NS as f64 * 1e-9;
     let worst = worst_backward_differences(&cycles, h, &l.dq_max, &l.ddq_max, &l.dddq_max);
-    let flat = |f: usize| exec.iter().flat_map(|s| s[f]).collect::<Vec<_>>();
-    let executed = JointTrajectory::new(0.0, h, 7, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
+    let executed = trajectory_of(&exec, dof);
+    let [fq, fdq, fddq] = robot.plan();
+    let final_rows: Vec<[Joints; 3]> = fq
+        .iter()
+        .zip(fdq)
+        .zip(fddq)
+        .map(|((q, dq), ddq)| [*q, *dq, *ddq])
+        .collect();
+    let final_plan = trajectory_of(&final_rows, dof);
     let mut p = Predictor::new(chain, object);
     let m = evaluate(gsfs, &p.predict_joint_trajectory(&executed).unwrap());
     let plan = evaluate(gsfs, &p.predict_joint_trajectory(t).unwrap());
-    let q_end = rows(t.positions()).last().copied().unwrap();
+    let fin = evaluate(gsfs, &p.predict_joint_trajectory(&final_plan).unwrap());
+    let q_end = q_last(&robot);
     let end = last_cmd.unwrap()[0];
     let st = robot.stats();
     Run {
         worst,
         worst_margin: m.worst_margin,
         plan_margin: plan.worst_margin,
+        final_plan_margin: fin.worst_margin,
+        executed,
+        final_plan,
+        replans,
+        sources,
         end_error: end
             .iter()
             .zip(&q_end)
