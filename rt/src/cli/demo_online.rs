@@ -159,10 +159,16 @@ pub fn run(task: &str) -> Result<bool, CliError> {
     let after = margins(&gsfs, &mut p, &executed)?;
     let cont = continuity(&executed);
     let continuous = cont.iter().all(|&c| c <= 1.0 + 1e-9);
-    // The executed trajectory is the plan's length plus what the slow-downs added.
+    // The executed trajectory is the plan's length plus what the slow-downs added, plus the
+    // time past the end the robot went on at the last pose until it was there at rest.
     let added = executed.len() as i64 - s.trajectory.len() as i64;
     let lag_samples = (sum.lag_ns as f64 * 1e-9 / s.trajectory.dt()).round() as i64;
-    let clean = after.first_violation.is_none() && continuous && added == lag_samples;
+    let over_samples = (sum.overtime_ns as f64 * 1e-9 / s.trajectory.dt()).round() as i64;
+    let on_plan = sum.end_error <= 1e-6;
+    let clean = after.first_violation.is_none()
+        && continuous
+        && added == lag_samples + over_samples
+        && on_plan;
 
     println!(
         "slipguard demo {task} — the online guard: sidecar and simulated robot as two processes on shared memory"
@@ -272,10 +278,22 @@ pub fn run(task: &str) -> Result<bool, CliError> {
         "  duration         {:.3} s executed for a {:.3} s plan ({})",
         executed.duration(),
         s.trajectory.duration(),
-        if added == 0 {
+        if lag_samples == 0 {
             "kept".to_string()
         } else {
             format!("+{:.0} ms by slowing down", sum.lag_ns as f64 * 1e-6)
+        }
+    );
+    println!(
+        "  end              {:.1e} rad from the plan's last pose, at rest{}",
+        sum.end_error,
+        if over_samples == 0 {
+            String::new()
+        } else {
+            format!(
+                ", {:.0} ms past the plan's end (the guard brought it back there)",
+                sum.overtime_ns as f64 * 1e-6
+            )
         }
     );
     println!("  files            {}", dir.display());
