@@ -56,16 +56,81 @@ fn setup(case: Case) -> (GraspSpec, Chain, JointTrajectory) {
     }
 }
 
+/// A planner that changes the plan while the robot moves (`rt/tests/replanning.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Planner {
+    /// The plan as given.
+    None,
+    /// A 0.02 rad bump every 50 ms, 400 ms ahead.
+    Bump,
+    /// A new goal 0.35 s before arrival, 400 ms ahead.
+    Goal,
+    /// A teleoperation stream: a new short plan every 10 ms, 50 ms ahead.
+    Teleop,
+}
+
+impl Planner {
+    /// Changes the plan before the robot's tick at `t` (plan start `t_plan`, `n` samples).
+    fn replan(self, robot: &mut RobotSide, t: u64, t_plan: u64, n: u64, count: &mut u64) {
+        use slipguard::perturb::{Bump, Shift};
+        if t < t_plan {
+            return;
+        }
+        let tick = (t - t_plan) / DT_NS;
+        let shift = |joint, amplitude, duration_s| Shift {
+            joint,
+            amplitude,
+            duration_s,
+        };
+        let made = match self {
+            Planner::None => false,
+            Planner::Bump if tick.is_multiple_of(50) => {
+                let bump = Bump {
+                    joint: (*count % 7) as usize,
+                    amplitude: if count.is_multiple_of(2) { 0.02 } else { -0.02 },
+                    duration_s: 0.4,
+                };
+                robot.replan(t, 400 * DT_NS, &bump).is_some()
+            }
+            Planner::Goal if tick + 400 + 350 == n => robot
+                .retarget(
+                    t,
+                    400 * DT_NS,
+                    &[
+                        shift(0, 0.12, 0.3),
+                        shift(1, -0.08, 0.3),
+                        shift(3, 0.10, 0.3),
+                    ],
+                )
+                .is_some(),
+            Planner::Teleop if tick.is_multiple_of(10) => {
+                // A deterministic walk of the goal: joint and size from the tick.
+                let j = ((tick / 10) * 3 % 7) as usize;
+                let a = 0.006 * (((tick / 10) * 7919 % 13) as f64 / 6.0 - 1.0);
+                robot
+                    .retarget(t, 50 * DT_NS, &[shift(j, a, 0.15)])
+                    .is_some()
+            }
+            _ => false,
+        };
+        *count += u64::from(made);
+    }
+}
+
 /// One guard cycle per play and case, like `slipguard sim`'s robot: (case, plan samples per
-/// lookahead sample, lookahead samples). The first three reorient, the next two slow down,
-/// the last reorients on six joints.
-const PLAYS: [(Case, usize, usize); 6] = [
-    (Case::Paper(Task::Task1), 2, H),
-    (Case::Paper(Task::Task1), 1, H),
-    (Case::Paper(Task::Task1), 1, 512),
-    (Case::Paper(Task::Task2), 1, H),
-    (Case::Paper(Task::Task2), 1, 512),
-    (Case::Ur5e, 1, H),
+/// lookahead sample, lookahead samples, planner). The first three reorient, the next two
+/// slow down, the sixth reorients on six joints, the last three replan while the guard
+/// corrects.
+const PLAYS: [(Case, usize, usize, Planner); 9] = [
+    (Case::Paper(Task::Task1), 2, H, Planner::None),
+    (Case::Paper(Task::Task1), 1, H, Planner::None),
+    (Case::Paper(Task::Task1), 1, 512, Planner::None),
+    (Case::Paper(Task::Task2), 1, H, Planner::None),
+    (Case::Paper(Task::Task2), 1, 512, Planner::None),
+    (Case::Ur5e, 1, H, Planner::None),
+    (Case::Paper(Task::Task1), 1, H, Planner::Bump),
+    (Case::Paper(Task::Task1), 1, H, Planner::Goal),
+    (Case::Paper(Task::Task1), 1, H, Planner::Teleop),
 ];
 
 #[test]
@@ -78,7 +143,8 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     let mut la: Box<Lookahead> = Box::new(zeroed());
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut status: Status = zeroed();
-    for (play, (case, step, horizon)) in PLAYS.into_iter().enumerate() {
+    let mut replans = 0u64;
+    for (play, (case, step, horizon, planner)) in PLAYS.into_iter().enumerate() {
         let (g, chain, t) = setup(case);
         let d = chain.dof();
         let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
@@ -111,15 +177,27 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         robot.set_plan_start(t_plan);
         let mut js: JointState = zeroed();
         let mut have_corrected = false;
+        let mut overtime = 0u64;
         loop {
             let now = t_now;
+            // Past the plan's end, on at its last pose until the command is there at rest
+            // (at most 3 s).
             if robot.done(now) {
-                break;
+                let q_end = robot.plan()[0].last().copied().unwrap_or([0.0; 7]);
+                let there = exec.last().is_none_or(|[q, dq, _]| {
+                    q.iter().zip(&q_end).all(|(a, b)| (a - b).abs() <= 1e-9)
+                        && dq.iter().all(|v| v.abs() <= 1e-9)
+                });
+                if there || overtime >= 3000 {
+                    break;
+                }
+                overtime += 1;
             }
             t_now += DT_NS;
-            // The robot's tick, counted too: take the last Corrected, pick the setpoint,
-            // write the joint state and the lookahead.
+            // The robot's tick, counted too: the planner's change, take the last Corrected,
+            // pick the setpoint, write the joint state and the lookahead.
             let ((sp, send_la), a, b) = counted(|| {
+                planner.replan(&mut robot, now, t_plan, n as u64, &mut replans);
                 if have_corrected {
                     let _ = robot.take_corrected(&corrected, now);
                 }
@@ -158,14 +236,27 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         let m = evaluate(&gs, &p.predict_joint_trajectory(&executed).unwrap());
         assert!(
             m.first_violation.is_none(),
-            "play {play} ({case:?}, {horizon} × {step} ms): {:?}",
+            "play {play} ({case:?}, {horizon} × {step} ms, {planner:?}): {:?}",
             m.violations
+        );
+        // And it ends on the plan's (last) last pose.
+        let q_end = robot.plan()[0].last().copied().unwrap_or([0.0; 7]);
+        let end = exec.last().map_or(f64::INFINITY, |[q, _, _]| {
+            q.iter()
+                .zip(&q_end)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        });
+        assert!(
+            end <= 1e-6,
+            "play {play}: ends {end} rad off the plan's end"
         );
     }
     println!(
-        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {allocs} allocations ({bytes} bytes)"
+        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {replans} replans, {allocs} allocations ({bytes} bytes)"
     );
     assert!(cycles >= 10_000);
+    assert!(replans >= 150, "{replans} replans");
     assert!(corrections_seen >= 5, "{corrections_seen} corrections");
     assert!(slowdowns >= 3, "{slowdowns} slow-downs");
     assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
