@@ -277,10 +277,10 @@ fn ur5e_swing_replanned_stays_within_the_limits_and_ends_on_the_last_plan() {
 }
 
 /// Open (issue 26): every guarded row at least as safe as its unguarded row, and clean when
-/// the change comes 200 ms ahead or more. 5 of the 60 rows are less safe and 28 not clean
+/// the change comes 200 ms ahead or more. 2 of the 60 rows are less safe and 23 not clean
 /// (`docs/online.md`, "Replanning"). Run with `--ignored`.
 #[test]
-#[ignore = "open: 5 of 60 replanned rows less safe than unguarded, 28 of 36 with a lead of 200 ms or more not clean (issue 26)"]
+#[ignore = "open: 2 of 60 replanned rows less safe than unguarded, 23 of 36 with a lead of 200 ms or more not clean (issue 26)"]
 fn every_replanned_row_is_never_less_safe_than_unguarded_and_clean_from_200_ms_ahead() {
     let open: Vec<String> = ["Task 1", "Task 2", "FR3 Task 1", "UR5e swing"]
         .into_iter()

@@ -174,9 +174,52 @@ impl OnlineGuard {
                 k: self.base + k.max(run_start as i64),
                 run_end: self.base + run_end as i64,
             };
-        } else {
+        } else if !(self.model.opts.slow_down && self.join_slow(run_start, run_end)) {
             self.fail(run_start, run_end);
         }
+    }
+
+    /// A run no reorientation reaches in time, found while a slow-down is planned (a replan
+    /// moved a run under it, or a new one came into view): the slow-down's hold is lengthened
+    /// to the run's end, while its ramp back up is still outside the commit window, and checked
+    /// from there as the robot will execute it (planned again slower when that is not slow
+    /// enough and it has not begun). Whether it did so.
+    pub(super) fn join_slow(&mut self, run_start: usize, run_end: usize) -> bool {
+        let Some(e) = self.speed.event else {
+            return false;
+        };
+        let up_ns = e
+            .start_ns
+            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
+        if up_ns <= self.now_ns.saturating_add(self.model.opts.commit_ns) || run_end >= self.len {
+            return false;
+        }
+        let tau_up = self.speed.plan_time(up_ns);
+        if (self.t_ns(run_start) as f64) < self.speed.plan_time(e.start_ns) {
+            return false; // before the slow-down begins: not this one's to cover
+        }
+        let tau_re = self.t_ns(run_end) as f64 + self.dt_ns as f64;
+        let ev = if tau_re > tau_up {
+            e.held_longer((tau_re - tau_up) * 1e-9 / e.s_min, self.dt_ns)
+        } else {
+            e
+        };
+        self.speed.event = Some(ev);
+        self.slowed.push(Span {
+            start: self.base + run_start as i64,
+            end: self.base + run_end as i64,
+        });
+        let t0 = self.t_ns(0) as f64;
+        let first = self.base
+            + ((tau_up.min(self.t_ns(run_start) as f64) - t0) / self.dt_ns as f64).floor() as i64;
+        let tau_end = self.speed.plan_time(ev.end_ns());
+        let last = self.base + ((tau_end - t0) / self.dt_ns as f64).ceil() as i64;
+        self.phase = Phase::SlowCheck {
+            next: first.max(self.base),
+            end: last.min(self.base + self.len as i64 - 1),
+            worst: self.slow_worst,
+        };
+        true
     }
 
     /// A sample that arrives inside a slow-down is checked as it will be executed; one that
