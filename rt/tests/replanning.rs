@@ -9,10 +9,9 @@
 //! - **teleop**: a teleoperation stream, a new short plan every 10 ms: the goal moves by up to
 //!   ±6 mrad on a seeded random joint, reached in 0.15 s.
 //!
-//! Each run is judged from outside the guard: the unguarded run is the plan as it stood at
-//! the end (every change starts ahead of the robot, so a robot without the guard executes
-//! exactly that), the guarded run what the robot commanded; both are re-analysed from scratch
-//! and, for Task 1's cube on its plate, played in rapier (μ 0.35). Asserted: every commanded
+//! Each run is judged from outside the guard, against the same robot and planner without the
+//! guard (the robot executes its plan as the planner changes it): what each robot commanded
+//! is re-analysed from scratch and, for Task 1's cube on its plate, played in rapier (μ 0.35). Asserted: every commanded
 //! step within v·Δt, a·Δt, j·Δt (backward differences), the run ends on the last plan's last
 //! pose at rest within 1e-6 rad, and the guarded run is never less safe than the unguarded one.
 //! Printed: the table of `docs/online.md` ("Replanning").
@@ -155,6 +154,7 @@ struct Row {
     w: Workload,
     lead_ms: u64,
     run: Run,
+    unguarded: Run,
     slide_plan: Option<f64>,
     slide_guarded: Option<f64>,
 }
@@ -183,12 +183,15 @@ fn rows(c: &TaskCase) -> Vec<Row> {
                 3_000_000_000,
                 &mut p,
             );
-            let slide_plan = slide_mm(c, &run.final_plan);
+            let mut p = planner(w, lead_ms, t_plan, n, dof);
+            let unguarded = robot_loop::play_unguarded(&setup, &mut p);
+            let slide_plan = slide_mm(c, &unguarded.executed);
             let slide_guarded = slide_mm(c, &run.executed);
             out.push(Row {
                 w,
                 lead_ms,
                 run,
+                unguarded,
                 slide_plan,
                 slide_guarded,
             });
@@ -219,7 +222,7 @@ fn campaign(name: &'static str) -> Vec<String> {
             r.w,
             r.lead_ms,
             run.replans,
-            run.final_plan_margin,
+            r.unguarded.worst_margin,
             mm(r.slide_plan),
             run.worst_margin,
             mm(r.slide_guarded),
@@ -239,10 +242,14 @@ fn campaign(name: &'static str) -> Vec<String> {
             run.end_error,
             run.end_speed
         );
-        if run.worst_margin > run.final_plan_margin + 1e-9 {
+        assert!(
+            r.unguarded.replans > 0,
+            "{what}: the planner changed nothing unguarded"
+        );
+        if run.worst_margin > r.unguarded.worst_margin + 1e-9 {
             open.push(format!(
                 "{what}: less safe than unguarded ({:+.4} against {:+.4})",
-                run.worst_margin, run.final_plan_margin
+                run.worst_margin, r.unguarded.worst_margin
             ));
         }
         if r.lead_ms >= 200 && run.worst_margin > 0.0 {
@@ -277,10 +284,10 @@ fn ur5e_swing_replanned_stays_within_the_limits_and_ends_on_the_last_plan() {
 }
 
 /// Open (issue 26): every guarded row at least as safe as its unguarded row, and clean when
-/// the change comes 200 ms ahead or more. 2 of the 60 rows are less safe and 23 not clean
+/// the change comes 200 ms ahead or more. 1 of the 60 rows is less safe and 23 not clean
 /// (`docs/online.md`, "Replanning"). Run with `--ignored`.
 #[test]
-#[ignore = "open: 2 of 60 replanned rows less safe than unguarded, 23 of 36 with a lead of 200 ms or more not clean (issue 26)"]
+#[ignore = "open: 1 of 60 replanned rows less safe than unguarded, 23 of 36 with a lead of 200 ms or more not clean (issue 26)"]
 fn every_replanned_row_is_never_less_safe_than_unguarded_and_clean_from_200_ms_ahead() {
     let open: Vec<String> = ["Task 1", "Task 2", "FR3 Task 1", "UR5e swing"]
         .into_iter()

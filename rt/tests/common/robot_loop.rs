@@ -156,6 +156,48 @@ pub fn play_replanned(
     overtime_ns: u64,
     planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
 ) -> Run {
+    play_inner(
+        setup,
+        opts,
+        delay,
+        wall_per_tick_ns,
+        gap,
+        overtime_ns,
+        planner,
+        true,
+    )
+}
+
+/// The same robot and planner without the guard (no sidecar runs): the robot executes its
+/// plan as the planner changes it, at 1 ms ticks on time — the run the guarded one is judged
+/// against.
+pub fn play_unguarded(
+    setup: &Setup<'_>,
+    planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
+) -> Run {
+    play_inner(
+        setup,
+        RobotOptions::default(),
+        0,
+        DT_NS,
+        &|_| 1,
+        0,
+        planner,
+        false,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn play_inner(
+    setup: &Setup<'_>,
+    opts: RobotOptions,
+    delay: u64,
+    wall_per_tick_ns: u64,
+    gap: &dyn Fn(u64) -> u64,
+    overtime_ns: u64,
+    planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
+    guarded: bool,
+) -> Run {
     let Setup {
         chain,
         object,
@@ -226,6 +268,10 @@ pub fn play_replanned(
     while !robot.done(robot_t) || (!at_end(&last_cmd, &q_last(&robot)) && overtime < overtime_ns) {
         if robot.done(robot_t) && guard_wall > robot_wall {
             overtime += DT_NS;
+        }
+        if guard_wall <= robot_wall && !guarded {
+            guard_wall += DT_NS;
+            continue;
         }
         if guard_wall <= robot_wall {
             let input = CycleInput {
