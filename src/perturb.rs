@@ -59,49 +59,96 @@ pub fn add_bump(
     limit_factor: f64,
 ) -> Option<f64> {
     let [q, dq, ddq] = plan;
-    let j = bump.joint;
     let n = q.len().min(dq.len()).min(ddq.len());
     let steps = (bump.duration_s / dt).ceil() as usize;
     // The whole bump inside the plan, so that the plan still ends where it ended.
-    if j >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
+    if bump.joint >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
         return None;
     }
-    let lim = |v: &[f64]| v.get(j).copied().unwrap_or(f64::INFINITY);
-    let (lo, hi) = (lim(&limits.q_min), lim(&limits.q_max));
-    let (vmax, amax) = (
-        limit_factor * lim(&limits.dq_max),
-        limit_factor * lim(&limits.ddq_max),
-    );
-    let mut b = *bump;
-    for _ in 0..7 {
-        let fits = (0..=steps).all(|i| {
-            let (d, dd, ddd) = b.at(i as f64 * dt);
-            let k = from + i;
-            match (q.get(k), dq.get(k), ddq.get(k)) {
-                (Some(q), Some(dq), Some(ddq)) => {
-                    let (x, v, a) = (q[j] + d, dq[j] + dd, ddq[j] + ddd);
-                    (lo..=hi).contains(&x) && v.abs() <= vmax && a.abs() <= amax
-                }
-                _ => true,
-            }
-        });
-        if fits {
-            for i in 0..=steps {
-                let (d, dd, ddd) = b.at(i as f64 * dt);
-                let k = from + i;
-                if let (Some(q), Some(dq), Some(ddq)) =
-                    (q.get_mut(k), dq.get_mut(k), ddq.get_mut(k))
-                {
-                    q[j] += d;
-                    dq[j] += dd;
-                    ddq[j] += ddd;
-                }
-            }
-            return Some(b.amplitude);
+    let at = |a: f64, t: f64| {
+        Bump {
+            amplitude: a,
+            ..*bump
         }
-        b.amplitude *= 0.5;
+        .at(t)
+    };
+    let (joint, range) = (bump.joint, from..from + steps + 1);
+    let ok = Fit {
+        joint,
+        from,
+        dt,
+        limits,
+        limit_factor,
+    };
+    let used = ok.amplitude([q, dq, ddq], range.clone(), bump.amplitude, &at)?;
+    ok.add([q, dq, ddq], range, &|t| at(used, t));
+    Some(used)
+}
+
+/// One joint's change to a plan from sample `from` on (`dt` s apart), within
+/// `limit_factor` of the velocity and acceleration limits and inside the position limits.
+struct Fit<'a> {
+    joint: usize,
+    from: usize,
+    dt: f64,
+    limits: &'a JointLimits,
+    limit_factor: f64,
+}
+
+impl Fit<'_> {
+    /// The largest of `amplitude`, its half, … (7 tries) at which the offset `at(a, t)`
+    /// (`t` s after `from`) added to plan samples `range` stays within the limits.
+    fn amplitude(
+        &self,
+        [q, dq, ddq]: [&[Joints]; 3],
+        range: std::ops::Range<usize>,
+        amplitude: f64,
+        at: &dyn Fn(f64, f64) -> (f64, f64, f64),
+    ) -> Option<f64> {
+        let j = self.joint;
+        let lim = |v: &[f64]| v.get(j).copied().unwrap_or(f64::INFINITY);
+        let (lo, hi) = (lim(&self.limits.q_min), lim(&self.limits.q_max));
+        let (vmax, amax) = (
+            self.limit_factor * lim(&self.limits.dq_max),
+            self.limit_factor * lim(&self.limits.ddq_max),
+        );
+        let mut a = amplitude;
+        for _ in 0..7 {
+            let fits = range.clone().all(|k| {
+                let (d, dd, ddd) = at(a, (k - self.from) as f64 * self.dt);
+                match (q.get(k), dq.get(k), ddq.get(k)) {
+                    (Some(q), Some(dq), Some(ddq)) => {
+                        let (x, v, acc) = (q[j] + d, dq[j] + dd, ddq[j] + ddd);
+                        (lo..=hi).contains(&x) && v.abs() <= vmax && acc.abs() <= amax
+                    }
+                    _ => true,
+                }
+            });
+            if fits {
+                return Some(a);
+            }
+            a *= 0.5;
+        }
+        None
     }
-    None
+
+    /// Adds the offset `at(t)` to plan samples `range`.
+    fn add(
+        &self,
+        [q, dq, ddq]: [&mut [Joints]; 3],
+        range: std::ops::Range<usize>,
+        at: &dyn Fn(f64) -> (f64, f64, f64),
+    ) {
+        let j = self.joint;
+        for k in range {
+            let (d, dd, ddd) = at((k - self.from) as f64 * self.dt);
+            if let (Some(q), Some(dq), Some(ddq)) = (q.get_mut(k), dq.get_mut(k), ddq.get_mut(k)) {
+                q[j] += d;
+                dq[j] += dd;
+                ddq[j] += ddd;
+            }
+        }
+    }
 }
 
 /// A change of goal on one joint: the plan moves by `A·s(t/T)` and holds `A` after `T`.
@@ -157,49 +204,35 @@ pub fn add_shifts<const N: usize>(
     let n = q.len().min(dq.len()).min(ddq.len());
     let mut used = [0.0; N];
     for (s, u) in shifts.iter().zip(used.iter_mut()) {
-        let j = s.joint;
         let steps = (s.duration_s / dt).ceil() as usize;
-        if j >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
+        if s.joint >= limits.len() || steps == 0 || from.saturating_add(steps) >= n {
             return None;
         }
-        let lim = |v: &[f64]| v.get(j).copied().unwrap_or(f64::INFINITY);
-        let (lo, hi) = (lim(&limits.q_min), lim(&limits.q_max));
-        let (vmax, amax) = (
-            limit_factor * lim(&limits.dq_max),
-            limit_factor * lim(&limits.ddq_max),
-        );
-        let mut b = *s;
-        for _ in 0..7 {
-            let fits = (from..n).all(|k| {
-                let (d, dd, ddd) = b.at((k - from) as f64 * dt);
-                match (q.get(k), dq.get(k), ddq.get(k)) {
-                    (Some(q), Some(dq), Some(ddq)) => {
-                        let (x, v, a) = (q[j] + d, dq[j] + dd, ddq[j] + ddd);
-                        (lo..=hi).contains(&x) && v.abs() <= vmax && a.abs() <= amax
-                    }
-                    _ => true,
-                }
-            });
-            if fits {
-                *u = b.amplitude;
-                break;
-            }
-            b.amplitude *= 0.5;
-        }
+        let fit = Fit {
+            joint: s.joint,
+            from,
+            dt,
+            limits,
+            limit_factor,
+        };
+        let at = |a: f64, t: f64| Shift { amplitude: a, ..*s }.at(t);
+        *u = fit
+            .amplitude([q, dq, ddq], from..n, s.amplitude, &at)
+            .unwrap_or(0.0);
     }
     if used.iter().all(|u| *u == 0.0) {
         return None;
     }
     for (s, u) in shifts.iter().zip(used) {
+        let fit = Fit {
+            joint: s.joint,
+            from,
+            dt,
+            limits,
+            limit_factor,
+        };
         let b = Shift { amplitude: u, ..*s };
-        for k in from..n {
-            let (d, dd, ddd) = b.at((k - from) as f64 * dt);
-            if let (Some(q), Some(dq), Some(ddq)) = (q.get_mut(k), dq.get_mut(k), ddq.get_mut(k)) {
-                q[s.joint] += d;
-                dq[s.joint] += dd;
-                ddq[s.joint] += ddd;
-            }
-        }
+        fit.add([&mut *q, &mut *dq, &mut *ddq], from..n, &|t| b.at(t));
     }
     Some(used)
 }

@@ -385,22 +385,9 @@ impl RobotSide {
         lead_ns: u64,
         bump: &slipguard::perturb::Bump,
     ) -> Option<f64> {
-        let p = &mut self.plan;
-        let from = p.index(t_ns.saturating_add(lead_ns));
-        if t_ns.saturating_add(lead_ns) < p.t_plan_ns.saturating_add(p.lag_ns) {
-            return None;
-        }
-        let used = slipguard::perturb::add_bump(
-            [&mut p.q, &mut p.dq, &mut p.ddq],
-            from,
-            p.dt_ns as f64 * 1e-9,
-            bump,
-            &self.limits,
-            0.9,
-        )?;
-        self.revision += 1;
-        self.changed_at = from;
-        Some(used)
+        self.change_plan(t_ns, lead_ns, |plan, from, dt, limits| {
+            slipguard::perturb::add_bump(plan, from, dt, bump, limits, 0.9)
+        })
     }
 
     /// Changes the goal, as a planner given a new target mid-motion does: adds `shifts` (one
@@ -416,22 +403,45 @@ impl RobotSide {
         lead_ns: u64,
         shifts: &[slipguard::perturb::Shift; N],
     ) -> Option<[f64; N]> {
+        self.change_plan(t_ns, lead_ns, |plan, from, dt, limits| {
+            slipguard::perturb::add_shifts(plan, from, dt, shifts, limits, 0.9)
+        })
+    }
+
+    /// One revision of the plan from `lead_ns` after the robot's plan position at `t_ns` on:
+    /// `change(plan rows, first sample, dt (s), limits)`; the revision counts up when it
+    /// changed something (`Some`).
+    fn change_plan<R>(
+        &mut self,
+        t_ns: u64,
+        lead_ns: u64,
+        change: impl FnOnce([&mut [Joints]; 3], usize, f64, &JointLimits) -> Option<R>,
+    ) -> Option<R> {
         let p = &mut self.plan;
         let from = p.index(t_ns.saturating_add(lead_ns));
         if t_ns.saturating_add(lead_ns) < p.t_plan_ns.saturating_add(p.lag_ns) {
             return None;
         }
-        let used = slipguard::perturb::add_shifts(
-            [&mut p.q, &mut p.dq, &mut p.ddq],
-            from,
-            p.dt_ns as f64 * 1e-9,
-            shifts,
-            &self.limits,
-            0.9,
-        )?;
+        let dt = p.dt_ns as f64 * 1e-9;
+        let used = change([&mut p.q, &mut p.dq, &mut p.ddq], from, dt, &self.limits)?;
         self.revision += 1;
         self.changed_at = from;
         Some(used)
+    }
+
+    /// Whether the command `cmd` (positions, velocities, accelerations) is the plan's last
+    /// pose at rest: every joint within 1e-9 rad of it and below 1e-9 rad/s.
+    pub fn at_plan_end(&self, cmd: &[Joints; 3]) -> bool {
+        self.plan_end_error(&cmd[0]) <= 1e-9 && cmd[1].iter().all(|v| v.abs() <= 1e-9)
+    }
+
+    /// How far positions `q` are from the plan's last pose (rad, largest over the joints).
+    pub fn plan_end_error(&self, q: &Joints) -> f64 {
+        let q_end = self.plan.q.last().copied().unwrap_or([0.0; DOF]);
+        q.iter()
+            .zip(&q_end)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     }
 
     /// The plan as it stands (after every replan): positions, velocities, accelerations, one

@@ -371,12 +371,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     let mut exec: Vec<[Joints; 3]> = Vec::with_capacity(n + (n >> 1));
     let overtime_ticks = args.overtime_ms * 1_000_000 / dt_ns;
     let max_ticks = preroll + n as u64 + MAX_LAG_NS / dt_ns + overtime_ticks;
-    // Whether the last command is the plan's last pose at rest (rad, rad/s).
-    let at_end = |side: &crate::robot::RobotSide, c: &[Joints; 3]| {
-        let q_end = side.plan()[0].last().copied().unwrap_or([0.0; 7]);
-        c[0].iter().zip(&q_end).all(|(a, b)| (a - b).abs() <= 1e-9)
-            && c[1].iter().all(|v| v.abs() <= 1e-9)
-    };
+
     // SLIPGUARD_TRACE prints where the setpoints come from whenever that changes.
     let trace = std::env::var_os("SLIPGUARD_TRACE").is_some();
     let mut last_source = slipguard::online::SetpointSource::Plan;
@@ -387,7 +382,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
         let t = t_begin + tick * dt_ns;
         if node.side.done(t) {
             // Past the end: on at the last pose until the command is there at rest.
-            if exec.last().is_none_or(|c| at_end(&node.side, c))
+            if exec.last().is_none_or(|c| node.side.at_plan_end(c))
                 || sum.overtime_ns >= overtime_ticks * dt_ns
             {
                 break;
@@ -428,13 +423,7 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     }
     let st = node.side.stats();
     sum.samples = exec.len();
-    let q_end = node.side.plan()[0].last().copied().unwrap_or([0.0; 7]);
-    sum.end_error = exec.last().map_or(0.0, |c| {
-        c[0].iter()
-            .zip(&q_end)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    });
+    sum.end_error = exec.last().map_or(0.0, |c| node.side.plan_end_error(&c[0]));
     sum.from_corrected = st.from_guard as usize;
     sum.from_plan = st.from_plan as usize;
     sum.blended = st.blended as usize;

@@ -183,11 +183,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             // Past the plan's end, on at its last pose until the command is there at rest
             // (at most 3 s).
             if robot.done(now) {
-                let q_end = robot.plan()[0].last().copied().unwrap_or([0.0; 7]);
-                let there = exec.last().is_none_or(|[q, dq, _]| {
-                    q.iter().zip(&q_end).all(|(a, b)| (a - b).abs() <= 1e-9)
-                        && dq.iter().all(|v| v.abs() <= 1e-9)
-                });
+                let there = exec.last().is_none_or(|c| robot.at_plan_end(c));
                 if there || overtime >= 3000 {
                     break;
                 }
@@ -240,13 +236,9 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             m.violations
         );
         // And it ends on the plan's (last) last pose.
-        let q_end = robot.plan()[0].last().copied().unwrap_or([0.0; 7]);
-        let end = exec.last().map_or(f64::INFINITY, |[q, _, _]| {
-            q.iter()
-                .zip(&q_end)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        });
+        let end = exec
+            .last()
+            .map_or(f64::INFINITY, |c| robot.plan_end_error(&c[0]));
         assert!(
             end <= 1e-6,
             "play {play}: ends {end} rad off the plan's end"

@@ -18,14 +18,14 @@
 
 mod common;
 
-use common::robot_loop::{self, Run, Setup};
+use common::robot_loop::{self, Loop, Run, Setup};
 use slipguard::dynamics::GraspedObject;
 use slipguard::grasp::Gsfs;
 use slipguard::predict::Predictor;
 use slipguard::robot::Chain;
 use slipguard::scenario::Task;
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::robot::{RobotOptions, RobotSide};
+use slipguard_rt::robot::RobotSide;
 use slipguard_test_support::{Rng, plate_slide};
 
 /// What a planner does while the robot moves.
@@ -174,17 +174,9 @@ fn rows(c: &TaskCase) -> Vec<Row> {
             // The robot loop's plan starts 300 ticks after its clock's start.
             let t_plan = 10_000_000_000 + 300 * robot_loop::DT_NS;
             let mut p = planner(w, lead_ms, t_plan, n, dof);
-            let run = robot_loop::play_replanned(
-                &setup,
-                RobotOptions::default(),
-                0,
-                robot_loop::DT_NS,
-                &|_| 1,
-                3_000_000_000,
-                &mut p,
-            );
+            let run = robot_loop::play_with(&setup, &Loop::on_time(), &mut p);
             let mut p = planner(w, lead_ms, t_plan, n, dof);
-            let unguarded = robot_loop::play_unguarded(&setup, &mut p);
+            let unguarded = robot_loop::play_with(&setup, &Loop::unguarded(), &mut p);
             let slide_plan = slide_mm(c, &unguarded.executed);
             let slide_guarded = slide_mm(c, &run.executed);
             out.push(Row {

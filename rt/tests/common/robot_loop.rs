@@ -77,14 +77,9 @@ pub struct Run {
     pub worst_margin: f64,
     /// The plan's own worst margin.
     pub plan_margin: f64,
-    /// The worst margin of the plan as it stood at the end, after every replan: what a robot
-    /// without the guard executes (each change starts ahead of the robot).
-    pub final_plan_margin: f64,
     /// The commanded trajectory from the plan's start on (one row per robot cycle, lost ones
     /// as the control box extrapolated them), of the robot's joints.
     pub executed: JointTrajectory,
-    /// The plan as it stood at the end (the unguarded run), of the robot's joints.
-    pub final_plan: JointTrajectory,
     /// Replans the planner made.
     pub replans: u64,
     /// Where the robot's setpoints came from: each change of source, with the robot cycle
@@ -133,71 +128,69 @@ pub fn play(
     gap: &dyn Fn(u64) -> u64,
     overtime_ns: u64,
 ) -> Run {
-    play_replanned(
-        setup,
+    let how = Loop {
         opts,
         delay,
         wall_per_tick_ns,
         gap,
         overtime_ns,
-        &mut |_, _| false,
-    )
+        guarded: true,
+    };
+    play_with(setup, &how, &mut |_, _| false)
 }
 
-/// [`play`] with a planner that may change the plan before each robot tick:
+/// How [`play_with`] runs the robot and the guard (see [`play`] for the fields).
+pub struct Loop<'a> {
+    pub opts: RobotOptions,
+    pub delay: u64,
+    pub wall_per_tick_ns: u64,
+    pub gap: &'a dyn Fn(u64) -> u64,
+    pub overtime_ns: u64,
+    /// Whether the guard runs; without it the robot executes its plan as the planner
+    /// changes it — the run a guarded one is judged against.
+    pub guarded: bool,
+}
+
+impl Loop<'_> {
+    /// The robot on time with the defaults, `Corrected` at its next tick, at most 3 s past
+    /// the plan's end, the guard running.
+    pub fn on_time() -> Self {
+        Self {
+            opts: RobotOptions::default(),
+            delay: 0,
+            wall_per_tick_ns: DT_NS,
+            gap: &|_| 1,
+            overtime_ns: 3_000_000_000,
+            guarded: true,
+        }
+    }
+
+    /// [`Loop::on_time`] without the guard.
+    pub fn unguarded() -> Self {
+        Self {
+            guarded: false,
+            overtime_ns: 0,
+            ..Self::on_time()
+        }
+    }
+}
+
+/// [`play`] as `how` says, with a planner that may change the plan before each robot tick:
 /// `planner(t, robot)` is called with the robot's time of the tick to come and returns
 /// whether it changed the plan ([`RobotSide::replan`], [`RobotSide::retarget`]).
-pub fn play_replanned(
+pub fn play_with(
     setup: &Setup<'_>,
-    opts: RobotOptions,
-    delay: u64,
-    wall_per_tick_ns: u64,
-    gap: &dyn Fn(u64) -> u64,
-    overtime_ns: u64,
+    how: &Loop<'_>,
     planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
 ) -> Run {
-    play_inner(
-        setup,
+    let &Loop {
         opts,
         delay,
         wall_per_tick_ns,
         gap,
         overtime_ns,
-        planner,
-        true,
-    )
-}
-
-/// The same robot and planner without the guard (no sidecar runs): the robot executes its
-/// plan as the planner changes it, at 1 ms ticks on time — the run the guarded one is judged
-/// against.
-pub fn play_unguarded(
-    setup: &Setup<'_>,
-    planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
-) -> Run {
-    play_inner(
-        setup,
-        RobotOptions::default(),
-        0,
-        DT_NS,
-        &|_| 1,
-        0,
-        planner,
-        false,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn play_inner(
-    setup: &Setup<'_>,
-    opts: RobotOptions,
-    delay: u64,
-    wall_per_tick_ns: u64,
-    gap: &dyn Fn(u64) -> u64,
-    overtime_ns: u64,
-    planner: &mut dyn FnMut(u64, &mut RobotSide) -> bool,
-    guarded: bool,
-) -> Run {
+        guarded,
+    } = how;
     let Setup {
         chain,
         object,
@@ -243,13 +236,6 @@ fn play_inner(
     let mut last_cmd: Option<[Joints; 3]> = None;
     let mut replans = 0u64;
     let mut sources = Vec::new();
-    let at_end = |c: &Option<[Joints; 3]>, q_last: &Joints| {
-        c.is_some_and(|[q, dq, _]| {
-            q.iter().zip(q_last).all(|(a, b)| (a - b).abs() <= 1e-9)
-                && dq.iter().all(|v| v.abs() <= 1e-9)
-        })
-    };
-    let q_last = |r: &RobotSide| r.plan()[0].last().copied().unwrap_or([0.0; 7]);
     // For a diagnosis: `SLIPGUARD_TRACE=a,b` prints every cycle of the guard and tick of the
     // robot from `a` to `b` ms of the plan's time (the robot's clock starts 300 ms before).
     let window = std::env::var("SLIPGUARD_TRACE").ok().and_then(|v| {
@@ -265,7 +251,8 @@ fn play_inner(
     // Past the plan's end the robot goes on at its last pose (as the page says) until the
     // guard's stream has brought it there, for at most `overtime_ns`.
     let mut overtime = 0u64;
-    while !robot.done(robot_t) || (!at_end(&last_cmd, &q_last(&robot)) && overtime < overtime_ns) {
+    let at_end = |r: &RobotSide, c: &Option<[Joints; 3]>| c.is_some_and(|c| r.at_plan_end(&c));
+    while !robot.done(robot_t) || (!at_end(&robot, &last_cmd) && overtime < overtime_ns) {
         if robot.done(robot_t) && guard_wall > robot_wall {
             overtime += DT_NS;
         }
@@ -367,35 +354,19 @@ fn play_inner(
     let h = DT_NS as f64 * 1e-9;
     let worst = worst_backward_differences(&cycles, h, &l.dq_max, &l.ddq_max, &l.dddq_max);
     let executed = trajectory_of(&exec, dof);
-    let [fq, fdq, fddq] = robot.plan();
-    let final_rows: Vec<[Joints; 3]> = fq
-        .iter()
-        .zip(fdq)
-        .zip(fddq)
-        .map(|((q, dq), ddq)| [*q, *dq, *ddq])
-        .collect();
-    let final_plan = trajectory_of(&final_rows, dof);
     let mut p = Predictor::new(chain, object);
     let m = evaluate(gsfs, &p.predict_joint_trajectory(&executed).unwrap());
     let plan = evaluate(gsfs, &p.predict_joint_trajectory(t).unwrap());
-    let fin = evaluate(gsfs, &p.predict_joint_trajectory(&final_plan).unwrap());
-    let q_end = q_last(&robot);
     let end = last_cmd.unwrap()[0];
     let st = robot.stats();
     Run {
         worst,
         worst_margin: m.worst_margin,
         plan_margin: plan.worst_margin,
-        final_plan_margin: fin.worst_margin,
         executed,
-        final_plan,
         replans,
         sources,
-        end_error: end
-            .iter()
-            .zip(&q_end)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max),
+        end_error: robot.plan_end_error(&end),
         end_speed: last_cmd.unwrap()[1]
             .iter()
             .fold(0.0, |m, v| f64::max(m, v.abs())),

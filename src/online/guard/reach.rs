@@ -305,26 +305,26 @@ impl OnlineGuard {
         let plan = (from..=run_end)
             .map(|i| self.ring.in_margin[self.k(i)])
             .fold(f64::NEG_INFINITY, f64::max);
-        let own_run = worst > 0.0 && worst > plan;
-        // A slip the hold makes where the plan has none, until it is released.
-        let plan_in_view = (from..self.len)
-            .map(|i| self.ring.in_margin[self.k(i)])
-            .fold(f64::NEG_INFINITY, f64::max);
-        let induced_to = match self.release_from {
-            Some(r) => usize::try_from(r - self.base).unwrap_or(0).min(upto + 1),
-            None => upto + 1,
-        };
-        let induced = (from..induced_to)
-            .map(|i| self.k(i))
-            .filter(|&k| self.ring.modified[k] && self.ring.in_margin[k] <= -safety)
-            .map(|k| self.ring.margin[k])
-            .fold(f64::NEG_INFINITY, f64::max);
-        if !own_run && induced <= plan_in_view.max(0.0) {
-            return None;
-        }
-        let (worst, plan) = if own_run {
+        let (worst, plan) = if worst > 0.0 && worst > plan {
             (worst, plan)
         } else {
+            // A slip the hold makes where the plan has none, until it is released (judged
+            // only when its own run is not less safe).
+            let plan_in_view = (from..self.len)
+                .map(|i| self.ring.in_margin[self.k(i)])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let induced_to = match self.release_from {
+                Some(r) => usize::try_from(r - self.base).unwrap_or(0).min(upto + 1),
+                None => upto + 1,
+            };
+            let induced = (from..induced_to)
+                .map(|i| self.k(i))
+                .filter(|&k| self.ring.modified[k] && self.ring.in_margin[k] <= -safety)
+                .map(|k| self.ring.margin[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            if induced <= plan_in_view.max(0.0) {
+                return None;
+            }
             (induced, plan_in_view)
         };
         // Back to the plan: each sample's margin is the plan's (a margin is its state's).
