@@ -15,7 +15,7 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 
-use common::online_play::{DT_NS, Plan, grid, plan_of, play, to_traj};
+use common::online_play::{DT_NS, Plan, grid, plan_of, play, play_within, to_traj};
 
 fn guard(task: Task, opts: OnlineOptions) -> (OnlineGuard, JointTrajectory) {
     let s = scenario(task).unwrap();
@@ -462,4 +462,104 @@ fn a_replan_that_would_leave_the_limits_with_the_offset_keeps_the_checked_output
     );
     // The kept sample differs from its input: it counts as modified.
     assert!(after.3[i] & flags::MODIFIED != 0);
+}
+
+/// Task `task` played at 1 ms with 1024 samples, its guard's cycles within a
+/// budget (`slipguard::online::Counted`) of `b.0` checks of `b.1` ns (with (4, 1), each piece of correction work measures
+/// as one check: one LM start or one IK a cycle) or without one (`None`); the executed run
+/// analysed from scratch, and every cycle's report.
+fn play_budgeted(
+    task: Task,
+    opts: OnlineOptions,
+    budget: Option<(i64, i64)>,
+) -> (
+    OnlineGuard,
+    Plan,
+    slipguard::margin::MarginSeries,
+    Vec<slipguard::online::CycleReport>,
+) {
+    let (mut g, traj) = guard(task, opts);
+    let plan = plan_of(&traj);
+    let (exec, reports) = play_within(&mut g, &plan, 5_000_000_000, 300, 1, 1024, budget);
+    let model = g.model().clone();
+    let mut p = Predictor::new(model.chain(), model.object());
+    let after = evaluate(
+        g.gsfs(),
+        &p.predict_joint_trajectory(&to_traj(&exec)).unwrap(),
+    );
+    assert_continuous(&exec);
+    assert_eq!(exec.q.last(), plan.q.last(), "{task:?} ends on the plan");
+    (g, exec, after, reports)
+}
+
+/// The longest run of consecutive cycles that did `work`.
+fn longest_run(reports: &[slipguard::online::CycleReport], work: Work) -> usize {
+    let (mut best, mut cur) = (0, 0);
+    for r in reports {
+        cur = if r.work == work { cur + 1 } else { 0 };
+        best = best.max(cur);
+    }
+    best
+}
+
+#[test]
+fn a_budget_spreads_a_reorientation_over_cycles_and_finds_the_same_correction() {
+    let (g0, _, free, r0) = play_budgeted(Task::Task1, OnlineOptions::default(), None);
+    let (g1, _, tight, r1) = play_budgeted(Task::Task1, OnlineOptions::default(), Some((4, 1)));
+    let first = |r: &[slipguard::online::CycleReport]| {
+        r.iter().find_map(|r| {
+            r.last_correction
+                .filter(|c| c.kind == slipguard::online::CorrectionKind::Reach)
+        })
+    };
+    let (c0, c1) = (first(&r0).unwrap(), first(&r1).unwrap());
+    println!(
+        "unbounded: {c0:?}\nbudgeted:  {c1:?}; deferred {} cycles",
+        g1.total_deferred()
+    );
+    // The same sample reoriented by the same rotation: the search and IK are the same,
+    // only spread over cycles (its IK a cycle after its start).
+    assert_eq!(c0.t_ns, c1.t_ns);
+    assert_eq!(c0.angle_deg.to_bits(), c1.angle_deg.to_bits());
+    assert_eq!(c0.margin_after.to_bits(), c1.margin_after.to_bits());
+    assert_eq!(longest_run(&r0, Work::Reorient), 1);
+    assert!(longest_run(&r1, Work::Reorient) >= 2);
+    assert_eq!(g0.total_deferred(), 0);
+    assert!(free.first_violation.is_none() && tight.first_violation.is_none());
+    // A budget spent before any work (one check): every piece waits a cycle, never two.
+    let (g2, _, spent, r2) = play_budgeted(Task::Task1, OnlineOptions::default(), Some((1, 1)));
+    let c2 = first(&r2).unwrap();
+    println!("spent:     {c2:?}; deferred {} cycles", g2.total_deferred());
+    assert!(g2.total_deferred() > 0);
+    assert!(
+        r2.windows(2)
+            .all(|w| !(w[0].work == Work::Deferred && w[1].work == Work::Deferred))
+    );
+    assert_eq!(c0.angle_deg.to_bits(), c2.angle_deg.to_bits());
+    assert!(spent.first_violation.is_none(), "{:?}", spent.violations);
+}
+
+#[test]
+fn a_reorientation_that_fails_every_start_within_a_budget_ends_in_the_same_slow_down() {
+    // Task 2 where no rotation within 1° is safe: every LM start of the budget fails, one a
+    // cycle, and the run is slowed down instead, as without a budget.
+    let mut opts = OnlineOptions::default();
+    opts.guard.reorient.max_angle = 1f64.to_radians();
+    let (g0, e0, free, _) = play_budgeted(Task::Task2, opts, None);
+    let (g1, e1, tight, r1) = play_budgeted(Task::Task2, opts, Some((4, 1)));
+    println!(
+        "unbounded: {} slow-downs, worst {:+.4}; budgeted: {} slow-downs, worst {:+.4}, {} deferred",
+        g0.total_slowdowns(),
+        free.worst_margin,
+        g1.total_slowdowns(),
+        tight.worst_margin,
+        g1.total_deferred()
+    );
+    assert!(longest_run(&r1, Work::Reorient) >= opts.guard.reorient.starts);
+    assert_eq!(g0.total_corrections(), 0);
+    assert_eq!(g1.total_corrections(), 0);
+    assert!(g0.total_slowdowns() > 0 && g1.total_slowdowns() > 0);
+    assert!(free.first_violation.is_none(), "{:?}", free.violations);
+    assert!(tight.first_violation.is_none(), "{:?}", tight.violations);
+    assert!(!e0.q.is_empty() && !e1.q.is_empty());
 }

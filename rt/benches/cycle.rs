@@ -62,7 +62,20 @@ struct Driver {
     /// sample), and the first changed sample's plan index of the last replan.
     revision: u64,
     changed_at: usize,
+    /// Every timed cycle again, by the work it did (`WORKS`' order).
+    by_work: [Histogram; 7],
 }
+
+/// The kinds of a cycle's work a driver's cycles are counted by (`None` first: no report).
+const WORKS: [Option<Work>; 7] = [
+    None,
+    Some(Work::None),
+    Some(Work::Reorient),
+    Some(Work::Apply),
+    Some(Work::Release),
+    Some(Work::Repredict),
+    Some(Work::Deferred),
+];
 
 impl Driver {
     fn new(cycle: GuardCycle, plan: Plan, len: usize) -> Self {
@@ -77,6 +90,7 @@ impl Driver {
             status: zeroed(),
             revision: 0,
             changed_at: usize::MAX,
+            by_work: std::array::from_fn(|_| Histogram::new()),
         }
     }
 
@@ -123,20 +137,23 @@ impl Driver {
             self.prepare();
         }
         let t = Instant::now();
-        self.run();
+        let work = self.run();
         let e = t.elapsed();
         hist.record(e.as_nanos() as u64);
+        let w = WORKS.iter().position(|x| *x == work).unwrap_or(0);
+        self.by_work[w].record(e.as_nanos() as u64);
         e
     }
 
-    fn run(&mut self) {
+    fn run(&mut self) -> Option<Work> {
         let input = CycleInput {
             now_ns: self.js.t_ns,
             joint_state: Some((&self.js, 1)),
             lookahead: Some((&self.la, 2)),
             executing: None,
         };
-        black_box(self.cycle.run(input, &mut self.corrected, &mut self.status));
+        let out = black_box(self.cycle.run(input, &mut self.corrected, &mut self.status));
+        out.report.map(|r| r.work)
     }
 }
 
@@ -174,10 +191,22 @@ fn guard_cycle(g: &slipguard::io::GraspSpec, gs: &Gsfs, incremental: bool) -> Gu
     )
 }
 
+/// A cycle with the default work budget ([`CycleConfig::default`]).
 fn guard_cycle_with(g: &slipguard::io::GraspSpec, gs: &Gsfs, opts: OnlineOptions) -> GuardCycle {
     GuardCycle::new(
         OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
         CycleConfig::default(),
+    )
+}
+
+/// A cycle with no work budget: each phase of a correction is one cycle, timed as a whole.
+fn unbudgeted_cycle(g: &slipguard::io::GraspSpec, gs: &Gsfs, opts: OnlineOptions) -> GuardCycle {
+    GuardCycle::new(
+        OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
+        CycleConfig {
+            budget_ns: 0,
+            ..CycleConfig::default()
+        },
     )
 }
 
@@ -295,6 +324,9 @@ fn replanning(c: &mut Criterion) {
             })
         });
         report(&format!("guard_cycle_replan/{name}"), &hist);
+        for (w, h) in WORKS.iter().zip(&d.by_work) {
+            report(&format!("guard_cycle_replan/{name}/{w:?}"), h);
+        }
     }
     grp.finish();
 }
@@ -347,7 +379,7 @@ fn phases(
                 for _ in 0..iters {
                     // Untimed: a fresh guard that has already predicted this horizon (a
                     // cycle without a joint state is stale: it ingests, corrects nothing).
-                    let mut cy = guard_cycle_with(&g, &gs, opts);
+                    let mut cy = unbudgeted_cycle(&g, &gs, opts);
                     la.seq = 1;
                     let input = CycleInput {
                         now_ns,

@@ -41,8 +41,8 @@
 //! pose past its commit window.
 
 use slipguard::online::{
-    CorrectedRef, CycleReport, HorizonState, InputFault, Joints, LookaheadRef, OnlineCorrection,
-    OnlineGuard, Revision, check_corrected, check_joints,
+    Budget, CorrectedRef, CycleReport, HorizonState, InputFault, Joints, LookaheadRef,
+    OnlineCorrection, OnlineGuard, Revision, check_corrected, check_joints,
 };
 
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
@@ -69,6 +69,29 @@ pub struct CycleConfig {
     pub jump_confirm: u64,
     /// The guard's cycle period (ns, default 1 ms): scales the allowances above.
     pub cycle_ns: u64,
+    /// The cycle's work budget (ns, default [`DEFAULT_BUDGET_US`]; 0: none), measured from
+    /// the start of [`GuardCycle::run`] on `CLOCK_MONOTONIC`: the guard starts a piece of
+    /// correction work only when the rest of it holds that piece
+    /// ([`OnlineGuard::step_within`]).
+    pub budget_ns: u64,
+}
+
+/// The default work budget of a cycle (µs): what a 1 kHz cycle can spend on correction
+/// work and still answer in time on the 2-core VMs this is measured on, with room for the
+/// input, the output and the virtual machine's own tail (README, Performance).
+pub const DEFAULT_BUDGET_US: u64 = 250;
+
+/// A cycle's budget on `CLOCK_MONOTONIC` from the cycle's start.
+struct Deadline {
+    start: std::time::Instant,
+    budget_ns: i64,
+}
+
+impl Budget for Deadline {
+    fn left_ns(&self) -> i64 {
+        let spent = i64::try_from(self.start.elapsed().as_nanos()).unwrap_or(i64::MAX);
+        self.budget_ns.saturating_sub(spent)
+    }
 }
 
 impl Default for CycleConfig {
@@ -80,6 +103,7 @@ impl Default for CycleConfig {
             max_time_jump_ns: 1_000_000_000,
             jump_confirm: 10,
             cycle_ns: 1_000_000,
+            budget_ns: DEFAULT_BUDGET_US * 1000,
         }
     }
 }
@@ -867,6 +891,7 @@ impl GuardCycle {
         corrected: &mut Corrected,
         status: &mut Status,
     ) -> CycleOutcome {
+        let started = std::time::Instant::now();
         self.cycle += 1;
         let mut bad = false;
         if let Some((js, publisher)) = input.joint_state
@@ -904,7 +929,15 @@ impl GuardCycle {
             // Before the first joint state no robot executes anything: the guard only
             // predicts (it corrects from the first cycle a robot is there).
             if self.js.cycle > 0 {
-                let r = self.guard.step(now);
+                let r = if self.cfg.budget_ns == 0 {
+                    self.guard.step(now)
+                } else {
+                    let budget = Deadline {
+                        start: started,
+                        budget_ns: i64::try_from(self.cfg.budget_ns).unwrap_or(i64::MAX),
+                    };
+                    self.guard.step_within(now, &budget)
+                };
                 if let Some(c) = r.last_correction
                     && let Some(slot) = self
                         .corrections

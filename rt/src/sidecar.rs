@@ -46,6 +46,10 @@ pub struct SidecarArgs {
     /// What starts a cycle.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "timer"))]
     pub wake: Wake,
+    /// Work budget of a cycle (µs; 0: none): a piece of correction work that the rest of the
+    /// cycle cannot hold waits for the next cycle (see docs/online.md, "Bounded cycles").
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = crate::cycle::DEFAULT_BUDGET_US))]
+    pub budget_us: u64,
     /// Commit window: setpoints less than this far ahead are never changed (ms).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 20.0))]
     pub commit_ms: f64,
@@ -196,6 +200,7 @@ pub fn build_cycle(args: &SidecarArgs) -> Result<GuardCycle, InputError> {
             stale_cycles: args.stale_cycles,
             lookahead_ages: !args.lookahead_on_change,
             cycle_ns: args.period_us.saturating_mul(1000).max(1),
+            budget_ns: args.budget_us.saturating_mul(1000),
             ..CycleConfig::default()
         },
     ))

@@ -17,7 +17,9 @@ pub use plan::{
     LocalSlowdownDone, Strategy, Unresolved, first_limit_violation, optimize, time_scaled,
     uniform_slowdown, within_limits,
 };
-pub use reorient::{ReorientOptions, Reorientation, START_COUNT, reorient, rotate_wrench};
+pub use reorient::{
+    ReorientOptions, ReorientSearch, Reorientation, START_COUNT, reorient, rotate_wrench,
+};
 pub use retime::{
     HoldWindow, Infeasibility, MIN_DOF, QuietErrors, RetimeError, RetimeOptions, Retimer,
     RuckigFailure, Window,

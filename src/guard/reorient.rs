@@ -204,44 +204,93 @@ pub fn reorient(
     prev_to_cur: &Rotation3<f64>,
     opts: &ReorientOptions,
 ) -> Reorientation {
-    let p = Problem {
-        gsfs,
-        w: *w,
-        prev_to_cur: *prev_to_cur,
-        o: *opts,
-    };
-    let margin_before = gsfs.margin(w);
-    let mut best: Option<(Vector3<f64>, f64)> = None;
-    let mut iterations = 0;
-    let mut starts = [Vector3::zeros(); START_COUNT];
-    for (k, s) in starts.iter_mut().enumerate().skip(1) {
-        let axis = (k - 1) % 3;
-        let mag = [0.3, -0.3, 1.0, -1.0][(k - 1) / 3];
-        s[axis] = mag;
-    }
-    for s in starts.into_iter().take(opts.starts.clamp(1, START_COUNT)) {
-        let (rho, c, it) = p.lm(s);
-        iterations += it;
-        if best.is_none_or(|(_, bc)| c < bc) {
-            best = Some((rho, c));
-        }
-        // The start at no rotation finds the nearest solution; the others are only needed
-        // when it fails (a local minimum, or a symmetric load where the slope vanishes).
-        let q = Rotation3::new(best.map_or(Vector3::zeros(), |b| b.0));
-        if gsfs.margin(&rotate_wrench(&q, w)) <= -opts.safety && p.angle(&q) <= opts.max_angle {
-            break;
+    let mut search = ReorientSearch::new(w, prev_to_cur, opts);
+    loop {
+        if let Some(r) = search.run_start(gsfs) {
+            return r;
         }
     }
-    let rho = best.map_or(Vector3::zeros(), |b| b.0);
-    let q = Rotation3::new(rho);
-    let margin_after = gsfs.margin(&rotate_wrench(&q, w));
-    let angle = p.angle(&q);
-    Reorientation {
-        rotation: q,
-        angle,
-        margin_before,
-        margin_after,
-        iterations,
-        success: margin_after <= -opts.safety * (1.0 - 1e-9) && angle <= opts.max_angle,
+}
+
+/// [`reorient`] one LM start at a time, so that a caller with a time budget (the online
+/// guard's cycle) can spread the starts over several calls: [`ReorientSearch::run_start`] until
+/// it returns the result, which is then [`reorient`]'s, bit for bit. Allocation-free, `Copy`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReorientSearch {
+    w: Force,
+    prev_to_cur: Rotation3<f64>,
+    opts: ReorientOptions,
+    /// The next start's index (of `START_COUNT`).
+    next: usize,
+    best: Option<(Vector3<f64>, f64)>,
+    iterations: usize,
+}
+
+impl ReorientSearch {
+    /// A search for the wrench `w` (in `B`) with `prev_to_cur` = `R_prevᵀ R_cur`, as
+    /// [`reorient`]'s arguments; no start run yet.
+    pub fn new(w: &Force, prev_to_cur: &Rotation3<f64>, opts: &ReorientOptions) -> Self {
+        Self {
+            w: *w,
+            prev_to_cur: *prev_to_cur,
+            opts: *opts,
+            next: 0,
+            best: None,
+            iterations: 0,
+        }
+    }
+
+    /// LM starts run so far.
+    pub fn starts_run(&self) -> usize {
+        self.next
+    }
+
+    /// Runs the next LM start (at most `max_iterations` iterations); the result once the
+    /// search is over — a start reached the target, or every one of `opts.starts` was tried —
+    /// else `None` (call again). Called after the result, returns it again without a start.
+    pub fn run_start(&mut self, gsfs: &Gsfs) -> Option<Reorientation> {
+        let p = Problem {
+            gsfs,
+            w: self.w,
+            prev_to_cur: self.prev_to_cur,
+            o: self.opts,
+        };
+        let count = self.opts.starts.clamp(1, START_COUNT);
+        let done = |s: &Self| {
+            let q = Rotation3::new(s.best.map_or(Vector3::zeros(), |b| b.0));
+            gsfs.margin(&rotate_wrench(&q, &s.w)) <= -s.opts.safety
+                && p.angle(&q) <= s.opts.max_angle
+        };
+        if self.next < count && !(self.next > 0 && done(self)) {
+            let mut s = Vector3::zeros();
+            if self.next > 0 {
+                let axis = (self.next - 1) % 3;
+                s[axis] = [0.3, -0.3, 1.0, -1.0][((self.next - 1) / 3).min(3)];
+            }
+            let (rho, c, it) = p.lm(s);
+            self.iterations += it;
+            if self.best.is_none_or(|(_, bc)| c < bc) {
+                self.best = Some((rho, c));
+            }
+            self.next += 1;
+            // The start at no rotation finds the nearest solution; the others are only needed
+            // when it fails (a local minimum, or a symmetric load where the slope vanishes).
+            if self.next < count && !done(self) {
+                return None;
+            }
+        }
+        let rho = self.best.map_or(Vector3::zeros(), |b| b.0);
+        let q = Rotation3::new(rho);
+        let margin_after = gsfs.margin(&rotate_wrench(&q, &self.w));
+        let angle = p.angle(&q);
+        Some(Reorientation {
+            rotation: q,
+            angle,
+            margin_before: gsfs.margin(&self.w),
+            margin_after,
+            iterations: self.iterations,
+            success: margin_after <= -self.opts.safety * (1.0 - 1e-9)
+                && angle <= self.opts.max_angle,
+        })
     }
 }

@@ -4,7 +4,7 @@
 //! half-widths tried. Allocation-free.
 
 use crate::grasp::Gsfs;
-use crate::guard::reorient::{ReorientOptions, reorient};
+use crate::guard::reorient::{ReorientOptions, Reorientation, reorient};
 use crate::guard::retime::{DOF, RetimeOptions};
 use crate::robot::Chain;
 use crate::robot::ik::{IkError, IkSolver};
@@ -80,6 +80,21 @@ pub fn reorientation_target(
         &(prev.rotation.inverse() * cur.rotation),
         opts,
     );
+    joint_target(chain, ik, mount, cur, &r, qk)
+}
+
+/// The joints (rad) of reorientation `r` of the object at pose `cur` (world, `W_T_B`),
+/// joints `qk`: the flange pose (`mount`: the object in the flange frame) solved by IK seeded
+/// and pulled toward `qk` — [`reorientation_target`]'s second half, for a caller that ran the
+/// reorientation itself (one start at a time, [`crate::guard::ReorientSearch`]).
+pub fn joint_target(
+    chain: &Chain,
+    ik: &mut IkSolver,
+    mount: &Pose,
+    cur: &Pose,
+    r: &Reorientation,
+    qk: &[f64],
+) -> Result<Target, TargetError> {
     if !r.success {
         return Err(TargetError::NoRotation {
             margin: r.margin_after,

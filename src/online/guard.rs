@@ -5,8 +5,10 @@
 use crate::dynamics::GraspedObject;
 use crate::grasp::{Gsfs, MarginScan};
 use crate::guard::plan::{GuardError, GuardOptions};
+use crate::guard::reorient::{ReorientSearch, Reorientation};
 use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
-use crate::guard::step::{first_unsafe, reorientation_target, window_halves};
+use crate::guard::step::{first_unsafe, joint_target, window_halves};
+use crate::online::budget::{Budget, Cost, Unbounded};
 use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::model::GuardModel;
@@ -15,6 +17,7 @@ use crate::online::speed::{SlowDown, SpeedProfile};
 use crate::predict::LANES;
 use crate::robot::ik::IkSolver;
 use crate::robot::{Chain, ChainData};
+use crate::spatial::Pose;
 use crate::trajectory::hermite5_joints;
 use std::sync::Arc;
 
@@ -183,6 +186,9 @@ pub enum Work {
     /// Re-predicted samples a correction changed, or checked a slow-down as it will be
     /// executed.
     Repredict,
+    /// Nothing: the cycle's budget ([`OnlineGuard::step_within`]) could not hold the next
+    /// piece of correction work, which runs next cycle (never twice in a row).
+    Deferred,
 }
 
 /// What a cycle found.
@@ -288,6 +294,39 @@ impl Spans {
     }
 }
 
+/// A reorientation in progress, spread over cycles by their budget: its search (one LM
+/// start at a time), then its IK.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reorienting {
+    /// The run's first and last samples and its worst, the one reoriented (absolute).
+    run_start: i64,
+    k_abs: i64,
+    run_end: i64,
+    search: ReorientSearch,
+    /// The object's pose at the worst sample (world, `W_T_B`).
+    pose: Pose,
+    /// The output's joints there (rad).
+    qk: Joints,
+    /// The search's result once it is over (the IK comes next).
+    found: Option<Reorientation>,
+}
+
+/// The cost estimates of the pieces of correction work a cycle's budget is weighed against
+/// (ns, as the budget measures them; 0 with no budget).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Costs {
+    /// One LM start of a reorientation.
+    start: Cost,
+    /// A reorientation's IK and its check at rest.
+    ik: Cost,
+    /// A reach (its window search, write-back and first check), or planning a slow-down.
+    apply: Cost,
+    /// A release (one move, or its placement).
+    release: Cost,
+    /// Starting a reorientation (two predictions and its first LM start).
+    begin: Cost,
+}
+
 /// A reorientation found for a violation, applied the next cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Target {
@@ -320,6 +359,9 @@ struct Release {
 enum Phase {
     /// Nothing in progress: look for the first unsafe run, else for a hold to release.
     Idle,
+    /// A reorientation is being searched for (its LM starts and IK spread over cycles by
+    /// their budget; its state is `OnlineGuard::reorienting`).
+    Reorienting,
     /// A reorientation was found; its reach is applied next cycle.
     Targeted(Target),
     /// Absolute samples `lo..=hi` changed and are re-predicted, `repredict_per_cycle` a
@@ -474,6 +516,8 @@ pub struct OnlineGuard {
     /// with its own reference wrench: interleaved, they would keep displacing each other's).
     scan_out: MarginScan,
     scan_in: MarginScan,
+    /// The margin scan along the time-scaled samples a slow-down's checks predict.
+    scan_slow: MarginScan,
     ik: IkSolver,
     retimer: Retimer,
     ring: Ring,
@@ -527,6 +571,14 @@ pub struct OnlineGuard {
     /// Cycles until the next release attempt (one Ruckig call per attempt, so that a
     /// release that cannot be placed yet costs little).
     release_wait: u32,
+    /// The pieces of correction work, as the cycles' budgets measured them.
+    costs: Costs,
+    /// The reorientation in progress ([`Phase::Reorienting`]).
+    reorienting: Option<Reorienting>,
+    /// The last cycle deferred its work for want of budget (the next one does it anyway).
+    deferred: bool,
+    /// Cycles that deferred work ([`Work::Deferred`]).
+    total_deferred: u64,
 }
 
 impl OnlineGuard {
@@ -557,6 +609,7 @@ impl OnlineGuard {
             n_pending: 0,
             scan_out: m.gsfs.margin_scan(),
             scan_in: m.gsfs.margin_scan(),
+            scan_slow: m.gsfs.margin_scan(),
             retimer,
             ring: Ring::new(),
             changed: vec![0; CAPACITY],
@@ -584,6 +637,10 @@ impl OnlineGuard {
             slowed: Spans::new(),
             slow_cap: 1.0,
             slow_worst: f64::NEG_INFINITY,
+            costs: Costs::default(),
+            reorienting: None,
+            deferred: false,
+            total_deferred: 0,
             model,
         })
     }
@@ -621,6 +678,12 @@ impl OnlineGuard {
     /// Slow-downs planned since start (replanned slower ones included).
     pub fn total_slowdowns(&self) -> u64 {
         self.total_slowdowns
+    }
+
+    /// Cycles whose budget deferred their correction work to the next cycle
+    /// ([`Work::Deferred`]; 0 with [`OnlineGuard::step`]).
+    pub fn total_deferred(&self) -> u64 {
+        self.total_deferred
     }
 
     /// The current horizon: time of sample 0 (ns), spacing (ns), samples. `None` before the
@@ -716,6 +779,7 @@ impl OnlineGuard {
         self.release_from = None;
         self.release_min = 0;
         self.release_wait = 0;
+        self.deferred = false;
         self.speed = SpeedProfile::default();
         self.slow_cap = 1.0;
         self.slow_worst = f64::NEG_INFINITY;
@@ -1114,6 +1178,10 @@ impl OnlineGuard {
         }
         let mut replan_from: Option<i64> = None;
         report.reused = la.len() - n_changed;
+        // Samples arriving inside a slow-down are checked as executed, four per batched pass.
+        let slowing = self.speed.event.is_some();
+        let mut arrivals = [0i64; LANES];
+        let mut n_arrivals = 0;
         if !self.model.opts.incremental {
             for i in 0..la.len() {
                 let k = idx(base + i as i64);
@@ -1138,7 +1206,9 @@ impl OnlineGuard {
                 (r.in_q[k], r.in_dq[k], r.in_ddq[k]) = (*q, *dq, *ddq);
                 r.modified[k] = !same_bits(q, &r.out_q[k], dq, &r.out_dq[k], ddq, &r.out_ddq[k]);
                 self.queue_prediction(k, true);
-                self.check_arrival(abs, now_ns);
+                if slowing {
+                    self.queue_arrival(&mut arrivals, &mut n_arrivals, abs, now_ns);
+                }
                 report.predicted += 1;
                 continue;
             }
@@ -1168,9 +1238,12 @@ impl OnlineGuard {
                 None => r.revert(k),
             }
             self.queue_prediction(k, true);
-            self.check_arrival(abs, now_ns);
+            if slowing {
+                self.queue_arrival(&mut arrivals, &mut n_arrivals, abs, now_ns);
+            }
             report.predicted += 1;
         }
+        self.check_arrivals(&arrivals, n_arrivals, now_ns);
         self.flush_predictions();
         self.base = base;
         self.len = la.len();
@@ -1180,9 +1253,27 @@ impl OnlineGuard {
             if matches!(self.phase, Phase::Targeted(_)) {
                 self.phase = Phase::Idle;
             }
+            // A reorientation in progress is of two samples: searched afresh when they changed.
+            if self.phase == Phase::Reorienting && self.reorienting.is_none_or(|r| from <= r.k_abs)
+            {
+                self.phase = Phase::Idle;
+            }
             self.failed.drop_from(from);
         }
         Ok(report)
+    }
+
+    /// Adds `abs` to the arrivals waiting for their check under the slow-down, checking the
+    /// four when full.
+    fn queue_arrival(&mut self, buf: &mut [i64; LANES], n: &mut usize, abs: i64, now_ns: u64) {
+        if let Some(slot) = buf.get_mut(*n) {
+            *slot = abs;
+            *n += 1;
+        }
+        if *n >= LANES {
+            self.check_arrivals(buf, *n, now_ns);
+            *n = 0;
+        }
     }
 
     /// Whether a changed sample of `la` (the first `n_changed` of `self.changed`) that the ring
@@ -1285,9 +1376,22 @@ impl OnlineGuard {
     }
 
     /// Runs the correction part of a cycle at time `now_ns` (ns, CLOCK_MONOTONIC): one step
-    /// of the scheduler past the commit window, then a summary of the horizon.
+    /// of the scheduler past the commit window, then a summary of the horizon; every piece
+    /// of the step's work runs in this call ([`OnlineGuard::step_within`] with no budget).
     /// Allocation-free.
     pub fn step(&mut self, now_ns: u64) -> CycleReport {
+        self.step_within(now_ns, &Unbounded)
+    }
+
+    /// [`OnlineGuard::step`] within a time budget, as the caller measures it: a piece of
+    /// correction work (a reorientation's LM start or its IK, a reach, a release, planning a
+    /// slow-down) is started only when what is left of `budget` holds it, by the largest
+    /// that piece has recently cost; otherwise the cycle defers it ([`Work::Deferred`]) and
+    /// the next cycle starts it, budget or not, so that work always advances. A reorientation
+    /// runs as many LM starts per cycle as fit (at least one) and goes on next cycle from the
+    /// next start. Meanwhile the output is the horizon as last checked: nothing unchecked is
+    /// published. Allocation-free.
+    pub fn step_within(&mut self, now_ns: u64, budget: &dyn Budget) -> CycleReport {
         let mut report = CycleReport {
             work: Work::None,
             state: HorizonState::Ok,
@@ -1308,12 +1412,40 @@ impl OnlineGuard {
         }
         let free = self.first_free(now_ns);
         let mut unresolved = false;
+        let may_defer = !self.deferred;
+        self.deferred = false;
+        macro_rules! defer_unless_fits {
+            ($cost:expr) => {
+                if may_defer && !$cost.fits(budget) {
+                    self.deferred = true;
+                    self.total_deferred += 1;
+                    report.work = Work::Deferred;
+                    return self.summarise(report, free, unresolved);
+                }
+            };
+        }
         match self.phase {
+            Phase::Reorienting => {
+                defer_unless_fits!(self.costs.start);
+                self.phase = Phase::Idle;
+                let Some(r) = self.reorienting.take() else {
+                    return self.summarise(report, free, unresolved);
+                };
+                report.work = Work::Reorient;
+                if r.k_abs - self.base <= free as i64 {
+                    // Too late for a reach now: as when none is found.
+                    self.reorientation_failed(&r);
+                } else {
+                    self.go_on_reorienting(r, budget);
+                }
+            }
             Phase::SlowPlan {
                 run_start,
                 k,
                 run_end,
             } => {
+                defer_unless_fits!(self.costs.apply);
+                let l0 = budget.left_ns();
                 self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
@@ -1331,6 +1463,7 @@ impl OnlineGuard {
                     self.fail(run_start, run_end);
                     unresolved = true;
                 }
+                self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
             }
             Phase::SlowCheck { next, end, worst } => {
                 report.work = Work::Repredict;
@@ -1339,9 +1472,19 @@ impl OnlineGuard {
                 let per = (self.model.opts.repredict_per_cycle / 4).max(1) as i64;
                 let stop = end.min(next + per - 1);
                 let mut worst = worst;
+                let mut batch = [0i64; LANES];
+                let mut n = 0;
                 for abs in next..=stop {
-                    if self.ring.holds(idx(abs), abs) {
-                        worst = worst.max(self.scaled_margin(abs));
+                    if self.ring.holds(idx(abs), abs)
+                        && let Some(slot) = batch.get_mut(n)
+                    {
+                        *slot = abs;
+                        n += 1;
+                    }
+                    if n == LANES || (abs == stop && n > 0) {
+                        let m = self.scaled_margins4(&batch, n);
+                        worst = m.iter().take(n).fold(worst, |w, &m| w.max(m));
+                        n = 0;
                     }
                 }
                 if stop < end {
@@ -1403,6 +1546,8 @@ impl OnlineGuard {
                 }
             }
             Phase::Targeted(target) => {
+                defer_unless_fits!(self.costs.apply);
+                let l0 = budget.left_ns();
                 self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
@@ -1428,6 +1573,7 @@ impl OnlineGuard {
                     }
                 }
                 // Otherwise the run moved since it was targeted: targeted afresh next cycle.
+                self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
             }
             Phase::Idle => {
                 if self.extend_slow(now_ns, safety) {
@@ -1456,7 +1602,8 @@ impl OnlineGuard {
                 if induced {
                     // Released when it can be; else waits for the horizon to make room
                     // (until the run becomes urgent and is corrected like any other).
-                    if let Some(c) = self.release(free) {
+                    defer_unless_fits!(self.costs.release);
+                    if let Some(c) = self.measured_release(free, budget) {
                         report.work = Work::Release;
                         report.last_correction = Some(c);
                     }
@@ -1466,21 +1613,63 @@ impl OnlineGuard {
                 {
                     // A run still growing at the horizon's end waits for its end while
                     // its start is more than `wait_s` past the commit window.
+                    defer_unless_fits!(Cost(self.costs.begin.0.saturating_add(self.costs.start.0)));
                     report.work = Work::Reorient;
                     let blocked = self.base + run_start as i64 <= self.reach_blocked_to;
-                    match self.target(free, k).filter(|_| !blocked) {
-                        Some(t) => self.phase = Phase::Targeted(t),
+                    let l0 = budget.left_ns();
+                    let begun = if blocked {
+                        None
+                    } else {
+                        self.begin_target(free, k, (run_start, run_end))
+                    };
+                    self.costs.begin.record(l0.saturating_sub(budget.left_ns()));
+                    match begun {
+                        Some(r) => self.go_on_reorienting(r, budget),
                         None => self.slow_next(run_start, k as i64, run_end),
                     }
-                } else if run.is_none()
-                    && let Some(c) = self.release(free)
-                {
-                    report.work = Work::Release;
-                    report.last_correction = Some(c);
+                } else if run.is_none() {
+                    defer_unless_fits!(self.costs.release);
+                    if let Some(c) = self.measured_release(free, budget) {
+                        report.work = Work::Release;
+                        report.last_correction = Some(c);
+                    }
                 }
             }
         }
         self.summarise(report, free, unresolved)
+    }
+
+    /// Goes on with reorientation `r` within `budget`: its target found (the reach comes
+    /// next cycle), none (slowed down or failed, as a run no reorientation reaches), or more
+    /// to do next cycle.
+    fn go_on_reorienting(&mut self, mut r: Reorienting, budget: &dyn Budget) {
+        match self.continue_target(&mut r, budget) {
+            Some(Some(t)) => self.phase = Phase::Targeted(t),
+            Some(None) => self.reorientation_failed(&r),
+            None => {
+                self.reorienting = Some(r);
+                self.phase = Phase::Reorienting;
+            }
+        }
+    }
+
+    /// No reorientation for `r`'s run: it is slowed down, or failed.
+    fn reorientation_failed(&mut self, r: &Reorienting) {
+        let rel = |abs: i64| usize::try_from(abs - self.base).unwrap_or(0);
+        let (run_start, run_end) = (rel(r.run_start), rel(r.run_end));
+        if run_end < self.len {
+            self.slow_next(run_start, r.k_abs - self.base, run_end);
+        }
+    }
+
+    /// [`OnlineGuard::release`], its cost measured against `budget`.
+    fn measured_release(&mut self, free: usize, budget: &dyn Budget) -> Option<OnlineCorrection> {
+        let l0 = budget.left_ns();
+        let c = self.release(free);
+        self.costs
+            .release
+            .record(l0.saturating_sub(budget.left_ns()));
+        c
     }
 
     /// The horizon's state after a cycle's work: margins, first violation, state.

@@ -5,6 +5,7 @@
 //! The submodules are private; what they hold is used from here
 //! (`slipguard::online::OnlineGuard`).
 
+pub(crate) mod budget;
 pub(crate) mod commanded;
 pub(crate) mod follow;
 pub(crate) mod guard;
@@ -13,6 +14,7 @@ pub(crate) mod model;
 pub(crate) mod ring;
 pub(crate) mod speed;
 
+pub use budget::{Budget, Counted, Unbounded};
 pub use commanded::CommandedCycles;
 pub use follow::{
     CorrectedRef, FollowError, FollowOptions, FollowStats, Follower, Setpoint, SetpointSource,

@@ -172,6 +172,21 @@ impl SpeedProfile {
         )
     }
 
+    /// `(s, ṡ, τ)` at wall time `w_ns`: [`SpeedProfile::speed`] and
+    /// [`SpeedProfile::plan_time`] from one evaluation of the event.
+    pub fn state(&self, w_ns: u64) -> (f64, f64, f64) {
+        let Some(e) = self.event else {
+            return (1.0, 0.0, w_ns as f64 - self.lag_done_ns as f64);
+        };
+        let (s, ds, lag) = if w_ns >= e.end_ns() {
+            (1.0, 0.0, e.lag_ns() as f64)
+        } else {
+            let (s, ds, lag) = e.at(w_ns);
+            (s, ds, lag * 1e9)
+        };
+        (s, ds, w_ns as f64 - (self.lag_done_ns as f64 + lag))
+    }
+
     /// Plan time at wall time `w_ns` (ns, fractional during an event).
     pub fn plan_time(&self, w_ns: u64) -> f64 {
         w_ns as f64 - self.lag_at(w_ns)
@@ -179,14 +194,20 @@ impl SpeedProfile {
 
     /// The wall time (ns) at which the plan reaches plan time `tau_ns`.
     pub fn wall_time(&self, tau_ns: f64) -> f64 {
-        // w = τ + lag(w): a contraction (lag′ = 1 − s < 1), so the iteration converges.
-        let mut w = tau_ns + self.lag_done_ns as f64;
+        // Newton on f(w) = w − lag(w) − τ, f′(w) = s(w) ≥ s_min > 0, from w = τ + lag(τ + done)
+        // (a few iterations; the plain fixed point w = τ + lag(w) contracts only by 1 − s and
+        // took some 30 at s = 0.4). f is increasing, so a step that overshoots is followed by
+        // one that comes back; the fixed-point step stays as the fallback for a flat s.
+        let mut w = tau_ns + self.lag_at((tau_ns + self.lag_done_ns as f64).max(0.0) as u64);
         for _ in 0..60 {
-            let next = tau_ns + self.lag_at(w.max(0.0) as u64);
-            if (next - w).abs() < 0.5 {
-                return next;
+            let wu = w.max(0.0) as u64;
+            let f = w - self.lag_at(wu) - tau_ns;
+            let (s, _) = self.speed(wu);
+            let step = if s > 1e-6 { f / s } else { f };
+            w -= step;
+            if step.abs() < 0.25 {
+                return w;
             }
-            w = next;
         }
         w
     }
@@ -233,7 +254,11 @@ mod tests {
         for k in 0..4000u64 {
             let w = 1_500_000_000 + k * 500_000;
             let tau = p.plan_time(w);
-            assert!((p.wall_time(tau) - w as f64).abs() < 1.0, "at {w}");
+            assert!(
+                (p.wall_time(tau) - w as f64).abs() < 1.0,
+                "at {w}: {}",
+                p.wall_time(tau)
+            );
         }
     }
 }

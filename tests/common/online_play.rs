@@ -3,7 +3,7 @@
 //! `tests/online.rs` and the rapier check in `tests/physics.rs`).
 
 use slipguard::online::{
-    CAPACITY, CorrectedRef, FollowOptions, Follower, HorizonState, Joints, LookaheadRef,
+    CAPACITY, CorrectedRef, Counted, FollowOptions, Follower, HorizonState, Joints, LookaheadRef,
     OnlineGuard,
 };
 use slipguard::trajectory::JointTrajectory;
@@ -60,6 +60,21 @@ pub fn play(
     step: usize,
     horizon: usize,
 ) -> (Plan, Vec<HorizonState>) {
+    let (exec, reports) = play_within(g, plan, t_start, preroll, step, horizon, None);
+    (exec, reports.iter().map(|r| r.state).collect())
+}
+
+/// [`play`], each cycle's step within a [`Counted`] budget of `budget.0` checks of
+/// `budget.1` ns each (`None`: no budget); every cycle's report.
+pub fn play_within(
+    g: &mut OnlineGuard,
+    plan: &Plan,
+    t_start: u64,
+    preroll: usize,
+    step: usize,
+    horizon: usize,
+    budget: Option<(i64, i64)>,
+) -> (Plan, Vec<slipguard::online::CycleReport>) {
     let n = plan.q.len();
     let mut exec = Plan {
         q: vec![],
@@ -133,7 +148,10 @@ pub fn play(
                 revision: None,
             };
             g.ingest(&la, now).unwrap();
-            let r = g.step(now);
+            let r = match budget {
+                Some((b, per)) => g.step_within(now, &Counted::new(b, per)),
+                None => g.step(now),
+            };
             if std::env::var_os("SLIPGUARD_TRACE").is_some()
                 && (r.last_correction.is_some()
                     || matches!(
@@ -160,7 +178,7 @@ pub fn play(
                     ))
                 );
             }
-            states.push(r.state);
+            states.push(r);
             out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
             out_t0 = g.output_t0_ns();
             fresh = out_len > 0;

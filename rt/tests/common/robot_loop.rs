@@ -204,7 +204,14 @@ pub fn play_with(
         OnlineOptions::default(),
     )
     .unwrap();
-    let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+    // No work budget: the campaigns judge the guard's decisions, which a wall-clock budget
+    // would make depend on this machine's load (the budget is exercised by the sidecar's
+    // processes, `no_alloc_cycle` and the benches; its resumable work by tests/online.rs).
+    let cfg = CycleConfig {
+        budget_ns: 0,
+        ..CycleConfig::default()
+    };
+    let mut cycle = GuardCycle::new(guard, cfg);
     let dof = chain.dof();
     let mut robot = RobotSide::new(
         rows_of(t.positions(), dof),

@@ -168,9 +168,25 @@ impl OnlineGuard {
         }
         let dt = self.dt_ns as f64 * 1e-9;
         let mut n = 0;
+        // Consecutive outputs mostly fall between the same or the next plan samples: a
+        // sample's flag is computed once.
+        let mut known = [(usize::MAX, 0u8); 2];
+        let mut flag_once = |i: usize| -> u8 {
+            if let Some(&(_, f)) = known.iter().find(|(k, _)| *k == i) {
+                return f;
+            }
+            let f = flag(i);
+            // Replaces the entry of the earlier sample (or an empty one).
+            let old = usize::from(known[1].0.wrapping_add(1) < known[0].0.wrapping_add(1));
+            if let Some(e) = known.get_mut(old) {
+                *e = (i, f);
+            }
+            f
+        };
         for j in 0..cap {
             let w = w0.saturating_add((j as u64).saturating_mul(self.dt_ns));
-            let x = ((self.speed.plan_time(w) - t0p as f64) / self.dt_ns as f64).max(0.0);
+            let (sp, ds, tau) = self.speed.state(w);
+            let x = ((tau - t0p as f64) / self.dt_ns as f64).max(0.0);
             let i = x.floor() as usize;
             if i >= count {
                 break;
@@ -183,7 +199,6 @@ impl OnlineGuard {
             } else {
                 hermite5_joints(&a, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
             };
-            let (sp, ds) = self.speed.speed(w);
             let (Some(oq), Some(odq), Some(oddq)) = (q.get_mut(j), dq.get_mut(j), ddq.get_mut(j))
             else {
                 break;
@@ -197,7 +212,8 @@ impl OnlineGuard {
                 } else {
                     0
                 };
-                *fl = flag(i) | flag((i + 1).min(count - 1)) | slowed;
+                let this = flag_once(i);
+                *fl = this | flag_once((i + 1).min(count - 1)) | slowed;
             }
             n += 1;
         }

@@ -4,9 +4,16 @@
 use super::*;
 
 impl OnlineGuard {
-    /// The reorientation of the object at sample `k` (paper eq. 10) and its joint offset by
-    /// IK; `None` when no rotation within the limits is safe or IK fails.
-    pub(super) fn target(&mut self, free: usize, k: usize) -> Option<Target> {
+    /// Begins the reorientation of the object at horizon sample `k` (paper eq. 10), the
+    /// worst of the run `run_start..=run_end`: the object's poses and wrench there, and a
+    /// search that has run no LM start yet; `None` when `k` cannot be reoriented (in the
+    /// commit window, or not predictable).
+    pub(super) fn begin_target(
+        &mut self,
+        free: usize,
+        k: usize,
+        (run_start, run_end): (usize, usize),
+    ) -> Option<Reorienting> {
         if k == 0 || k <= free || k >= self.len {
             return None;
         }
@@ -33,22 +40,68 @@ impl OnlineGuard {
                 used(d, &r.out_ddq[kk]),
             )
             .ok()?;
-        let qk = self.ring.out_q[kk];
-        let t = reorientation_target(
-            &self.model.gsfs,
+        let (prev, pose) = (prev.state.pose, cur.state.pose);
+        Some(Reorienting {
+            run_start: self.base + run_start as i64,
+            k_abs: self.base + k as i64,
+            run_end: self.base + run_end as i64,
+            search: ReorientSearch::new(
+                &cur.wrench,
+                &(prev.rotation.inverse() * pose.rotation),
+                &self.model.opts.guard.reorient,
+            ),
+            pose,
+            qk: self.ring.out_q[kk],
+            found: None,
+        })
+    }
+
+    /// Goes on with reorientation `r`: LM starts while `budget` holds one more (at least one
+    /// piece of work a call), then its IK and the check at rest when the budget holds them.
+    /// `Some(Some(target))` when done and found, `Some(None)` when done and none is safe (or
+    /// IK fails), `None` to go on next cycle (`r` holds where it stopped).
+    pub(super) fn continue_target(
+        &mut self,
+        r: &mut Reorienting,
+        budget: &dyn Budget,
+    ) -> Option<Option<Target>> {
+        let mut ran = false;
+        while r.found.is_none() {
+            if ran && !self.costs.start.fits(budget) {
+                return None;
+            }
+            let l0 = budget.left_ns();
+            r.found = r.search.run_start(&self.model.gsfs);
+            self.costs.start.record(l0.saturating_sub(budget.left_ns()));
+            ran = true;
+        }
+        if ran && !self.costs.ik.fits(budget) {
+            return None;
+        }
+        let l0 = budget.left_ns();
+        let t = self.finish_target(r);
+        self.costs.ik.record(l0.saturating_sub(budget.left_ns()));
+        Some(t)
+    }
+
+    /// A reorientation's joint offset by IK, once its search is over; `None` when no
+    /// rotation within the limits is safe, IK fails, or the pose would not keep enough room
+    /// at rest.
+    fn finish_target(&mut self, r: &Reorienting) -> Option<Target> {
+        let found = r.found?;
+        let d = self.model.dof;
+        let t = joint_target(
             &self.model.chain,
             &mut self.ik,
             &self.model.object.mount,
-            &self.model.opts.guard.reorient,
-            &prev.state.pose,
-            &cur.state.pose,
-            &cur.wrench,
-            used(self.model.dof, &qk),
+            &r.pose,
+            &found,
+            used(d, &r.qk),
         )
         .ok()?;
         // The offset is held once reached, into whatever the plan does next, and at rest where
-        // the motion ends: the reoriented pose must keep at rest at least half the room the
-        // plan's own pose has there (a tilt toward the friction angle is not held).
+        // the motion ends: the reoriented pose must keep at rest at least a quarter of the room
+        // the plan's own pose has there (a tilt toward the friction angle is not held).
         let zero = [0.0; DOF];
         let at_rest = |g: &mut Self, q: &[f64]| -> Option<f64> {
             let p = g
@@ -57,16 +110,16 @@ impl OnlineGuard {
                 .ok()?;
             Some(g.model.gsfs.margin(&p.wrench))
         };
-        let plan_q = self.ring.in_q[kk];
+        let plan_q = self.ring.in_q.get(idx(r.k_abs)).copied()?;
         let room = at_rest(self, used(d, &plan_q))?;
         let held = at_rest(self, t.q.get(..d)?)?;
         if held > HELD_REST_SHARE * room {
             return None;
         }
         Some(Target {
-            k_abs: self.base + k as i64,
+            k_abs: r.k_abs,
             // `t.q` holds 0 past the chain's joints, as `qk` does (an unused slot moves 0).
-            delta: std::array::from_fn(|j| t.q.get(j).copied().unwrap_or(0.0) - qk[j]),
+            delta: std::array::from_fn(|j| t.q.get(j).copied().unwrap_or(0.0) - r.qk[j]),
             angle_deg: t.angle.to_degrees(),
             margin_before: t.margin_before,
             margin_after: t.margin_after,

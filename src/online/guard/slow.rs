@@ -222,17 +222,100 @@ impl OnlineGuard {
         true
     }
 
+    /// The margins of the first `n` (at most four) absolute plan samples of `abs` as the robot
+    /// will execute them under the speed profile (as [`OnlineGuard::scaled_margin`]), predicted
+    /// in one batched pass; `+∞` for one whose acceleration is past a limit, and past `n`.
+    pub(super) fn scaled_margins4(&mut self, abs: &[i64; LANES], n: usize) -> [f64; LANES] {
+        let zero = ([0.0; DOF], [0.0; DOF], [0.0; DOF]);
+        let mut states = [zero; LANES];
+        let mut ok = [false; LANES];
+        let limits = self.model.chain.limits();
+        for ((&a, st), ok) in abs.iter().zip(states.iter_mut()).zip(ok.iter_mut()).take(n) {
+            let k = idx(a);
+            let w = self.speed.wall_time(self.t_abs(a) as f64).max(0.0) as u64;
+            let (sp, ds) = self.speed.speed(w);
+            let r = &self.ring;
+            let dq: Joints = std::array::from_fn(|j| r.out_dq[k][j] * sp);
+            let ddq: Joints =
+                std::array::from_fn(|j| r.out_ddq[k][j] * sp * sp + r.out_dq[k][j] * ds);
+            *ok = limits.check_acceleration(&ddq).is_none();
+            *st = (r.out_q[k], dq, ddq);
+        }
+        let mut out = [f64::INFINITY; LANES];
+        // Lanes not asked for, or past a limit, repeat the first one predicted.
+        let Some(first) = ok.iter().position(|&o| o) else {
+            return out;
+        };
+        let d = self.model.dof;
+        let lane = |l: usize| {
+            let s = if ok[l] { &states[l] } else { &states[first] };
+            (used(d, &s.0), used(d, &s.1), used(d, &s.2))
+        };
+        if let Ok(w) = self.model.batch.wrenches4(std::array::from_fn(lane)) {
+            let m = self.model.gsfs.margins4_scan(&w, &mut self.scan_slow);
+            for ((o, m), ok) in out.iter_mut().zip(m).zip(ok) {
+                if ok {
+                    *o = m;
+                }
+            }
+        }
+        out
+    }
+
     /// A sample that arrives inside a slow-down is checked as it will be executed; one that
     /// the ramp back to full speed makes unsafe moves the ramp after it (the hold is
     /// lengthened) while the ramp has not begun.
     pub(super) fn check_arrival(&mut self, abs: i64, now_ns: u64) {
+        if self.arrives_in_slow_down(abs) {
+            let m = self.scaled_margin(abs);
+            self.judge_arrival(abs, m, now_ns);
+        }
+    }
+
+    /// [`OnlineGuard::check_arrival`] for the first `n` (at most four) samples of `abs`, in
+    /// their order, predicted in one batched pass (one by one after a lengthened hold, which
+    /// moves the times of the rest).
+    pub(super) fn check_arrivals(&mut self, abs: &[i64; LANES], n: usize, now_ns: u64) {
         let Some(e) = self.speed.event else { return };
-        let tau = self.t_abs(abs) as f64;
-        if tau < self.speed.plan_time(e.start_ns) || tau > self.speed.plan_time(e.end_ns()) {
+        let mut inside = [0i64; LANES];
+        let mut m = 0;
+        for &a in abs.iter().take(n) {
+            if self.arrives_in_slow_down(a)
+                && let Some(slot) = inside.get_mut(m)
+            {
+                *slot = a;
+                m += 1;
+            }
+        }
+        if m == 0 {
             return;
         }
+        let margins = self.scaled_margins4(&inside, m);
+        for (j, (&a, &mg)) in inside.iter().zip(&margins).take(m).enumerate() {
+            if self.speed.event != Some(e) {
+                for &b in inside.iter().take(m).skip(j) {
+                    self.check_arrival(b, now_ns);
+                }
+                return;
+            }
+            self.judge_arrival(a, mg, now_ns);
+        }
+    }
+
+    /// Whether absolute plan sample `abs` is reached while the slow-down is under way.
+    fn arrives_in_slow_down(&self, abs: i64) -> bool {
+        let Some(e) = self.speed.event else {
+            return false;
+        };
+        let tau = self.t_abs(abs) as f64;
+        tau >= self.speed.plan_time(e.start_ns) && tau <= self.speed.plan_time(e.end_ns())
+    }
+
+    /// The verdict on an arrival inside the slow-down with executed margin `m`.
+    fn judge_arrival(&mut self, abs: i64, m: f64, now_ns: u64) {
+        let Some(e) = self.speed.event else { return };
+        let tau = self.t_abs(abs) as f64;
         let safety = self.model.opts.guard.reorient.safety;
-        let m = self.scaled_margin(abs);
         let up_ns = e
             .start_ns
             .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
