@@ -340,3 +340,52 @@ fn fast_starts_end_clean_and_no_longer_than_the_papers_loop_makes_them() {
         assert!(added(&ours) <= added(&paper) + 1e-9, "{name}");
     }
 }
+
+/// A reorientation run a few LM iterations at a time (as the online guard's budgeted cycles
+/// run it) is the one-call reorientation bit for bit: at Task 1's slip with the default
+/// settings, and where no rotation within 1° is safe, so that every start runs and fails.
+#[test]
+fn a_reorientation_split_into_chunks_of_iterations_is_the_same_bit_for_bit() {
+    use slipguard::guard::{ReorientOptions, ReorientSearch, reorient};
+    let s = scenario(Task::Task1).unwrap();
+    let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let (chain, object) = (panda::chain(), g.object());
+    let mut p = Predictor::new(&chain, &object);
+    let t = &s.trajectory;
+    let k = 1003;
+    let (a, b) = (t.sample(k - 1).unwrap(), t.sample(k).unwrap());
+    let pa = p.predict(a.q, a.dq, a.ddq).unwrap();
+    let pb = p.predict(b.q, b.dq, b.ddq).unwrap();
+    let prev_to_cur = pa.state.pose.rotation.inverse() * pb.state.pose.rotation;
+    let failing = ReorientOptions {
+        max_angle: 1f64.to_radians(),
+        ..ReorientOptions::default()
+    };
+    for opts in [ReorientOptions::default(), failing] {
+        let whole = reorient(&gs, &pb.wrench, &prev_to_cur, &opts);
+        for chunk in [1, 7, 10, 60] {
+            let mut search = ReorientSearch::new(&pb.wrench, &prev_to_cur, &opts);
+            let mut calls = 1;
+            let r = loop {
+                if let Some(r) = search.run_iterations(&gs, chunk) {
+                    break r;
+                }
+                calls += 1;
+                assert!(calls < 100_000, "the search never ends");
+            };
+            assert_eq!(r.rotation, whole.rotation, "chunks of {chunk}");
+            assert_eq!(r.margin_after.to_bits(), whole.margin_after.to_bits());
+            assert_eq!(r.iterations, whole.iterations);
+            assert_eq!(r.success, whole.success);
+            // Split into as many calls as its iterations need.
+            assert!(calls >= whole.iterations.div_ceil(chunk));
+        }
+        println!(
+            "max angle {:.1}°: success {}, {} iterations",
+            opts.max_angle.to_degrees(),
+            whole.success,
+            whole.iterations
+        );
+    }
+}

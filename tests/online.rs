@@ -563,3 +563,87 @@ fn a_reorientation_that_fails_every_start_within_a_budget_ends_in_the_same_slow_
     assert!(tight.first_violation.is_none(), "{:?}", tight.violations);
     assert!(!e0.q.is_empty() && !e1.q.is_empty());
 }
+
+/// A replan too large for the cycle's budget is taken in parts: the horizon ends before the
+/// first changed sample not taken (never earlier than `INGEST_FLOOR`), every sample it holds
+/// is checked — its output and flags are those of a guard that took the whole replan at once —
+/// and the next lookaheads, which bring the rest again, lengthen it back to the whole plan.
+#[test]
+fn a_replan_too_large_for_the_budget_is_taken_in_parts_and_only_checked_samples_are_published() {
+    use slipguard::online::{Counted, INGEST_FLOOR};
+    let (mut whole, traj) = guard(Task::Task1, OnlineOptions::default());
+    let (mut parts, _) = guard(Task::Task1, OnlineOptions::default());
+    let mut plan = plan_of(&traj);
+    let n = 1024;
+    let la = |p: &Plan| -> Rows { (p.q[..n].to_vec(), p.dq[..n].to_vec(), p.ddq[..n].to_vec()) };
+    type Rows = (Vec<Joints>, Vec<Joints>, Vec<Joints>);
+    fn view(x: &Rows) -> LookaheadRef<'_> {
+        LookaheadRef {
+            t0_ns: 1_000_000_000,
+            dt_ns: DT_NS,
+            q: &x.0,
+            dq: &x.1,
+            ddq: &x.2,
+            revision: None,
+        }
+    }
+    // A check costs 1 ms of budget: the first lookahead (taken whole, as any first one)
+    // measures a sample at 1e6 / 1024 ns, and a budget of 1e6 + 2 · 50 · 976 ns then holds
+    // 50 of them.
+    let budget = || Counted::new(1_000_000 + 2 * 50 * 976, 1_000_000);
+    let first = la(&plan);
+    whole.ingest(&view(&first), 0).unwrap();
+    let r = parts.ingest_within(&view(&first), 0, &budget()).unwrap();
+    assert_eq!((r.predicted, r.postponed), (n, 0));
+    let bump = slipguard::perturb::Bump {
+        joint: 3,
+        amplitude: 0.02,
+        duration_s: 0.4,
+    };
+    slipguard::perturb::add_bump(
+        [&mut plan.q, &mut plan.dq, &mut plan.ddq],
+        200,
+        1e-3,
+        &bump,
+        &panda::limits(),
+        0.9,
+    )
+    .unwrap();
+    let second = la(&plan);
+    let r_whole = whole.ingest(&view(&second), 0).unwrap();
+    assert!(
+        r_whole.predicted >= 300 && r_whole.postponed == 0,
+        "{r_whole:?}"
+    );
+    let reference = output(&whole, n);
+    let changed_from = (0..n)
+        .find(|&i| (first.0[i], first.1[i], first.2[i]) != (second.0[i], second.1[i], second.2[i]))
+        .unwrap();
+    let mut cycles = 0;
+    let mut lens = vec![];
+    loop {
+        let r = parts.ingest_within(&view(&second), 0, &budget()).unwrap();
+        let len = parts.horizon().unwrap().2;
+        lens.push(len);
+        assert!(len >= INGEST_FLOOR);
+        let o = output(&parts, n);
+        // What it publishes is the whole replan's prefix, bit for bit, flags included.
+        assert_eq!(o.0[..len], reference.0[..len]);
+        assert_eq!(o.1[..len], reference.1[..len]);
+        assert_eq!(o.2[..len], reference.2[..len]);
+        assert_eq!(o.3[..len], reference.3[..len]);
+        cycles += 1;
+        if r.postponed == 0 {
+            assert_eq!(len, n);
+            break;
+        }
+        assert_eq!(
+            len,
+            changed_from + (r_whole.predicted - r.postponed),
+            "ends before the first left"
+        );
+        assert!(cycles < 1000, "the horizon never grew back: {lens:?}");
+    }
+    println!("taken in {cycles} cycles, horizon lengths {lens:?}");
+    assert!(cycles > 1 && lens[0] < n);
+}

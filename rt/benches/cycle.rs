@@ -268,6 +268,36 @@ fn nominal(c: &mut Criterion) {
     grp.finish();
 }
 
+/// The correcting workload within the default work budget: the paper tasks' own plans (they
+/// slip), 1024 samples 1 ms apart sliding one sample per cycle, the window starting over at
+/// the plan's start once it reaches the end (that all-new cycle untimed): every pass is a
+/// first correction — Task 1's reorientation and reach, Task 2's slow-down — with the
+/// cycles of each kind of work counted apart.
+fn correcting_budgeted(c: &mut Criterion) {
+    let mut grp = c.benchmark_group("guard_cycle_correcting_budgeted");
+    for (task, name) in [(Task::Task1, "task1_1024"), (Task::Task2, "task2_1024")] {
+        let s = scenario(task).unwrap();
+        let g = parse_grasp(s.grasp_toml, std::path::Path::new("g.toml")).unwrap();
+        let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+        let mut d = Driver::new(guard_cycle(&g, &gs, true), plan_of(&s.trajectory, 1), 1024);
+        let mut hist = Histogram::new();
+        grp.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    total += d.timed_cycle(&mut hist);
+                }
+                total
+            })
+        });
+        report(&format!("guard_cycle_correcting_budgeted/{name}"), &hist);
+        for (w, h) in WORKS.iter().zip(&d.by_work) {
+            report(&format!("guard_cycle_correcting_budgeted/{name}/{w:?}"), h);
+        }
+    }
+    grp.finish();
+}
+
 /// The replanning workload: as the nominal 1024-sample cycle, but every `every` cycles the
 /// plan changes from 0.4 s ahead on (`slipguard::perturb::add_bump`, the bump `slipguard
 /// sim --replan-every` adds: 0.02 rad over 0.4 s on one joint, the joints in turn), so that
@@ -563,6 +593,7 @@ criterion_group!(
     recheck,
     nominal,
     replanning,
+    correcting_budgeted,
     correcting,
     failing,
     ipc_lookahead

@@ -41,8 +41,8 @@
 //! pose past its commit window.
 
 use slipguard::online::{
-    Budget, CorrectedRef, CycleReport, HorizonState, InputFault, Joints, LookaheadRef,
-    OnlineCorrection, OnlineGuard, Revision, check_corrected, check_joints,
+    Budget, CorrectedRef, Cost, CycleReport, HorizonState, InputFault, Joints, LookaheadRef,
+    OnlineCorrection, OnlineGuard, Revision, Unbounded, check_corrected, check_joints,
 };
 
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
@@ -407,6 +407,8 @@ pub struct Breaches {
 pub struct GuardCycle {
     guard: OnlineGuard,
     cfg: CycleConfig,
+    /// What writing the output has recently cost (ns; held back from the work budget).
+    output_cost: Cost,
     js: Track,
     la: Track,
     cycle: u64,
@@ -462,6 +464,7 @@ impl GuardCycle {
     /// A cycle around `guard`.
     pub fn new(guard: OnlineGuard, cfg: CycleConfig) -> Self {
         Self {
+            output_cost: Cost::default(),
             guard,
             cfg,
             js: Track::default(),
@@ -701,6 +704,7 @@ impl GuardCycle {
         la: &Lookahead,
         publisher: u128,
         now_ns: u64,
+        budget: &dyn Budget,
     ) -> Result<(), Refusal> {
         version(la.version)?;
         let len = la.len as usize;
@@ -752,7 +756,7 @@ impl GuardCycle {
                     changed_from: la.changed_from,
                 }),
             };
-            self.guard.ingest(&view, now_ns)?;
+            self.guard.ingest_within(&view, now_ns, budget)?;
             let last_t0 = (same_publisher && self.la.cycle > 0).then_some(self.la.t_ns);
             self.check_lookahead_clock((la.t0_ns, la.dt_ns, len), last_t0, now_ns);
         }
@@ -891,7 +895,15 @@ impl GuardCycle {
         corrected: &mut Corrected,
         status: &mut Status,
     ) -> CycleOutcome {
-        let started = std::time::Instant::now();
+        // The cycle's budget, less what writing the output has recently cost (it comes last).
+        let budget = Deadline {
+            start: std::time::Instant::now(),
+            budget_ns: i64::try_from(self.cfg.budget_ns)
+                .unwrap_or(i64::MAX)
+                .saturating_sub(self.output_cost.0),
+        };
+        let unbounded = self.cfg.budget_ns == 0;
+        let budget: &dyn Budget = if unbounded { &Unbounded } else { &budget };
         self.cycle += 1;
         let mut bad = false;
         if let Some((js, publisher)) = input.joint_state
@@ -904,7 +916,7 @@ impl GuardCycle {
         }
         let now = self.clock(input.now_ns);
         if let Some((la, publisher)) = input.lookahead
-            && let Err(r) = self.take_lookahead(la, publisher, now)
+            && let Err(r) = self.take_lookahead(la, publisher, now, budget)
         {
             if r.record {
                 self.reject(Source::Lookahead, la.seq, r.fault);
@@ -929,15 +941,7 @@ impl GuardCycle {
             // Before the first joint state no robot executes anything: the guard only
             // predicts (it corrects from the first cycle a robot is there).
             if self.js.cycle > 0 {
-                let r = if self.cfg.budget_ns == 0 {
-                    self.guard.step(now)
-                } else {
-                    let budget = Deadline {
-                        start: started,
-                        budget_ns: i64::try_from(self.cfg.budget_ns).unwrap_or(i64::MAX),
-                    };
-                    self.guard.step_within(now, &budget)
-                };
+                let r = self.guard.step_within(now, budget);
                 if let Some(c) = r.last_correction
                     && let Some(slot) = self
                         .corrections
@@ -948,6 +952,7 @@ impl GuardCycle {
                 }
                 report = Some(r);
             }
+            let out_start = budget.left_ns();
             let n = self.guard.write_output(
                 &mut corrected.q,
                 &mut corrected.dq,
@@ -972,6 +977,10 @@ impl GuardCycle {
                 *ddq = [0.0; DOF];
             }
             corrected.flags.iter_mut().skip(n).for_each(|f| *f = 0);
+            if !unbounded {
+                self.output_cost
+                    .record(out_start.saturating_sub(budget.left_ns()));
+            }
             corrected.len = n as u32;
             // After the cycle's step: the output's first sample depends on its time.
             let t0 = self.guard.output_t0_ns();

@@ -131,14 +131,30 @@ impl Problem<'_> {
             + self.o.k1 * (a * a + ANGLE_SMOOTHING).sqrt()
     }
 
-    /// LM on `r = exp(cost/2)` from `rho`; returns (ρ, cost, iterations).
-    fn lm(&self, mut rho: Vector3<f64>) -> (Vector3<f64>, f64, usize) {
-        let mut c = self.cost(&rho);
-        let mut lambda = LAMBDA_START;
+    /// An LM search from `rho`, no iteration run yet.
+    fn lm_start(&self, rho: Vector3<f64>) -> Lm {
+        Lm {
+            rho,
+            c: self.cost(&rho),
+            lambda: LAMBDA_START,
+            it: 0,
+            over: false,
+        }
+    }
+
+    /// Up to `n` more iterations of the LM search `st`; whether it is over (converged,
+    /// flat, no improving step, or `max_iterations` run).
+    fn lm_iterate(&self, st: &mut Lm, n: usize) -> bool {
         let h = FD_STEP;
-        let mut it = 0;
-        while it < self.o.max_iterations {
-            it += 1;
+        let mut ran = 0;
+        while !st.over && ran < n {
+            if st.it >= self.o.max_iterations {
+                st.over = true;
+                break;
+            }
+            st.it += 1;
+            ran += 1;
+            let (rho, c) = (st.rho, st.c);
             // Gradient of c by forward differences (three costs; the step's truncation error,
             // ~h, is far below what the damped step needs); J = ∇r = r/2 ∇c.
             let mut g = Vector3::zeros();
@@ -148,6 +164,7 @@ impl Problem<'_> {
                 g[k] = (self.cost(&(rho + e)) - c) / h;
             }
             if !g.iter().all(|x| x.is_finite()) || g.norm() < FLAT_GRADIENT {
+                st.over = true;
                 break;
             }
             // Rank-one Gauss–Newton with damping: δ = −J r / (|J|² + λ), in terms of c:
@@ -155,7 +172,7 @@ impl Problem<'_> {
             let r2 = c.exp();
             let mut improved = false;
             for _ in 0..DAMPING_TRIALS {
-                let step = -g * (2.0 / (g.norm_squared() + 4.0 * lambda / r2.max(1e-300)));
+                let step = -g * (2.0 / (g.norm_squared() + 4.0 * st.lambda / r2.max(1e-300)));
                 let step = if step.norm() > MAX_STEP {
                     step * (MAX_STEP / step.norm())
                 } else {
@@ -165,20 +182,30 @@ impl Problem<'_> {
                 let ct = self.cost(&trial);
                 if ct < c {
                     let small = step.norm() < CONVERGED_STEP;
-                    rho = trial;
-                    c = ct;
-                    lambda = (lambda / 3.0).max(LAMBDA_MIN);
+                    st.rho = trial;
+                    st.c = ct;
+                    st.lambda = (st.lambda / 3.0).max(LAMBDA_MIN);
                     improved = !small;
                     break;
                 }
-                lambda *= 4.0;
+                st.lambda *= 4.0;
             }
             if !improved {
-                break;
+                st.over = true;
             }
         }
-        (rho, c, it)
+        st.over || st.it >= self.o.max_iterations
     }
+}
+
+/// An LM search in progress: the rotation vector, its cost, the damping, the iterations run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lm {
+    rho: Vector3<f64>,
+    c: f64,
+    lambda: f64,
+    it: usize,
+    over: bool,
 }
 
 /// Reorients the object at a sample whose required wrench (in `B`) is `w`; `prev_to_cur` is
@@ -224,6 +251,8 @@ pub struct ReorientSearch {
     next: usize,
     best: Option<(Vector3<f64>, f64)>,
     iterations: usize,
+    /// The start in progress, if one is.
+    current: Option<Lm>,
 }
 
 impl ReorientSearch {
@@ -237,6 +266,7 @@ impl ReorientSearch {
             next: 0,
             best: None,
             iterations: 0,
+            current: None,
         }
     }
 
@@ -249,6 +279,13 @@ impl ReorientSearch {
     /// search is over — a start reached the target, or every one of `opts.starts` was tried —
     /// else `None` (call again). Called after the result, returns it again without a start.
     pub fn run_start(&mut self, gsfs: &Gsfs) -> Option<Reorientation> {
+        self.run_iterations(gsfs, usize::MAX)
+    }
+
+    /// Runs at most `n` (≥ 1) more LM iterations, of the start in progress or of the next
+    /// one; the result once the search is over, else `None`. A start's iterations are the
+    /// same however they are split, so the result is [`reorient`]'s bit for bit.
+    pub fn run_iterations(&mut self, gsfs: &Gsfs, n: usize) -> Option<Reorientation> {
         let p = Problem {
             gsfs,
             w: self.w,
@@ -261,16 +298,26 @@ impl ReorientSearch {
             gsfs.margin(&rotate_wrench(&q, &s.w)) <= -s.opts.safety
                 && p.angle(&q) <= s.opts.max_angle
         };
-        if self.next < count && !(self.next > 0 && done(self)) {
-            let mut s = Vector3::zeros();
-            if self.next > 0 {
-                let axis = (self.next - 1) % 3;
-                s[axis] = [0.3, -0.3, 1.0, -1.0][((self.next - 1) / 3).min(3)];
+        if self.current.is_some() || (self.next < count && !(self.next > 0 && done(self))) {
+            let mut st = match self.current {
+                Some(st) => st,
+                None => {
+                    let mut s = Vector3::zeros();
+                    if self.next > 0 {
+                        let axis = (self.next - 1) % 3;
+                        s[axis] = [0.3, -0.3, 1.0, -1.0][((self.next - 1) / 3).min(3)];
+                    }
+                    p.lm_start(s)
+                }
+            };
+            if !p.lm_iterate(&mut st, n.max(1)) {
+                self.current = Some(st);
+                return None;
             }
-            let (rho, c, it) = p.lm(s);
-            self.iterations += it;
-            if self.best.is_none_or(|(_, bc)| c < bc) {
-                self.best = Some((rho, c));
+            self.current = None;
+            self.iterations += st.it;
+            if self.best.is_none_or(|(_, bc)| st.c < bc) {
+                self.best = Some((st.rho, st.c));
             }
             self.next += 1;
             // The start at no rotation finds the nearest solution; the others are only needed

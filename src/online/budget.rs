@@ -60,17 +60,17 @@ impl Budget for Counted {
 /// A piece of work's cost estimate (ns): the largest it was, decayed by 1/16 each time it is
 /// measured again, so that one slow run (a preemption) does not keep it high for long.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub(crate) struct Cost(pub(crate) i64);
+pub struct Cost(pub i64);
 
 impl Cost {
     /// Records a measured cost (ns).
-    pub(crate) fn record(&mut self, ns: i64) {
+    pub fn record(&mut self, ns: i64) {
         let decayed = self.0 - self.0 / 16;
         self.0 = decayed.max(ns.max(0));
     }
 
     /// Whether `budget` still holds one more piece of this cost.
-    pub(crate) fn fits(&self, budget: &dyn Budget) -> bool {
+    pub fn fits(&self, budget: &dyn Budget) -> bool {
         budget.left_ns() > self.0
     }
 }

@@ -136,6 +136,10 @@ pub struct IngestReport {
     /// The changed plan with the offsets its samples carried would have left the robot's
     /// limits, so the changed samples kept the output they had (see [`OnlineGuard::ingest`]).
     pub kept: bool,
+    /// New or changed samples not taken in this cycle for want of budget
+    /// ([`OnlineGuard::ingest_within`]): the horizon ends before the first of them, and the
+    /// next lookahead brings them again.
+    pub postponed: usize,
 }
 
 /// What a correction did.
@@ -315,7 +319,7 @@ struct Reorienting {
 /// (ns, as the budget measures them; 0 with no budget).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 struct Costs {
-    /// One LM start of a reorientation.
+    /// [`LM_CHUNK`] iterations of a reorientation's LM search.
     start: Cost,
     /// A reorientation's IK and its check at rest.
     ik: Cost,
@@ -325,6 +329,8 @@ struct Costs {
     release: Cost,
     /// Starting a reorientation (two predictions and its first LM start).
     begin: Cost,
+    /// Taking one new or changed sample of a lookahead (its predictions and checks).
+    sample: Cost,
 }
 
 /// A reorientation found for a violation, applied the next cycle.
@@ -410,6 +416,18 @@ const HELD_REST_SHARE: f64 = 0.25;
 
 /// Cycles between two release attempts that could not be placed.
 const RELEASE_RETRY_CYCLES: u32 = 10;
+
+/// A budgeted ingest ([`OnlineGuard::ingest_within`]) always takes the new or changed
+/// samples among the lookahead's first this many (samples): past the commit window and a
+/// reach's shortest window at 1 ms, so that the horizon the robot follows stays long enough.
+pub const INGEST_FLOOR: usize = 128;
+
+/// LM iterations of a reorientation per piece of a budgeted cycle's work (a start runs at
+/// most `reorient.max_iterations`, 60 online).
+const LM_CHUNK: usize = 10;
+
+/// Ingests of at least this many new or changed samples measure what one costs.
+const INGEST_MEASURED: usize = 32;
 
 /// Offsets below this (rad, rad/s, rad/s²) count as equal when finding where a hold starts.
 const HOLD_TOL: f64 = 1e-9;
@@ -1088,6 +1106,23 @@ impl OnlineGuard {
         la: &LookaheadRef<'_>,
         now_ns: u64,
     ) -> Result<IngestReport, InputFault> {
+        self.ingest_within(la, now_ns, &Unbounded)
+    }
+
+    /// [`OnlineGuard::ingest`] within a time budget, as the caller measures it: it predicts at
+    /// most as many new or changed samples as half of what is left of `budget` holds (by the
+    /// largest a sample has recently cost), and never fewer than reach [`INGEST_FLOOR`]
+    /// samples into the lookahead. The horizon then ends before the first sample not taken
+    /// ([`IngestReport::postponed`]): everything published is checked, the horizon is
+    /// shorter for a few cycles, and the next lookaheads, which bring those samples again,
+    /// lengthen it. Taking over a horizon (the first lookahead, or one off the grid) takes it
+    /// whole. Allocation-free.
+    pub fn ingest_within(
+        &mut self,
+        la: &LookaheadRef<'_>,
+        now_ns: u64,
+        budget: &dyn Budget,
+    ) -> Result<IngestReport, InputFault> {
         if la.len() > CAPACITY {
             return Err(InputFault::Length {
                 len: la.len() as u64,
@@ -1158,6 +1193,25 @@ impl OnlineGuard {
         // the limits. Then the checked output of every changed sample stays what it was (the
         // offset absorbs the change: `out − in`), continuous as it was, and the guard brings it
         // to the new plan afterwards by releases, checked like any other move.
+        // How many of them this cycle takes: the horizon ends before the first one left.
+        let l0 = budget.left_ns();
+        let took_over = !on_grid || self.len == 0;
+        let cap = if took_over || self.costs.sample.0 <= 0 {
+            usize::MAX
+        } else {
+            usize::try_from(l0 / 2 / self.costs.sample.0).unwrap_or(0)
+        };
+        let floor = self
+            .changed
+            .get(..n_changed)
+            .map_or(n_changed, |c| c.partition_point(|&i| i < INGEST_FLOOR));
+        let taken = n_changed.min(cap.max(floor));
+        let la_len = match self.changed.get(taken) {
+            Some(&cut) if taken < n_changed => cut,
+            _ => la.len(),
+        };
+        report.postponed = n_changed - taken;
+        let n_changed = taken;
         let keep = on_grid && self.exceeds_with_offsets(la, base, n_changed);
         report.kept = keep;
         // Pass 2: take it.
@@ -1177,13 +1231,13 @@ impl OnlineGuard {
             self.retimer.set_dt(la.dt_ns as f64 * 1e-9);
         }
         let mut replan_from: Option<i64> = None;
-        report.reused = la.len() - n_changed;
+        report.reused = la_len - n_changed;
         // Samples arriving inside a slow-down are checked as executed, four per batched pass.
         let slowing = self.speed.event.is_some();
         let mut arrivals = [0i64; LANES];
         let mut n_arrivals = 0;
         if !self.model.opts.incremental {
-            for i in 0..la.len() {
+            for i in 0..la_len {
                 let k = idx(base + i as i64);
                 if self.ring.abs[k] == base + i as i64 {
                     self.queue_prediction(k, true);
@@ -1245,8 +1299,17 @@ impl OnlineGuard {
         }
         self.check_arrivals(&arrivals, n_arrivals, now_ns);
         self.flush_predictions();
+        // Measured on ingests large enough for the per-sample cost to dominate; smaller ones
+        // that it held back let the estimate decay, so that one slow measure (a preemption)
+        // does not keep the horizon short for long.
+        if n_changed >= INGEST_MEASURED {
+            let per = l0.saturating_sub(budget.left_ns()) / n_changed as i64;
+            self.costs.sample.record(per);
+        } else if report.postponed > 0 {
+            self.costs.sample.record(0);
+        }
         self.base = base;
-        self.len = la.len();
+        self.len = la_len;
         self.revision = la.revision.map(|r| r.number);
         self.failed.expire(base);
         if let Some(from) = replan_from {

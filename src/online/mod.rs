@@ -14,15 +14,15 @@ pub(crate) mod model;
 pub(crate) mod ring;
 pub(crate) mod speed;
 
-pub use budget::{Budget, Counted, Unbounded};
+pub use budget::{Budget, Cost, Counted, Unbounded};
 pub use commanded::CommandedCycles;
 pub use follow::{
     CorrectedRef, FollowError, FollowOptions, FollowStats, Follower, Setpoint, SetpointSource,
     check_corrected,
 };
 pub use guard::{
-    ADOPT_AGREE, CorrectionKind, CycleReport, HorizonState, IngestReport, ONLINE_LM_STARTS,
-    OnlineCorrection, OnlineGuard, OnlineOptions, Work, flags,
+    ADOPT_AGREE, CorrectionKind, CycleReport, HorizonState, INGEST_FLOOR, IngestReport,
+    ONLINE_LM_STARTS, OnlineCorrection, OnlineGuard, OnlineOptions, Work, flags,
 };
 pub use input::{
     DOF, InputFault, Joints, LookaheadRef, Revision, check_joints, check_lookahead, check_shape,

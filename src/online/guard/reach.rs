@@ -56,8 +56,9 @@ impl OnlineGuard {
         })
     }
 
-    /// Goes on with reorientation `r`: LM starts while `budget` holds one more (at least one
-    /// piece of work a call), then its IK and the check at rest when the budget holds them.
+    /// Goes on with reorientation `r`: its LM search, [`LM_CHUNK`] iterations at a time while
+    /// `budget` holds one more chunk (at least one piece of work a call), then its IK and the
+    /// check at rest when the budget holds them.
     /// `Some(Some(target))` when done and found, `Some(None)` when done and none is safe (or
     /// IK fails), `None` to go on next cycle (`r` holds where it stopped).
     pub(super) fn continue_target(
@@ -71,7 +72,7 @@ impl OnlineGuard {
                 return None;
             }
             let l0 = budget.left_ns();
-            r.found = r.search.run_start(&self.model.gsfs);
+            r.found = r.search.run_iterations(&self.model.gsfs, LM_CHUNK);
             self.costs.start.record(l0.saturating_sub(budget.left_ns()));
             ran = true;
         }
