@@ -20,7 +20,7 @@ use slipguard::online::{Joints, OnlineGuard, OnlineOptions, Work};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
+use slipguard_rt::cycle::{CycleConfig, CycleInput, DEFAULT_BUDGET_US, GuardCycle};
 use slipguard_rt::ipc;
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION};
 use slipguard_rt::sidecar::zeroed;
@@ -218,13 +218,17 @@ fn report(name: &str, h: &Histogram) {
     if s.count == 0 {
         return; // filtered out
     }
+    // Cycles longer than the default budget and 50 µs (issue 26's bound for p99.9).
+    let bound = (DEFAULT_BUDGET_US + 50) * 1000;
     println!(
-        "per-cycle {name}: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs ({} cycles)",
+        "per-cycle {name}: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs ({} cycles, {} over {} µs)",
         s.p50 as f64 / 1e3,
         s.p99 as f64 / 1e3,
         s.p999 as f64 / 1e3,
         s.max as f64 / 1e3,
-        s.count
+        s.count,
+        h.count_above(bound),
+        bound / 1000
     );
     if let Ok(mut d) = DIST.lock() {
         d.push((name.to_string(), s));

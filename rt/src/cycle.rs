@@ -409,6 +409,8 @@ pub struct GuardCycle {
     cfg: CycleConfig,
     /// What writing the output has recently cost (ns; held back from the work budget).
     output_cost: Cost,
+    /// Cycles whose budget took a lookahead's changes in parts.
+    partial_ingests: u64,
     js: Track,
     la: Track,
     cycle: u64,
@@ -465,6 +467,7 @@ impl GuardCycle {
     pub fn new(guard: OnlineGuard, cfg: CycleConfig) -> Self {
         Self {
             output_cost: Cost::default(),
+            partial_ingests: 0,
             guard,
             cfg,
             js: Track::default(),
@@ -579,6 +582,12 @@ impl GuardCycle {
                 *p = Some(Published { t_ns, q: *q });
             }
         }
+    }
+
+    /// Cycles whose work budget took a lookahead's changes in parts
+    /// ([`slipguard::online::IngestReport::postponed`]).
+    pub fn partial_ingests(&self) -> u64 {
+        self.partial_ingests
     }
 
     /// The online guard.
@@ -756,7 +765,9 @@ impl GuardCycle {
                     changed_from: la.changed_from,
                 }),
             };
-            self.guard.ingest_within(&view, now_ns, budget)?;
+            if self.guard.ingest_within(&view, now_ns, budget)?.postponed > 0 {
+                self.partial_ingests += 1;
+            }
             let last_t0 = (same_publisher && self.la.cycle > 0).then_some(self.la.t_ns);
             self.check_lookahead_clock((la.t0_ns, la.dt_ns, len), last_t0, now_ns);
         }

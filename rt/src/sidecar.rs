@@ -141,6 +141,12 @@ pub struct SidecarStats {
     /// joint state, lookaheads off the robot's clock, ticks off the guard's stream.
     #[serde(default)]
     pub breaches: crate::cycle::Breaches,
+    /// Cycles whose work budget (`--budget-us`) deferred their correction work a cycle.
+    #[serde(default)]
+    pub deferred_cycles: u64,
+    /// Cycles whose budget took a replan in parts (the horizon shorter until the rest came).
+    #[serde(default)]
+    pub partial_ingests: u64,
 }
 
 /// One correction, for the report.
@@ -342,6 +348,8 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         adopted_offset: cycle.adopted_offset(),
         adopted_from: cycle.adopted_from(),
         breaches: cycle.breaches(),
+        deferred_cycles: cycle.guard().total_deferred(),
+        partial_ingests: cycle.partial_ingests(),
         rejections: cycle
             .rejections()
             .map(|r| {

@@ -80,6 +80,12 @@ impl Histogram {
         self.count
     }
 
+    /// Samples recorded above `ns` (to the bin: those in bins that start at or above it).
+    pub fn count_above(&self, ns: u64) -> u64 {
+        let first = usize::try_from(ns.div_ceil(BIN_NS)).unwrap_or(BINS);
+        self.bins.iter().skip(first).map(|&b| u64::from(b)).sum()
+    }
+
     fn quantile(&self, p: f64) -> u64 {
         if self.count == 0 {
             return 0;
