@@ -503,7 +503,7 @@ fn longest_run(reports: &[slipguard::online::CycleReport], work: Work) -> usize 
 }
 
 #[test]
-fn a_budget_spreads_a_reorientation_over_cycles_and_finds_the_same_correction() {
+fn a_budget_spreads_a_reorientation_and_its_reach_over_cycles_and_makes_the_same_correction() {
     let (g0, _, free, r0) = play_budgeted(Task::Task1, OnlineOptions::default(), None);
     let (g1, _, tight, r1) = play_budgeted(Task::Task1, OnlineOptions::default(), Some((4, 1)));
     let first = |r: &[slipguard::online::CycleReport]| {
@@ -524,6 +524,10 @@ fn a_budget_spreads_a_reorientation_over_cycles_and_finds_the_same_correction() 
     assert_eq!(c0.margin_after.to_bits(), c1.margin_after.to_bits());
     assert_eq!(longest_run(&r0, Work::Reorient), 1);
     assert!(longest_run(&r1, Work::Reorient) >= 2);
+    // Its reach too: the move found, then applied a cycle later, made again on the window.
+    assert_eq!(longest_run(&r0, Work::Apply), 1);
+    assert!(longest_run(&r1, Work::Apply) >= 2);
+    assert_eq!(c0.window_ns, c1.window_ns);
     assert_eq!(g0.total_deferred(), 0);
     assert!(free.first_violation.is_none() && tight.first_violation.is_none());
     // A budget spent before any work (one check): every piece waits a cycle, never two.

@@ -20,7 +20,7 @@ use slipguard::online::{Joints, OnlineGuard, OnlineOptions, Work};
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::cycle::{CycleConfig, CycleInput, DEFAULT_BUDGET_US, GuardCycle};
+use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle, MEASURED_BUDGET_US};
 use slipguard_rt::ipc;
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION};
 use slipguard_rt::sidecar::zeroed;
@@ -191,11 +191,14 @@ fn guard_cycle(g: &slipguard::io::GraspSpec, gs: &Gsfs, incremental: bool) -> Gu
     )
 }
 
-/// A cycle with the default work budget ([`CycleConfig::default`]).
+/// A cycle with the measured work budget ([`MEASURED_BUDGET_US`], `--budget-us 250`).
 fn guard_cycle_with(g: &slipguard::io::GraspSpec, gs: &Gsfs, opts: OnlineOptions) -> GuardCycle {
     GuardCycle::new(
         OnlineGuard::new(panda::chain(), g.object(), gs.clone(), opts).unwrap(),
-        CycleConfig::default(),
+        CycleConfig {
+            budget_ns: MEASURED_BUDGET_US * 1000,
+            ..CycleConfig::default()
+        },
     )
 }
 
@@ -218,8 +221,8 @@ fn report(name: &str, h: &Histogram) {
     if s.count == 0 {
         return; // filtered out
     }
-    // Cycles longer than the default budget and 50 µs (issue 26's bound for p99.9).
-    let bound = (DEFAULT_BUDGET_US + 50) * 1000;
+    // Cycles longer than the measured budget and 50 µs (issue 26's bound for p99.9).
+    let bound = (MEASURED_BUDGET_US + 50) * 1000;
     println!(
         "per-cycle {name}: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs ({} cycles, {} over {} µs)",
         s.p50 as f64 / 1e3,
@@ -272,7 +275,7 @@ fn nominal(c: &mut Criterion) {
     grp.finish();
 }
 
-/// The correcting workload within the default work budget: the paper tasks' own plans (they
+/// The correcting workload within the measured work budget: the paper tasks' own plans (they
 /// slip), 1024 samples 1 ms apart sliding one sample per cycle, the window starting over at
 /// the plan's start once it reaches the end (that all-new cycle untimed): every pass is a
 /// first correction — Task 1's reorientation and reach, Task 2's slow-down — with the
@@ -310,12 +313,35 @@ fn replanning(c: &mut Criterion) {
     let (g, gs, safe) = task1_safe();
     let limits = panda::limits();
     let mut grp = c.benchmark_group("guard_cycle_replan");
-    for (every, revision) in [(1u64, false), (10, false), (1, true), (10, true)] {
+    for (every, revision, split) in [
+        (1u64, false, false),
+        (10, false, false),
+        (1, true, false),
+        (10, true, false),
+        (1, false, true),
+        (10, false, true),
+    ] {
         let name = format!(
-            "1024_every_{every}{}",
-            if revision { "_revision" } else { "" }
+            "1024_every_{every}{}{}",
+            if revision { "_revision" } else { "" },
+            if split { "_split" } else { "" }
         );
-        let mut d = Driver::new(guard_cycle(&g, &gs, true), plan_of(&safe, 1), 1024);
+        // `_split`: the budget also takes a replan in parts (`CycleConfig::split_replans`).
+        let cycle = GuardCycle::new(
+            OnlineGuard::new(
+                panda::chain(),
+                g.object(),
+                gs.clone(),
+                OnlineOptions::default(),
+            )
+            .unwrap(),
+            CycleConfig {
+                budget_ns: MEASURED_BUDGET_US * 1000,
+                split_replans: split,
+                ..CycleConfig::default()
+            },
+        );
+        let mut d = Driver::new(cycle, plan_of(&safe, 1), 1024);
         d.revision = u64::from(revision);
         let mut hist = Histogram::new();
         let mut replans = 0u64;

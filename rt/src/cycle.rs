@@ -69,17 +69,24 @@ pub struct CycleConfig {
     pub jump_confirm: u64,
     /// The guard's cycle period (ns, default 1 ms): scales the allowances above.
     pub cycle_ns: u64,
-    /// The cycle's work budget (ns, default [`DEFAULT_BUDGET_US`]; 0: none), measured from
-    /// the start of [`GuardCycle::run`] on `CLOCK_MONOTONIC`: the guard starts a piece of
-    /// correction work only when the rest of it holds that piece
-    /// ([`OnlineGuard::step_within`]).
+    /// The cycle's work budget (ns; default 0: none; [`MEASURED_BUDGET_US`] is the one
+    /// measured), from the start of [`GuardCycle::run`] on `CLOCK_MONOTONIC`: the guard
+    /// starts a piece of correction work only when the rest of it holds that piece
+    /// ([`OnlineGuard::step_within`]). Off by default: on a wall clock it moves corrections
+    /// later, which cost some in replanned plays (docs/online.md, "Bounded cycles").
     pub budget_ns: u64,
+    /// Take a replan too large for the budget in parts (default false;
+    /// [`OnlineGuard::ingest_within`]): bounds the cycle of a large replan, but the horizon
+    /// is shorter and nothing is corrected until the rest is in, which cost corrections in
+    /// replanned plays (docs/online.md, "Bounded cycles").
+    pub split_replans: bool,
 }
 
-/// The default work budget of a cycle (µs): what a 1 kHz cycle can spend on correction
-/// work and still answer in time on the 2-core VMs this is measured on, with room for the
-/// input, the output and the virtual machine's own tail (README, Performance).
-pub const DEFAULT_BUDGET_US: u64 = 250;
+/// The work budget of a cycle the benches measure (µs, `--budget-us 250`): what a 1 kHz
+/// cycle can spend on correction work and still answer in time on the 2-core VMs this is
+/// measured on, with room for the input, the output and the virtual machine's own tail
+/// (README, Performance). Not the default (see [`CycleConfig::budget_ns`]).
+pub const MEASURED_BUDGET_US: u64 = 250;
 
 /// A cycle's budget on `CLOCK_MONOTONIC` from the cycle's start.
 struct Deadline {
@@ -103,7 +110,8 @@ impl Default for CycleConfig {
             max_time_jump_ns: 1_000_000_000,
             jump_confirm: 10,
             cycle_ns: 1_000_000,
-            budget_ns: DEFAULT_BUDGET_US * 1000,
+            budget_ns: 0,
+            split_replans: false,
         }
     }
 }
@@ -764,6 +772,11 @@ impl GuardCycle {
                     number: la.revision,
                     changed_from: la.changed_from,
                 }),
+            };
+            let budget = if self.cfg.split_replans {
+                budget
+            } else {
+                &Unbounded
             };
             if self.guard.ingest_within(&view, now_ns, budget)?.postponed > 0 {
                 self.partial_ingests += 1;

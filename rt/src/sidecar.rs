@@ -46,10 +46,15 @@ pub struct SidecarArgs {
     /// What starts a cycle.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "timer"))]
     pub wake: Wake,
-    /// Work budget of a cycle (µs; 0: none): a piece of correction work that the rest of the
-    /// cycle cannot hold waits for the next cycle (see docs/online.md, "Bounded cycles").
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = crate::cycle::DEFAULT_BUDGET_US))]
+    /// Work budget of a cycle (µs; 0, the default: none; 250 is the one measured): a piece of
+    /// correction work that the rest of the cycle cannot hold waits for the next cycle (see
+    /// docs/online.md, "Bounded cycles": it bounds the cycle, and can make corrections late).
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub budget_us: u64,
+    /// With `--budget-us`: also take a replan too large for the budget in parts (the horizon
+    /// shorter, and nothing corrected, until the rest is in).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub split_replans: bool,
     /// Commit window: setpoints less than this far ahead are never changed (ms).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 20.0))]
     pub commit_ms: f64,
@@ -207,6 +212,7 @@ pub fn build_cycle(args: &SidecarArgs) -> Result<GuardCycle, InputError> {
             lookahead_ages: !args.lookahead_on_change,
             cycle_ns: args.period_us.saturating_mul(1000).max(1),
             budget_ns: args.budget_us.saturating_mul(1000),
+            split_replans: args.split_replans,
             ..CycleConfig::default()
         },
     ))

@@ -16,7 +16,7 @@ use slipguard::predict::Predictor;
 use slipguard::robot::{Chain, panda};
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
+use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle, MEASURED_BUDGET_US};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
@@ -144,7 +144,22 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     let mut corrected: Box<Corrected> = Box::new(zeroed());
     let mut status: Status = zeroed();
     let mut replans = 0u64;
-    for (play, (case, step, horizon, planner)) in PLAYS.into_iter().enumerate() {
+    let (mut deferred, mut partial) = (0u64, 0u64);
+    // Every play three times: without a work budget, judged for slip too (deterministic);
+    // with the default budget on this machine's clock, and with it taking large replans in
+    // parts (`CycleConfig::split_replans`), for allocations, the limits and the end — what
+    // a wall-clock budget defers depends on the machine's load, so their margins are printed,
+    // not judged (docs/online.md, "Bounded cycles"); the budget's effect on the corrections
+    // is tested deterministically in tests/online.rs.
+    let passes = [
+        (0, false),
+        (MEASURED_BUDGET_US, false),
+        (MEASURED_BUDGET_US, true),
+    ];
+    let runs = passes
+        .into_iter()
+        .flat_map(|(b, split)| PLAYS.into_iter().map(move |p| (b, split, p)));
+    for (play, (budget_us, split, (case, step, horizon, planner))) in runs.enumerate() {
         let (g, chain, t) = setup(case);
         let d = chain.dof();
         let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
@@ -155,7 +170,12 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             OnlineOptions::default(),
         )
         .unwrap();
-        let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+        let cfg = CycleConfig {
+            budget_ns: budget_us * 1000,
+            split_replans: split,
+            ..CycleConfig::default()
+        };
+        let mut cycle = GuardCycle::new(guard, cfg);
         let (pq, pdq, pddq) = (
             rows(t.positions(), d),
             rows(t.velocities(), d),
@@ -177,6 +197,9 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         robot.set_plan_start(t_plan);
         let mut js: JointState = zeroed();
         let mut have_corrected = false;
+        // Each play's planner counts its own replans (which joint it bumps), so that the
+        // plays with and without a budget are of the same plans.
+        let mut play_replans = 0u64;
         let mut overtime = 0u64;
         loop {
             let now = t_now;
@@ -193,7 +216,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             // The robot's tick, counted too: the planner's change, take the last Corrected,
             // pick the setpoint, write the joint state and the lookahead.
             let ((sp, send_la), a, b) = counted(|| {
-                planner.replan(&mut robot, now, t_plan, n as u64, &mut replans);
+                planner.replan(&mut robot, now, t_plan, n as u64, &mut play_replans);
                 if have_corrected {
                     let _ = robot.take_corrected(&corrected, now);
                 }
@@ -219,7 +242,10 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             cycles += 1;
             corrections_seen += o.report.map_or(0, |r| r.corrections as u64);
         }
+        replans += play_replans;
         slowdowns += cycle.guard().total_slowdowns();
+        deferred += cycle.guard().total_deferred();
+        partial += cycle.partial_ingests();
         assert_eq!(cycle.rejected(), 0, "play {play}");
         // What was executed does not slip.
         let flat = |f: usize| {
@@ -230,8 +256,16 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         let executed =
             JointTrajectory::new(0.0, 1e-3, d, flat(0), Some(flat(1)), Some(flat(2))).unwrap();
         let m = evaluate(&gs, &p.predict_joint_trajectory(&executed).unwrap());
+        if budget_us > 0 {
+            println!(
+                "budget {budget_us} µs, split replans {split}, play {play} ({case:?}, {horizon} × {step} ms, {planner:?}): worst margin {:+.4}, {} deferred, {} partial ingests",
+                m.worst_margin,
+                cycle.guard().total_deferred(),
+                cycle.partial_ingests()
+            );
+        }
         assert!(
-            m.first_violation.is_none(),
+            budget_us > 0 || m.first_violation.is_none(),
             "play {play} ({case:?}, {horizon} × {step} ms, {planner:?}): {:?}",
             m.violations
         );
@@ -245,9 +279,10 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         );
     }
     println!(
-        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {replans} replans, {allocs} allocations ({bytes} bytes)"
+        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {replans} replans, {deferred} deferred, {partial} partial ingests, {allocs} allocations ({bytes} bytes)"
     );
-    assert!(cycles >= 10_000);
+    assert!(cycles >= 30_000);
+    assert!(deferred > 0 && partial > 0, "the budget's paths were run");
     assert!(replans >= 150, "{replans} replans");
     assert!(corrections_seen >= 5, "{corrections_seen} corrections");
     assert!(slowdowns >= 3, "{slowdowns} slow-downs");

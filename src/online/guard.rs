@@ -311,8 +311,56 @@ struct Reorienting {
     pose: Pose,
     /// The output's joints there (rad).
     qk: Joints,
+    /// The outputs it depends on: positions of the sample before, positions, velocities and
+    /// accelerations of the worst sample (rad, rad/s, rad/s²). A replan that leaves them as
+    /// they are leaves it valid.
+    from: [Joints; 4],
     /// The search's result once it is over (the IK comes next).
     found: Option<Reorientation>,
+}
+
+/// Where a reach's search for a window stands (the windows tried so far), carried over
+/// cycles by their budget ([`OnlineGuard::reach_within`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct ReachSearch {
+    /// The arrival tried (0: the run's start, 1: halfway to the worst sample, 2: at it).
+    arrival: usize,
+    /// The window width tried (of `window_halves`).
+    width: usize,
+    /// The shortest move Ruckig has said it needs to arrive there (s).
+    need: f64,
+    /// The window (samples) of the width tried.
+    w: usize,
+    /// Whether that is the exact duration Ruckig said it needs (the width's second try).
+    exact: bool,
+    /// The move that fits (absolute first sample and arrival), when what follows it did
+    /// not fit in the budget of the call that found it.
+    found: Option<(i64, i64)>,
+}
+
+impl ReachSearch {
+    fn next_width(&mut self) {
+        self.width += 1;
+        self.exact = false;
+    }
+
+    fn next_arrival(&mut self) {
+        *self = Self {
+            arrival: self.arrival + 1,
+            ..Self::default()
+        };
+    }
+}
+
+/// What a reach's search came to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reached {
+    /// Made: its first and last sample times (ns).
+    Done((u64, u64)),
+    /// No window fits (or the reach was undone as harmful).
+    None,
+    /// The budget ran out: goes on next cycle from there.
+    Later(ReachSearch),
 }
 
 /// The cost estimates of the pieces of correction work a cycle's budget is weighed against
@@ -323,8 +371,12 @@ struct Costs {
     start: Cost,
     /// A reorientation's IK and its check at rest.
     ik: Cost,
-    /// A reach (its window search, write-back and first check), or planning a slow-down.
+    /// Planning a slow-down.
     apply: Cost,
+    /// One Ruckig move a reach tries.
+    ruckig: Cost,
+    /// What follows the move that fits: writing it, placing its release, its first check.
+    post: Cost,
     /// A release (one move, or its placement).
     release: Cost,
     /// Starting a reorientation (two predictions and its first LM start).
@@ -338,6 +390,8 @@ struct Costs {
 struct Target {
     /// Absolute index of the corrected (worst) sample.
     k_abs: i64,
+    /// The outputs it was found from ([`Reorienting::from`]).
+    from: [Joints; 4],
     /// Joint offset (rad) that reorients the object there, relative to the output.
     delta: Joints,
     angle_deg: f64,
@@ -425,6 +479,10 @@ pub const INGEST_FLOOR: usize = 128;
 /// LM iterations of a reorientation per piece of a budgeted cycle's work (a start runs at
 /// most `reorient.max_iterations`, 60 online).
 const LM_CHUNK: usize = 10;
+
+/// A budgeted ingest takes at least this many new or changed samples a cycle, so that a
+/// replan taken in parts is whole within 16 cycles whatever the budget.
+pub const INGEST_MIN_TAKE: usize = 64;
 
 /// Ingests of at least this many new or changed samples measure what one costs.
 const INGEST_MEASURED: usize = 32;
@@ -593,10 +651,19 @@ pub struct OnlineGuard {
     costs: Costs,
     /// The reorientation in progress ([`Phase::Reorienting`]).
     reorienting: Option<Reorienting>,
+    /// The reach in progress ([`Phase::Targeted`]): its target's sample and its search.
+    reaching: Option<(i64, ReachSearch)>,
     /// The last cycle deferred its work for want of budget (the next one does it anyway).
     deferred: bool,
     /// Cycles that deferred work ([`Work::Deferred`]).
     total_deferred: u64,
+    /// The last ingest took a replan in part ([`IngestReport::postponed`]): the horizon ends
+    /// early, and nothing is written to it (a correction written now would stop at its end)
+    /// until the rest is in.
+    partial: bool,
+    /// The replan taken in parts keeps its changed samples' outputs
+    /// ([`IngestReport::kept`]), decided on all of them with its first part.
+    partial_keep: Option<bool>,
 }
 
 impl OnlineGuard {
@@ -657,8 +724,11 @@ impl OnlineGuard {
             slow_worst: f64::NEG_INFINITY,
             costs: Costs::default(),
             reorienting: None,
+            reaching: None,
             deferred: false,
             total_deferred: 0,
+            partial: false,
+            partial_keep: None,
             model,
         })
     }
@@ -798,6 +868,8 @@ impl OnlineGuard {
         self.release_min = 0;
         self.release_wait = 0;
         self.deferred = false;
+        self.partial = false;
+        self.partial_keep = None;
         self.speed = SpeedProfile::default();
         self.slow_cap = 1.0;
         self.slow_worst = f64::NEG_INFINITY;
@@ -1205,14 +1277,19 @@ impl OnlineGuard {
             .changed
             .get(..n_changed)
             .map_or(n_changed, |c| c.partition_point(|&i| i < INGEST_FLOOR));
-        let taken = n_changed.min(cap.max(floor));
+        let taken = n_changed.min(cap.max(floor).max(INGEST_MIN_TAKE));
         let la_len = match self.changed.get(taken) {
             Some(&cut) if taken < n_changed => cut,
             _ => la.len(),
         };
         report.postponed = n_changed - taken;
+        // Judged on every changed sample, and kept for the rest of a replan taken in parts:
+        // its parts must take the same rule to join up.
+        let keep = match self.partial_keep.filter(|_| on_grid) {
+            Some(k) => k,
+            None => on_grid && self.exceeds_with_offsets(la, base, n_changed),
+        };
         let n_changed = taken;
-        let keep = on_grid && self.exceeds_with_offsets(la, base, n_changed);
         report.kept = keep;
         // Pass 2: take it.
         self.now_ns = now_ns;
@@ -1310,20 +1387,50 @@ impl OnlineGuard {
         }
         self.base = base;
         self.len = la_len;
+        self.partial = report.postponed > 0;
+        self.partial_keep = self.partial.then_some(keep);
         self.revision = la.revision.map(|r| r.number);
         self.failed.expire(base);
         if let Some(from) = replan_from {
-            if matches!(self.phase, Phase::Targeted(_)) {
+            // A reorientation in progress or found is of two samples: searched afresh when a
+            // replan changed them (and, as before the work budget, when the one found is not
+            // yet being reached: its reach would be tried next cycle anyway).
+            let keep = match self.phase {
+                Phase::Reorienting => self
+                    .reorienting
+                    .is_some_and(|r| self.outputs_are(&r.from, r.k_abs)),
+                Phase::Targeted(t) => self.reaching.is_some() && self.outputs_are(&t.from, t.k_abs),
+                _ => true,
+            };
+            if !keep {
                 self.phase = Phase::Idle;
-            }
-            // A reorientation in progress is of two samples: searched afresh when they changed.
-            if self.phase == Phase::Reorienting && self.reorienting.is_none_or(|r| from <= r.k_abs)
-            {
-                self.phase = Phase::Idle;
+                self.reaching = None;
+                self.reorienting = None;
             }
             self.failed.drop_from(from);
         }
         Ok(report)
+    }
+
+    /// Whether the outputs a reorientation of absolute sample `k_abs` depends on are still
+    /// `from` ([`Reorienting::from`]), bit for bit.
+    fn outputs_are(&self, from: &[Joints; 4], k_abs: i64) -> bool {
+        let (kp, k) = (idx(k_abs - 1), idx(k_abs));
+        let r = &self.ring;
+        r.holds(kp, k_abs - 1)
+            && r.holds(k, k_abs)
+            && same_bits(
+                &from[0],
+                &r.out_q[kp],
+                &from[1],
+                &r.out_q[k],
+                &from[2],
+                &r.out_dq[k],
+            )
+            && from[3]
+                .iter()
+                .zip(&r.out_ddq[k])
+                .all(|(a, b)| a.to_bits() == b.to_bits())
     }
 
     /// Adds `abs` to the arrivals waiting for their check under the slow-down, checking the
@@ -1475,6 +1582,12 @@ impl OnlineGuard {
         }
         let free = self.first_free(now_ns);
         let mut unresolved = false;
+        // While a replan is taken in parts only a reorientation's search goes on (it writes
+        // nothing) and a slow-down's check (it reads): the rest waits for the whole horizon.
+        if self.partial && !matches!(self.phase, Phase::Reorienting | Phase::SlowCheck { .. }) {
+            report.work = Work::Deferred;
+            return self.summarise(report, free, unresolved);
+        }
         let may_defer = !self.deferred;
         self.deferred = false;
         macro_rules! defer_unless_fits {
@@ -1609,18 +1722,31 @@ impl OnlineGuard {
                 }
             }
             Phase::Targeted(target) => {
-                defer_unless_fits!(self.costs.apply);
-                let l0 = budget.left_ns();
+                // (Its first piece: one Ruckig move, or what follows the one found.)
+                defer_unless_fits!(if self.reaching.is_some_and(|(_, s)| s.found.is_some()) {
+                    self.costs.post
+                } else {
+                    self.costs.ruckig
+                });
                 self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
+                let search = self
+                    .reaching
+                    .take()
+                    .filter(|(k, _)| *k == target.k_abs)
+                    .map_or_else(ReachSearch::default, |(_, s)| s);
                 if let Some((run_start, _, run_end)) =
                     self.first_open_run(free, safety, &mut unresolved)
                     && base + run_start as i64 <= target.k_abs
                     && target.k_abs <= base + run_end as i64
                 {
-                    match self.reach(free, run_start, &target) {
-                        Some(window_ns) => {
+                    match self.reach_within(free, run_start, &target, search, budget) {
+                        Reached::Later(search) => {
+                            self.reaching = Some((target.k_abs, search));
+                            self.phase = Phase::Targeted(target);
+                        }
+                        Reached::Done(window_ns) => {
                             report.corrections = 1;
                             self.total_corrections += 1;
                             report.last_correction = Some(OnlineCorrection {
@@ -1632,11 +1758,12 @@ impl OnlineGuard {
                                 window_ns,
                             });
                         }
-                        None => self.slow_next(run_start, target.k_abs - base, run_end),
+                        Reached::None => {
+                            self.slow_next(run_start, target.k_abs - base, run_end);
+                        }
                     }
                 }
                 // Otherwise the run moved since it was targeted: targeted afresh next cycle.
-                self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
             }
             Phase::Idle => {
                 if self.extend_slow(now_ns, safety) {

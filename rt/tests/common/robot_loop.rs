@@ -207,8 +207,14 @@ pub fn play_with(
     // No work budget: the campaigns judge the guard's decisions, which a wall-clock budget
     // would make depend on this machine's load (the budget is exercised by the sidecar's
     // processes, `no_alloc_cycle` and the benches; its resumable work by tests/online.rs).
+    // (`SLIPGUARD_BUDGET_US=N` plays them with a budget of N µs on this machine's clock,
+    // for a diagnosis.)
+    let budget_us = std::env::var("SLIPGUARD_BUDGET_US")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(0);
     let cfg = CycleConfig {
-        budget_ns: 0,
+        budget_ns: budget_us * 1000,
         ..CycleConfig::default()
     };
     let mut cycle = GuardCycle::new(guard, cfg);

@@ -52,6 +52,12 @@ impl OnlineGuard {
             ),
             pose,
             qk: self.ring.out_q[kk],
+            from: [
+                self.ring.out_q[kp],
+                self.ring.out_q[kk],
+                self.ring.out_dq[kk],
+                self.ring.out_ddq[kk],
+            ],
             found: None,
         })
     }
@@ -119,6 +125,7 @@ impl OnlineGuard {
         }
         Some(Target {
             k_abs: r.k_abs,
+            from: r.from,
             // `t.q` holds 0 past the chain's joints, as `qk` does (an unused slot moves 0).
             delta: std::array::from_fn(|j| t.q.get(j).copied().unwrap_or(0.0) - r.qk[j]),
             angle_deg: t.angle.to_degrees(),
@@ -189,20 +196,29 @@ impl OnlineGuard {
     /// says it needs), and never inside the commit window. When no move arrives by the
     /// run's start, one that arrives halfway to the worst sample, then at it (the offline
     /// guard's choice) is tried the same way: the run's first samples then carry part of
-    /// the offset, and the re-prediction tells whether that is enough. Returns the move's
-    /// first and last sample times (ns); nothing changes on failure.
-    pub(super) fn reach(
+    /// the offset, and the re-prediction tells whether that is enough.
+    ///
+    /// Within `budget`: each Ruckig move tried is a piece of work, and so is what follows the
+    /// one that fits (writing it, placing its release, its first check); the search goes on
+    /// from `search` (the windows already tried) and stops when the budget cannot hold the
+    /// next piece ([`Reached::Later`], at least one piece a call). Nothing changes unless the
+    /// reach is made.
+    pub(super) fn reach_within(
         &mut self,
         free: usize,
         run_start: usize,
         target: &Target,
-    ) -> Option<(u64, u64)> {
+        mut search: ReachSearch,
+        budget: &dyn Budget,
+    ) -> Reached {
         let dt = self.dt_ns as f64 * 1e-9;
         let rt = self.model.opts.guard.retime;
-        let last = self.len.checked_sub(1)?;
+        let Some(last) = self.len.checked_sub(1) else {
+            return Reached::None;
+        };
         let hs = run_start.max(free + 1);
         if hs > last {
-            return None;
+            return Reached::None;
         }
         let wmax = (rt.max_half_window / dt).round() as usize;
         let lo = free.max(hs.saturating_sub(wmax));
@@ -213,6 +229,7 @@ impl OnlineGuard {
         } else {
             [hs, hs]
         };
+        let arrivals = [hs, later[0], later[1]];
         let note = |e: RetimeError, need: &mut f64| {
             if let RetimeError::Infeasible {
                 reason: Infeasibility::Slower(t),
@@ -222,46 +239,99 @@ impl OnlineGuard {
                 *need = need.max(t);
             }
         };
-        let mut found = None;
-        'arrivals: for (i, arrive) in [hs, later[0], later[1]].into_iter().enumerate() {
-            if i > 0 && arrive == hs {
+        let mut ran = false;
+        // A move that fitted in an earlier call is made again on the window as it is now
+        // (one Ruckig call), then applied; when it no longer can (its start has come inside
+        // the commit window, or the window changed), the search goes on from its width.
+        if let Some((start, arrive)) = search.found.take()
+            && let (Ok(s), Ok(a)) = (
+                usize::try_from(start - self.base),
+                usize::try_from(arrive - self.base),
+            )
+            && s >= lo.max(free)
+            && s < a
+            && a <= last
+        {
+            ran = true;
+            if self.move_window(n, s - lo, a - lo, &target.delta).is_ok() {
+                return self.reach_apply(free, lo, last, (s, a), target);
+            }
+        }
+        let found = loop {
+            let Some(&arrive) = arrivals.get(search.arrival) else {
+                return Reached::None;
+            };
+            if search.arrival > 0 && arrive == hs {
+                search.next_arrival();
                 continue;
             }
             // The shortest move Ruckig has said it needs (s) to arrive here: shorter
             // windows are not tried.
-            let mut need = 0.0f64;
-            'widths: for half in window_halves(&rt) {
-                if half * 1.5 <= need {
-                    continue; // the next window is still shorter than needed
+            let Some(half) = window_halves(&rt).nth(search.width) else {
+                search.next_arrival();
+                continue;
+            };
+            if !search.exact {
+                if half * 1.5 <= search.need {
+                    search.width += 1; // the next window is still shorter than needed
+                    continue;
                 }
-                let mut w = (half.max(need) / dt).round() as usize;
-                // A width, then (once) exactly the duration Ruckig said the move needs when
-                // that is still shorter than the next width: the shortest window that fits
-                // overlaps the least of the motion before it.
-                for _ in 0..2 {
-                    let start = free.max(lo).max(arrive.saturating_sub(w));
-                    if start >= arrive {
-                        continue 'widths;
-                    }
-                    match self.move_window(n, start - lo, arrive - lo, &target.delta) {
-                        Ok(()) => {
-                            found = Some((start, arrive));
-                            break 'arrivals;
-                        }
-                        Err(e) => note(e, &mut need),
-                    }
-                    if start == free.max(lo) {
-                        break 'widths; // wider windows start there too
-                    }
-                    let exact = (need / dt).ceil() as usize + 1;
-                    if exact <= w || exact as f64 * dt >= half * 1.5 {
-                        break;
-                    }
-                    w = exact;
-                }
+                search.w = (half.max(search.need) / dt).round() as usize;
             }
+            let start = free.max(lo).max(arrive.saturating_sub(search.w));
+            if start >= arrive {
+                search.next_width();
+                continue;
+            }
+            if ran && !self.costs.ruckig.fits(budget) {
+                return Reached::Later(search);
+            }
+            let l0 = budget.left_ns();
+            let tried = self.move_window(n, start - lo, arrive - lo, &target.delta);
+            self.costs
+                .ruckig
+                .record(l0.saturating_sub(budget.left_ns()));
+            ran = true;
+            match tried {
+                Ok(()) => break (start, arrive),
+                Err(e) => note(e, &mut search.need),
+            }
+            if start == free.max(lo) {
+                search.next_arrival(); // wider windows start there too
+                continue;
+            }
+            // A width, then (once) exactly the duration Ruckig said the move needs when
+            // that is still shorter than the next width: the shortest window that fits
+            // overlaps the least of the motion before it.
+            let exact = (search.need / dt).ceil() as usize + 1;
+            if search.exact || exact <= search.w || exact as f64 * dt >= half * 1.5 {
+                search.next_width();
+            } else {
+                search.w = exact;
+                search.exact = true;
+            }
+        };
+        if !self.costs.post.fits(budget) {
+            search.found = Some((self.base + found.0 as i64, self.base + found.1 as i64));
+            return Reached::Later(search);
         }
-        let (start, hs) = found?;
+        let l0 = budget.left_ns();
+        let r = self.reach_apply(free, lo, last, found, target);
+        self.costs.post.record(l0.saturating_sub(budget.left_ns()));
+        r
+    }
+
+    /// Applies the move in the linear buffers (horizon samples `lo..=last`), from `start`,
+    /// arriving at `hs`: written back, its release placed and its first chunk checked.
+    fn reach_apply(
+        &mut self,
+        free: usize,
+        lo: usize,
+        last: usize,
+        found: (usize, usize),
+        target: &Target,
+    ) -> Reached {
+        let (start, hs) = found;
         // A reorientation of the plan itself (nothing else changed, no slow-down) is checked
         // against the plan once re-predicted.
         let from_plan =
@@ -308,10 +378,10 @@ impl OnlineGuard {
                 .is_some()
             {
                 self.reach_check = None;
-                return None;
+                return Reached::None;
             }
         }
-        Some((self.t_ns(start), self.t_ns(hs)))
+        Reached::Done((self.t_ns(start), self.t_ns(hs)))
     }
 
     /// Do no harm: while a reorientation made from the plan (its first sample and the
