@@ -194,20 +194,16 @@ impl SpeedProfile {
 
     /// The wall time (ns) at which the plan reaches plan time `tau_ns`.
     pub fn wall_time(&self, tau_ns: f64) -> f64 {
-        // Newton on f(w) = w − lag(w) − τ, f′(w) = s(w) ≥ s_min > 0, from w = τ + lag(τ + done)
-        // (a few iterations; the plain fixed point w = τ + lag(w) contracts only by 1 − s and
-        // took some 30 at s = 0.4). f is increasing, so a step that overshoots is followed by
-        // one that comes back; the fixed-point step stays as the fallback for a flat s.
-        let mut w = tau_ns + self.lag_at((tau_ns + self.lag_done_ns as f64).max(0.0) as u64);
+        // w = τ + lag(w): a contraction (lag′ = 1 − s < 1), so the iteration converges.
+        // (Newton on w − lag(w) − τ, tried, oscillated for ever around the root: lag is read
+        // at whole ns, so its residual jumps by up to 1 − s there.)
+        let mut w = tau_ns + self.lag_done_ns as f64;
         for _ in 0..60 {
-            let wu = w.max(0.0) as u64;
-            let f = w - self.lag_at(wu) - tau_ns;
-            let (s, _) = self.speed(wu);
-            let step = if s > 1e-6 { f / s } else { f };
-            w -= step;
-            if step.abs() < 0.25 {
-                return w;
+            let next = tau_ns + self.lag_at(w.max(0.0) as u64);
+            if (next - w).abs() < 0.5 {
+                return next;
             }
+            w = next;
         }
         w
     }
