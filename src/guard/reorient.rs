@@ -270,11 +270,6 @@ impl ReorientSearch {
         }
     }
 
-    /// LM starts run so far.
-    pub fn starts_run(&self) -> usize {
-        self.next
-    }
-
     /// Runs the next LM start (at most `max_iterations` iterations); the result once the
     /// search is over — a start reached the target, or every one of `opts.starts` was tried —
     /// else `None` (call again). Called after the result, returns it again without a start.

@@ -41,11 +41,6 @@ impl Counted {
             checks: std::cell::Cell::new(0),
         }
     }
-
-    /// Checks made so far.
-    pub fn checks(&self) -> i64 {
-        self.checks.get()
-    }
 }
 
 impl Budget for Counted {
