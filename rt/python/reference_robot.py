@@ -174,6 +174,11 @@ def main():
                          "the contract (tests)")
     ap.add_argument("--fault-at-ms", type=int, default=0, help="from the plan's t = 0 (ms)")
     ap.add_argument("--fault-ticks", type=int, default=4)
+    ap.add_argument("--fault-until-refused", type=int, default=0, metavar="MAX_TICKS",
+                    help="go on with the fault past --fault-ticks until the guard's Status "
+                         "counts a refused input, for at most MAX_TICKS ticks in all: the "
+                         "guard reads the newest message a cycle, so a robot or guard late by "
+                         "the fault's few ticks would otherwise never show it one (tests)")
     ap.add_argument("--log")
     ap.add_argument("--summary")
     args = ap.parse_args()
@@ -240,10 +245,24 @@ def main():
     plan_end_ns = None
     fault_from = t_plan + args.fault_at_ms * 1_000_000
 
+    refused_before = None  # the guard's refused inputs when the fault began
+    fault_over = False
+
     def fault_now(tt):
         """The fault of the tick at tt, if one is injected then."""
+        nonlocal refused_before, fault_over
         k = (tt - fault_from) // dt_ns
-        return args.fault if args.fault and 0 <= k < args.fault_ticks else None
+        if not args.fault or k < 0 or fault_over:
+            return None
+        refused = status.rejected_inputs if status is not None else 0
+        if refused_before is None:
+            refused_before = refused
+        if k < args.fault_ticks:
+            return args.fault
+        if k < args.fault_until_refused and refused == refused_before:
+            return args.fault
+        fault_over = True
+        return None
     while True:
         t += dt_ns
         ahead = (t - now()) * 1e-9
@@ -273,7 +292,8 @@ def main():
             sp = sample_at(prev, t)
         if not finite(sp):
             sp = None
-        if fault_now(t) == "ignore-guard":
+        fault = fault_now(t)
+        if fault == "ignore-guard":
             sp = None
         if sp is not None:
             from_guard += int(t >= t_plan)
@@ -286,7 +306,6 @@ def main():
                 sp = (pq[0], rest, rest)
             from_plan += int(t >= t_plan)
         ticks += 1
-        fault = fault_now(t)
         fault_tick += int(t >= fault_from)
         js = JointState(version=VERSION, seq=js_seq, t_ns=t, q=J7(*sp[0]), dq=J7(*sp[1]),
                         ddq=J7(*sp[2]))

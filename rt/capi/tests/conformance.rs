@@ -143,6 +143,14 @@ fn run(py: &str, case: &Case, n: usize) -> Vec<String> {
                     ]
                 }),
         )
+        // A fault the guard must refuse lasts until it has (at most 200 ticks): the guard
+        // reads the newest message a cycle, and the robot catches up on late ticks in a
+        // burst, so on a loaded machine all of a 4-tick fault can fall between two reads.
+        .args(
+            case.fault
+                .filter(|(kind, _)| *kind != "stale-lookahead")
+                .map_or(vec![], |_| vec!["--fault-until-refused", "200"]),
+        )
         .arg("--trajectory")
         .arg(&plan)
         .arg("--log")
