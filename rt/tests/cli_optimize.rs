@@ -336,8 +336,9 @@ fn an_already_safe_trajectory_is_written_back_unchanged_and_exits_0() {
 }
 
 /// Task 1's poses three times as fast: IK reaches every one, but the joints then move
-/// faster than the Panda's velocity limits (Task 1 uses 52 % of them) — infeasible input,
-/// exit 2 naming the joint, the limit and the time, before any slip is considered.
+/// faster than the Panda's velocity limits (Task 1 uses 52 % of them) on every joint
+/// trajectory IK finds — infeasible input, exit 2 naming the best one's worst use of a limit
+/// (joint, limit, time), before any slip is considered.
 #[test]
 fn a_cartesian_input_too_fast_for_the_joints_exits_2_naming_joint_limit_and_time() {
     use slipguard::robot::{ChainData, panda};
@@ -378,8 +379,9 @@ fn a_cartesian_input_too_fast_for_the_joints_exits_2_naming_joint_limit_and_time
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(
         e.contains("too_fast.csv")
-            && e.contains("`dq")
+            && ["`dq", "`ddq", "`dddq"].iter().any(|f| e.contains(f))
             && e.contains("infeasible")
+            && e.contains("the best of them uses")
             && e.contains("at t = "),
         "{e}"
     );
@@ -530,4 +532,127 @@ fn an_irregular_input_keeps_its_own_rows_where_nothing_changed() {
     // And it is safe when analysed again from scratch (resampled again).
     let report = analyzed(&dir, &out);
     assert!(report.contains("none predicted"), "{report}");
+}
+
+/// Cartesian files of Task 1's cube on its plate that nobody tuned the guard for: straight
+/// flange lines from the ready pose turned about the base axis and bent at the elbow (near
+/// and far), the plate level at the start, 0.20–0.40 m in a horizontal direction with a tilt of up to 9° and some yaw, in
+/// 0.45–1.2 s, fast enough to slip or not — each with a followable joint trajectory (IK
+/// tracked from its start configuration stays within the limits), which `optimize`, solving
+/// from the ready pose, must find: every one is accepted, and every slipping one comes back
+/// safe (re-analysed from scratch: no violation), its duration kept or the time added said.
+#[test]
+fn followable_cartesian_files_are_accepted_and_the_slipping_ones_made_safe() {
+    use nalgebra::{Rotation3, Translation3, Unit, Vector3};
+    use slipguard::robot::{ChainData, joint_trajectory_through, limit_use, panda};
+    use slipguard::spatial::Pose;
+    use slipguard::trajectory::CartesianTrajectory;
+    let dir = scenario_in("task1", "cartesian_family");
+    let chain = panda::chain();
+    let mut data = ChainData::new(&chain);
+    let mut rng = slipguard_test_support::Rng::new(2027);
+    let (mut done, mut slipping, mut fail) = (0, 0, vec![]);
+    while done < 10 {
+        let mut q0 = panda::Q_READY;
+        q0[0] += rng.uniform(-1.0, 1.0);
+        q0[3] += rng.uniform(-0.5, 0.6);
+        q0[5] += rng.uniform(-0.3, 0.3);
+        // Level: the ready pose's orientation turned about the vertical with the base.
+        let ready = *chain
+            .forward_kinematics(&mut data, &panda::Q_READY)
+            .unwrap();
+        let at = *chain.forward_kinematics(&mut data, &q0).unwrap();
+        let p0 = Pose::from_parts(
+            at.translation,
+            Rotation3::from_axis_angle(&Vector3::z_axis(), q0[0] - panda::Q_READY[0])
+                * ready.rotation,
+        );
+        let az = rng.uniform(0.0, std::f64::consts::TAU);
+        let dir_xy = Vector3::new(az.cos(), az.sin(), rng.uniform(-0.2, 0.2)).normalize();
+        let dist = rng.uniform(0.2, 0.4);
+        let tilt_axis = Unit::new_normalize(Vector3::new(-az.sin(), az.cos(), 0.0));
+        let tilt = rng.uniform(0.0, 9f64.to_radians());
+        let yaw = if done % 2 == 0 {
+            rng.uniform(-0.6, 0.6)
+        } else {
+            0.0
+        };
+        let duration = rng.uniform(0.35, 0.8);
+        let n = (duration / 1e-3).round() as usize;
+        let poses: Vec<Pose> = (0..n + 300)
+            .map(|i| {
+                let s = (i.saturating_sub(100) as f64 / n as f64).clamp(0.0, 1.0);
+                let u = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
+                let r = Rotation3::from_axis_angle(&Vector3::z_axis(), u * yaw)
+                    * Rotation3::from_axis_angle(&tilt_axis, u * tilt);
+                Pose::from_parts(
+                    Translation3::from(p0.translation.vector + dir_xy * (u * dist)),
+                    r * p0.rotation,
+                )
+            })
+            .collect();
+        // The witness: a joint trajectory within the limits exists.
+        let Ok(w) = joint_trajectory_through(&chain, &poses, 0.0, 1e-3, &q0) else {
+            continue;
+        };
+        if limit_use(&chain, &w).is_none_or(|u| u.ratio > 1.0) {
+            continue;
+        }
+        done += 1;
+        let name = format!("cartesian_{done}");
+        let input = tmp(&format!("{name}.csv"));
+        let c = CartesianTrajectory::new(0.0, 1e-3, poses).unwrap();
+        std::fs::write(&input, slipguard::io::cartesian_csv(&c)).unwrap();
+        let before = analyzed(&dir, &input);
+        let slips = !before.contains("slip        none predicted");
+        slipping += usize::from(slips);
+        let out = tmp(&format!("{name}_out.csv"));
+        let o = bin()
+            .arg("optimize")
+            .arg("--grasp")
+            .arg(dir.join("grasp.toml"))
+            .arg("--trajectory")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let label = format!(
+            "{name} ({dist:.2} m in {duration:.2} s, tilt {:.1}°, yaw {yaw:.2} rad)",
+            tilt.to_degrees()
+        );
+        println!(
+            "{label}: {}; optimize exit {:?}: {}",
+            if slips { "slips" } else { "safe" },
+            o.status.code(),
+            stdout
+                .lines()
+                .filter(|l| l.contains("duration") || l.contains("verdict") || l.contains("worst"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        if o.status.code() == Some(2) || !out.exists() {
+            fail.push(format!("{label}: refused: {stderr}"));
+            continue;
+        }
+        let after = analyzed(&dir, &out);
+        if !after.contains("slip        none predicted") {
+            fail.push(format!(
+                "{label}: still slips after optimize:\n{after}\n{stdout}"
+            ));
+        }
+        if slips && !stdout.contains("duration") {
+            fail.push(format!("{label}: says nothing of its duration:\n{stdout}"));
+        }
+    }
+    println!("{slipping} of 10 slip");
+    // A mix, so that both verdicts are exercised (6 of the 10 slip: 4 reoriented with the
+    // duration kept, 2 slowed down locally).
+    assert!(
+        (3..=8).contains(&slipping),
+        "{slipping} of 10 slip: not a mix"
+    );
+    assert!(fail.is_empty(), "{fail:#?}");
 }

@@ -317,7 +317,7 @@ pub(crate) fn halton(mut i: usize, b: usize) -> f64 {
 
 /// Seed `k` (0-based) of [`EXTRA_SEEDS`] for `chain`: 0 is the middle of the ranges; then
 /// Halton points, kept 5 % inside each range (joints without a finite range: 0).
-fn extra_seed(chain: &Chain, k: usize) -> Vec<f64> {
+pub(crate) fn extra_seed(chain: &Chain, k: usize) -> Vec<f64> {
     const BASES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
     let lim = chain.limits();
     (0..chain.dof())
@@ -347,6 +347,11 @@ fn extra_seed(chain: &Chain, k: usize) -> Vec<f64> {
 /// of the joint ranges and [`EXTRA_SEEDS`] more spread over them — "unreachable" only when
 /// no seed gets through. On failure, the sample index the furthest attempt reached and
 /// IK's error there.
+///
+/// The first branch that carries through is taken whatever limits it uses: the built-in
+/// scenarios are defined by it (their joint trajectories are the paper tasks' plans); a
+/// Cartesian input is solved by [`crate::robot::follow_poses`], which chooses among
+/// branches by the limits.
 pub fn joint_trajectory_through(
     chain: &Chain,
     poses: &[Pose],

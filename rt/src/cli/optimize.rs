@@ -10,8 +10,8 @@ use slipguard::io::read_grasp;
 use slipguard::io::{
     ReadOptions, SourceRows, joint_csv, mixed_joint_csv, read_trajectory, write_text,
 };
-use slipguard::robot::joint_trajectory_through;
 use slipguard::robot::{Chain, panda};
+use slipguard::robot::{FollowError, FollowOptions, LimitKind, follow_poses};
 use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 
 /// Arguments of `slipguard optimize`.
@@ -127,7 +127,12 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
     Ok(o)
 }
 
-/// Joint trajectory for a Cartesian one (IK warm-started at each previous sample).
+/// The joint trajectory the robot follows for a Cartesian one: of the solutions IK finds
+/// from the ready pose and 48 seeds spread over the joint ranges (each with up to 3 ways of
+/// spending the redundancy), the one that uses the least of the robot's limits
+/// ([`follow_poses`]). Bad input (exit 2) when no start reaches every pose (the line of the
+/// furthest one's first miss), or when every joint trajectory found passes a limit (the
+/// best one's worst use of a limit, its joint, line and time).
 fn joints_of(
     chain: &Chain,
     c: &CartesianTrajectory,
@@ -138,8 +143,64 @@ fn joints_of(
     } else {
         vec![0.0; chain.dof()]
     };
-    joint_trajectory_through(chain, c.poses(), c.t0(), c.dt(), &seed)
-        .map_err(|(i, e)| InputError::at(path, i + 2, format!("flange pose not reachable: {e}")))
+    match follow_poses(
+        chain,
+        c.poses(),
+        c.t0(),
+        c.dt(),
+        &seed,
+        &FollowOptions::default(),
+    ) {
+        Ok(f) => Ok(f.trajectory),
+        Err(FollowError::Unreachable {
+            sample,
+            error,
+            tried,
+        }) => Err(InputError::at(
+            path,
+            sample + 2,
+            format!("flange pose not reachable from any of {tried} IK starts: {error}"),
+        )),
+        Err(FollowError::Input(e)) => Err(InputError::at(path, 2, format!("IK: {e}"))),
+        Err(FollowError::Infeasible {
+            best,
+            tried,
+            carried,
+            dropped,
+        }) => {
+            let t = c.t0() + best.sample as f64 * c.dt();
+            Err(InputError::field(
+                path,
+                Some(best.sample + 2),
+                format!("{}{}", best.kind.quantity(), best.joint + 1),
+                format!(
+                    "no joint trajectory through these poses stays within the limits of {}: of {tried} IK starts (the ready pose and 48 seeds over the joint ranges, up to 3 ways of spending the redundancy each) {carried} reach every pose and {dropped} were dropped on the way as worse than one of them, and the best of them uses {:.3} of a limit, {}{} = {:.4} {} against {} at t = {} s; the input is infeasible for this robot (slip was not analysed, nothing written)",
+                    chain.name(),
+                    best.ratio,
+                    best.kind.quantity(),
+                    best.joint + 1,
+                    best.value,
+                    unit(best.kind),
+                    if best.kind.quantity() == "q" {
+                        format!("the bound {}", best.limit)
+                    } else {
+                        format!("±{}", best.limit)
+                    },
+                    crate::cli::text::secs(t, c.dt())
+                ),
+            ))
+        }
+    }
+}
+
+/// The unit of a limited quantity.
+fn unit(kind: LimitKind) -> &'static str {
+    match kind {
+        LimitKind::PositionLow | LimitKind::PositionHigh => "rad",
+        LimitKind::Velocity => "rad/s",
+        LimitKind::Acceleration => "rad/s²",
+        LimitKind::Jerk => "rad/s³",
+    }
 }
 
 /// The file text of the result, of the same kind as the input. For a resampled joint CSV
