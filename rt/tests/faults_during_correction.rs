@@ -31,13 +31,10 @@ use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 use slipguard_rt::messages::state;
 
-/// The tests of this file run one at a time: each measures its own processes' timing, and
-/// the restart rounds count the shared-memory files, which the others' would change.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
-}
+// The tests of this file run one at a time (`common::one_at_a_time`): each measures its own
+// processes' timing, and the restart rounds count the shared-memory files, which the
+// others' would change.
+use common::one_at_a_time;
 
 /// When the faults start (ms on the plan clock): inside Task 1's live correction.
 const FAULT_AT_MS: u64 = 700;

@@ -8,7 +8,7 @@ mod common;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use common::{bin, tmp};
+use common::{bin, one_at_a_time, tmp};
 use slipguard::grasp::Gsfs;
 use slipguard::io::parse_grasp;
 use slipguard::io::{ReadOptions, joint_csv, read_trajectory, write_text};
@@ -51,6 +51,9 @@ fn run_processes(
     horizon: usize,
     extra: &[&str],
 ) -> serde_json::Value {
+    // Each pair of processes has the machine's two cores to itself: the guard's answers to a
+    // replanning plan depend on when its lookaheads arrive.
+    let _one = one_at_a_time();
     let (grasp, plan, log) = (
         tmp(tag, "grasp.toml"),
         tmp(tag, "plan.csv"),
