@@ -176,3 +176,45 @@ pub fn exact_checks(
     }
     Ok(out)
 }
+
+/// Bisection steps of [`friction_needed`] (κ then known to `KAPPA_MAX / 2^20`, 1e-5).
+const FRICTION_STEPS: usize = 20;
+
+/// The smallest factor `κ` on every contact's friction coefficients (μ and μ_r) at which every
+/// sample of `series` is held under the pyramids (`κ ≤ 1`: the trajectory is held; `1.2`: it
+/// needs 20 % more friction everywhere) — the largest per-sample `κ` of `analyze --exact`'s
+/// pyramid column, for the whole trajectory. By bisection on GSFS built at scaled
+/// coefficients: the GSFS grows with every coefficient (`docs/friction.md`), so "every
+/// sample inside" holds from the answer up. Offline (each step builds a GSFS).
+pub fn friction_needed(
+    contacts: &[crate::grasp::Contact],
+    opts: &crate::grasp::GsfsOptions,
+    series: &PredictedSeries,
+) -> crate::grasp::utilisation::Utilisation {
+    use crate::grasp::utilisation::{KAPPA_MAX, Utilisation};
+    let held = |kappa: f64| {
+        let scaled: Vec<crate::grasp::Contact> = contacts
+            .iter()
+            .map(|c| crate::grasp::Contact {
+                mu: c.mu * kappa,
+                torsion: c.torsion * kappa,
+                ..*c
+            })
+            .collect();
+        // A set too thin to build (friction near 0) holds nothing that needs friction.
+        Gsfs::build(&scaled, opts).is_ok_and(|(g, _)| evaluate(&g, series).worst_margin <= 0.0)
+    };
+    if !held(KAPPA_MAX) {
+        return Utilisation::Beyond;
+    }
+    let (mut lo, mut hi) = (0.0, KAPPA_MAX);
+    for _ in 0..FRICTION_STEPS {
+        let mid = 0.5 * (lo + hi);
+        if held(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Utilisation::Needs(hi)
+}

@@ -376,3 +376,72 @@ fn exact_cone_check_bounds_the_pyramid_and_agrees_with_the_margin() {
     }
     assert!(flagged > 0, "the slip's samples are among those checked");
 }
+
+/// A grasp file with friction ranges: `analyze` prints the margin at the ranges' bottoms (what
+/// the guard keeps) and at their tops, and the friction factor the whole trajectory needs;
+/// the JSON report carries both. On Task 1's plan (which slips at μ 0.35) with
+/// μ ∈ [0.25, 0.35]: worse at the bottom than at the top, and the factor on the bottoms
+/// asks for the same μ as the factor on the exact 0.35 does (`factor × μ` is the friction
+/// the trajectory needs, whatever the file says).
+#[test]
+fn friction_ranges_are_reported_at_both_ends_with_the_factor_the_trajectory_needs() {
+    let dir = tmp("range_task1");
+    let o = bin()
+        .args(["scenario", "task1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let exact = std::fs::read_to_string(dir.join("grasp.toml")).unwrap();
+    let range = exact.replace("\nmu = 0.35", "\nmu = [0.25, 0.35]");
+    assert_ne!(exact, range);
+    let report = |name: &str, text: &str| {
+        let (grasp, json) = (
+            dir.join(format!("{name}.toml")),
+            dir.join(format!("{name}.json")),
+        );
+        std::fs::write(&grasp, text).unwrap();
+        let out = bin()
+            .args(["analyze", "--grasp"])
+            .arg(&grasp)
+            .arg("--trajectory")
+            .arg(dir.join("trajectory.csv"))
+            .arg("--json")
+            .arg(&json)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        println!("{stdout}");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        (stdout, r)
+    };
+    let (text_e, e) = report("exact", &exact);
+    let (text_r, r) = report("range", &range);
+    assert!(!text_e.contains("at μ top") && e.get("min_margin_top").is_none());
+    assert!(
+        text_r.contains("at μ top") && text_r.contains("friction    needs"),
+        "{text_r}"
+    );
+    let (bottom, top) = (
+        r["min_margin"].as_f64().unwrap(),
+        r["min_margin_top"].as_f64().unwrap(),
+    );
+    assert!(bottom > top && top > 0.0, "{bottom} {top}");
+    // The top is the exact file's μ: the same margin.
+    assert!((top - e["min_margin"].as_f64().unwrap()).abs() < 1e-12);
+    let (k_e, k_r) = (
+        e["friction_needed"].as_f64().unwrap(),
+        r["friction_needed"].as_f64().unwrap(),
+    );
+    assert!(k_e > 1.0, "{k_e}");
+    assert!(
+        (k_r * 0.25 - k_e * 0.35).abs() < 1e-4,
+        "{k_r} × 0.25 against {k_e} × 0.35"
+    );
+}

@@ -223,6 +223,48 @@ fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
     run_case(Task::Task1, 1024, "fr3");
 }
 
+/// Open (issue 28): Task 1 with its friction known only as μ ∈ [0.25, 0.35]
+/// (`docs/friction.md`) as two processes — the sidecar keeps the bottom, and
+/// [`run_processes`] judges the executed run there, then the executed object poses go to
+/// rapier at μ 0.25 and 0.35. Offline the same grasp is held (`tests/friction_range.rs`:
+/// one local slow-down, +0.22 s); online the guard slows down, reorients once by 7.6° and
+/// releases, and the executed run still slips at 0.25 (+0.021, 1.34–1.45 s, 550 ms added).
+/// Run with `--ignored`.
+#[test]
+#[ignore = "open: online, Task 1 at mu = [0.25, 0.35] still slips at 0.25 (issue 28)"]
+fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
+    let s = scenario(Task::Task1).unwrap();
+    let text = s.grasp_toml.replace("\nmu = 0.35", "\nmu = [0.25, 0.35]");
+    let tag = "online-friction-range";
+    run_processes(tag, &text, None, &s.trajectory, Some("panda"), 1024, &[]);
+    let g = parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
+    assert!(g.has_friction_range());
+    let chain = g.chain(std::path::Path::new("g.toml")).unwrap();
+    let Trajectory::Joint(exec) =
+        read_trajectory(&tmp(tag, "executed.csv"), &chain, ReadOptions::default())
+            .unwrap()
+            .trajectory
+    else {
+        panic!("the log is not a joint trajectory")
+    };
+    let object = g.object();
+    let poses: Vec<_> = Predictor::new(&chain, &object)
+        .predict_joint_trajectory(&exec)
+        .unwrap()
+        .samples
+        .iter()
+        .map(|p| p.state.pose)
+        .collect();
+    let slides = [0.25f32, 0.35].map(|mu| slipguard_test_support::plate_slide(&poses, mu, 1e-3));
+    println!(
+        "{tag}: the executed cube slides {:.2} mm at μ 0.25, {:.2} mm at 0.35 in rapier",
+        slides[0] * 1e3,
+        slides[1] * 1e3
+    );
+    // rapier creeps ~0.6 mm under a sudden load (`tests/physics.rs`).
+    assert!(slides.iter().all(|&d| d < 1e-3), "{slides:?}");
+}
+
 /// A 6-joint arm as two processes: the UR5e swing (`scenario ur5e-swing`), its slip
 /// (+0.128) corrected by the sidecar on six joints carried in the payloads' 7 slots, `sim`
 /// playing it as the robot named by the grasp file (the URDF's limits with the file's

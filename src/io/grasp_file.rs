@@ -95,13 +95,26 @@ pub struct GraspSpec {
     pub mount: Pose,
     /// GSFS options.
     pub gsfs: GsfsOptions,
-    /// Contacts in `B`.
+    /// Contacts in `B`, each at the bottom of its friction range (`mu = [lo, hi]` in the
+    /// file: `lo`; an exact `mu`: that value) — what every GSFS of the grasp is built from.
+    /// A contact's friction cone (pyramid, and soft-finger torsion) grows with μ and μ_r,
+    /// and the GSFS is the sum of the contacts' cones mapped to the object, so the GSFS of
+    /// the bottoms is contained in the GSFS of every μ in the ranges: a wrench it holds is
+    /// held for every friction in them (`docs/friction.md`).
     pub contacts: Vec<Contact>,
+    /// The same contacts at the top of their ranges (equal to `contacts` when every
+    /// coefficient is exact): the best case, for reports.
+    pub contacts_top: Vec<Contact>,
     /// The `[limits]` table's settings, applied by [`GraspSpec::chain`].
     pub limits: Vec<LimitSetting>,
 }
 
 impl GraspSpec {
+    /// True when some contact's μ or μ_r is given as a range wider than a point.
+    pub fn has_friction_range(&self) -> bool {
+        self.contacts != self.contacts_top
+    }
+
     /// The object as the dynamics sees it.
     pub fn object(&self) -> GraspedObject {
         GraspedObject::new(self.inertia, self.mount)
@@ -223,10 +236,39 @@ struct GsfsToml {
 struct ContactToml {
     position: Spanned<[f64; 3]>,
     normal: Spanned<[f64; 3]>,
-    mu: Spanned<f64>,
+    mu: Spanned<Coefficient>,
     #[serde(default)]
-    torsion: Option<Spanned<f64>>,
+    torsion: Option<Spanned<Coefficient>>,
     normal_force: Spanned<f64>,
+}
+
+/// A friction coefficient known exactly, or only as a range `[lo, hi]`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Coefficient {
+    Exact(f64),
+    Range(Vec<f64>),
+}
+
+impl Coefficient {
+    /// `(lo, hi)`, when a finite range with `0 ≤ lo ≤ hi` (an exact value: `lo = hi`).
+    fn bounds(&self) -> Option<(f64, f64)> {
+        let (lo, hi) = match self {
+            Coefficient::Exact(x) => (*x, *x),
+            Coefficient::Range(r) => match r.as_slice() {
+                [lo, hi] => (*lo, *hi),
+                _ => return None,
+            },
+        };
+        (lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi).then_some((lo, hi))
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Coefficient::Exact(x) => format!("{x}"),
+            Coefficient::Range(r) => format!("{r:?}"),
+        }
+    }
 }
 
 /// Tolerance on the norm of a unit normal or quaternion before it is normalised.
@@ -410,6 +452,7 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
 
     // Contacts.
     let mut contacts = Vec::with_capacity(raw.contact.len());
+    let mut contacts_top = Vec::with_capacity(raw.contact.len());
     let mut max_dist: f64 = 0.0;
     for (k, c) in raw.contact.iter().enumerate() {
         let name = |f: &str| format!("contact[{k}].{f}");
@@ -434,27 +477,28 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
                 ),
             ));
         }
-        let mu = *c.mu.get_ref();
-        if !(mu.is_finite() && mu >= 0.0) {
+        let Some((mu, mu_top)) = c.mu.get_ref().bounds() else {
             return Err(cx.err(
                 c.mu.span(),
                 &name("mu"),
-                format!("expected a friction coefficient ≥ 0, found {mu}"),
+                format!(
+                    "expected a friction coefficient ≥ 0, or a range [lo, hi] with 0 ≤ lo ≤ hi, found {}",
+                    c.mu.get_ref().describe()
+                ),
             ));
-        }
-        let torsion = match &c.torsion {
-            Some(t) => {
-                let v = *t.get_ref();
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(cx.err(
-                        t.span(),
-                        &name("torsion"),
-                        format!("expected a torsional coefficient ≥ 0 (m), found {v}"),
-                    ));
-                }
-                v
-            }
-            None => 0.0,
+        };
+        let (torsion, torsion_top) = match &c.torsion {
+            Some(t) => t.get_ref().bounds().ok_or_else(|| {
+                cx.err(
+                    t.span(),
+                    &name("torsion"),
+                    format!(
+                        "expected a torsional coefficient ≥ 0 (m), or a range [lo, hi] with 0 ≤ lo ≤ hi, found {}",
+                        t.get_ref().describe()
+                    ),
+                )
+            })?,
+            None => (0.0, 0.0),
         };
         let fn_max = *c.normal_force.get_ref();
         if fn_max.is_nan() || fn_max <= 0.0 {
@@ -463,13 +507,19 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
             )));
         }
         max_dist = max_dist.max(Vector3::from(p).norm());
-        contacts.push(Contact {
+        let contact = Contact {
             position: Vector3::from(p),
             normal: Unit::new_normalize(nv),
             mu,
             torsion,
             normal_force: fn_max,
+        };
+        contacts_top.push(Contact {
+            mu: mu_top,
+            torsion: torsion_top,
+            ..contact
         });
+        contacts.push(contact);
     }
 
     // GSFS options.
@@ -547,6 +597,7 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
         mount,
         gsfs,
         contacts,
+        contacts_top,
         limits,
     })
 }

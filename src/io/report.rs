@@ -56,6 +56,15 @@ pub struct AnalysisReport {
     /// Samples checked under the exact friction cones (`analyze --exact`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub exact: Option<Vec<crate::margin::ExactCheck>>,
+    /// The smallest factor on every contact's μ and μ_r (the bottoms of their ranges) at which
+    /// every sample is held under the pyramids ([`crate::margin::friction_needed`]); `null`
+    /// when not even [`crate::grasp::KAPPA_MAX`] times the friction holds it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_needed: Option<Option<f64>>,
+    /// With friction ranges in the grasp file: the least safe sample's margin at the top of
+    /// the ranges (the best case; `min_margin` is at the bottom, what the guard keeps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_margin_top: Option<f64>,
     /// The series.
     pub series: Series,
 }
@@ -94,6 +103,8 @@ impl AnalysisReport {
             first_violation: None,
             violations: None,
             exact: None,
+            friction_needed: None,
+            min_margin_top: None,
             series,
         }
     }

@@ -67,6 +67,38 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         "min margin  {} (least safe sample; ≤ 0 inside)",
         crate::cli::text::margin(margins.worst_margin)
     );
+    let top = if grasp.has_friction_range() {
+        let (g, _) =
+            slipguard::grasp::Gsfs::build(&grasp.contacts_top, &grasp.gsfs).map_err(|e| {
+                InputError::file(
+                    &args.grasp,
+                    format!("the GSFS at the top of the friction ranges: {e}"),
+                )
+            })?;
+        let m = evaluate(&g, &series).worst_margin;
+        println!(
+            "at μ top    {} (every μ and μ_r at the top of its range; the line above is at the bottom, what the guard keeps)",
+            crate::cli::text::margin(m)
+        );
+        Some(m)
+    } else {
+        None
+    };
+    let needed = slipguard::margin::friction_needed(&grasp.contacts, &grasp.gsfs, &series);
+    let of = if grasp.has_friction_range() {
+        "the bottom of every contact's μ and μ_r range"
+    } else {
+        "every contact's μ and μ_r"
+    };
+    match needed {
+        slipguard::grasp::Utilisation::Needs(k) => {
+            println!("friction    needs {k:.4} × {of} (under the pyramids; ≤ 1: held)")
+        }
+        slipguard::grasp::Utilisation::Beyond => println!(
+            "friction    needs more than {} × {of}",
+            slipguard::grasp::KAPPA_MAX
+        ),
+    }
     match margins.first_violation {
         None => println!("slip        none predicted"),
         Some(t) => {
@@ -124,6 +156,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
             AnalysisReport::from_prediction(&series, traj.dt(), loaded.warnings.clone())
                 .with_margins(gsfs.facets(), &margins);
         report.exact = exact;
+        report.friction_needed = Some(needed.factor().is_finite().then(|| needed.factor()));
+        report.min_margin_top = top;
         write_text(out, &CliError::json(out, &report)?)?;
         println!("report      {}", out.display());
     }
