@@ -18,8 +18,6 @@ use slipguard::margin::{evaluate, friction_needed};
 use slipguard::predict::Predictor;
 use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
-use slipguard::spatial::Pose;
-use slipguard::trajectory::JointTrajectory;
 use std::path::Path;
 
 /// Task 1's grasp file with every `mu = 0.35` replaced by `mu`.
@@ -188,17 +186,6 @@ fn the_whole_trajectorys_friction_factor_is_the_oracles_largest_per_sample_facto
     assert!(most <= kappa + 1e-4, "{most} against {kappa}");
 }
 
-fn object_poses(t: &JointTrajectory, object: &slipguard::dynamics::GraspedObject) -> Vec<Pose> {
-    let chain = panda::chain();
-    let mut p = Predictor::new(&chain, object);
-    p.predict_joint_trajectory(t)
-        .unwrap()
-        .samples
-        .iter()
-        .map(|s| s.state.pose)
-        .collect()
-}
-
 #[test]
 fn task1_planned_for_a_friction_range_holds_the_cube_in_rapier_at_the_bottom_of_it() {
     let s = scenario(Task::Task1).unwrap();
@@ -215,7 +202,7 @@ fn task1_planned_for_a_friction_range_holds_the_cube_in_rapier_at_the_bottom_of_
             &GuardOptions::default(),
         )
         .unwrap();
-        let poses = object_poses(&r.trajectory, &g.object());
+        let poses = common::object_poses(&r.trajectory, &g.object());
         let slides: Vec<f32> = [0.35f32, 0.30, 0.25]
             .iter()
             .map(|&m| slipguard_test_support::plate_slide(&poses, m, 1e-3))

@@ -20,14 +20,7 @@ fn object_poses(t: &JointTrajectory, mount: &Pose) -> Vec<Pose> {
         slipguard::spatial::Inertia::solid_box(0.037, ::nalgebra::Vector3::new(0.05, 0.05, 0.05)),
         *mount,
     );
-    let chain = panda::chain();
-    let mut p = Predictor::new(&chain, &g);
-    p.predict_joint_trajectory(t)
-        .unwrap()
-        .samples
-        .iter()
-        .map(|s| s.state.pose)
-        .collect()
+    common::object_poses(t, &g)
 }
 
 #[test]

@@ -35,6 +35,28 @@ fn swing_csv(n: usize, amp: f64) -> String {
     s
 }
 
+/// The built-in scenario `task` written into the scratch folder `tag`.
+fn scenario_in(task: &str, tag: &str) -> PathBuf {
+    let dir = tmp(tag);
+    let s = bin()
+        .args(["scenario", task, "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    dir
+}
+
+/// The JSON report `analyze` wrote to `json`, after checking that it succeeded.
+fn report_of(out: &Output, json: &std::path::Path) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
+}
+
 fn analyze(traj_text: &str, name: &str) -> Output {
     let traj = tmp(name);
     std::fs::write(&traj, traj_text).unwrap();
@@ -69,13 +91,7 @@ fn analyze_writes_the_report_series() {
         .arg(&json)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = report_of(&out, &json);
     assert_eq!(r["version"], 1);
     assert_eq!(r["samples"], 1001);
     assert_eq!(r["dt"].as_f64().unwrap(), 0.001);
@@ -332,13 +348,7 @@ fn corrupt_gsfs_file_exits_2() {
 /// the LP on the generators against the H-representation, two independent routes).
 #[test]
 fn exact_cone_check_bounds_the_pyramid_and_agrees_with_the_margin() {
-    let dir = tmp("exact");
-    let s = bin()
-        .args(["scenario", "task2", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(s.status.success());
+    let dir = scenario_in("task2", "exact");
     let json = dir.join("exact.json");
     let o = bin()
         .arg("analyze")
@@ -385,13 +395,7 @@ fn exact_cone_check_bounds_the_pyramid_and_agrees_with_the_margin() {
 /// the trajectory needs, whatever the file says).
 #[test]
 fn friction_ranges_are_reported_at_both_ends_with_the_factor_the_trajectory_needs() {
-    let dir = tmp("range_task1");
-    let o = bin()
-        .args(["scenario", "task1", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let dir = scenario_in("task1", "range_task1");
     let exact = std::fs::read_to_string(dir.join("grasp.toml")).unwrap();
     let range = exact.replace("\nmu = 0.35", "\nmu = [0.25, 0.35]");
     assert_ne!(exact, range);
@@ -412,14 +416,7 @@ fn friction_ranges_are_reported_at_both_ends_with_the_factor_the_trajectory_need
             .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
         println!("{stdout}");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let r: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        (stdout, r)
+        (stdout, report_of(&out, &json))
     };
     let (text_e, e) = report("exact", &exact);
     let (text_r, r) = report("range", &range);

@@ -41,6 +41,20 @@ fn optimize(dir: &Path, extra: &[&str], out: &Path) -> Output {
         .unwrap()
 }
 
+/// `optimize` of the trajectory file `input` with the grasp in `dir`, written to `out`.
+fn optimize_input(dir: &Path, input: &Path, out: &Path) -> Output {
+    bin()
+        .arg("optimize")
+        .arg("--grasp")
+        .arg(dir.join("grasp.toml"))
+        .arg("--trajectory")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// `slipguard analyze`'s text for `traj` with the grasp in `dir`: a re-analysis from scratch.
 fn analyzed(dir: &Path, traj: &Path) -> String {
     let a = bin()
@@ -480,16 +494,7 @@ fn an_irregular_input_keeps_its_own_rows_where_nothing_changed() {
     let input = dir.join("irregular.csv");
     std::fs::write(&input, irregular.join("\n") + "\n").unwrap();
     let out = tmp("irregular_opt.csv");
-    let o = bin()
-        .arg("optimize")
-        .arg("--grasp")
-        .arg(dir.join("grasp.toml"))
-        .arg("--trajectory")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = optimize_input(&dir, &input, &out);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{stdout}");
     assert!(stdout.contains("the input's own rows are kept"), "{stdout}");
@@ -607,16 +612,7 @@ fn followable_cartesian_files_are_accepted_and_the_slipping_ones_made_safe() {
         let slips = !before.contains("slip        none predicted");
         slipping += usize::from(slips);
         let out = tmp(&format!("{name}_out.csv"));
-        let o = bin()
-            .arg("optimize")
-            .arg("--grasp")
-            .arg(dir.join("grasp.toml"))
-            .arg("--trajectory")
-            .arg(&input)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = optimize_input(&dir, &input, &out);
         let stdout = String::from_utf8_lossy(&o.stdout);
         let stderr = String::from_utf8_lossy(&o.stderr);
         let label = format!(

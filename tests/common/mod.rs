@@ -46,3 +46,18 @@ pub fn assert_within_limits_and_steps(
         }
     }
 }
+
+/// The object frame's poses (`W_T_B`) along `t` on the Panda, holding `object`.
+pub fn object_poses(
+    t: &slipguard::trajectory::JointTrajectory,
+    object: &slipguard::dynamics::GraspedObject,
+) -> Vec<slipguard::spatial::Pose> {
+    let chain = slipguard::robot::panda::chain();
+    let mut p = slipguard::predict::Predictor::new(&chain, object);
+    p.predict_joint_trajectory(t)
+        .unwrap()
+        .samples
+        .iter()
+        .map(|s| s.state.pose)
+        .collect()
+}
