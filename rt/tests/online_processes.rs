@@ -227,9 +227,14 @@ fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
 /// (`docs/friction.md`) as two processes — the sidecar keeps the bottom, and
 /// [`run_processes`] judges the executed run there, then the executed object poses go to
 /// rapier at μ 0.25 and 0.35. Offline the same grasp is held (`tests/friction_range.rs`:
-/// one local slow-down, +0.22 s); online the guard slows down, reorients once by 7.6° and
-/// releases, and the executed run still slips at 0.25 (+0.021, 1.34–1.45 s, 550 ms added).
-/// Run with `--ignored`.
+/// one local slow-down, +0.22 s); online the guard slows the first run down (×0.7) and
+/// reorients for the second by 7.6°, and the executed run still slips at 0.25 (+0.021 at
+/// 1.34–1.45 s executed, 550 ms added): the reach's move starts inside the first run's slowed
+/// samples (plan 0.834 s) and is judged at plan speed. Covering the second run by the
+/// slow-down instead holds this run (−0.054; 0.13 mm in rapier at 0.25) but makes a
+/// teleoperated Task 1 play slip where the reach held it (`no_alloc_cycle.rs`, play 8:
+/// +0.013); judging the reach's slowed samples as executed does not undo it, because do-no-harm
+/// compares them with the plan's own +0.17 there. Run with `--ignored`.
 #[test]
 #[ignore = "open: online, Task 1 at mu = [0.25, 0.35] still slips at 0.25 (issue 28)"]
 fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
