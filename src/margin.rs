@@ -195,11 +195,7 @@ pub fn friction_needed(
     let held = |kappa: f64| {
         let scaled: Vec<crate::grasp::Contact> = contacts
             .iter()
-            .map(|c| crate::grasp::Contact {
-                mu: c.mu * kappa,
-                torsion: c.torsion * kappa,
-                ..*c
-            })
+            .map(|c| c.with_friction_scaled(kappa))
             .collect();
         // A set too thin to build (friction near 0) holds nothing that needs friction.
         Gsfs::build(&scaled, opts).is_ok_and(|(g, _)| evaluate(&g, series).worst_margin <= 0.0)

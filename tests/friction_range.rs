@@ -143,10 +143,7 @@ fn the_whole_trajectorys_friction_factor_is_the_oracles_largest_per_sample_facto
     let less: Vec<Contact> = g
         .contacts
         .iter()
-        .map(|c| Contact {
-            mu: c.mu * kappa * 0.999,
-            ..*c
-        })
+        .map(|c| c.with_friction_scaled(kappa * 0.999))
         .collect();
     let (gl, _) = Gsfs::build(&less, &g.gsfs).unwrap();
     let binding: Vec<usize> = evaluate(&gl, &series)

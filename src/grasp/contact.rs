@@ -28,6 +28,15 @@ impl Contact {
     pub fn is_unbounded(&self) -> bool {
         self.normal_force.is_infinite()
     }
+
+    /// The same contact with its friction coefficients μ and μ_r times `kappa`.
+    pub fn with_friction_scaled(&self, kappa: f64) -> Self {
+        Self {
+            mu: self.mu * kappa,
+            torsion: self.torsion * kappa,
+            ..*self
+        }
+    }
 }
 
 /// A scaled wrench `[n/s; f]` (torque divided by the torque scale `s`, in N; force in N).

@@ -59,11 +59,7 @@ pub fn friction_utilisation(
     let resists = |kappa: f64| -> Result<bool, OracleError> {
         let scaled: Vec<Contact> = contacts
             .iter()
-            .map(|c| Contact {
-                mu: c.mu * kappa,
-                torsion: c.torsion * kappa,
-                ..*c
-            })
+            .map(|c| c.with_friction_scaled(kappa))
             .collect();
         let answer = match model {
             FrictionModel::Exact => ExactOracle::new(&scaled, opts.torque_scale).contains(w),

@@ -477,27 +477,21 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
                 ),
             ));
         }
-        let Some((mu, mu_top)) = c.mu.get_ref().bounds() else {
-            return Err(cx.err(
-                c.mu.span(),
-                &name("mu"),
-                format!(
-                    "expected a friction coefficient ≥ 0, or a range [lo, hi] with 0 ≤ lo ≤ hi, found {}",
-                    c.mu.get_ref().describe()
-                ),
-            ));
-        };
-        let (torsion, torsion_top) = match &c.torsion {
-            Some(t) => t.get_ref().bounds().ok_or_else(|| {
+        let bounds = |v: &Spanned<Coefficient>, field: &str, what: &str| {
+            v.get_ref().bounds().ok_or_else(|| {
                 cx.err(
-                    t.span(),
-                    &name("torsion"),
+                    v.span(),
+                    &name(field),
                     format!(
-                        "expected a torsional coefficient ≥ 0 (m), or a range [lo, hi] with 0 ≤ lo ≤ hi, found {}",
-                        t.get_ref().describe()
+                        "expected {what}, or a range [lo, hi] with 0 ≤ lo ≤ hi, found {}",
+                        v.get_ref().describe()
                     ),
                 )
-            })?,
+            })
+        };
+        let (mu, mu_top) = bounds(&c.mu, "mu", "a friction coefficient ≥ 0")?;
+        let (torsion, torsion_top) = match &c.torsion {
+            Some(t) => bounds(t, "torsion", "a torsional coefficient ≥ 0 (m)")?,
             None => (0.0, 0.0),
         };
         let fn_max = *c.normal_force.get_ref();

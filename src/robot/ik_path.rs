@@ -90,11 +90,10 @@ pub struct LimitUse {
 
 impl std::fmt::Display for LimitUse {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (unit, what) = match self.kind {
-            LimitKind::PositionLow | LimitKind::PositionHigh => ("rad", "the way to the limit "),
-            LimitKind::Velocity => ("rad/s", "the limit ±"),
-            LimitKind::Acceleration => ("rad/s²", "the limit ±"),
-            LimitKind::Jerk => ("rad/s³", "the limit ±"),
+        let unit = self.kind.unit();
+        let what = match self.kind {
+            LimitKind::PositionLow | LimitKind::PositionHigh => "the way to the limit ",
+            _ => "the limit ±",
         };
         write!(
             f,
@@ -151,7 +150,7 @@ pub enum FollowError {
     /// every way of spending the redundancy; `best` is the lowest highest use of a limit
     /// among them.
     #[error(
-        "no joint trajectory found through the poses stays within the limits: of {tried} starts (first-pose seeds, each with up to 3 ways of spending the redundancy) {carried} reached every pose and {dropped} were dropped on the way as worse than one of them, and the best uses {best}"
+        "no joint trajectory found through the poses stays within the limits: of {tried} starts (first-pose seeds, each with up to {ways} ways of spending the redundancy) {carried} reached every pose and {dropped} were dropped on the way as worse than one of them, and the best uses {best}", ways = RESOLUTIONS
     )]
     Infeasible {
         /// The best trajectory's highest use of a limit.
@@ -184,7 +183,7 @@ pub fn limit_use(chain: &Chain, t: &JointTrajectory) -> Option<LimitUse> {
                 let mid = 0.5 * (lo + hi);
                 let q = s.q[j];
                 consider(LimitUse {
-                    ratio: (q - mid).abs() / (0.5 * (hi - lo)),
+                    ratio: position_ratio(q, lo, hi),
                     kind: if q < mid {
                         LimitKind::PositionLow
                     } else {
@@ -313,11 +312,15 @@ pub fn follow_poses(
     }
 }
 
+/// How many ways of spending the redundancy [`follow_poses`] tries at most, each on every
+/// first-pose seed.
+pub const RESOLUTIONS: usize = 3;
+
 /// The ways of spending the redundancy [`follow_poses`] tries, in order: `opts`; a wider
 /// and stiffer band (0.3 of the range, a critically damped 6 rad/s spring, up to 0.2 of the
 /// acceleration limits); and the least joint velocity each sample (the self-motion velocity
 /// removed every step, uncapped).
-fn resolutions(opts: &FollowOptions) -> [FollowOptions; 3] {
+fn resolutions(opts: &FollowOptions) -> [FollowOptions; RESOLUTIONS] {
     [
         *opts,
         FollowOptions {
@@ -466,8 +469,14 @@ fn position_use(chain: &Chain, q: &[f64]) -> f64 {
     q.iter()
         .zip(l.q_min.iter().zip(&l.q_max))
         .filter(|(_, (lo, hi))| (*hi - *lo).is_finite())
-        .map(|(q, (lo, hi))| (q - 0.5 * (lo + hi)).abs() / (0.5 * (hi - lo)))
+        .map(|(&q, (&lo, &hi))| position_ratio(q, lo, hi))
         .fold(0.0, f64::max)
+}
+
+/// How far `q` is from the middle of `[lo, hi]`, as a fraction of half the range (1 at a
+/// limit).
+fn position_ratio(q: f64, lo: f64, hi: f64) -> f64 {
+    (q - 0.5 * (lo + hi)).abs() / (0.5 * (hi - lo))
 }
 
 /// Replaces `x` by its projection into the null space of the 6 × n Jacobian `j`:

@@ -32,6 +32,16 @@ pub enum LimitKind {
 }
 
 impl LimitKind {
+    /// The SI unit of the quantity (`rad`, `rad/s`, `rad/s²`, `rad/s³`).
+    pub fn unit(&self) -> &'static str {
+        match self {
+            LimitKind::PositionLow | LimitKind::PositionHigh => "rad",
+            LimitKind::Velocity => "rad/s",
+            LimitKind::Acceleration => "rad/s²",
+            LimitKind::Jerk => "rad/s³",
+        }
+    }
+
     /// The column-name prefix of the quantity (`q`, `dq`, `ddq`, `dddq`).
     pub fn quantity(&self) -> &'static str {
         match self {
@@ -58,12 +68,7 @@ pub struct LimitViolation {
 
 impl fmt::Display for LimitViolation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let unit = match self.kind {
-            LimitKind::PositionLow | LimitKind::PositionHigh => "rad",
-            LimitKind::Velocity => "rad/s",
-            LimitKind::Acceleration => "rad/s²",
-            LimitKind::Jerk => "rad/s³",
-        };
+        let unit = self.kind.unit();
         let rel = match self.kind {
             LimitKind::PositionLow => "below the lower limit",
             LimitKind::PositionHigh => "above the upper limit",

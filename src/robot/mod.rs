@@ -17,7 +17,9 @@ mod urdf;
 
 pub use chain::{Chain, ChainError, ModifiedDh, RevoluteJoint};
 pub use ik::{EXTRA_SEEDS, IkError, IkOptions, IkReport, IkSolver, joint_trajectory_through};
-pub use ik_path::{FollowError, FollowOptions, Followed, LimitUse, follow_poses, limit_use};
+pub use ik_path::{
+    FollowError, FollowOptions, Followed, LimitUse, RESOLUTIONS, follow_poses, limit_use,
+};
 
 /// Joint slots of every fixed-size path — the online guard and its payloads, the Ruckig
 /// re-timer, the batched predictor: 7, the Panda's and the FR3's joints. The one

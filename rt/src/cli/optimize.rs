@@ -11,7 +11,7 @@ use slipguard::io::{
     ReadOptions, SourceRows, joint_csv, mixed_joint_csv, read_trajectory, write_text,
 };
 use slipguard::robot::{Chain, panda};
-use slipguard::robot::{FollowError, FollowOptions, LimitKind, follow_poses};
+use slipguard::robot::{FollowError, FollowOptions, RESOLUTIONS, follow_poses};
 use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 
 /// Arguments of `slipguard optimize`.
@@ -128,7 +128,7 @@ fn options(a: &OptimizeArgs) -> Result<GuardOptions, InputError> {
 }
 
 /// The joint trajectory the robot follows for a Cartesian one: of the solutions IK finds
-/// from the ready pose and 48 seeds spread over the joint ranges (each with up to 3 ways of
+/// from the ready pose and [`FollowOptions::extra_seeds`] seeds spread over the joint ranges (each with up to [`RESOLUTIONS`] ways of
 /// spending the redundancy), the one that uses the least of the robot's limits
 /// ([`follow_poses`]). Bad input (exit 2) when no start reaches every pose (the line of the
 /// furthest one's first miss), or when every joint trajectory found passes a limit (the
@@ -143,14 +143,8 @@ fn joints_of(
     } else {
         vec![0.0; chain.dof()]
     };
-    match follow_poses(
-        chain,
-        c.poses(),
-        c.t0(),
-        c.dt(),
-        &seed,
-        &FollowOptions::default(),
-    ) {
+    let opts = FollowOptions::default();
+    match follow_poses(chain, c.poses(), c.t0(), c.dt(), &seed, &opts) {
         Ok(f) => Ok(f.trajectory),
         Err(FollowError::Unreachable {
             sample,
@@ -174,13 +168,14 @@ fn joints_of(
                 Some(best.sample + 2),
                 format!("{}{}", best.kind.quantity(), best.joint + 1),
                 format!(
-                    "no joint trajectory through these poses stays within the limits of {}: of {tried} IK starts (the ready pose and 48 seeds over the joint ranges, up to 3 ways of spending the redundancy each) {carried} reach every pose and {dropped} were dropped on the way as worse than one of them, and the best of them uses {:.3} of a limit, {}{} = {:.4} {} against {} at t = {} s; the input is infeasible for this robot (slip was not analysed, nothing written)",
+                    "no joint trajectory through these poses stays within the limits of {}: of {tried} IK starts (the ready pose and {} seeds over the joint ranges, up to {RESOLUTIONS} ways of spending the redundancy each) {carried} reach every pose and {dropped} were dropped on the way as worse than one of them, and the best of them uses {:.3} of a limit, {}{} = {:.4} {} against {} at t = {} s; the input is infeasible for this robot (slip was not analysed, nothing written)",
                     chain.name(),
+                    opts.extra_seeds,
                     best.ratio,
                     best.kind.quantity(),
                     best.joint + 1,
                     best.value,
-                    unit(best.kind),
+                    best.kind.unit(),
                     if best.kind.quantity() == "q" {
                         format!("the bound {}", best.limit)
                     } else {
@@ -190,16 +185,6 @@ fn joints_of(
                 ),
             ))
         }
-    }
-}
-
-/// The unit of a limited quantity.
-fn unit(kind: LimitKind) -> &'static str {
-    match kind {
-        LimitKind::PositionLow | LimitKind::PositionHigh => "rad",
-        LimitKind::Velocity => "rad/s",
-        LimitKind::Acceleration => "rad/s²",
-        LimitKind::Jerk => "rad/s³",
     }
 }
 
