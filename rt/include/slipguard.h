@@ -1,4 +1,4 @@
-/* slipguard shared-memory payloads, layout version 4 (docs/protocol.md),
+/* slipguard shared-memory payloads, layout version 5 (docs/protocol.md),
  * and the robot-side library libslipguard_robot (rt/capi) at the end of this file.
  * #[repr(C)] in Rust (rt/src/messages.rs); native-endian; times in CLOCK_MONOTONIC ns;
  * joints in rad, rad/s, rad/s². Checked against the Rust layout by rt/tests/layout.rs. */
@@ -8,12 +8,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SLIPGUARD_VERSION 4u
+#define SLIPGUARD_VERSION 5u
 /* Joint slots of every payload: the Panda's and the FR3's 7 joints. A 6-joint arm uses
  * slots 0-5 and leaves slot 6 at exactly 0 in every q, dq and ddq; the guard refuses a
  * message with anything else there (BAD_INPUT) and writes 0 there in Corrected. */
 #define SLIPGUARD_DOF 7
 #define SLIPGUARD_H 1024
+/* Contacts a slipguard_grasp message can carry. */
+#define SLIPGUARD_MAX_CONTACTS 16
 
 enum slipguard_state {
     SLIPGUARD_OK = 0,
@@ -79,7 +81,7 @@ typedef struct slipguard_corrected {
     uint8_t flags[SLIPGUARD_H];
 } slipguard_corrected;
 
-/* "slipguard::Status", guard -> anyone, every cycle (120 bytes). */
+/* "slipguard::Status", guard -> anyone, every cycle (144 bytes). */
 typedef struct slipguard_status {
     uint32_t version;
     uint32_t state;
@@ -98,10 +100,40 @@ typedef struct slipguard_status {
     uint64_t skipped_ticks;        /* robot ticks without a joint state */
     uint64_t off_clock_lookaheads; /* lookaheads not covering the robot's next tick */
     uint64_t off_stream_ticks;     /* ticks the robot executed other than the guard's sample */
+    /* The grasp (version 5; docs/protocol.md "Grasp changes"): */
+    uint64_t grasp_revision; /* revision of the grasp in force, 0 = the sidecar's grasp file */
+    uint64_t grasp_build_ns; /* how long building it took off the cycle, 0 for the file */
+    uint64_t grasp_refused;  /* grasp messages refused so far (the old grasp kept) */
 } slipguard_status;
 
+/* One contact of a grasp message, in the object frame B. */
+typedef struct slipguard_grasp_contact {
+    double position[3];  /* m */
+    double normal[3];    /* unit, pointing into the object */
+    double mu[2];        /* [lo, hi], 0 < lo <= hi; the guard keeps every mu in it safe */
+    double torsion[2];   /* mu_r [lo, hi] (m), 0 <= lo <= hi; [0, 0] = point contact */
+    double normal_force; /* N, > 0; INFINITY = resting contact */
+} slipguard_grasp_contact;
+
+/* "slipguard::Grasp", anyone -> guard, when the grasp changes (1552 bytes, version 5):
+ * the object and its contacts, replacing the grasp file's (the robot and the pyramid edges
+ * stay the sidecar's). Built off the cycle, swapped in between two cycles. */
+typedef struct slipguard_grasp {
+    uint32_t version;
+    uint32_t n_contacts; /* 1..SLIPGUARD_MAX_CONTACTS */
+    uint64_t seq;
+    uint64_t revision;   /* > 0, larger than any sent before; Status.grasp_revision */
+    double mass;         /* kg */
+    double inertia[6];   /* ixx, iyy, izz, ixy, ixz, iyz about the COM in B (kg m^2) */
+    double mount_translation[3]; /* B's origin (the COM) in the flange frame (m) */
+    double mount_rotation[4];    /* unit quaternion w, x, y, z */
+    double torque_scale; /* m, > 0; 0 = keep the sidecar's */
+    slipguard_grasp_contact contacts[SLIPGUARD_MAX_CONTACTS];
+} slipguard_grasp;
+
 _Static_assert(sizeof(slipguard_joint_state) == 192, "JointState size");
-_Static_assert(sizeof(slipguard_status) == 120, "Status size");
+_Static_assert(sizeof(slipguard_status) == 144, "Status size");
+_Static_assert(sizeof(slipguard_grasp) == 144 + 88 * SLIPGUARD_MAX_CONTACTS, "Grasp size");
 _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
 
 /* ---- libslipguard_robot: the robot side of the services (link -lslipguard_robot) ----

@@ -29,7 +29,7 @@ import time
 
 H = 1024
 DOF = 7
-VERSION = 4
+VERSION = 5
 J7 = ctypes.c_double * DOF
 HJ = J7 * H
 
@@ -76,7 +76,8 @@ class Status(ctypes.Structure):
                 ("first_violation_ns", ctypes.c_int64), ("corrections", ctypes.c_uint64),
                 ("rejected_inputs", ctypes.c_uint64), ("lag_ns", ctypes.c_int64),
                 ("skipped_ticks", ctypes.c_uint64), ("off_clock_lookaheads", ctypes.c_uint64),
-                ("off_stream_ticks", ctypes.c_uint64)]
+                ("off_stream_ticks", ctypes.c_uint64), ("grasp_revision", ctypes.c_uint64),
+                ("grasp_build_ns", ctypes.c_uint64), ("grasp_refused", ctypes.c_uint64)]
 
 
 STATES = ["OK", "CORRECTED", "UNRESOLVED", "STALE_INPUT", "BAD_INPUT"]

@@ -1,4 +1,4 @@
-"""slipguard shared-memory payloads (layout version 4; docs/protocol.md)
+"""slipguard shared-memory payloads (layout version 5; docs/protocol.md)
 as ctypes structures.
 
 The same layout as rt/src/messages.rs (#[repr(C)]) and rt/include/slipguard.h; checked by
@@ -6,7 +6,7 @@ rt/tests/layout.rs. Native-endian; times in CLOCK_MONOTONIC ns; joints in rad, r
 """
 import ctypes
 
-VERSION = 4
+VERSION = 5
 DOF = 7
 H = 1024
 
@@ -87,7 +87,7 @@ class Corrected(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """slipguard::Status, guard -> anyone, every cycle (120 bytes)."""
+    """slipguard::Status, guard -> anyone, every cycle (144 bytes)."""
 
     @staticmethod
     def type_name():
@@ -112,10 +112,58 @@ class Status(ctypes.Structure):
         ("skipped_ticks", ctypes.c_uint64),
         ("off_clock_lookaheads", ctypes.c_uint64),
         ("off_stream_ticks", ctypes.c_uint64),
+        # the grasp (version 5; docs/protocol.md "Grasp changes")
+        ("grasp_revision", ctypes.c_uint64),
+        ("grasp_build_ns", ctypes.c_uint64),
+        ("grasp_refused", ctypes.c_uint64),
     ]
 
 
-TYPES = {"JointState": JointState, "Lookahead": Lookahead, "Corrected": Corrected, "Status": Status}
+MAX_CONTACTS = 16
+
+
+class GraspContact(ctypes.Structure):
+    """One contact of a Grasp message, in the object frame B."""
+
+    _fields_ = [
+        ("position", ctypes.c_double * 3),  # m
+        ("normal", ctypes.c_double * 3),  # unit, into the object
+        ("mu", ctypes.c_double * 2),  # [lo, hi], 0 < lo <= hi
+        ("torsion", ctypes.c_double * 2),  # mu_r [lo, hi] (m)
+        ("normal_force", ctypes.c_double),  # N; inf = resting contact
+    ]
+
+
+class Grasp(ctypes.Structure):
+    """slipguard::Grasp, anyone -> guard, when the grasp changes (1552 bytes)."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::Grasp"
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("n_contacts", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("revision", ctypes.c_uint64),  # > 0, increasing; Status.grasp_revision
+        ("mass", ctypes.c_double),  # kg
+        ("inertia", ctypes.c_double * 6),  # ixx iyy izz ixy ixz iyz about the COM in B
+        ("mount_translation", ctypes.c_double * 3),  # m, in the flange frame
+        ("mount_rotation", ctypes.c_double * 4),  # unit quaternion w x y z
+        ("torque_scale", ctypes.c_double),  # m; 0 = keep the sidecar's
+        ("contacts", GraspContact * MAX_CONTACTS),
+    ]
+
+
+TYPES = {
+    "JointState": JointState,
+    "Lookahead": Lookahead,
+    "Corrected": Corrected,
+    "Status": Status,
+    "GraspContact": GraspContact,
+    "Grasp": Grasp,
+}
 
 
 def layouts():

@@ -41,10 +41,12 @@
 //! pose past its commit window.
 
 use slipguard::online::{
-    Budget, CorrectedRef, Cost, CycleReport, HorizonState, InputFault, Joints, LookaheadRef,
-    OnlineCorrection, OnlineGuard, Revision, Unbounded, check_corrected, check_joints,
+    Budget, CorrectedRef, Cost, CycleReport, GraspSwap, HorizonState, InputFault, Joints,
+    LookaheadRef, OnlineCorrection, OnlineGuard, Revision, SwapError, SwapReport, Unbounded,
+    check_corrected, check_joints,
 };
 
+use crate::grasp::{Built, GraspEvent, GraspFault, GraspLog, GraspOutcome};
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
 
 /// Settings of the cycle.
@@ -453,6 +455,8 @@ pub struct GuardCycle {
     corrections: [Option<OnlineCorrection>; REJECTIONS_KEPT],
     corrections_made: usize,
     breaches: Breaches,
+    /// The grasp changes dealt with (`PREFIX/grasp`).
+    grasp: GraspLog,
     /// The samples published for the robot's next ticks, by `(t_ns / dt_ns) % STREAM_KEPT`.
     published: [Option<Published>; STREAM_KEPT],
     /// The spacing of the samples in `published` (ns; 0 before the first `Corrected`).
@@ -506,6 +510,7 @@ impl GuardCycle {
             corrections: [None; REJECTIONS_KEPT],
             corrections_made: 0,
             breaches: Breaches::default(),
+            grasp: GraspLog::default(),
             published: [None; STREAM_KEPT],
             published_dt_ns: 0,
         }
@@ -625,6 +630,71 @@ impl GuardCycle {
             .iter()
             .chain(&self.rejections[..start])
             .flatten()
+    }
+
+    /// Swaps the grasp of `swap` in between two cycles (call it before [`GuardCycle::run`]):
+    /// the whole horizon is judged against it at once, and that cycle corrects what is now
+    /// unsafe ([`OnlineGuard::swap_grasp`]); `swap` then holds the old model, to be dropped
+    /// off the cycle. `seq` and `build_ns` are the message's and its build's, for the log
+    /// and `Status`. Allocation-free.
+    pub fn swap_grasp(
+        &mut self,
+        swap: &mut GraspSwap,
+        seq: u64,
+        build_ns: u64,
+    ) -> Result<SwapReport, SwapError> {
+        let revision = swap.revision();
+        let r = self.guard.swap_grasp(swap);
+        let outcome = match r {
+            Ok(rep) => GraspOutcome::Swapped {
+                build_ns,
+                repredicted: rep.repredicted,
+                worst_margin: rep.worst_margin,
+            },
+            Err(_) => GraspOutcome::Refused(GraspFault::Model),
+        };
+        self.grasp.record(GraspEvent {
+            cycle: self.cycle + 1,
+            seq,
+            revision,
+            outcome,
+        });
+        r
+    }
+
+    /// Deals with what the grasp thread built ([`crate::grasp::GraspService::poll`]): a
+    /// grasp is swapped in ([`GuardCycle::swap_grasp`]) and the swap returned, holding the
+    /// old model, to be handed back; a refusal is recorded (and counted in `Status`).
+    /// Allocation-free.
+    pub fn take_grasp(&mut self, built: Built) -> Option<Box<GraspSwap>> {
+        match built {
+            Built::Swap {
+                mut swap,
+                seq,
+                build_ns,
+            } => {
+                let _ = self.swap_grasp(&mut swap, seq, build_ns);
+                Some(swap)
+            }
+            Built::Refused {
+                revision,
+                seq,
+                fault,
+            } => {
+                self.grasp.record(GraspEvent {
+                    cycle: self.cycle + 1,
+                    seq,
+                    revision,
+                    outcome: GraspOutcome::Refused(fault),
+                });
+                None
+            }
+        }
+    }
+
+    /// The grasp changes dealt with (the last [`crate::grasp::GRASP_EVENTS_KEPT`]).
+    pub fn grasp_log(&self) -> &GraspLog {
+        &self.grasp
     }
 
     /// The corrections made (the last [`REJECTIONS_KEPT`]), oldest first.
@@ -1053,6 +1123,9 @@ impl GuardCycle {
             skipped_ticks: self.breaches.skipped_ticks,
             off_clock_lookaheads: self.breaches.off_clock_lookaheads,
             off_stream_ticks: self.breaches.off_stream_ticks,
+            grasp_revision: self.guard.grasp_revision(),
+            grasp_build_ns: self.grasp.build_ns(),
+            grasp_refused: self.grasp.refused(),
         };
         CycleOutcome {
             state: st,

@@ -36,6 +36,7 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 /// cycle's, so that a one-cycle state (a rejected input) is not lost when it reads late.
 pub fn buffer(name: &str) -> usize {
     match name {
+        "grasp" => 4,
         "status" => 16,
         "joint_state" => 4,
         _ => 2,
@@ -87,6 +88,9 @@ pub enum IpcError {
         #[source]
         source: PublisherCreateError,
     },
+    /// A thread that holds ports of its own could not be started, or ended at start.
+    #[error("starting a thread: {0}")]
+    Thread(String),
     /// No subscriber could be created on the service.
     #[error("creating a subscriber on {service}: {source}")]
     Subscriber {
@@ -244,6 +248,8 @@ unsafe impl Zeroable for Lookahead {}
 unsafe impl Zeroable for Corrected {}
 // SAFETY: as above.
 unsafe impl Zeroable for Status {}
+// SAFETY: as above (its contacts are plain floats too).
+unsafe impl Zeroable for crate::messages::Grasp {}
 
 /// A sample loaned from a publisher of `T`, ready to be written and sent.
 pub type Loaned<T> = iceoryx2::sample_mut::SampleMut<ipc::Service, T, ()>;

@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod cycle;
+pub mod grasp;
 pub mod ipc;
 pub mod messages;
 pub mod realtime;

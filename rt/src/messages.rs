@@ -9,7 +9,7 @@ use std::mem::{offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Layout version of every payload.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 /// Joint slots of every payload: 7, the Panda's and the FR3's joints. A 6-joint arm (a UR5e
 /// from a URDF) uses slots 1–6 and leaves the seventh at exactly 0 in every `q`, `dq` and
 /// `ddq`; the guard refuses a message with anything else there (status `BAD_INPUT`) and
@@ -18,13 +18,17 @@ pub const DOF: usize = slipguard::online::DOF;
 /// Lookahead capacity (samples).
 pub const H: usize = slipguard::online::CAPACITY;
 
+/// Contacts a [`Grasp`] message can carry.
+pub const MAX_CONTACTS: usize = 16;
+
 /// The iceoryx2 type names of the payloads, in the order JointState, Lookahead, Corrected,
-/// Status.
-pub const TYPE_NAMES: [&str; 4] = [
+/// Status, Grasp.
+pub const TYPE_NAMES: [&str; 5] = [
     "slipguard::JointState",
     "slipguard::Lookahead",
     "slipguard::Corrected",
     "slipguard::Status",
+    "slipguard::Grasp",
 ];
 
 /// Guard states (`Status::state`, `Corrected::state`).
@@ -136,7 +140,7 @@ pub struct Corrected {
     pub flags: [u8; H],
 }
 
-/// `slipguard::Status`, guard → anyone, every cycle (120 bytes).
+/// `slipguard::Status`, guard → anyone, every cycle (144 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("slipguard::Status")]
@@ -185,6 +189,68 @@ pub struct Status {
     /// had published for that tick: the robot executed something else (its plan, a blend,
     /// an extrapolation).
     pub off_stream_ticks: u64,
+    /// The grasp in force (layout version 5): the `revision` of the last [`Grasp`] message
+    /// swapped in, 0 for the grasp file the sidecar started with.
+    pub grasp_revision: u64,
+    /// How long building that grasp took off the cycle (ns: checking the message, the
+    /// GSFS's convex hull, the model), 0 for the grasp file (layout version 5).
+    pub grasp_build_ns: u64,
+    /// [`Grasp`] messages refused so far (layout version 5): the sidecar kept the grasp it
+    /// had (its statistics say why).
+    pub grasp_refused: u64,
+}
+
+/// One contact of a [`Grasp`] message, in the object frame `B` (the grasp file's
+/// `[[contact]]`, docs/protocol.md "Grasp changes").
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+pub struct GraspContact {
+    /// Contact point in `B` (m).
+    pub position: [f64; 3],
+    /// Unit normal in `B`, pointing into the object (norm within 1e-3 of 1).
+    pub normal: [f64; 3],
+    /// Coulomb friction coefficient as a range `[lo, hi]`, `0 < lo ≤ hi` (equal for an
+    /// exact value): the guard keeps every sample safe for every μ in it (it uses `lo`).
+    pub mu: [f64; 2],
+    /// Torsional coefficient μ_r as a range `[lo, hi]` (m, `0 ≤ lo ≤ hi`; `[0, 0]`: a point
+    /// contact).
+    pub torsion: [f64; 2],
+    /// Largest normal force (N, > 0; `+∞`: a resting contact, an unbounded cone).
+    pub normal_force: f64,
+}
+
+/// `slipguard::Grasp`, anyone → guard, when the grasp changes (1 552 bytes, layout version
+/// 5): the object and its contacts, replacing the grasp file's. The robot and the GSFS's
+/// pyramid edges stay the sidecar's. The sidecar builds the new grasp space off its cycle,
+/// swaps it in between two cycles, and reports it in [`Status::grasp_revision`]; a message
+/// it refuses leaves the grasp in force as it was.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::Grasp")]
+pub struct Grasp {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Contacts given (1 to [`MAX_CONTACTS`]); the rest of `contacts` is ignored.
+    pub n_contacts: u32,
+    /// Sequence number, increasing.
+    pub seq: u64,
+    /// The grasp's revision (> 0, larger than every revision sent before): what
+    /// [`Status::grasp_revision`] reports once it is in force.
+    pub revision: u64,
+    /// Object mass (kg, > 0).
+    pub mass: f64,
+    /// Object inertia about its centre of mass in `B` (kg·m²): `[ixx, iyy, izz, ixy, ixz,
+    /// iyz]`, positive definite and physically realisable (triangle inequalities).
+    pub inertia: [f64; 6],
+    /// `F_T_B`'s translation: the object frame's origin (its centre of mass) in the flange
+    /// frame (m).
+    pub mount_translation: [f64; 3],
+    /// `F_T_B`'s rotation, a unit quaternion `[w, x, y, z]` (norm within 1e-3 of 1).
+    pub mount_rotation: [f64; 4],
+    /// The torque scale of the GSFS (m, > 0; 0: keep the sidecar's).
+    pub torque_scale: f64,
+    /// The contacts; the first `n_contacts` are used.
+    pub contacts: [GraspContact; MAX_CONTACTS],
 }
 
 /// One field's name and byte offset, for layout checks.
@@ -195,7 +261,7 @@ macro_rules! fields {
 }
 
 /// Every payload: (type name, size in bytes, fields with their offsets).
-pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
+pub fn layouts() -> [(&'static str, usize, &'static [Field]); 6] {
     [
         (
             "JointState",
@@ -215,7 +281,17 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 4] {
         (
             "Status",
             size_of::<Status>(),
-            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns, skipped_ticks, off_clock_lookaheads, off_stream_ticks),
+            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns, skipped_ticks, off_clock_lookaheads, off_stream_ticks, grasp_revision, grasp_build_ns, grasp_refused),
+        ),
+        (
+            "GraspContact",
+            size_of::<GraspContact>(),
+            fields!(GraspContact; position, normal, mu, torsion, normal_force),
+        ),
+        (
+            "Grasp",
+            size_of::<Grasp>(),
+            fields!(Grasp; version, n_contacts, seq, revision, mass, inertia, mount_translation, mount_rotation, torque_scale, contacts),
         ),
     ]
 }
@@ -226,5 +302,8 @@ const _: () = assert!(size_of::<Lookahead>() == 48 + 3 * H * DOF * 8);
 const _: () = assert!(offset_of!(Lookahead, q) == 48);
 const _: () = assert!(size_of::<Corrected>() == 56 + 3 * H * DOF * 8 + H);
 const _: () = assert!(offset_of!(Corrected, flags) == 56 + 3 * H * DOF * 8);
-const _: () = assert!(size_of::<Status>() == 120);
+const _: () = assert!(size_of::<Status>() == 144);
+const _: () = assert!(size_of::<GraspContact>() == 88);
+const _: () = assert!(size_of::<Grasp>() == 144 + 88 * MAX_CONTACTS);
+const _: () = assert!(offset_of!(Grasp, contacts) == 144);
 const _: () = assert!(offset_of!(Status, min_margin) == 56);

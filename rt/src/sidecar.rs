@@ -14,6 +14,7 @@ use slipguard::io::{InputError, OutputError};
 use slipguard::online::{OnlineGuard, OnlineOptions};
 
 use crate::cycle::{CycleConfig, CycleInput, GuardCycle};
+use crate::grasp::{GraspOutcome, GraspService};
 use crate::ipc::{self, GuardPorts, IpcError};
 use crate::messages::{Corrected, Status};
 use crate::realtime::{self, RtRequest};
@@ -152,6 +153,29 @@ pub struct SidecarStats {
     /// Cycles whose budget took a replan in parts (the horizon shorter until the rest came).
     #[serde(default)]
     pub partial_ingests: u64,
+    /// The grasp messages dealt with (the last 16): swapped in or refused, and why.
+    #[serde(default)]
+    pub grasp_changes: Vec<GraspRecord>,
+}
+
+/// One grasp message, for the report.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct GraspRecord {
+    /// The cycle it was swapped in before (or refused at).
+    pub cycle: u64,
+    /// The message's revision.
+    pub revision: u64,
+    /// Whether it was swapped in.
+    pub swapped: bool,
+    /// Why it was refused (empty when swapped).
+    pub refused: String,
+    /// How long building it took off the cycle (ns; 0 when refused).
+    pub build_ns: u64,
+    /// Horizon samples judged again at the swap.
+    pub repredicted: usize,
+    /// The horizon's worst margin against the new grasp at the swap, before correcting
+    /// (`null` when refused or the horizon was empty).
+    pub worst_margin: Option<f64>,
 }
 
 /// One correction, for the report.
@@ -222,6 +246,10 @@ pub fn build_cycle(args: &SidecarArgs) -> Result<GuardCycle, InputError> {
 pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
     let mut cycle = build_cycle(args)?;
     let ports = GuardPorts::open(&args.prefix)?;
+    // Grasp changes are built on a thread of their own (`crate::grasp`), with the grasp
+    // file's pyramid edges and torque scale unless a message gives its own.
+    let gsfs_opts = read_grasp(&args.grasp)?.gsfs;
+    let grasps = GraspService::spawn(&args.prefix, cycle.guard().model().clone(), gsfs_opts)?;
     realtime::install_stop_handler();
     let rt = realtime::setup(&RtRequest {
         lock_memory: args.lock_memory,
@@ -230,7 +258,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
     });
     if !args.quiet {
         eprintln!(
-            "slipguard sidecar: services {}/{{joint_state,lookahead,corrected,status}}, period {} µs, {rt}",
+            "slipguard sidecar: services {}/{{joint_state,lookahead,grasp,corrected,status}}, period {} µs, {rt}",
             args.prefix, args.period_us
         );
     }
@@ -273,6 +301,13 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             (Some(s), _) | (None, Some(s)) => Some(s),
             (None, None) => None,
         };
+        // A grasp built off the cycle is swapped in ahead of this cycle's work; the old
+        // model goes back to the grasp thread to be dropped there.
+        if let Some(built) = grasps.poll()
+            && let Some(old) = cycle.take_grasp(built)
+        {
+            grasps.give_back(old);
+        }
         let la = ipc::newest(&ports.lookahead);
         let ex = ipc::newest(&ports.executing);
         let input = CycleInput {
@@ -356,6 +391,34 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         breaches: cycle.breaches(),
         deferred_cycles: cycle.guard().total_deferred(),
         partial_ingests: cycle.partial_ingests(),
+        grasp_changes: cycle
+            .grasp_log()
+            .events()
+            .map(|e| match e.outcome {
+                GraspOutcome::Swapped {
+                    build_ns,
+                    repredicted,
+                    worst_margin,
+                } => GraspRecord {
+                    cycle: e.cycle,
+                    revision: e.revision,
+                    swapped: true,
+                    refused: String::new(),
+                    build_ns,
+                    repredicted,
+                    worst_margin: worst_margin.is_finite().then_some(worst_margin),
+                },
+                GraspOutcome::Refused(f) => GraspRecord {
+                    cycle: e.cycle,
+                    revision: e.revision,
+                    swapped: false,
+                    refused: f.to_string(),
+                    build_ns: 0,
+                    repredicted: 0,
+                    worst_margin: None,
+                },
+            })
+            .collect(),
         rejections: cycle
             .rejections()
             .map(|r| {
@@ -398,6 +461,21 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
         );
         for r in &stats.rejections {
             eprintln!("  rejected: {r}");
+        }
+        for g in &stats.grasp_changes {
+            if g.swapped {
+                eprintln!(
+                    "  grasp revision {} swapped in before cycle {} (built in {:.1} ms off the cycle)",
+                    g.revision,
+                    g.cycle,
+                    g.build_ns as f64 * 1e-6
+                );
+            } else {
+                eprintln!(
+                    "  grasp revision {} refused at cycle {}: {}; the grasp in force was kept",
+                    g.revision, g.cycle, g.refused
+                );
+            }
         }
         let b = &stats.breaches;
         if b.skipped_ticks + b.off_clock_lookaheads + b.off_stream_ticks > 0 {

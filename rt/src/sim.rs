@@ -21,7 +21,7 @@ use slipguard::online::{FollowOptions, Joints};
 use slipguard::trajectory::{JointTrajectory, Trajectory};
 
 use crate::ipc::IpcError;
-use crate::messages::{Corrected, H, JointState, Lookahead};
+use crate::messages::{Corrected, Grasp, H, JointState, Lookahead};
 use crate::realtime;
 use crate::robot::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
 
@@ -95,9 +95,37 @@ pub struct SimArgs {
     /// the time the guard has to bring back an offset it still holds.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 3000))]
     pub overtime_ms: u64,
+    /// Change the grasp while playing, as a cell that picks another object or learns a lower
+    /// friction does: `MS:FILE` sends the object and contacts of grasp file `FILE` on
+    /// `PREFIX/grasp` at `MS` ms on the plan clock (repeatable; revisions 1, 2, … in the
+    /// order given).
+    #[cfg_attr(feature = "cli", arg(long = "grasp-at", value_name = "MS:FILE"))]
+    pub grasp_at: Vec<String>,
     /// Print nothing but errors.
     #[cfg_attr(feature = "cli", arg(long))]
     pub quiet: bool,
+}
+
+/// The grasp messages of `--grasp-at`: (plan time in ns, message), in the order given.
+fn grasp_changes(args: &SimArgs) -> Result<Vec<(u64, Grasp)>, InputError> {
+    let mut out = Vec::new();
+    for (i, g) in args.grasp_at.iter().enumerate() {
+        let bad = |m: String| InputError::argument("--grasp-at", m);
+        let (ms, file) = g
+            .split_once(':')
+            .ok_or_else(|| bad(format!("expected MS:FILE, found {g:?}")))?;
+        let ms: u64 = ms.trim().parse().map_err(|_| {
+            bad(format!(
+                "expected a time in whole ms before ':', found {ms:?} in {g:?}"
+            ))
+        })?;
+        let path = std::path::Path::new(file);
+        let spec = slipguard::io::read_grasp(path)?;
+        let msg = crate::grasp::grasp_message(&spec, i as u64 + 1)
+            .map_err(|e| InputError::file(path, e.to_string()))?;
+        out.push((ms * 1_000_000, msg));
+    }
+    Ok(out)
 }
 
 /// A fault `sim` injects (`--fault`).
@@ -259,6 +287,16 @@ pub struct SimSummary {
     /// How far the last command is from the plan's last pose (rad, largest over the joints).
     #[serde(default)]
     pub end_error: f64,
+    /// Grasp messages sent (`--grasp-at`): (plan time in ms, revision).
+    #[serde(default)]
+    pub grasps_sent: Vec<(u64, u64)>,
+    /// The grasp revision in force and the grasp messages refused, by the guard's last
+    /// status.
+    #[serde(default)]
+    pub grasp_revision: u64,
+    /// See `grasp_revision`.
+    #[serde(default)]
+    pub grasp_refused: u64,
 }
 
 /// The flat `n × dof` values in the payloads' 7 slots (an unused seventh slot 0).
@@ -312,6 +350,15 @@ fn robot_chain(args: &SimArgs) -> Result<slipguard::robot::Chain, InputError> {
 /// Runs the simulated robot; returns what it did.
 pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     let (traj, dt_ns) = load(args)?;
+    let mut grasps = grasp_changes(args)?;
+    let grasp_ports = if grasps.is_empty() {
+        None
+    } else {
+        let node = crate::ipc::node("slipguard-sim-grasp")?;
+        let publisher = crate::ipc::publisher::<Grasp>(&node, &args.prefix, "grasp")?;
+        Some((node, publisher))
+    };
+    let mut grasp_seq = 0u64;
     let chain = robot_chain(args)?;
     let opts = RobotOptions {
         lookahead_step: args.lookahead_step,
@@ -407,6 +454,19 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
                 sum.replans += 1;
             }
         }
+        if let Some((_, publisher)) = &grasp_ports {
+            for (at, msg) in grasps.iter_mut() {
+                if *at != u64::MAX && t >= t_plan + *at {
+                    grasp_seq += 1;
+                    msg.seq = grasp_seq;
+                    // A lost message is reported as not sent.
+                    if crate::ipc::publish_copy(publisher, msg).is_ok() {
+                        sum.grasps_sent.push((*at / 1_000_000, msg.revision));
+                    }
+                    *at = u64::MAX;
+                }
+            }
+        }
         let sp = node.tick_with(t, &mut faults);
         if trace && sp.source != last_source {
             eprintln!(
@@ -434,6 +494,8 @@ pub fn run(args: &SimArgs) -> Result<SimSummary, SimError> {
     sum.corrected_received = node.corrected_received;
     sum.last_status_state = node.last_status.map(|s| s.state);
     sum.guard_corrections = node.last_status.map_or(0, |s| s.corrections);
+    sum.grasp_revision = node.last_status.map_or(0, |s| s.grasp_revision);
+    sum.grasp_refused = node.last_status.map_or(0, |s| s.grasp_refused);
     sum.lag_ns = node.side.lag_ns();
     sum.faults_injected = faults.injected;
     if !args.quiet {

@@ -51,7 +51,9 @@ fn c_header_matches_the_rust_layout() {
             "JointState" => "slipguard_joint_state",
             "Lookahead" => "slipguard_lookahead",
             "Corrected" => "slipguard_corrected",
-            _ => "slipguard_status",
+            "Status" => "slipguard_status",
+            "GraspContact" => "slipguard_grasp_contact",
+            _ => "slipguard_grasp",
         };
         prog += &format!("  printf(\"{name} %zu\", sizeof({c}));\n");
         for (f, _) in fields {

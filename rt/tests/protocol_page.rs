@@ -110,8 +110,11 @@ fn the_reference_robot_declares_what_the_page_says() {
             )
         })
         .collect();
+    // The reference robot sends no grasps: its four payloads are the page's first four.
+    let robot_payloads: Vec<PageTable> = page.iter().take(robot.len()).cloned().collect();
+    assert_eq!(robot.len(), 4, "reference_robot.py declares four payloads");
     assert_eq!(
-        robot, page,
+        robot, robot_payloads,
         "reference_robot.py's structs vs docs/protocol.md's tables"
     );
     // The Status table's state row: "0 OK, 1 CORRECTED, ...".

@@ -25,6 +25,9 @@ mod output;
 mod reach;
 mod release;
 mod slow;
+mod swap;
+
+pub use swap::{GraspSwap, SwapError, SwapReport};
 
 /// The slots of `v` a `dof`-joint chain uses (the first `dof`, at most all 7).
 fn used(dof: usize, v: &Joints) -> &[f64] {
@@ -664,6 +667,8 @@ pub struct OnlineGuard {
     /// The replan taken in parts keeps its changed samples' outputs
     /// ([`IngestReport::kept`]), decided on all of them with its first part.
     partial_keep: Option<bool>,
+    /// The grasp revision in force ([`OnlineGuard::swap_grasp`]; 0: the model it was built with).
+    grasp_revision: u64,
 }
 
 impl OnlineGuard {
@@ -729,6 +734,7 @@ impl OnlineGuard {
             total_deferred: 0,
             partial: false,
             partial_keep: None,
+            grasp_revision: 0,
             model,
         })
     }

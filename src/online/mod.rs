@@ -21,8 +21,9 @@ pub use follow::{
     check_corrected,
 };
 pub use guard::{
-    ADOPT_AGREE, CorrectionKind, CycleReport, HorizonState, INGEST_FLOOR, IngestReport,
-    ONLINE_LM_STARTS, OnlineCorrection, OnlineGuard, OnlineOptions, Work, flags,
+    ADOPT_AGREE, CorrectionKind, CycleReport, GraspSwap, HorizonState, INGEST_FLOOR, IngestReport,
+    ONLINE_LM_STARTS, OnlineCorrection, OnlineGuard, OnlineOptions, SwapError, SwapReport, Work,
+    flags,
 };
 pub use input::{
     DOF, InputFault, Joints, LookaheadRef, Revision, check_joints, check_lookahead, check_shape,

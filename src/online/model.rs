@@ -57,6 +57,13 @@ impl GuardModel {
         })
     }
 
+    /// The same chain and settings with another object and grasp space: the model of a
+    /// grasp change ([`GraspSwap`](super::GraspSwap)). Allocates (the chain's copy, the
+    /// batch layout): build it off the cycle.
+    pub fn with_grasp(&self, object: GraspedObject, gsfs: Gsfs) -> Result<Self, GuardError> {
+        Self::new(self.chain.clone(), object, gsfs, self.opts)
+    }
+
     /// The chain.
     pub fn chain(&self) -> &Chain {
         &self.chain

@@ -12,6 +12,7 @@ use slipguard::predict::Predictor;
 use slipguard::robot::Chain;
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
+use slipguard_rt::grasp::Built;
 use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status, state};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
@@ -103,6 +104,10 @@ pub struct Run {
     /// How long the robot went on past the plan's end (and its lag) until its command was
     /// the plan's last pose at rest (ms).
     pub overtime_ms: f64,
+    /// The robot cycle (from the plan's start) before which the grasp change was dealt with.
+    pub grasp_changed_at: Option<usize>,
+    /// The grasp revision in force at the end.
+    pub grasp_revision: u64,
 }
 
 /// The robot, the object on it, its grasp's GSFS and the plan a run plays.
@@ -135,6 +140,7 @@ pub fn play(
         gap,
         overtime_ns,
         guarded: true,
+        grasp_change: None,
     };
     play_with(setup, &how, &mut |_, _| false)
 }
@@ -149,6 +155,9 @@ pub struct Loop<'a> {
     /// Whether the guard runs; without it the robot executes its plan as the planner
     /// changes it — the run a guarded one is judged against.
     pub guarded: bool,
+    /// A grasp change: swapped in ([`GuardCycle::take_grasp`]) before the first guard cycle
+    /// at or after this time on the plan clock (ns from the plan's t = 0).
+    pub grasp_change: Option<(u64, &'a std::cell::Cell<Option<Built>>)>,
 }
 
 impl Loop<'_> {
@@ -162,6 +171,7 @@ impl Loop<'_> {
             gap: &|_| 1,
             overtime_ns: 3_000_000_000,
             guarded: true,
+            grasp_change: None,
         }
     }
 
@@ -190,6 +200,7 @@ pub fn play_with(
         gap,
         overtime_ns,
         guarded,
+        grasp_change,
     } = how;
     let Setup {
         chain,
@@ -249,6 +260,7 @@ pub fn play_with(
     let mut last_cmd: Option<[Joints; 3]> = None;
     let mut replans = 0u64;
     let mut sources = Vec::new();
+    let mut grasp_swapped_at = None;
     // For a diagnosis: `SLIPGUARD_TRACE=a,b` prints every cycle of the guard and tick of the
     // robot from `a` to `b` ms of the plan's time (the robot's clock starts 300 ms before).
     let window = std::env::var("SLIPGUARD_TRACE").ok().and_then(|v| {
@@ -274,6 +286,15 @@ pub fn play_with(
             continue;
         }
         if guard_wall <= robot_wall {
+            if let Some((at, built)) = grasp_change
+                && guard_wall >= t_plan + at
+                && let Some(b) = built.take()
+            {
+                // The old model comes back in the swap; dropped here, as the grasp
+                // thread would.
+                drop(cycle.take_grasp(b));
+                grasp_swapped_at = Some(cycles.len());
+            }
             let input = CycleInput {
                 now_ns: guard_wall,
                 joint_state: std::mem::take(&mut new_js).then_some((&js, 7)),
@@ -391,5 +412,7 @@ pub fn play_with(
         uncovered,
         unresolved,
         overtime_ms: overtime as f64 * 1e-6,
+        grasp_changed_at: grasp_swapped_at,
+        grasp_revision: cycle.guard().grasp_revision(),
     }
 }

@@ -1,0 +1,322 @@
+//! Grasp changes while the robot runs (`docs/protocol.md`, "Grasp changes"): a `Grasp`
+//! message is checked and built off the cycle (`slipguard_rt::grasp`), swapped in between two
+//! cycles, and the horizon judged against it — played here with the project's robot side and
+//! the guard's cycle in one thread (`common::robot_loop`), judged from outside the guard: what
+//! the robot commanded after the swap is re-analysed from scratch against a GSFS built from
+//! the new grasp file, and for the cube on its plate played in rapier at the new μ. The same
+//! through two processes is in `online_processes.rs`.
+
+mod common;
+
+use std::cell::Cell;
+use std::path::Path;
+
+use common::robot_loop::{self, Loop, Run, Setup};
+use slipguard::grasp::Gsfs;
+use slipguard::io::{GraspSpec, parse_grasp};
+use slipguard::online::{GuardModel, OnlineOptions};
+use slipguard::predict::Predictor;
+use slipguard::scenario::{Task, scenario};
+use slipguard_rt::grasp::{
+    Built, Degeneracy, Field, GraspFault, build_swap, grasp_message, grasp_parts,
+};
+use slipguard_rt::messages::{Grasp, VERSION};
+
+/// Task 1's grasp file with `mu = …` written in place of its 0.35.
+fn task1_grasp(mu: &str) -> GraspSpec {
+    let s = scenario(Task::Task1).unwrap();
+    let text = s.grasp_toml.replace("\nmu = 0.35", &format!("\nmu = {mu}"));
+    assert!(
+        s.grasp_toml.contains("\nmu = 0.35"),
+        "Task 1's grasp file gives mu = 0.35"
+    );
+    parse_grasp(&text, Path::new("task1.toml")).unwrap()
+}
+
+/// The model of Task 1's running guard (the chain and settings a grasp change keeps).
+fn running_model() -> GuardModel {
+    let (chain, object, gsfs, _) = robot_loop::task_parts(Task::Task1, false);
+    GuardModel::new(chain, object, gsfs, OnlineOptions::default()).unwrap()
+}
+
+/// The message of `spec` as revision `revision`, built for Task 1's guard.
+fn built(spec: &GraspSpec, revision: u64) -> Built {
+    let msg = grasp_message(spec, revision).unwrap();
+    Built::Swap {
+        swap: Box::new(build_swap(&msg, &running_model(), &spec.gsfs).unwrap()),
+        seq: 1,
+        build_ns: 0,
+    }
+}
+
+/// Task 1 at μ 0.35, played with `change` swapped in at `at_ms` of the plan.
+fn play_task1(change: Option<(u64, Built)>) -> Run {
+    let (chain, object, gsfs, plan) = robot_loop::task_parts(Task::Task1, false);
+    let setup = Setup {
+        chain: &chain,
+        object: &object,
+        gsfs: &gsfs,
+        plan: &plan,
+    };
+    let at = change.as_ref().map_or(0, |c| c.0 * 1_000_000);
+    let cell = Cell::new(change.map(|c| c.1));
+    let how = Loop {
+        grasp_change: Some((at, &cell)),
+        ..Loop::on_time()
+    };
+    robot_loop::play_with(&setup, &how, &mut |_, _| false)
+}
+
+/// The margins of what `run` commanded, re-analysed from scratch against `spec`'s own GSFS
+/// (its contacts at the bottom of their ranges), from robot cycle `from` on.
+fn margins_after(run: &Run, spec: &GraspSpec, from: usize) -> Vec<f64> {
+    let (gsfs, _) = Gsfs::build(&spec.contacts, &spec.gsfs).unwrap();
+    let chain = slipguard::robot::panda::chain();
+    let series = Predictor::new(&chain, &spec.object())
+        .predict_joint_trajectory(&run.executed)
+        .unwrap();
+    series
+        .samples
+        .iter()
+        .skip(from)
+        .map(|p| gsfs.margin(&p.wrench))
+        .collect()
+}
+
+/// The object poses along what `run` commanded (Task 1's object).
+fn object_poses(run: &Run) -> Vec<slipguard::spatial::Pose> {
+    let chain = slipguard::robot::panda::chain();
+    let object = task1_grasp("0.35").object();
+    Predictor::new(&chain, &object)
+        .predict_joint_trajectory(&run.executed)
+        .unwrap()
+        .samples
+        .iter()
+        .map(|p| p.state.pose)
+        .collect()
+}
+
+/// Plays Task 1 (planned and guarded at μ 0.35) with the grasp changed to `mu` at `at_ms`
+/// of the plan, and the same run without the change; returns the worst margin at `mu` of
+/// what the robot commanded from the change on, with and without it, and the rapier slide
+/// of the cube from the change on at `mu` (m). Asserts what every change must keep: the
+/// grasp in force is the new one, every commanded step within the robot's limits, the run
+/// ends on the plan.
+fn change_task1(mu: &str, at_ms: u64) -> (f64, f64, f32) {
+    let low = task1_grasp(mu);
+    let run = play_task1(Some((at_ms, built(&low, 7))));
+    let at = run.grasp_changed_at.expect("the grasp was swapped in");
+    assert_eq!(run.grasp_revision, 7);
+    // The guard's cycle at the plan's t runs before the robot's tick there.
+    assert!(
+        (at_ms as usize..=at_ms as usize + 1).contains(&at),
+        "swapped before robot cycle {at}"
+    );
+    let worst = |r: &Run| {
+        margins_after(r, &low, at)
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let unchanged = play_task1(None);
+    let poses = object_poses(&run);
+    let mu_f: f32 = mu.parse().unwrap();
+    let slide = slipguard_test_support::plate_slide(&poses[at..], mu_f, 1e-3);
+    let (w, w0) = (worst(&run), worst(&unchanged));
+    println!(
+        "grasp change to μ {mu} at {at_ms} ms: worst margin at {mu} from then on {w:+.4} (without the change {w0:+.4}); \
+         {} corrections, {:.1} ms added, ends {:.1e} rad off; rapier from the change on at {mu}: {:.2} mm",
+        run.corrections,
+        run.lag_ms,
+        run.end_error,
+        slide * 1e3
+    );
+    assert!(run.worst.iter().all(|&x| x <= 1.0), "{:?}", run.worst);
+    assert!(
+        run.end_error <= 1e-6,
+        "ends {} rad off the plan",
+        run.end_error
+    );
+    (w, w0, slide)
+}
+
+/// A live grasp change that the guard holds: Task 1 planned and guarded at μ 0.35, the
+/// friction lowered to 0.30 (a slip detector's report) at 0.3 s and at 0.6 s. From the change
+/// on, what the robot commands is clean at 0.30, re-analysed from scratch, and the cube stays
+/// on its plate in rapier at 0.30; the same run without the change is not clean at 0.30 —
+/// the swap is what makes it so.
+#[test]
+fn task1_changed_to_mu_030_mid_motion_is_clean_at_030_from_then_on() {
+    for at_ms in [300, 600] {
+        let (worst, unchanged, slide) = change_task1("0.30", at_ms);
+        assert!(
+            unchanged > 0.0,
+            "without the change the run is clean at 0.30 ({unchanged:+.4}): this proves nothing"
+        );
+        assert!(worst <= 0.0, "changed at {at_ms} ms: {worst:+.4} at 0.30");
+        // rapier creeps ~0.6 mm under a sudden load (`tests/physics.rs`).
+        assert!(
+            slide < 1e-3,
+            "changed at {at_ms} ms: the cube slides {slide} m"
+        );
+    }
+}
+
+/// Open (issue 28's live run): the grasp changed to μ 0.25 at 0.4 s. The swap itself works
+/// (the horizon is judged against 0.25 at once), but the guard does not hold the run at
+/// 0.25: +0.112 against +0.057 without the change. Nor from the start at 0.25 (+0.020, the
+/// open friction-range case of `online_processes.rs`). At μ 0.30 a change at 0.3 or 0.6 s is
+/// held (above), one at 0.4 or 0.5 s is not: +0.208 from 0.4 s against +0.014 without the
+/// change. In those runs the guard reaches again for the first slip (more tilt at the new μ),
+/// its hold then makes the second slip (1.17–1.46 s) worse, the guard waits for the hold's
+/// release (its 500 ms release does harm and is lengthened to 750 ms, placed at 0.74 s), and
+/// the second slip is then too near for a reach or a slow-down. The scheduling of a release
+/// against the next run is issue 26's (do no harm for changes mid-motion). Run with
+/// `--ignored`.
+#[test]
+#[ignore = "open: Task 1 changed to mu 0.25 at 0.4 s is not held at 0.25 (issue 28, with issue 26)"]
+fn task1_changed_to_mu_025_at_0_4_s_is_clean_at_025_after_the_change() {
+    for (mu, at_ms) in [("0.25", 400), ("0.30", 400), ("0.30", 500)] {
+        let (worst, unchanged, slide) = change_task1(mu, at_ms);
+        assert!(
+            worst <= unchanged.max(0.0),
+            "{mu} at {at_ms} ms: worse than no change"
+        );
+        assert!(worst <= 0.0, "{mu} at {at_ms} ms: {worst:+.4}");
+        assert!(
+            slide < 1e-3,
+            "{mu} at {at_ms} ms: the cube slides {slide} m"
+        );
+    }
+}
+
+/// A bad message: what is wrong, how it is made from a good one, and the refusal expected.
+type Case<'a> = (&'a str, &'a dyn Fn(&mut Grasp), GraspFault);
+
+/// A grasp message that is not a grasp is refused with a reason naming the field, and a guard
+/// offered one keeps the grasp it has: the run is the run without any change.
+#[test]
+fn a_bad_grasp_message_is_refused_naming_the_field_and_the_old_grasp_stays() {
+    let spec = task1_grasp("0.35");
+    let good = grasp_message(&spec, 1).unwrap();
+    assert!(grasp_parts(&good).is_ok());
+    let running = running_model();
+    let refused = |f: &dyn Fn(&mut Grasp)| {
+        let mut m = good;
+        f(&mut m);
+        build_swap(&m, &running, &spec.gsfs)
+            .map(|_| ())
+            .unwrap_err()
+    };
+    let cases: [Case; 9] = [
+        (
+            "an old layout",
+            &|m| m.version = 4,
+            GraspFault::Version {
+                found: 4,
+                expected: VERSION,
+            },
+        ),
+        (
+            "no contacts",
+            &|m| m.n_contacts = 0,
+            GraspFault::ContactCount(0),
+        ),
+        (
+            "a NaN position",
+            &|m| m.contacts[2].position[1] = f64::NAN,
+            GraspFault::NotFinite {
+                field: Field::Position(2),
+            },
+        ),
+        (
+            "μ = 0",
+            &|m| m.contacts[1].mu = [0.0, 0.35],
+            GraspFault::Range {
+                field: Field::Mu(1),
+                lo: 0.0,
+                hi: 0.35,
+            },
+        ),
+        (
+            "μ lo > hi",
+            &|m| m.contacts[0].mu = [0.4, 0.3],
+            GraspFault::Range {
+                field: Field::Mu(0),
+                lo: 0.4,
+                hi: 0.3,
+            },
+        ),
+        (
+            "a negative mass",
+            &|m| m.mass = -1.0,
+            GraspFault::Body { field: Field::Mass },
+        ),
+        (
+            "a normal of norm 2",
+            &|m| m.contacts[3].normal = [0.0, 0.0, 2.0],
+            GraspFault::NotUnit {
+                field: Field::Normal(3),
+                norm: 2.0,
+            },
+        ),
+        (
+            // Every contact at one point with point friction: no torque can be resisted,
+            // the generators span no 6-D hull.
+            "degenerate contacts",
+            &|m| {
+                for k in 0..m.n_contacts as usize {
+                    m.contacts[k].position = [0.0, 0.0, -0.025];
+                    m.contacts[k].torsion = [0.0, 0.0];
+                }
+            },
+            GraspFault::Degenerate(Degeneracy::Flat(3)),
+        ),
+        (
+            "resting and bounded contacts mixed",
+            &|m| m.contacts[0].normal_force = 5.0,
+            GraspFault::Degenerate(Degeneracy::Mixed),
+        ),
+    ];
+    for (what, f, want) in cases {
+        let got = refused(f);
+        assert_eq!(got, want, "{what}: {got}");
+        println!("{what}: refused, {got}");
+    }
+    // Offered mid-run, a refusal leaves the run exactly as without it.
+    let mut bad = good;
+    bad.contacts[1].mu = [f64::NAN, 0.35];
+    let fault = grasp_parts(&bad).unwrap_err();
+    let refusal = Built::Refused {
+        revision: 1,
+        seq: 1,
+        fault,
+    };
+    let run = play_task1(Some((400, refusal)));
+    let plain = play_task1(None);
+    assert_eq!(run.grasp_revision, 0, "the grasp file's grasp stays");
+    assert_eq!(
+        run.executed.positions(),
+        plain.executed.positions(),
+        "a refused grasp changed the run"
+    );
+}
+
+/// A grasp file's message carries what the file says: parsed back, its object and its
+/// contacts (with their ranges) are the file's, bit for bit.
+#[test]
+fn a_grasp_files_message_is_the_file() {
+    let spec = task1_grasp("[0.25, 0.35]");
+    let msg = grasp_message(&spec, 3).unwrap();
+    assert_eq!((msg.version, msg.revision), (VERSION, 3));
+    assert_eq!(msg.n_contacts as usize, spec.contacts.len());
+    let (object, contacts, scale) = grasp_parts(&msg).unwrap();
+    assert_eq!(contacts, spec.contacts, "the bottoms of the ranges");
+    for (c, top) in msg.contacts.iter().zip(&spec.contacts_top) {
+        assert_eq!(c.mu[1], top.mu);
+    }
+    assert_eq!(scale, Some(spec.gsfs.torque_scale));
+    let file = spec.object();
+    assert_eq!(object.inertia, file.inertia);
+    assert!((object.mount.translation.vector - file.mount.translation.vector).norm() < 1e-15);
+    assert!((object.mount.rotation.matrix() - file.mount.rotation.matrix()).norm() < 1e-15);
+}
