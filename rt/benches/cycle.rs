@@ -618,8 +618,74 @@ fn recheck(c: &mut Criterion) {
     grp.finish();
 }
 
+/// A grasp change (issue 28): building it off the cycle — the message checked, the GSFS's
+/// hull, the model and its scans (`grasp::build_swap`, on the grasp thread) — and swapping
+/// it in (`GuardCycle::swap_grasp`: the whole 1024-sample horizon judged against it), on a
+/// guard following Task 1 as the offline guard corrected it, alternating between μ 0.35
+/// and μ 0.25 (each swap hands back the other).
+fn grasp_change(c: &mut Criterion) {
+    use slipguard_rt::grasp::{build_swap, grasp_message};
+    let (g, gs, safe) = task1_safe();
+    let s = scenario(Task::Task1).unwrap();
+    let low = parse_grasp(
+        &s.grasp_toml.replace("\nmu = 0.35", "\nmu = 0.25"),
+        std::path::Path::new("g.toml"),
+    )
+    .unwrap();
+    let msgs = [
+        grasp_message(&low, 1).unwrap(),
+        grasp_message(&g, 2).unwrap(),
+    ];
+    let mut driver = Driver::new(
+        unbudgeted_cycle(&g, &gs, OnlineOptions::default()),
+        plan_of(&safe, 1),
+        H,
+    );
+    for _ in 0..20 {
+        driver.prepare();
+        driver.run();
+    }
+    let model = driver.cycle.guard().model().clone();
+    let mut grp = c.benchmark_group("grasp_change");
+    let mut build = Histogram::new();
+    grp.bench_function("build_task1_grasp", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for i in 0..iters {
+                let t = Instant::now();
+                let swap = black_box(build_swap(&msgs[(i % 2) as usize], &model, &g.gsfs).unwrap());
+                let e = t.elapsed();
+                drop(swap);
+                build.record(e.as_nanos() as u64);
+                total += e;
+            }
+            total
+        })
+    });
+    report("grasp_change/build_task1_grasp", &build);
+    let mut next = build_swap(&msgs[0], &model, &g.gsfs).unwrap();
+    let mut swap_hist = Histogram::new();
+    grp.bench_function("swap_1024_horizon", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let t = Instant::now();
+                let r = black_box(driver.cycle.swap_grasp(&mut next, 1, 0));
+                let e = t.elapsed();
+                assert!(r.is_ok_and(|r| r.repredicted == H));
+                swap_hist.record(e.as_nanos() as u64);
+                total += e;
+            }
+            total
+        })
+    });
+    report("grasp_change/swap_1024_horizon", &swap_hist);
+    grp.finish();
+}
+
 criterion_group!(
     benches,
+    grasp_change,
     recheck,
     nominal,
     replanning,

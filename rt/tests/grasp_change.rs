@@ -140,13 +140,14 @@ fn change_task1(mu: &str, at_ms: u64) -> (f64, f64, f32) {
 }
 
 /// A live grasp change that the guard holds: Task 1 planned and guarded at μ 0.35, the
-/// friction lowered to 0.30 (a slip detector's report) at 0.3 s and at 0.6 s. From the change
-/// on, what the robot commands is clean at 0.30, re-analysed from scratch, and the cube stays
-/// on its plate in rapier at 0.30; the same run without the change is not clean at 0.30 —
-/// the swap is what makes it so.
+/// friction lowered to 0.30 (a slip detector's report) at 0.1, 0.3 and 0.4 s — before the
+/// robot is committed to the first correction, which the swap therefore makes afresh for
+/// 0.30. From the change on, what the robot commands is clean at 0.30, re-analysed from
+/// scratch, and the cube stays on its plate in rapier at 0.30; the same run without the
+/// change is not clean at 0.30 — the swap is what makes it so.
 #[test]
 fn task1_changed_to_mu_030_mid_motion_is_clean_at_030_from_then_on() {
-    for at_ms in [300, 600] {
+    for at_ms in [100, 300, 400] {
         let (worst, unchanged, slide) = change_task1("0.30", at_ms);
         assert!(
             unchanged > 0.0,
@@ -161,21 +162,18 @@ fn task1_changed_to_mu_030_mid_motion_is_clean_at_030_from_then_on() {
     }
 }
 
-/// Open (issue 28's live run): the grasp changed to μ 0.25 at 0.4 s. The swap itself works
-/// (the horizon is judged against 0.25 at once), but the guard does not hold the run at
-/// 0.25: +0.112 against +0.057 without the change. Nor from the start at 0.25 (+0.020, the
-/// open friction-range case of `online_processes.rs`). At μ 0.30 a change at 0.3 or 0.6 s is
-/// held (above), one at 0.4 or 0.5 s is not: +0.208 from 0.4 s against +0.014 without the
-/// change. In those runs the guard reaches again for the first slip (more tilt at the new μ),
-/// its hold then makes the second slip (1.17–1.46 s) worse, the guard waits for the hold's
-/// release (its 500 ms release does harm and is lengthened to 750 ms, placed at 0.74 s), and
-/// the second slip is then too near for a reach or a slow-down. The scheduling of a release
-/// against the next run is issue 26's (do no harm for changes mid-motion). Run with
-/// `--ignored`.
+/// Open (issue 28's live run): the grasp changed to μ 0.25 at 0.4 s. The swap takes the first
+/// correction back and makes it afresh for 0.25, and the run is then the run of a guard
+/// started at 0.25: +0.020 from 0.4 s on (against +0.057 without the change), the open
+/// friction-range case of `online_processes.rs` (a reach judged at plan speed inside a slowed
+/// run). And a change once the robot is executing a correction (μ 0.30 at 0.5 s) composes
+/// the new reach on the old hold: its release then takes 750 ms, the second slip waits for it
+/// and is found too late for a reach or a slow-down, +0.208 against +0.014 without the change
+/// (issue 26: do no harm for changes mid-motion). Run with `--ignored`.
 #[test]
 #[ignore = "open: Task 1 changed to mu 0.25 at 0.4 s is not held at 0.25 (issue 28, with issue 26)"]
 fn task1_changed_to_mu_025_at_0_4_s_is_clean_at_025_after_the_change() {
-    for (mu, at_ms) in [("0.25", 400), ("0.30", 400), ("0.30", 500)] {
+    for (mu, at_ms) in [("0.25", 400), ("0.30", 500)] {
         let (worst, unchanged, slide) = change_task1(mu, at_ms);
         assert!(
             worst <= unchanged.max(0.0),

@@ -292,3 +292,118 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         "{robot_bytes} bytes allocated on the robot side"
     );
 }
+
+/// Grasp changes while the guard corrects (issue 28): the cycle's side of them — polling
+/// the grasp thread ([`GraspService::poll`]), swapping the grasp in with the whole horizon
+/// judged again ([`GuardCycle::take_grasp`]), handing the old grasp back
+/// ([`GraspService::give_back`]) — and the cycles around them allocate nothing. The grasps
+/// come as `Grasp` messages over iceoryx2 from this test to a real [`GraspService`], whose own
+/// thread builds them (and allocates: not counted, another thread); one of them is bad and
+/// is refused.
+#[test]
+fn grasp_changes_while_correcting_allocate_nothing() {
+    use slipguard_rt::grasp::{GraspService, grasp_message};
+    let s = scenario(Task::Task1).unwrap();
+    let grasp = |mu: &str| {
+        let text = s.grasp_toml.replace("\nmu = 0.35", &format!("\nmu = {mu}"));
+        parse_grasp(&text, std::path::Path::new("g.toml")).unwrap()
+    };
+    let g = grasp("0.35");
+    let chain = panda::chain();
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let guard = OnlineGuard::new(chain.clone(), g.object(), gs, OnlineOptions::default()).unwrap();
+    let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+    let prefix = format!("sg-noalloc-grasp-{}", std::process::id());
+    let svc = GraspService::spawn(&prefix, cycle.guard().model().clone(), g.gsfs).unwrap();
+    let node = slipguard_rt::ipc::node("sg-noalloc-grasp-sender").unwrap();
+    let publisher =
+        slipguard_rt::ipc::publisher::<slipguard_rt::messages::Grasp>(&node, &prefix, "grasp")
+            .unwrap();
+    // (plan ms, μ, bad): revisions 1, 2, 3, 4 in this order.
+    let changes = [
+        (150u64, "0.30", false),
+        (400, "0.25", false),
+        (500, "0.30", true),
+        (700, "[0.30, 0.35]", false),
+    ];
+    let d = chain.dof();
+    let t = &s.trajectory;
+    let mut robot = RobotSide::new(
+        rows(t.positions(), d),
+        rows(t.velocities(), d),
+        rows(t.accelerations(), d),
+        DT_NS,
+        chain.limits(),
+        RobotOptions::default(),
+    )
+    .unwrap();
+    let mut t_now = 10_000_000_000u64;
+    let t_plan = t_now + 100 * DT_NS;
+    robot.set_plan_start(t_plan);
+    let mut la: Box<Lookahead> = Box::new(zeroed());
+    let mut corrected: Box<Corrected> = Box::new(zeroed());
+    let mut status: Status = zeroed();
+    let mut js: JointState = zeroed();
+    let (mut dealt_with, mut sent, mut cycles) = (0usize, false, 0u64);
+    let (mut allocs, mut bytes) = (0usize, 0usize);
+    let mut corrections = 0u64;
+    let mut last = None;
+    while !robot.done(t_now) {
+        let now = t_now;
+        t_now += DT_NS;
+        if let Some(&(at, mu, bad)) = changes.get(dealt_with)
+            && now >= t_plan + at * DT_NS
+            && !sent
+        {
+            let mut msg = grasp_message(&grasp(mu), dealt_with as u64 + 1).unwrap();
+            msg.seq = dealt_with as u64 + 1;
+            if bad {
+                msg.contacts[2].mu[0] = f64::NAN;
+            }
+            slipguard_rt::ipc::publish_copy(&publisher, &msg).unwrap();
+            // Time for the grasp thread to build it (a few ms): this loop runs faster than
+            // the robot's clock.
+            std::thread::sleep(std::time::Duration::from_millis(60));
+            sent = true;
+        }
+        // (an error before the guard's first `Corrected`: the robot plays its plan)
+        let _ = robot.take_corrected(&corrected, now);
+        let sp = robot.tick(now);
+        robot.write_joint_state(now, &sp, &mut js);
+        let send_la = robot.write_lookahead(now, &mut la);
+        let input = CycleInput {
+            now_ns: now,
+            joint_state: Some((&js, 7)),
+            lookahead: send_la.then_some((&*la, 8)),
+            executing: None,
+        };
+        let (o, a, b) = counted(|| {
+            let mut dealt = false;
+            if let Some(built) = svc.poll() {
+                dealt = true;
+                if let Some(old) = cycle.take_grasp(built) {
+                    svc.give_back(old);
+                }
+            }
+            (cycle.run(input, &mut corrected, &mut status), dealt)
+        });
+        (allocs, bytes) = (allocs + a, bytes + b);
+        if o.1 {
+            dealt_with += 1;
+            sent = false;
+        }
+        corrections += o.0.report.map_or(0, |r| r.corrections as u64);
+        cycles += 1;
+        last = Some(status);
+    }
+    let events: Vec<_> = cycle.grasp_log().events().copied().collect();
+    println!(
+        "{cycles} cycles, {corrections} corrections, grasp events {events:?}, {allocs} allocations ({bytes} bytes)"
+    );
+    assert_eq!(events.len(), changes.len(), "every message was dealt with");
+    let st = last.unwrap();
+    assert_eq!((st.grasp_revision, st.grasp_refused), (4, 1));
+    assert!(st.grasp_build_ns > 0);
+    assert!(corrections >= 2, "{corrections} corrections");
+    assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
+}

@@ -270,6 +270,100 @@ fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
     assert!(slides.iter().all(|&d| d < 1e-3), "{slides:?}");
 }
 
+/// A live grasp change through the new service, as two processes (issue 28): Task 1 planned
+/// and guarded at μ 0.35, `sim --grasp-at` sends the grasp file with μ 0.30 at 0.3 s on the
+/// plan clock (a slip detector's lower friction), then a degenerate one (every contact at one
+/// point) at 0.6 s. The sidecar swaps the first in (Status reports its revision; built off
+/// the cycle) and refuses the second, naming why, keeping the first. Besides
+/// [`run_processes`]' checks at 0.35 (clean, continuous, on the plan's end), what the robot
+/// executed from 50 ms after the change (the build, a few ms, and the 20 ms commit window) is
+/// clean at 0.30, re-analysed from scratch, while the plan there is not.
+#[test]
+fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused() {
+    let s = scenario(Task::Task1).unwrap();
+    let tag = "online-grasp-change";
+    let low_text = s.grasp_toml.replace("\nmu = 0.35", "\nmu = 0.30");
+    let mut flat = String::new();
+    for line in low_text.lines() {
+        if line.starts_with("position = ") {
+            flat.push_str("position = [0.0, 0.0, -0.025]\n");
+        } else {
+            flat.push_str(line);
+            flat.push('\n');
+        }
+    }
+    let (low, degenerate) = (tmp(tag, "mu030.toml"), tmp(tag, "flat.toml"));
+    write_text(&low, &low_text).unwrap();
+    write_text(&degenerate, &flat).unwrap();
+    let (a, b) = (
+        format!("300:{}", low.display()),
+        format!("600:{}", degenerate.display()),
+    );
+    let sum = run_processes(
+        tag,
+        s.grasp_toml,
+        None,
+        &s.trajectory,
+        Some("panda"),
+        1024,
+        &["--grasp-at", &a, "--grasp-at", &b],
+    );
+    assert_eq!(sum["grasps_sent"], serde_json::json!([[300, 1], [600, 2]]));
+    assert_eq!(
+        (
+            sum["grasp_revision"].as_u64(),
+            sum["grasp_refused"].as_u64()
+        ),
+        (Some(1), Some(1)),
+        "the guard's last status: the first grasp in force, the second refused"
+    );
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp(tag, "sidecar.json")).unwrap()).unwrap();
+    let changes = stats["grasp_changes"].as_array().unwrap();
+    assert_eq!(changes.len(), 2, "{changes:?}");
+    assert_eq!(changes[0]["swapped"], true);
+    assert_eq!(changes[1]["swapped"], false);
+    assert!(
+        changes[1]["refused"].as_str().unwrap().contains("flat"),
+        "{}",
+        changes[1]["refused"]
+    );
+    println!(
+        "{tag}: built in {:.1} ms off the cycle; refused: {}",
+        changes[0]["build_ns"].as_f64().unwrap() * 1e-6,
+        changes[1]["refused"]
+    );
+    // From 50 ms after the change on, clean at 0.30.
+    let g = parse_grasp(&low_text, &low).unwrap();
+    let chain = g.chain(&low).unwrap();
+    let Trajectory::Joint(exec) =
+        read_trajectory(&tmp(tag, "executed.csv"), &chain, ReadOptions::default())
+            .unwrap()
+            .trajectory
+    else {
+        panic!("the log is not a joint trajectory")
+    };
+    let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
+    let object = g.object();
+    let mut p = Predictor::new(&chain, &object);
+    let from = 350;
+    let mut worst_after = |t: &slipguard::trajectory::JointTrajectory| {
+        evaluate(&gs, &p.predict_joint_trajectory(t).unwrap())
+            .margins
+            .iter()
+            .skip(from)
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (executed, plan) = (worst_after(&exec), worst_after(&s.trajectory));
+    println!("{tag}: at μ 0.30 from 0.35 s on: plan {plan:+.4}, executed {executed:+.4}");
+    assert!(plan > 0.0, "the plan slips at 0.30 after the change");
+    assert!(
+        executed <= 0.0,
+        "executed after the change: {executed:+.4} at 0.30"
+    );
+}
+
 /// A 6-joint arm as two processes: the UR5e swing (`scenario ur5e-swing`), its slip
 /// (+0.128) corrected by the sidecar on six joints carried in the payloads' 7 slots, `sim`
 /// playing it as the robot named by the grasp file (the URDF's limits with the file's

@@ -87,7 +87,24 @@ impl OnlineGuard {
         std::mem::swap(&mut self.scan_in, b);
         std::mem::swap(&mut self.scan_slow, c);
         std::mem::swap(&mut self.grasp_revision, &mut swap.revision);
-        if matches!(self.phase, Phase::Reorienting | Phase::Targeted(_)) {
+        self.flush_predictions();
+        let free = self.first_free(self.now_ns);
+        let fresh =
+            self.speed.event.is_none() && (free == 0 || !self.ring.modified[self.k(free - 1)]);
+        if fresh {
+            // Nothing the robot has been committed to is corrected yet: the corrections made
+            // for the old grasp are taken back and made afresh for the new one, as a guard
+            // started with it would (composed on top of the old ones they come out larger,
+            // and so do the releases they need).
+            for i in free..self.len {
+                let k = self.k(i);
+                self.ring.revert(k);
+            }
+            self.phase = Phase::Idle;
+            self.reach_check = None;
+            self.release_from = None;
+            self.release_after = i64::MIN;
+        } else if matches!(self.phase, Phase::Reorienting | Phase::Targeted(_)) {
             self.phase = Phase::Idle;
         }
         self.reorienting = None;
@@ -96,7 +113,6 @@ impl OnlineGuard {
         self.reach_blocked_to = i64::MIN;
         self.release_min = 0;
         self.release_wait = 0;
-        self.flush_predictions();
         let mut repredicted = 0;
         let mut worst = f64::NEG_INFINITY;
         for i in 0..self.len {
