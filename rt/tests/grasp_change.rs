@@ -139,50 +139,43 @@ fn change_task1(mu: &str, at_ms: u64) -> (f64, f64, f32) {
     (w, w0, slide)
 }
 
-/// A live grasp change that the guard holds: Task 1 planned and guarded at μ 0.35, the
-/// friction lowered to 0.30 (a slip detector's report) at 0.1, 0.3 and 0.4 s — before the
-/// robot is committed to the first correction, which the swap therefore makes afresh for
-/// 0.30. From the change on, what the robot commands is clean at 0.30, re-analysed from
-/// scratch, and the cube stays on its plate in rapier at 0.30; the same run without the
-/// change is not clean at 0.30 — the swap is what makes it so.
+/// Issue 28's live run, and more: Task 1 planned and guarded at μ 0.35, the friction
+/// lowered (a slip detector's report) to 0.25 at 0.4 s — the issue's case — and at 0.1 s, and
+/// to 0.30 at 0.3 s; each change comes before the robot is committed to the first
+/// correction, which the swap therefore makes afresh for the new μ. From the change on, what
+/// the robot commands is clean at the new μ, re-analysed from scratch, and the cube stays on
+/// its plate in rapier at the new μ; the same run without the change is not clean at the new
+/// μ — the swap is what makes it so.
 #[test]
-fn task1_changed_to_mu_030_mid_motion_is_clean_at_030_from_then_on() {
-    for at_ms in [100, 300, 400] {
-        let (worst, unchanged, slide) = change_task1("0.30", at_ms);
+fn task1_changed_mid_motion_is_clean_at_the_new_mu_from_then_on() {
+    for (mu, at_ms) in [("0.25", 400), ("0.25", 100), ("0.30", 300)] {
+        let (worst, unchanged, slide) = change_task1(mu, at_ms);
         assert!(
             unchanged > 0.0,
-            "without the change the run is clean at 0.30 ({unchanged:+.4}): this proves nothing"
+            "without the change the run is clean at {mu} ({unchanged:+.4}): this proves nothing"
         );
-        assert!(worst <= 0.0, "changed at {at_ms} ms: {worst:+.4} at 0.30");
+        assert!(worst <= 0.0, "{mu} at {at_ms} ms: {worst:+.4}");
         // rapier creeps ~0.6 mm under a sudden load (`tests/physics.rs`).
         assert!(
             slide < 1e-3,
-            "changed at {at_ms} ms: the cube slides {slide} m"
+            "{mu} at {at_ms} ms: the cube slides {slide} m"
         );
     }
 }
 
-/// Open (issue 28's live run): the grasp changed to μ 0.25 at 0.4 s. The swap takes the first
-/// correction back and makes it afresh for 0.25, and the run is then the run of a guard
-/// started at 0.25: +0.020 from 0.4 s on (against +0.057 without the change), the open
-/// friction-range case of `online_processes.rs` (a reach judged at plan speed inside a slowed
-/// run). And a change once the robot is executing a correction (μ 0.30 at 0.5 s) composes
-/// the new reach on the old hold: its release then takes 750 ms, the second slip waits for it
-/// and is found too late for a reach or a slow-down, +0.208 against +0.014 without the change
+/// Open: a change once the robot executes a correction (Task 1's first reach moves from
+/// 0.48 s on) composes the new reach on the old hold: its release then takes 750 ms, the
+/// second slip waits for it and is found too late for a reach or a slow-down — μ 0.30 at
+/// 0.5 s: +0.208 against +0.014 without the change; μ 0.25 at 0.5 s: +0.112 against +0.057
 /// (issue 26: do no harm for changes mid-motion). Run with `--ignored`.
 #[test]
-#[ignore = "open: Task 1 changed to mu 0.25 at 0.4 s is not held at 0.25 (issue 28, with issue 26)"]
-fn task1_changed_to_mu_025_at_0_4_s_is_clean_at_025_after_the_change() {
-    for (mu, at_ms) in [("0.25", 400), ("0.30", 500)] {
-        let (worst, unchanged, slide) = change_task1(mu, at_ms);
+#[ignore = "open: a grasp change while the robot executes a correction can do worse than none (issue 26)"]
+fn a_change_while_the_robot_executes_a_correction_is_never_worse_than_none() {
+    for (mu, at_ms) in [("0.30", 500), ("0.25", 500)] {
+        let (worst, unchanged, _) = change_task1(mu, at_ms);
         assert!(
             worst <= unchanged.max(0.0),
-            "{mu} at {at_ms} ms: worse than no change"
-        );
-        assert!(worst <= 0.0, "{mu} at {at_ms} ms: {worst:+.4}");
-        assert!(
-            slide < 1e-3,
-            "{mu} at {at_ms} ms: the cube slides {slide} m"
+            "{mu} at {at_ms} ms: {worst:+.4}, worse than no change ({unchanged:+.4})"
         );
     }
 }

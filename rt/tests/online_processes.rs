@@ -223,20 +223,14 @@ fn sidecar_and_sim_processes_hold_both_tasks_with_a_1_ms_lookahead() {
     run_case(Task::Task1, 1024, "fr3");
 }
 
-/// Open (issue 28): Task 1 with its friction known only as μ ∈ [0.25, 0.35]
-/// (`docs/friction.md`) as two processes — the sidecar keeps the bottom, and
-/// [`run_processes`] judges the executed run there, then the executed object poses go to
-/// rapier at μ 0.25 and 0.35. Offline the same grasp is held (`tests/friction_range.rs`:
-/// one local slow-down, +0.22 s); online the guard slows the first run down (×0.7) and
-/// reorients for the second by 7.6°, and the executed run still slips at 0.25 (+0.021 at
-/// 1.34–1.45 s executed, 550 ms added): the reach's move starts inside the first run's slowed
-/// samples (plan 0.834 s) and is judged at plan speed. Covering the second run by the
-/// slow-down instead holds this run (−0.054; 0.13 mm in rapier at 0.25) but makes a
-/// teleoperated Task 1 play slip where the reach held it (`no_alloc_cycle.rs`, play 8:
-/// +0.013); judging the reach's slowed samples as executed does not undo it, because do-no-harm
-/// compares them with the plan's own +0.17 there. Run with `--ignored`.
+/// Issue 28: Task 1 with its friction known only as μ ∈ [0.25, 0.35] (`docs/friction.md`)
+/// as two processes — the sidecar keeps the bottom, and [`run_processes`] judges the
+/// executed run there, then the executed object poses go to rapier at μ 0.25 and 0.35. The
+/// guard slows the first run down (×0.7); its reorientation for the second run, whose move
+/// lay inside the slowed samples, was not judged (a reorientation under a slow-down was not
+/// checked against the plan) and made the run slip at 0.25 (+0.021); it is now judged, undone
+/// as harmful, and the slow-down covers the second run too (about 570 ms added).
 #[test]
-#[ignore = "open: online, Task 1 at mu = [0.25, 0.35] still slips at 0.25 (issue 28)"]
 fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
     let s = scenario(Task::Task1).unwrap();
     let text = s.grasp_toml.replace("\nmu = 0.35", "\nmu = [0.25, 0.35]");
@@ -270,19 +264,20 @@ fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
     assert!(slides.iter().all(|&d| d < 1e-3), "{slides:?}");
 }
 
-/// A live grasp change through the new service, as two processes (issue 28): Task 1 planned
-/// and guarded at μ 0.35, `sim --grasp-at` sends the grasp file with μ 0.30 at 0.3 s on the
-/// plan clock (a slip detector's lower friction), then a degenerate one (every contact at one
+/// Issue 28's live run through the new service, as two processes: Task 1 planned and
+/// guarded at μ 0.35, `sim --grasp-at` sends the grasp file with μ 0.25 at 0.4 s on the plan
+/// clock (a slip detector's lower friction), then a degenerate one (every contact at one
 /// point) at 0.6 s. The sidecar swaps the first in (Status reports its revision; built off
 /// the cycle) and refuses the second, naming why, keeping the first. Besides
 /// [`run_processes`]' checks at 0.35 (clean, continuous, on the plan's end), what the robot
 /// executed from 50 ms after the change (the build, a few ms, and the 20 ms commit window) is
-/// clean at 0.30, re-analysed from scratch, while the plan there is not.
+/// clean at 0.25, re-analysed from scratch, while the plan there is not, and the cube stays
+/// on its plate in rapier at 0.25.
 #[test]
 fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused() {
     let s = scenario(Task::Task1).unwrap();
     let tag = "online-grasp-change";
-    let low_text = s.grasp_toml.replace("\nmu = 0.35", "\nmu = 0.30");
+    let low_text = s.grasp_toml.replace("\nmu = 0.35", "\nmu = 0.25");
     let mut flat = String::new();
     for line in low_text.lines() {
         if line.starts_with("position = ") {
@@ -292,11 +287,11 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
             flat.push('\n');
         }
     }
-    let (low, degenerate) = (tmp(tag, "mu030.toml"), tmp(tag, "flat.toml"));
+    let (low, degenerate) = (tmp(tag, "mu025.toml"), tmp(tag, "flat.toml"));
     write_text(&low, &low_text).unwrap();
     write_text(&degenerate, &flat).unwrap();
     let (a, b) = (
-        format!("300:{}", low.display()),
+        format!("400:{}", low.display()),
         format!("600:{}", degenerate.display()),
     );
     let sum = run_processes(
@@ -308,7 +303,7 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
         1024,
         &["--grasp-at", &a, "--grasp-at", &b],
     );
-    assert_eq!(sum["grasps_sent"], serde_json::json!([[300, 1], [600, 2]]));
+    assert_eq!(sum["grasps_sent"], serde_json::json!([[400, 1], [600, 2]]));
     assert_eq!(
         (
             sum["grasp_revision"].as_u64(),
@@ -333,7 +328,7 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
         changes[0]["build_ns"].as_f64().unwrap() * 1e-6,
         changes[1]["refused"]
     );
-    // From 50 ms after the change on, clean at 0.30.
+    // From 50 ms after the change on, clean at 0.25.
     let g = parse_grasp(&low_text, &low).unwrap();
     let chain = g.chain(&low).unwrap();
     let Trajectory::Joint(exec) =
@@ -346,7 +341,7 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let object = g.object();
     let mut p = Predictor::new(&chain, &object);
-    let from = 350;
+    let from = 450;
     let mut worst_after = |t: &slipguard::trajectory::JointTrajectory| {
         evaluate(&gs, &p.predict_joint_trajectory(t).unwrap())
             .margins
@@ -356,12 +351,27 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
             .fold(f64::NEG_INFINITY, f64::max)
     };
     let (executed, plan) = (worst_after(&exec), worst_after(&s.trajectory));
-    println!("{tag}: at μ 0.30 from 0.35 s on: plan {plan:+.4}, executed {executed:+.4}");
-    assert!(plan > 0.0, "the plan slips at 0.30 after the change");
+    println!("{tag}: at μ 0.25 from 0.45 s on: plan {plan:+.4}, executed {executed:+.4}");
+    assert!(plan > 0.0, "the plan slips at 0.25 after the change");
     assert!(
         executed <= 0.0,
-        "executed after the change: {executed:+.4} at 0.30"
+        "executed after the change: {executed:+.4} at 0.25"
     );
+    let poses: Vec<_> = Predictor::new(&chain, &object)
+        .predict_joint_trajectory(&exec)
+        .unwrap()
+        .samples
+        .iter()
+        .skip(from)
+        .map(|x| x.state.pose)
+        .collect();
+    let slide = slipguard_test_support::plate_slide(&poses, 0.25, 1e-3);
+    println!(
+        "{tag}: rapier at 0.25 from 0.45 s on: {:.2} mm",
+        slide * 1e3
+    );
+    // rapier creeps ~0.6 mm under a sudden load (`tests/physics.rs`).
+    assert!(slide < 1e-3, "the cube slides {slide} m at 0.25");
 }
 
 /// A 6-joint arm as two processes: the UR5e swing (`scenario ur5e-swing`), its slip

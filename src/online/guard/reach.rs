@@ -332,10 +332,9 @@ impl OnlineGuard {
         target: &Target,
     ) -> Reached {
         let (start, hs) = found;
-        // A reorientation of the plan itself (nothing else changed, no slow-down) is checked
-        // against the plan once re-predicted.
-        let from_plan =
-            self.speed.event.is_none() && (0..self.len).all(|i| !self.ring.modified[self.k(i)]);
+        // A reorientation of the plan itself (nothing else changed; under a slow-down too,
+        // whose samples it may move inside) is checked against the plan once re-predicted.
+        let from_plan = (0..self.len).all(|i| !self.ring.modified[self.k(i)]);
         self.reach_check = from_plan.then_some((self.base + start as i64, target.k_abs));
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
