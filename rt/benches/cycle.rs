@@ -670,7 +670,7 @@ fn grasp_change(c: &mut Criterion) {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 let t = Instant::now();
-                let r = black_box(driver.cycle.swap_grasp(&mut next, 1, 0));
+                let r = black_box(driver.cycle.swap_grasp(&mut next, 1, 0, false));
                 let e = t.elapsed();
                 assert!(r.is_ok_and(|r| r.repredicted == H));
                 swap_hist.record(e.as_nanos() as u64);

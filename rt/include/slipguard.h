@@ -81,7 +81,7 @@ typedef struct slipguard_corrected {
     uint8_t flags[SLIPGUARD_H];
 } slipguard_corrected;
 
-/* "slipguard::Status", guard -> anyone, every cycle (144 bytes). */
+/* "slipguard::Status", guard -> anyone, every cycle (152 bytes). */
 typedef struct slipguard_status {
     uint32_t version;
     uint32_t state;
@@ -103,8 +103,21 @@ typedef struct slipguard_status {
     /* The grasp (version 5; docs/protocol.md "Grasp changes"): */
     uint64_t grasp_revision; /* revision of the grasp in force, 0 = the sidecar's grasp file */
     uint64_t grasp_build_ns; /* how long building it took off the cycle, 0 for the file */
-    uint64_t grasp_refused;  /* grasp messages refused so far (the old grasp kept) */
+    uint64_t grasp_refused;  /* grasp and friction messages refused so far (the old grasp kept) */
+    uint64_t friction_estimates; /* friction estimates applied to the grasp in force */
 } slipguard_status;
+
+/* "slipguard::FrictionEstimate", estimator -> guard (280 bytes, version 5): per contact the
+ * estimated mu and its standard deviation (NaN mu: nothing learned of that contact); the
+ * guard lowers the contact's mu range bottom to mu - 2 sigma where that is lower. */
+typedef struct slipguard_friction_estimate {
+    uint32_t version;
+    uint32_t n_contacts;     /* the grasp's contact count */
+    uint64_t seq;
+    uint64_t grasp_revision; /* Status.grasp_revision of the grasp it is about */
+    double mu[SLIPGUARD_MAX_CONTACTS];
+    double sigma[SLIPGUARD_MAX_CONTACTS];
+} slipguard_friction_estimate;
 
 /* One contact of a grasp message, in the object frame B. */
 typedef struct slipguard_grasp_contact {
@@ -132,7 +145,8 @@ typedef struct slipguard_grasp {
 } slipguard_grasp;
 
 _Static_assert(sizeof(slipguard_joint_state) == 192, "JointState size");
-_Static_assert(sizeof(slipguard_status) == 144, "Status size");
+_Static_assert(sizeof(slipguard_status) == 152, "Status size");
+_Static_assert(sizeof(slipguard_friction_estimate) == 24 + 16 * SLIPGUARD_MAX_CONTACTS, "FrictionEstimate size");
 _Static_assert(sizeof(slipguard_grasp) == 144 + 88 * SLIPGUARD_MAX_CONTACTS, "Grasp size");
 _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SLIPGUARD_DOF * 8, "Corrected.flags");
 

@@ -77,7 +77,8 @@ class Status(ctypes.Structure):
                 ("rejected_inputs", ctypes.c_uint64), ("lag_ns", ctypes.c_int64),
                 ("skipped_ticks", ctypes.c_uint64), ("off_clock_lookaheads", ctypes.c_uint64),
                 ("off_stream_ticks", ctypes.c_uint64), ("grasp_revision", ctypes.c_uint64),
-                ("grasp_build_ns", ctypes.c_uint64), ("grasp_refused", ctypes.c_uint64)]
+                ("grasp_build_ns", ctypes.c_uint64), ("grasp_refused", ctypes.c_uint64),
+                ("friction_estimates", ctypes.c_uint64)]
 
 
 STATES = ["OK", "CORRECTED", "UNRESOLVED", "STALE_INPUT", "BAD_INPUT"]

@@ -87,7 +87,7 @@ class Corrected(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    """slipguard::Status, guard -> anyone, every cycle (144 bytes)."""
+    """slipguard::Status, guard -> anyone, every cycle (152 bytes)."""
 
     @staticmethod
     def type_name():
@@ -116,6 +116,7 @@ class Status(ctypes.Structure):
         ("grasp_revision", ctypes.c_uint64),
         ("grasp_build_ns", ctypes.c_uint64),
         ("grasp_refused", ctypes.c_uint64),
+        ("friction_estimates", ctypes.c_uint64),
     ]
 
 
@@ -156,6 +157,25 @@ class Grasp(ctypes.Structure):
     ]
 
 
+class FrictionEstimate(ctypes.Structure):
+    """slipguard::FrictionEstimate, estimator -> guard (280 bytes): per contact mu and its
+    standard deviation (NaN mu: nothing learned)."""
+
+    @staticmethod
+    def type_name():
+        """The iceoryx2 type name, as the Rust #[type_name]."""
+        return "slipguard::FrictionEstimate"
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("n_contacts", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("grasp_revision", ctypes.c_uint64),
+        ("mu", ctypes.c_double * MAX_CONTACTS),
+        ("sigma", ctypes.c_double * MAX_CONTACTS),
+    ]
+
+
 TYPES = {
     "JointState": JointState,
     "Lookahead": Lookahead,
@@ -163,6 +183,7 @@ TYPES = {
     "Status": Status,
     "GraspContact": GraspContact,
     "Grasp": Grasp,
+    "FrictionEstimate": FrictionEstimate,
 }
 
 

@@ -635,13 +635,14 @@ impl GuardCycle {
     /// Swaps the grasp of `swap` in between two cycles (call it before [`GuardCycle::run`]):
     /// the whole horizon is judged against it at once, and that cycle corrects what is now
     /// unsafe ([`OnlineGuard::swap_grasp`]); `swap` then holds the old model, to be dropped
-    /// off the cycle. `seq` and `build_ns` are the message's and its build's, for the log
-    /// and `Status`. Allocation-free.
+    /// off the cycle. `seq` and `build_ns` are the message's and its build's, `friction`
+    /// whether it is a friction estimate applied, for the log and `Status`. Allocation-free.
     pub fn swap_grasp(
         &mut self,
         swap: &mut GraspSwap,
         seq: u64,
         build_ns: u64,
+        friction: bool,
     ) -> Result<SwapReport, SwapError> {
         let revision = swap.revision();
         let r = self.guard.swap_grasp(swap);
@@ -657,6 +658,7 @@ impl GuardCycle {
             cycle: self.cycle + 1,
             seq,
             revision,
+            friction,
             outcome,
         });
         r
@@ -672,19 +674,22 @@ impl GuardCycle {
                 mut swap,
                 seq,
                 build_ns,
+                friction,
             } => {
-                let _ = self.swap_grasp(&mut swap, seq, build_ns);
+                let _ = self.swap_grasp(&mut swap, seq, build_ns, friction);
                 Some(swap)
             }
             Built::Refused {
                 revision,
                 seq,
                 fault,
+                friction,
             } => {
                 self.grasp.record(GraspEvent {
                     cycle: self.cycle + 1,
                     seq,
                     revision,
+                    friction,
                     outcome: GraspOutcome::Refused(fault),
                 });
                 None
@@ -1126,6 +1131,7 @@ impl GuardCycle {
             grasp_revision: self.guard.grasp_revision(),
             grasp_build_ns: self.grasp.build_ns(),
             grasp_refused: self.grasp.refused(),
+            friction_estimates: self.grasp.estimates(),
         };
         CycleOutcome {
             state: st,

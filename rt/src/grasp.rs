@@ -21,7 +21,7 @@ use slipguard::online::{GraspSwap, GuardModel};
 use slipguard::spatial::{Inertia, Pose};
 
 use crate::ipc::{self, IpcError};
-use crate::messages::{Grasp, GraspContact, MAX_CONTACTS, VERSION};
+use crate::messages::{FrictionEstimate, Grasp, GraspContact, MAX_CONTACTS, VERSION};
 
 /// How far a normal's or a quaternion's norm may be from 1 (the grasp file's tolerance).
 pub const UNIT_TOLERANCE: f64 = 1e-3;
@@ -102,6 +102,26 @@ pub enum GraspFault {
     /// The guard refused the model (another chain or settings; not expected).
     #[error("the guard refused the new model")]
     Model,
+    /// A friction estimate about another grasp than the one in force.
+    #[error("the estimate is about grasp revision {found}, the grasp in force is {in_force}")]
+    OtherGrasp {
+        /// The estimate's `grasp_revision`.
+        found: u64,
+        /// The grasp in force.
+        in_force: u64,
+    },
+    /// A friction estimate whose contact count is not the grasp's.
+    #[error("the estimate has {found} contacts, the grasp in force {expected}")]
+    ContactMismatch {
+        /// The estimate's `n_contacts`.
+        found: u32,
+        /// The grasp's.
+        expected: u32,
+    },
+    /// A friction estimate with no grasp to apply it to (the grasp file has more contacts
+    /// than a message carries).
+    #[error("no grasp in force that a message can describe (more than {MAX_CONTACTS} contacts)")]
+    NoBase,
 }
 
 /// A field of a [`Grasp`] message, for [`GraspFault`].
@@ -127,6 +147,8 @@ pub enum Field {
     Torsion(usize),
     /// `contacts[k].normal_force`.
     NormalForce(usize),
+    /// A friction estimate's `sigma[k]`.
+    Sigma(usize),
 }
 
 impl std::fmt::Display for Field {
@@ -142,6 +164,7 @@ impl std::fmt::Display for Field {
             Field::Mu(k) => write!(f, "contacts[{k}].mu"),
             Field::Torsion(k) => write!(f, "contacts[{k}].torsion"),
             Field::NormalForce(k) => write!(f, "contacts[{k}].normal_force"),
+            Field::Sigma(k) => write!(f, "sigma[{k}]"),
         }
     }
 }
@@ -364,6 +387,74 @@ pub fn grasp_message(spec: &GraspSpec, revision: u64) -> Result<Grasp, GraspFaul
     })
 }
 
+/// The grasp `current` (revision `in_force`) with what the friction estimate `est` learned:
+/// each contact's `mu` range bottom lowered to `mu − 2·sigma` where that is lower (never
+/// raised; the top stays). `Ok(None)`: nothing lower than in force. Refused: another layout
+/// version or grasp, another contact count, a value not finite or `sigma < 0`, a bottom that
+/// would be ≤ 0.
+pub fn lowered(
+    current: &Grasp,
+    est: &FrictionEstimate,
+    in_force: u64,
+) -> Result<Option<Grasp>, GraspFault> {
+    if est.version != VERSION {
+        return Err(GraspFault::Version {
+            found: est.version,
+            expected: VERSION,
+        });
+    }
+    if est.grasp_revision != in_force {
+        return Err(GraspFault::OtherGrasp {
+            found: est.grasp_revision,
+            in_force,
+        });
+    }
+    if est.n_contacts != current.n_contacts {
+        return Err(GraspFault::ContactMismatch {
+            found: est.n_contacts,
+            expected: current.n_contacts,
+        });
+    }
+    let mut out = *current;
+    let mut any = false;
+    let n = (current.n_contacts as usize).min(MAX_CONTACTS);
+    for (k, ((c, &mu), &sigma)) in out
+        .contacts
+        .iter_mut()
+        .zip(&est.mu)
+        .zip(&est.sigma)
+        .take(n)
+        .enumerate()
+    {
+        if mu.is_nan() {
+            continue; // nothing learned of this contact
+        }
+        if !mu.is_finite() {
+            return Err(GraspFault::NotFinite {
+                field: Field::Mu(k),
+            });
+        }
+        if !(sigma.is_finite() && sigma >= 0.0) {
+            return Err(GraspFault::NotFinite {
+                field: Field::Sigma(k),
+            });
+        }
+        let lo = mu - 2.0 * sigma;
+        if lo <= 0.0 {
+            return Err(GraspFault::Range {
+                field: Field::Mu(k),
+                lo,
+                hi: mu,
+            });
+        }
+        if lo < c.mu[0] {
+            c.mu[0] = lo;
+            any = true;
+        }
+    }
+    Ok(any.then_some(out))
+}
+
 /// A grasp built by the [`GraspService`] thread, for the cycle.
 #[derive(Debug)]
 pub enum Built {
@@ -376,21 +467,27 @@ pub enum Built {
         seq: u64,
         /// How long checking and building it took (ns).
         build_ns: u64,
+        /// Whether it is the grasp in force with a friction estimate applied (else a new
+        /// [`Grasp`]).
+        friction: bool,
     },
     /// Refused: the grasp in force stays.
     Refused {
-        /// The message's `revision`.
+        /// The message's `revision` (a friction estimate: the grasp in force's).
         revision: u64,
         /// The message's `seq`.
         seq: u64,
         /// Why.
         fault: GraspFault,
+        /// Whether it was a friction estimate.
+        friction: bool,
     },
 }
 
-/// The thread that subscribes to `PREFIX/grasp`, builds each new grasp and hands it to the
-/// cycle: one grasp in flight at a time (the next message is read once the cycle has
-/// handed the last swap back), the newest message superseding any older one not yet read.
+/// The thread that subscribes to `PREFIX/grasp` and `PREFIX/friction`, builds each new grasp
+/// (or the grasp in force with a friction estimate applied) and hands it to the cycle: one
+/// grasp in flight at a time (the next message is read once the cycle has handed the last swap
+/// back), the newest message superseding any older one not yet read.
 pub struct GraspService {
     ready: Receiver<Built>,
     back: SyncSender<Box<GraspSwap>>,
@@ -398,14 +495,95 @@ pub struct GraspService {
     thread: Option<JoinHandle<()>>,
 }
 
+/// What the grasp thread keeps between messages.
+struct Builder {
+    running: Arc<GuardModel>,
+    opts: GsfsOptions,
+    /// The revision in force.
+    in_force: u64,
+    /// The grasp in force as a message (`None`: the grasp file has more contacts than a
+    /// message carries), for the friction estimates to lower.
+    current: Option<Grasp>,
+}
+
+impl Builder {
+    /// A new [`Grasp`]: `None` when it is the grasp in force sent again.
+    fn grasp(&mut self, msg: &Grasp) -> Option<Built> {
+        if msg.revision == self.in_force && self.in_force > 0 {
+            return None;
+        }
+        let start = Instant::now();
+        let result = if msg.revision == 0 || msg.revision < self.in_force {
+            Err(GraspFault::Revision {
+                found: msg.revision,
+                in_force: self.in_force,
+            })
+        } else {
+            build_swap(msg, &self.running, &self.opts)
+        };
+        if result.is_ok() {
+            self.in_force = msg.revision;
+            self.current = Some(*msg);
+        }
+        Some(built(result, msg.revision, msg.seq, start, false))
+    }
+
+    /// A friction estimate: `None` when it lowers nothing.
+    fn friction(&mut self, est: &FrictionEstimate) -> Option<Built> {
+        let start = Instant::now();
+        let result = match &self.current {
+            None => Err(GraspFault::NoBase),
+            Some(c) => lowered(c, est, self.in_force),
+        };
+        let result = match result {
+            Ok(None) => return None,
+            Ok(Some(m)) => build_swap(&m, &self.running, &self.opts).map(|s| (s, m)),
+            Err(e) => Err(e),
+        };
+        let result = result.map(|(swap, m)| {
+            self.current = Some(m);
+            swap
+        });
+        Some(built(result, self.in_force, est.seq, start, true))
+    }
+}
+
+/// The [`Built`] of a build that started at `start`.
+fn built(
+    result: Result<GraspSwap, GraspFault>,
+    revision: u64,
+    seq: u64,
+    start: Instant,
+    friction: bool,
+) -> Built {
+    let build_ns = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+    match result {
+        Ok(swap) => Built::Swap {
+            swap: Box::new(swap),
+            seq,
+            build_ns,
+            friction,
+        },
+        Err(fault) => Built::Refused {
+            revision,
+            seq,
+            fault,
+            friction,
+        },
+    }
+}
+
 impl GraspService {
     /// Starts the thread for the guard whose model is `running` (the chain and settings
     /// every grasp keeps), building GSFS with `opts`, on the services under `prefix`;
-    /// returns once its subscriber is open.
+    /// `initial` is the grasp file's grasp as a message (revision 0), which friction
+    /// estimates lower until a [`Grasp`] replaces it (`None`: estimates are refused until
+    /// then). Returns once its subscribers are open.
     pub fn spawn(
         prefix: &str,
         running: Arc<GuardModel>,
         opts: GsfsOptions,
+        initial: Option<Grasp>,
     ) -> Result<Self, IpcError> {
         let (ready_tx, ready) = sync_channel::<Built>(1);
         let (back, back_rx) = sync_channel::<Box<GraspSwap>>(1);
@@ -413,14 +591,22 @@ impl GraspService {
         let stop = Arc::new(AtomicBool::new(false));
         let stopped = stop.clone();
         let prefix = prefix.to_owned();
+        let mut builder = Builder {
+            running,
+            opts,
+            in_force: 0,
+            current: initial,
+        };
         let thread = std::thread::Builder::new()
             .name("slipguard-grasp".into())
             .spawn(move || {
                 let ports = ipc::node("slipguard-grasp").and_then(|node| {
-                    let sub = ipc::subscriber::<Grasp>(&node, &prefix, "grasp")?;
-                    Ok((node, sub))
+                    let grasps = ipc::subscriber::<Grasp>(&node, &prefix, "grasp")?;
+                    let estimates =
+                        ipc::subscriber::<FrictionEstimate>(&node, &prefix, "friction")?;
+                    Ok((node, grasps, estimates))
                 });
-                let (_node, sub) = match ports {
+                let (_node, grasps, estimates) = match ports {
                     Ok(p) => {
                         let _ = open_tx.send(Ok(()));
                         p
@@ -430,7 +616,6 @@ impl GraspService {
                         return;
                     }
                 };
-                let mut in_force = 0u64;
                 let mut in_flight = false;
                 while !stopped.load(Ordering::Relaxed) {
                     loop {
@@ -444,18 +629,23 @@ impl GraspService {
                             Err(TryRecvError::Disconnected) => return,
                         }
                     }
-                    if !in_flight && let Some(s) = ipc::newest(&sub) {
-                        let msg = *s.payload();
-                        drop(s);
-                        if msg.revision == in_force && in_force > 0 {
-                            // The grasp in force, sent again: nothing to do.
-                        } else {
-                            let built = build(&msg, in_force, &running, &opts);
-                            if let Built::Swap { .. } = built {
-                                in_force = msg.revision;
-                                in_flight = true;
+                    if !in_flight {
+                        // A new grasp first: an estimate is about the grasp in force.
+                        let out = match ipc::newest(&grasps) {
+                            Some(s) => {
+                                let msg = *s.payload();
+                                drop(s);
+                                builder.grasp(&msg)
                             }
-                            if ready_tx.send(built).is_err() {
+                            None => ipc::newest(&estimates).and_then(|s| {
+                                let est = *s.payload();
+                                drop(s);
+                                builder.friction(&est)
+                            }),
+                        };
+                        if let Some(b) = out {
+                            in_flight = matches!(b, Built::Swap { .. });
+                            if ready_tx.send(b).is_err() {
                                 return;
                             }
                         }
@@ -499,32 +689,6 @@ impl Drop for GraspService {
     }
 }
 
-/// Checks and builds one message against the revision in force.
-fn build(msg: &Grasp, in_force: u64, running: &GuardModel, opts: &GsfsOptions) -> Built {
-    let start = Instant::now();
-    let result = if msg.revision == 0 || msg.revision < in_force {
-        Err(GraspFault::Revision {
-            found: msg.revision,
-            in_force,
-        })
-    } else {
-        build_swap(msg, running, opts)
-    };
-    let build_ns = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
-    match result {
-        Ok(swap) => Built::Swap {
-            swap: Box::new(swap),
-            seq: msg.seq,
-            build_ns,
-        },
-        Err(fault) => Built::Refused {
-            revision: msg.revision,
-            seq: msg.seq,
-            fault,
-        },
-    }
-}
-
 /// Grasp events a [`GraspLog`] keeps (the oldest are overwritten).
 pub const GRASP_EVENTS_KEPT: usize = 16;
 
@@ -535,8 +699,10 @@ pub struct GraspEvent {
     pub cycle: u64,
     /// The message's `seq`.
     pub seq: u64,
-    /// The message's `revision`.
+    /// The message's `revision` (for a friction estimate: the grasp's it lowered).
     pub revision: u64,
+    /// Whether it was a friction estimate (else a [`Grasp`]).
+    pub friction: bool,
     /// What became of it.
     pub outcome: GraspOutcome,
 }
@@ -566,6 +732,7 @@ pub struct GraspLog {
     n: usize,
     build_ns: u64,
     refused: u64,
+    estimates: u64,
 }
 
 impl Default for GraspLog {
@@ -575,6 +742,7 @@ impl Default for GraspLog {
             n: 0,
             build_ns: 0,
             refused: 0,
+            estimates: 0,
         }
     }
 }
@@ -583,7 +751,14 @@ impl GraspLog {
     /// Records `event`.
     pub fn record(&mut self, event: GraspEvent) {
         match event.outcome {
-            GraspOutcome::Swapped { build_ns, .. } => self.build_ns = build_ns,
+            GraspOutcome::Swapped { build_ns, .. } => {
+                self.build_ns = build_ns;
+                self.estimates = if event.friction {
+                    self.estimates + 1
+                } else {
+                    0
+                };
+            }
             GraspOutcome::Refused(_) => self.refused += 1,
         }
         if let Some(slot) = self.events.get_mut(self.n % GRASP_EVENTS_KEPT) {
@@ -606,8 +781,13 @@ impl GraspLog {
         self.build_ns
     }
 
-    /// Grasp messages refused so far.
+    /// Grasp messages and friction estimates refused so far.
     pub fn refused(&self) -> u64 {
         self.refused
+    }
+
+    /// Friction estimates applied to the grasp in force (0 after a new grasp).
+    pub fn estimates(&self) -> u64 {
+        self.estimates
     }
 }

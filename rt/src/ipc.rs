@@ -36,7 +36,7 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 /// cycle's, so that a one-cycle state (a rejected input) is not lost when it reads late.
 pub fn buffer(name: &str) -> usize {
     match name {
-        "grasp" => 4,
+        "grasp" | "friction" => 4,
         "status" => 16,
         "joint_state" => 4,
         _ => 2,
@@ -250,6 +250,8 @@ unsafe impl Zeroable for Corrected {}
 unsafe impl Zeroable for Status {}
 // SAFETY: as above (its contacts are plain floats too).
 unsafe impl Zeroable for crate::messages::Grasp {}
+// SAFETY: as above.
+unsafe impl Zeroable for crate::messages::FrictionEstimate {}
 
 /// A sample loaned from a publisher of `T`, ready to be written and sent.
 pub type Loaned<T> = iceoryx2::sample_mut::SampleMut<ipc::Service, T, ()>;

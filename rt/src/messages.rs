@@ -22,13 +22,14 @@ pub const H: usize = slipguard::online::CAPACITY;
 pub const MAX_CONTACTS: usize = 16;
 
 /// The iceoryx2 type names of the payloads, in the order JointState, Lookahead, Corrected,
-/// Status, Grasp.
-pub const TYPE_NAMES: [&str; 5] = [
+/// Status, Grasp, FrictionEstimate.
+pub const TYPE_NAMES: [&str; 6] = [
     "slipguard::JointState",
     "slipguard::Lookahead",
     "slipguard::Corrected",
     "slipguard::Status",
     "slipguard::Grasp",
+    "slipguard::FrictionEstimate",
 ];
 
 /// Guard states (`Status::state`, `Corrected::state`).
@@ -140,7 +141,7 @@ pub struct Corrected {
     pub flags: [u8; H],
 }
 
-/// `slipguard::Status`, guard → anyone, every cycle (144 bytes).
+/// `slipguard::Status`, guard → anyone, every cycle (152 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("slipguard::Status")]
@@ -195,9 +196,38 @@ pub struct Status {
     /// How long building that grasp took off the cycle (ns: checking the message, the
     /// GSFS's convex hull, the model), 0 for the grasp file (layout version 5).
     pub grasp_build_ns: u64,
-    /// [`Grasp`] messages refused so far (layout version 5): the sidecar kept the grasp it
-    /// had (its statistics say why).
+    /// [`Grasp`] and [`FrictionEstimate`] messages refused so far (layout version 5): the
+    /// sidecar kept the grasp it had (its statistics say why).
     pub grasp_refused: u64,
+    /// [`FrictionEstimate`]s that lowered the friction of the grasp in force (layout version
+    /// 5; 0 after each new [`Grasp`]).
+    pub friction_estimates: u64,
+}
+
+/// `slipguard::FrictionEstimate`, a friction estimator → guard (280 bytes, layout version
+/// 5): what it learned of the friction of the grasp in force, per contact — a force-torque
+/// estimator's fit or a tactile slip detector's bound (docs/protocol.md, "Grasp changes").
+/// The guard lowers each contact's `mu` range bottom to `mu − 2·sigma` where that is lower
+/// (never raises it), builds the lowered grasp off its cycle and swaps it in as it does a
+/// [`Grasp`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("slipguard::FrictionEstimate")]
+pub struct FrictionEstimate {
+    /// Layout version ([`VERSION`]).
+    pub version: u32,
+    /// Contacts the estimate covers: the grasp's contact count.
+    pub n_contacts: u32,
+    /// Sequence number, increasing.
+    pub seq: u64,
+    /// The [`Status::grasp_revision`] of the grasp it is about (an estimate for another grasp
+    /// is refused).
+    pub grasp_revision: u64,
+    /// Per contact: the estimated friction coefficient μ̂ and its standard deviation σ ≥ 0
+    /// (NaN in `mu`: nothing learned of that contact).
+    pub mu: [f64; MAX_CONTACTS],
+    /// See `mu`.
+    pub sigma: [f64; MAX_CONTACTS],
 }
 
 /// One contact of a [`Grasp`] message, in the object frame `B` (the grasp file's
@@ -261,7 +291,7 @@ macro_rules! fields {
 }
 
 /// Every payload: (type name, size in bytes, fields with their offsets).
-pub fn layouts() -> [(&'static str, usize, &'static [Field]); 6] {
+pub fn layouts() -> [(&'static str, usize, &'static [Field]); 7] {
     [
         (
             "JointState",
@@ -281,7 +311,7 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 6] {
         (
             "Status",
             size_of::<Status>(),
-            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns, skipped_ticks, off_clock_lookaheads, off_stream_ticks, grasp_revision, grasp_build_ns, grasp_refused),
+            fields!(Status; version, state, seq, cycle, t_ns, last_cycle_ns, max_cycle_ns, overruns, min_margin, first_violation_ns, corrections, rejected_inputs, lag_ns, skipped_ticks, off_clock_lookaheads, off_stream_ticks, grasp_revision, grasp_build_ns, grasp_refused, friction_estimates),
         ),
         (
             "GraspContact",
@@ -293,6 +323,11 @@ pub fn layouts() -> [(&'static str, usize, &'static [Field]); 6] {
             size_of::<Grasp>(),
             fields!(Grasp; version, n_contacts, seq, revision, mass, inertia, mount_translation, mount_rotation, torque_scale, contacts),
         ),
+        (
+            "FrictionEstimate",
+            size_of::<FrictionEstimate>(),
+            fields!(FrictionEstimate; version, n_contacts, seq, grasp_revision, mu, sigma),
+        ),
     ]
 }
 
@@ -302,7 +337,8 @@ const _: () = assert!(size_of::<Lookahead>() == 48 + 3 * H * DOF * 8);
 const _: () = assert!(offset_of!(Lookahead, q) == 48);
 const _: () = assert!(size_of::<Corrected>() == 56 + 3 * H * DOF * 8 + H);
 const _: () = assert!(offset_of!(Corrected, flags) == 56 + 3 * H * DOF * 8);
-const _: () = assert!(size_of::<Status>() == 144);
+const _: () = assert!(size_of::<Status>() == 152);
+const _: () = assert!(size_of::<FrictionEstimate>() == 24 + 16 * MAX_CONTACTS);
 const _: () = assert!(size_of::<GraspContact>() == 88);
 const _: () = assert!(size_of::<Grasp>() == 144 + 88 * MAX_CONTACTS);
 const _: () = assert!(offset_of!(Grasp, contacts) == 144);

@@ -163,8 +163,11 @@ pub struct SidecarStats {
 pub struct GraspRecord {
     /// The cycle it was swapped in before (or refused at).
     pub cycle: u64,
-    /// The message's revision.
+    /// The message's revision (a friction estimate: the grasp's it lowered).
     pub revision: u64,
+    /// Whether it was a friction estimate (`PREFIX/friction`) rather than a grasp.
+    #[serde(default)]
+    pub friction: bool,
     /// Whether it was swapped in.
     pub swapped: bool,
     /// Why it was refused (empty when swapped).
@@ -248,8 +251,13 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
     let ports = GuardPorts::open(&args.prefix)?;
     // Grasp changes are built on a thread of their own (`crate::grasp`), with the grasp
     // file's pyramid edges and torque scale unless a message gives its own.
-    let gsfs_opts = read_grasp(&args.grasp)?.gsfs;
-    let grasps = GraspService::spawn(&args.prefix, cycle.guard().model().clone(), gsfs_opts)?;
+    let file = read_grasp(&args.grasp)?;
+    let grasps = GraspService::spawn(
+        &args.prefix,
+        cycle.guard().model().clone(),
+        file.gsfs,
+        crate::grasp::grasp_message(&file, 0).ok(),
+    )?;
     realtime::install_stop_handler();
     let rt = realtime::setup(&RtRequest {
         lock_memory: args.lock_memory,
@@ -258,7 +266,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
     });
     if !args.quiet {
         eprintln!(
-            "slipguard sidecar: services {}/{{joint_state,lookahead,grasp,corrected,status}}, period {} µs, {rt}",
+            "slipguard sidecar: services {}/{{joint_state,lookahead,grasp,friction,corrected,status}}, period {} µs, {rt}",
             args.prefix, args.period_us
         );
     }
@@ -402,6 +410,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
                 } => GraspRecord {
                     cycle: e.cycle,
                     revision: e.revision,
+                    friction: e.friction,
                     swapped: true,
                     refused: String::new(),
                     build_ns,
@@ -411,6 +420,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
                 GraspOutcome::Refused(f) => GraspRecord {
                     cycle: e.cycle,
                     revision: e.revision,
+                    friction: e.friction,
                     swapped: false,
                     refused: f.to_string(),
                     build_ns: 0,
@@ -463,17 +473,21 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
             eprintln!("  rejected: {r}");
         }
         for g in &stats.grasp_changes {
+            let what = if g.friction {
+                format!("a friction estimate for grasp revision {}", g.revision)
+            } else {
+                format!("grasp revision {}", g.revision)
+            };
             if g.swapped {
                 eprintln!(
-                    "  grasp revision {} swapped in before cycle {} (built in {:.1} ms off the cycle)",
-                    g.revision,
+                    "  {what} swapped in before cycle {} (built in {:.1} ms off the cycle)",
                     g.cycle,
                     g.build_ns as f64 * 1e-6
                 );
             } else {
                 eprintln!(
-                    "  grasp revision {} refused at cycle {}: {}; the grasp in force was kept",
-                    g.revision, g.cycle, g.refused
+                    "  {what} refused at cycle {}: {}; the grasp in force was kept",
+                    g.cycle, g.refused
                 );
             }
         }

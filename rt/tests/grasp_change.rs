@@ -18,9 +18,9 @@ use slipguard::online::{GuardModel, OnlineOptions};
 use slipguard::predict::Predictor;
 use slipguard::scenario::{Task, scenario};
 use slipguard_rt::grasp::{
-    Built, Degeneracy, Field, GraspFault, build_swap, grasp_message, grasp_parts,
+    Built, Degeneracy, Field, GraspFault, build_swap, grasp_message, grasp_parts, lowered,
 };
-use slipguard_rt::messages::{Grasp, VERSION};
+use slipguard_rt::messages::{FrictionEstimate, Grasp, MAX_CONTACTS, VERSION};
 
 /// Task 1's grasp file with `mu = …` written in place of its 0.35.
 fn task1_grasp(mu: &str) -> GraspSpec {
@@ -46,6 +46,7 @@ fn built(spec: &GraspSpec, revision: u64) -> Built {
         swap: Box::new(build_swap(&msg, &running_model(), &spec.gsfs).unwrap()),
         seq: 1,
         build_ns: 0,
+        friction: false,
     }
 }
 
@@ -281,6 +282,7 @@ fn a_bad_grasp_message_is_refused_naming_the_field_and_the_old_grasp_stays() {
         revision: 1,
         seq: 1,
         fault,
+        friction: false,
     };
     let run = play_task1(Some((400, refusal)));
     let plain = play_task1(None);
@@ -310,4 +312,97 @@ fn a_grasp_files_message_is_the_file() {
     assert_eq!(object.inertia, file.inertia);
     assert!((object.mount.translation.vector - file.mount.translation.vector).norm() < 1e-15);
     assert!((object.mount.rotation.matrix() - file.mount.rotation.matrix()).norm() < 1e-15);
+}
+
+/// A friction estimate for the grasp in force (revision `rev`) of μ̂ = `mu` ± `sigma` on
+/// every one of `n` contacts.
+fn estimate(rev: u64, n: u32, mu: f64, sigma: f64) -> FrictionEstimate {
+    FrictionEstimate {
+        version: VERSION,
+        n_contacts: n,
+        seq: 1,
+        grasp_revision: rev,
+        mu: [mu; MAX_CONTACTS],
+        sigma: [sigma; MAX_CONTACTS],
+    }
+}
+
+/// Friction learned online (`PREFIX/friction`): an estimate lowers each contact's range
+/// bottom to μ̂ − 2σ where that is lower, never raises it, and is refused naming why when it
+/// is about another grasp, has another contact count, or would leave a bottom ≤ 0. Played:
+/// Task 1 guarded at μ 0.35, an estimate of 0.27 ± 0.01 at 0.4 s (a force-torque fit) lowers
+/// it to [0.25, 0.35], and from then on what the robot commands is clean at 0.25 — the grasp
+/// file's own grasp, lowered, as a Grasp message to 0.25 would.
+#[test]
+fn a_friction_estimate_lowers_the_grasp_in_force_and_the_run_is_clean_at_its_bottom() {
+    let spec = task1_grasp("0.35");
+    let file = grasp_message(&spec, 0).unwrap();
+    let n = file.n_contacts;
+    let low = lowered(&file, &estimate(0, n, 0.27, 0.01), 0)
+        .unwrap()
+        .expect("0.25 is below 0.35");
+    for c in low.contacts.iter().take(n as usize) {
+        assert!(
+            (c.mu[0] - 0.25).abs() < 1e-15 && c.mu[1] == 0.35,
+            "{:?}",
+            c.mu
+        );
+    }
+    // Never raised; nothing learned of a contact (NaN) leaves it.
+    assert_eq!(lowered(&low, &estimate(0, n, 0.5, 0.0), 0), Ok(None));
+    let mut partial = estimate(0, n, f64::NAN, 0.0);
+    partial.mu[2] = 0.2;
+    let p = lowered(&file, &partial, 0).unwrap().unwrap();
+    assert_eq!(p.contacts[2].mu, [0.2, 0.35]);
+    assert_eq!(p.contacts[1].mu, file.contacts[1].mu);
+    // Refusals.
+    assert_eq!(
+        lowered(&file, &estimate(3, n, 0.27, 0.01), 0),
+        Err(GraspFault::OtherGrasp {
+            found: 3,
+            in_force: 0
+        })
+    );
+    assert_eq!(
+        lowered(&file, &estimate(0, n - 1, 0.27, 0.01), 0),
+        Err(GraspFault::ContactMismatch {
+            found: n - 1,
+            expected: n
+        })
+    );
+    assert_eq!(
+        lowered(&file, &estimate(0, n, 0.27, -0.01), 0),
+        Err(GraspFault::NotFinite {
+            field: Field::Sigma(0)
+        })
+    );
+    assert!(matches!(
+        lowered(&file, &estimate(0, n, 0.1, 0.06), 0),
+        Err(GraspFault::Range {
+            field: Field::Mu(0),
+            ..
+        })
+    ));
+    // Played.
+    let swap = build_swap(&low, &running_model(), &spec.gsfs).unwrap();
+    let run = play_task1(Some((
+        400,
+        Built::Swap {
+            swap: Box::new(swap),
+            seq: 1,
+            build_ns: 0,
+            friction: true,
+        },
+    )));
+    let at = run.grasp_changed_at.unwrap();
+    let bottom = task1_grasp("[0.25, 0.35]");
+    let worst = margins_after(&run, &bottom, at)
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "friction estimate 0.27 ± 0.01 at 0.4 s: worst margin at 0.25 from then on {worst:+.4}"
+    );
+    assert!(worst <= 0.0, "{worst:+.4} at 0.25");
+    assert!(run.worst.iter().all(|&x| x <= 1.0), "{:?}", run.worst);
+    assert!(run.end_error <= 1e-6);
 }

@@ -53,7 +53,8 @@ fn c_header_matches_the_rust_layout() {
             "Corrected" => "slipguard_corrected",
             "Status" => "slipguard_status",
             "GraspContact" => "slipguard_grasp_contact",
-            _ => "slipguard_grasp",
+            "Grasp" => "slipguard_grasp",
+            _ => "slipguard_friction_estimate",
         };
         prog += &format!("  printf(\"{name} %zu\", sizeof({c}));\n");
         for (f, _) in fields {

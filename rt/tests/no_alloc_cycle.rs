@@ -299,7 +299,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
 /// ([`GraspService::give_back`]) — and the cycles around them allocate nothing. The grasps
 /// come as `Grasp` messages over iceoryx2 from this test to a real [`GraspService`], whose own
 /// thread builds them (and allocates: not counted, another thread); one of them is bad and
-/// is refused.
+/// is refused; two friction estimates (`PREFIX/friction`) lower the grasp in force.
 #[test]
 fn grasp_changes_while_correcting_allocate_nothing() {
     use slipguard_rt::grasp::{GraspService, grasp_message};
@@ -314,17 +314,35 @@ fn grasp_changes_while_correcting_allocate_nothing() {
     let guard = OnlineGuard::new(chain.clone(), g.object(), gs, OnlineOptions::default()).unwrap();
     let mut cycle = GuardCycle::new(guard, CycleConfig::default());
     let prefix = format!("sg-noalloc-grasp-{}", std::process::id());
-    let svc = GraspService::spawn(&prefix, cycle.guard().model().clone(), g.gsfs).unwrap();
+    let svc = GraspService::spawn(
+        &prefix,
+        cycle.guard().model().clone(),
+        g.gsfs,
+        Some(grasp_message(&g, 0).unwrap()),
+    )
+    .unwrap();
     let node = slipguard_rt::ipc::node("sg-noalloc-grasp-sender").unwrap();
     let publisher =
         slipguard_rt::ipc::publisher::<slipguard_rt::messages::Grasp>(&node, &prefix, "grasp")
             .unwrap();
-    // (plan ms, μ, bad): revisions 1, 2, 3, 4 in this order.
+    let estimates = slipguard_rt::ipc::publisher::<slipguard_rt::messages::FrictionEstimate>(
+        &node, &prefix, "friction",
+    )
+    .unwrap();
+    // (plan ms, what): grasps of revisions 1 to 4 (the third bad), friction estimates for
+    // the grasp file's (revision 0) and for revision 4.
+    #[derive(Clone, Copy)]
+    enum Change {
+        Grasp(u64, &'static str, bool),
+        Estimate(u64, f64),
+    }
     let changes = [
-        (150u64, "0.30", false),
-        (400, "0.25", false),
-        (500, "0.30", true),
-        (700, "[0.30, 0.35]", false),
+        (100u64, Change::Estimate(0, 0.32)),
+        (150, Change::Grasp(1, "0.30", false)),
+        (400, Change::Grasp(2, "0.25", false)),
+        (500, Change::Grasp(3, "0.30", true)),
+        (700, Change::Grasp(4, "[0.30, 0.35]", false)),
+        (850, Change::Estimate(4, 0.28)),
     ];
     let d = chain.dof();
     let t = &s.trajectory;
@@ -351,16 +369,31 @@ fn grasp_changes_while_correcting_allocate_nothing() {
     while !robot.done(t_now) {
         let now = t_now;
         t_now += DT_NS;
-        if let Some(&(at, mu, bad)) = changes.get(dealt_with)
+        if let Some(&(at, change)) = changes.get(dealt_with)
             && now >= t_plan + at * DT_NS
             && !sent
         {
-            let mut msg = grasp_message(&grasp(mu), dealt_with as u64 + 1).unwrap();
-            msg.seq = dealt_with as u64 + 1;
-            if bad {
-                msg.contacts[2].mu[0] = f64::NAN;
+            match change {
+                Change::Grasp(rev, mu, bad) => {
+                    let mut msg = grasp_message(&grasp(mu), rev).unwrap();
+                    msg.seq = dealt_with as u64 + 1;
+                    if bad {
+                        msg.contacts[2].mu[0] = f64::NAN;
+                    }
+                    slipguard_rt::ipc::publish_copy(&publisher, &msg).unwrap();
+                }
+                Change::Estimate(rev, mu) => {
+                    let msg = slipguard_rt::messages::FrictionEstimate {
+                        version: slipguard_rt::messages::VERSION,
+                        n_contacts: g.contacts.len() as u32,
+                        seq: dealt_with as u64 + 1,
+                        grasp_revision: rev,
+                        mu: [mu; slipguard_rt::messages::MAX_CONTACTS],
+                        sigma: [0.0; slipguard_rt::messages::MAX_CONTACTS],
+                    };
+                    slipguard_rt::ipc::publish_copy(&estimates, &msg).unwrap();
+                }
             }
-            slipguard_rt::ipc::publish_copy(&publisher, &msg).unwrap();
             // Time for the grasp thread to build it (a few ms): this loop runs faster than
             // the robot's clock.
             std::thread::sleep(std::time::Duration::from_millis(60));
@@ -402,7 +435,11 @@ fn grasp_changes_while_correcting_allocate_nothing() {
     );
     assert_eq!(events.len(), changes.len(), "every message was dealt with");
     let st = last.unwrap();
-    assert_eq!((st.grasp_revision, st.grasp_refused), (4, 1));
+    assert_eq!(
+        (st.grasp_revision, st.grasp_refused, st.friction_estimates),
+        (4, 1, 1)
+    );
+    assert_eq!(events.iter().filter(|e| e.friction).count(), 2);
     assert!(st.grasp_build_ns > 0);
     assert!(corrections >= 2, "{corrections} corrections");
     assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
