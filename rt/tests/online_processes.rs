@@ -17,6 +17,21 @@ use slipguard::predict::Predictor;
 use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::Trajectory;
 
+/// The joint trajectory run `tag`'s `sim` executed, read from its log for `chain`.
+fn executed_log(
+    tag: &str,
+    chain: &slipguard::robot::Chain,
+) -> slipguard::trajectory::JointTrajectory {
+    let Trajectory::Joint(exec) =
+        read_trajectory(&tmp(tag, "executed.csv"), chain, ReadOptions::default())
+            .unwrap()
+            .trajectory
+    else {
+        panic!("the log is not a joint trajectory")
+    };
+    exec
+}
+
 /// One run of `sidecar` and `sim` as processes on `task` with `horizon` lookahead samples 1 ms
 /// apart (sim's default spacing): the executed trajectory re-analysed from scratch has every
 /// margin ≤ 0, every step within v·dt, a·dt and j·dt of the robot's limits, the plan's end
@@ -239,13 +254,7 @@ fn task1_with_a_friction_range_is_held_online_at_the_bottom_of_it() {
     let g = parse_grasp(&text, std::path::Path::new("g.toml")).unwrap();
     assert!(g.has_friction_range());
     let chain = g.chain(std::path::Path::new("g.toml")).unwrap();
-    let Trajectory::Joint(exec) =
-        read_trajectory(&tmp(tag, "executed.csv"), &chain, ReadOptions::default())
-            .unwrap()
-            .trajectory
-    else {
-        panic!("the log is not a joint trajectory")
-    };
+    let exec = executed_log(tag, &chain);
     let object = g.object();
     let poses: Vec<_> = Predictor::new(&chain, &object)
         .predict_joint_trajectory(&exec)
@@ -331,13 +340,7 @@ fn a_grasp_changed_over_the_service_is_swapped_in_and_a_degenerate_one_refused()
     // From 50 ms after the change on, clean at 0.25.
     let g = parse_grasp(&low_text, &low).unwrap();
     let chain = g.chain(&low).unwrap();
-    let Trajectory::Joint(exec) =
-        read_trajectory(&tmp(tag, "executed.csv"), &chain, ReadOptions::default())
-            .unwrap()
-            .trajectory
-    else {
-        panic!("the log is not a joint trajectory")
-    };
+    let exec = executed_log(tag, &chain);
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let object = g.object();
     let mut p = Predictor::new(&chain, &object);
