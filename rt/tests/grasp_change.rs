@@ -406,3 +406,36 @@ fn a_friction_estimate_lowers_the_grasp_in_force_and_the_run_is_clean_at_its_bot
     assert!(run.worst.iter().all(|&x| x <= 1.0), "{:?}", run.worst);
     assert!(run.end_error <= 1e-6);
 }
+
+/// The grasp thread never blocks on the cycle: with two refusals built and neither taken (the
+/// cycle stopped polling), dropping the service still stops and joins its thread.
+#[test]
+fn a_grasp_thread_whose_results_are_not_taken_stops_when_dropped() {
+    use slipguard_rt::grasp::GraspService;
+    let spec = task1_grasp("0.35");
+    let prefix = format!("sg-grasp-drop-{}", std::process::id());
+    let svc = GraspService::spawn(
+        &prefix,
+        std::sync::Arc::new(running_model()),
+        spec.gsfs,
+        None,
+    )
+    .unwrap();
+    let node = slipguard_rt::ipc::node("sg-grasp-drop-sender").unwrap();
+    let publisher = slipguard_rt::ipc::publisher::<Grasp>(&node, &prefix, "grasp").unwrap();
+    for rev in [1, 2] {
+        let mut m = grasp_message(&spec, rev).unwrap();
+        m.mass = f64::NAN;
+        slipguard_rt::ipc::publish_copy(&publisher, &m).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        drop(svc);
+        let _ = tx.send(());
+    });
+    assert!(
+        rx.recv_timeout(std::time::Duration::from_secs(5)).is_ok(),
+        "dropping the service did not stop its thread"
+    );
+}

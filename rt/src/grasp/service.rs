@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -179,6 +179,7 @@ impl GraspService {
                     }
                 };
                 let mut in_flight = false;
+                let mut pending: Option<Built> = None;
                 while !stopped.load(Ordering::Relaxed) {
                     loop {
                         match back_rx.try_recv() {
@@ -191,7 +192,7 @@ impl GraspService {
                             Err(TryRecvError::Disconnected) => return,
                         }
                     }
-                    if !in_flight {
+                    if !in_flight && pending.is_none() {
                         // A new grasp first: an estimate is about the grasp in force.
                         let out = match ipc::newest(&grasps) {
                             Some(s) => {
@@ -207,9 +208,16 @@ impl GraspService {
                         };
                         if let Some(b) = out {
                             in_flight = matches!(b, Built::Swap { .. });
-                            if ready_tx.send(b).is_err() {
-                                return;
-                            }
+                            pending = Some(b);
+                        }
+                    }
+                    // What the cycle has not taken yet waits here, not in a blocking send, so
+                    // that the thread sees the stop flag whatever the cycle does.
+                    if let Some(b) = pending.take() {
+                        match ready_tx.try_send(b) {
+                            Ok(()) => {}
+                            Err(TrySendError::Full(b)) => pending = Some(b),
+                            Err(TrySendError::Disconnected(_)) => return,
                         }
                     }
                     std::thread::sleep(POLL);
