@@ -141,15 +141,24 @@ fn change_task1(mu: &str, at_ms: u64) -> (f64, f64, f32) {
 }
 
 /// Issue 28's live run, and more: Task 1 planned and guarded at μ 0.35, the friction
-/// lowered (a slip detector's report) to 0.25 at 0.4 s — the issue's case — and at 0.1 s, and
-/// to 0.30 at 0.3 s; each change comes before the robot is committed to the first
+/// lowered (a slip detector's report) to 0.25 at 0.4 s — the issue's case — and to 0.25 and
+/// 0.30 at other times; each change comes before the robot is committed to the first
 /// correction, which the swap therefore makes afresh for the new μ. From the change on, what
 /// the robot commands is clean at the new μ, re-analysed from scratch, and the cube stays on
 /// its plate in rapier at the new μ; the same run without the change is not clean at the new
 /// μ — the swap is what makes it so.
+///
+/// Every 50 ms from 0.1 to 0.45 s at both μ, so that the result is not the luck of one
+/// change time (a swap that composed the new corrections on the old ones ranged from −0.003
+/// to +0.208 over the milliseconds of 0.30–0.35 s).
 #[test]
 fn task1_changed_mid_motion_is_clean_at_the_new_mu_from_then_on() {
-    for (mu, at_ms) in [("0.25", 400), ("0.25", 100), ("0.30", 300)] {
+    let times = [100, 150, 200, 250, 300, 350, 400, 450];
+    let cases = times
+        .iter()
+        .map(|&t| ("0.25", t))
+        .chain(times.iter().map(|&t| ("0.30", t)));
+    for (mu, at_ms) in cases {
         let (worst, unchanged, slide) = change_task1(mu, at_ms);
         assert!(
             unchanged > 0.0,
