@@ -457,6 +457,9 @@ pub struct GuardCycle {
     breaches: Breaches,
     /// The grasp changes dealt with (`PREFIX/grasp`).
     grasp: GraspLog,
+    /// What the grasp swapped in ahead of the next `run` took (ns), held back from its
+    /// budget.
+    swap_ns: i64,
     /// The samples published for the robot's next ticks, by `(t_ns / dt_ns) % STREAM_KEPT`.
     published: [Option<Published>; STREAM_KEPT],
     /// The spacing of the samples in `published` (ns; 0 before the first `Corrected`).
@@ -511,6 +514,7 @@ impl GuardCycle {
             corrections_made: 0,
             breaches: Breaches::default(),
             grasp: GraspLog::default(),
+            swap_ns: 0,
             published: [None; STREAM_KEPT],
             published_dt_ns: 0,
         }
@@ -634,7 +638,7 @@ impl GuardCycle {
 
     /// Swaps the grasp of `swap` in between two cycles (call it before [`GuardCycle::run`]):
     /// the whole horizon is judged against it at once, and that cycle corrects what is now
-    /// unsafe ([`OnlineGuard::swap_grasp`]); `swap` then holds the old model, to be dropped
+    /// unsafe ([`OnlineGuard::swap_grasp`]), within its work budget less what the swap took; `swap` then holds the old model, to be dropped
     /// off the cycle. `seq` and `build_ns` are the message's and its build's, `friction`
     /// whether it is a friction estimate applied, for the log and `Status`. Allocation-free.
     pub fn swap_grasp(
@@ -645,7 +649,10 @@ impl GuardCycle {
         friction: bool,
     ) -> Result<SwapReport, SwapError> {
         let revision = swap.revision();
+        let t = std::time::Instant::now();
         let r = self.guard.swap_grasp(swap);
+        // Held back from this cycle's work budget (the swap comes before `run`).
+        self.swap_ns = i64::try_from(t.elapsed().as_nanos()).unwrap_or(i64::MAX);
         let outcome = match r {
             Ok(rep) => GraspOutcome::Swapped {
                 build_ns,
@@ -995,11 +1002,13 @@ impl GuardCycle {
         status: &mut Status,
     ) -> CycleOutcome {
         // The cycle's budget, less what writing the output has recently cost (it comes last).
+        // ... and less what a grasp swapped in ahead of it took (the same cycle's time).
         let budget = Deadline {
             start: std::time::Instant::now(),
             budget_ns: i64::try_from(self.cfg.budget_ns)
                 .unwrap_or(i64::MAX)
-                .saturating_sub(self.output_cost.0),
+                .saturating_sub(self.output_cost.0)
+                .saturating_sub(std::mem::take(&mut self.swap_ns)),
         };
         let unbounded = self.cfg.budget_ns == 0;
         let budget: &dyn Budget = if unbounded { &Unbounded } else { &budget };

@@ -312,7 +312,12 @@ fn grasp_changes_while_correcting_allocate_nothing() {
     let chain = panda::chain();
     let (gs, _) = Gsfs::build(&g.contacts, &g.gsfs).unwrap();
     let guard = OnlineGuard::new(chain.clone(), g.object(), gs, OnlineOptions::default()).unwrap();
-    let mut cycle = GuardCycle::new(guard, CycleConfig::default());
+    // With the measured work budget: a swap's time is held back from its cycle's budget.
+    let cfg = CycleConfig {
+        budget_ns: MEASURED_BUDGET_US * 1000,
+        ..CycleConfig::default()
+    };
+    let mut cycle = GuardCycle::new(guard, cfg);
     let prefix = format!("sg-noalloc-grasp-{}", std::process::id());
     let svc = GraspService::spawn(
         &prefix,
