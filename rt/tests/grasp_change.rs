@@ -448,3 +448,47 @@ fn a_grasp_thread_whose_results_are_not_taken_stops_when_dropped() {
         "dropping the service did not stop its thread"
     );
 }
+
+/// A grasp change keeps the robot and the guard's settings: a model for another chain or
+/// with other settings is refused by the guard, which keeps its grasp.
+#[test]
+fn a_swap_to_another_robot_or_other_settings_is_refused_and_the_grasp_stays() {
+    use slipguard::online::{GraspSwap, OnlineGuard, SwapError};
+    let (chain, object, gsfs, _) = robot_loop::task_parts(Task::Task1, false);
+    let mut guard = OnlineGuard::new(
+        chain,
+        object.clone(),
+        gsfs.clone(),
+        OnlineOptions::default(),
+    )
+    .unwrap();
+    let fr3 = GuardModel::new(
+        slipguard::robot::fr3::chain(),
+        object.clone(),
+        gsfs.clone(),
+        OnlineOptions::default(),
+    )
+    .unwrap();
+    let mut swap = GraspSwap::new(std::sync::Arc::new(fr3), 1);
+    assert_eq!(guard.swap_grasp(&mut swap), Err(SwapError::OtherChain));
+    let other = GuardModel::new(
+        slipguard::robot::panda::chain(),
+        object,
+        gsfs,
+        OnlineOptions {
+            commit_ns: 5_000_000,
+            ..OnlineOptions::default()
+        },
+    )
+    .unwrap();
+    let mut swap = GraspSwap::new(std::sync::Arc::new(other), 2);
+    assert_eq!(guard.swap_grasp(&mut swap), Err(SwapError::OtherOptions));
+    assert_eq!(guard.grasp_revision(), 0);
+    // A swap that is taken hands the old model back.
+    let running = guard.model().clone();
+    let mut swap = GraspSwap::new(std::sync::Arc::new(running_model()), 3);
+    let r = guard.swap_grasp(&mut swap).unwrap();
+    assert_eq!((guard.grasp_revision(), swap.revision()), (3, 0));
+    assert!(std::sync::Arc::ptr_eq(swap.model(), &running));
+    assert_eq!(r.repredicted, 0, "an empty horizon");
+}

@@ -71,9 +71,12 @@ impl OnlineGuard {
     /// and plan are predicted again, so that the next [`OnlineGuard::step`] corrects what is
     /// now unsafe, as after a replan. A search in progress (a reorientation, a reach not yet
     /// applied) is dropped — it was judged against the old grasp — and the runs a correction
-    /// failed on are tried again; what is already written to the horizon stays and is judged
-    /// like everything else. `swap` then holds the old model, for the caller to drop off the
-    /// cycle. Allocation-free (no drop of a model happens here).
+    /// failed on are tried again. When the robot is not yet committed to any correction (the
+    /// last sample inside the commit window is the plan's, and no slow-down is under way),
+    /// the corrections written for the old grasp are taken back, to be made afresh for the
+    /// new one as a guard started with it would make them; otherwise what is written stays
+    /// and is judged like everything else. `swap` then holds the old model, for the caller
+    /// to drop off the cycle. Allocation-free (no drop of a model happens here).
     pub fn swap_grasp(&mut self, swap: &mut GraspSwap) -> Result<SwapReport, SwapError> {
         if swap.model.chain != self.model.chain {
             return Err(SwapError::OtherChain);
@@ -89,8 +92,12 @@ impl OnlineGuard {
         std::mem::swap(&mut self.grasp_revision, &mut swap.revision);
         self.flush_predictions();
         let free = self.first_free(self.now_ns);
-        let fresh =
-            self.speed.event.is_none() && (free == 0 || !self.ring.modified[self.k(free - 1)]);
+        // The last sample the robot is committed to: the one before `free` (before the
+        // horizon, in the ring's history, when `free` is its first sample).
+        let committed = self.base + free as i64 - 1;
+        let kc = idx(committed);
+        let committed_modified = self.ring.holds(kc, committed) && self.ring.modified[kc];
+        let fresh = self.speed.event.is_none() && !committed_modified;
         if fresh {
             // Nothing the robot has been committed to is corrected yet: the corrections made
             // for the old grasp are taken back and made afresh for the new one, as a guard
