@@ -47,6 +47,7 @@ use slipguard::online::{
 };
 
 use crate::grasp::{Built, GraspEvent, GraspFault, GraspLog, GraspOutcome};
+use crate::kept::Kept;
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION, flags, state};
 
 /// Settings of the cycle.
@@ -451,9 +452,8 @@ pub struct GuardCycle {
     robot_resets: u64,
     /// A one-sample lookahead expanded to a hold (allocated once, `H` samples each).
     hold: (Vec<Joints>, Vec<Joints>, Vec<Joints>),
-    rejections: [Option<Rejection>; REJECTIONS_KEPT],
-    corrections: [Option<OnlineCorrection>; REJECTIONS_KEPT],
-    corrections_made: usize,
+    rejections: Kept<Rejection, REJECTIONS_KEPT>,
+    corrections: Kept<OnlineCorrection, REJECTIONS_KEPT>,
     breaches: Breaches,
     /// The grasp changes dealt with (`PREFIX/grasp`).
     grasp: GraspLog,
@@ -509,9 +509,8 @@ impl GuardCycle {
                 vec![[0.0; DOF]; H],
                 vec![[0.0; DOF]; H],
             ),
-            rejections: [None; REJECTIONS_KEPT],
-            corrections: [None; REJECTIONS_KEPT],
-            corrections_made: 0,
+            rejections: Kept::default(),
+            corrections: Kept::default(),
             breaches: Breaches::default(),
             grasp: GraspLog::default(),
             swap_ns: 0,
@@ -629,11 +628,7 @@ impl GuardCycle {
 
     /// The kept rejections, oldest first.
     pub fn rejections(&self) -> impl Iterator<Item = &Rejection> {
-        let start = (self.rejected as usize) % REJECTIONS_KEPT;
-        self.rejections[start..]
-            .iter()
-            .chain(&self.rejections[..start])
-            .flatten()
+        self.rejections.iter()
     }
 
     /// Swaps the grasp of `swap` in between two cycles (call it before [`GuardCycle::run`]):
@@ -711,11 +706,7 @@ impl GuardCycle {
 
     /// The corrections made (the last [`REJECTIONS_KEPT`]), oldest first.
     pub fn corrections(&self) -> impl Iterator<Item = &OnlineCorrection> {
-        let start = self.corrections_made % REJECTIONS_KEPT;
-        self.corrections[start..]
-            .iter()
-            .chain(&self.corrections[..start])
-            .flatten()
+        self.corrections.iter()
     }
 
     /// The guard's clock for this cycle (ns): the robot's. The robot's controller owns
@@ -750,17 +741,12 @@ impl GuardCycle {
     }
 
     fn reject(&mut self, source: Source, seq: u64, fault: InputFault) {
-        if let Some(slot) = self
-            .rejections
-            .get_mut((self.rejected as usize) % REJECTIONS_KEPT)
-        {
-            *slot = Some(Rejection {
-                cycle: self.cycle,
-                source,
-                seq,
-                fault,
-            });
-        }
+        self.rejections.push(Rejection {
+            cycle: self.cycle,
+            source,
+            seq,
+            fault,
+        });
         self.rejected += 1;
     }
 
@@ -1050,13 +1036,8 @@ impl GuardCycle {
             // predicts (it corrects from the first cycle a robot is there).
             if self.js.cycle > 0 {
                 let r = self.guard.step_within(now, budget);
-                if let Some(c) = r.last_correction
-                    && let Some(slot) = self
-                        .corrections
-                        .get_mut(self.corrections_made % REJECTIONS_KEPT)
-                {
-                    *slot = Some(c);
-                    self.corrections_made += 1;
+                if let Some(c) = r.last_correction {
+                    self.corrections.push(c);
                 }
                 report = Some(r);
             }

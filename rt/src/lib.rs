@@ -6,6 +6,7 @@
 pub mod cycle;
 pub mod grasp;
 pub mod ipc;
+pub mod kept;
 pub mod messages;
 pub mod realtime;
 pub mod robot;

@@ -97,6 +97,13 @@ fn object_poses(run: &Run) -> Vec<slipguard::spatial::Pose> {
         .collect()
 }
 
+/// Task 1 guarded at μ 0.35 with no change, played once per test binary (the run every
+/// change is compared with; it is deterministic).
+fn unchanged_task1() -> &'static Run {
+    static RUN: std::sync::OnceLock<Run> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| play_task1(None))
+}
+
 /// Plays Task 1 (planned and guarded at μ 0.35) with the grasp changed to `mu` at `at_ms`
 /// of the plan, and the same run without the change; returns the worst margin at `mu` of
 /// what the robot commanded from the change on, with and without it, and the rapier slide
@@ -118,11 +125,11 @@ fn change_task1(mu: &str, at_ms: u64) -> (f64, f64, f32) {
             .into_iter()
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let unchanged = play_task1(None);
+    let unchanged = unchanged_task1();
     let poses = object_poses(&run);
     let mu_f: f32 = mu.parse().unwrap();
     let slide = slipguard_test_support::plate_slide(&poses[at..], mu_f, 1e-3);
-    let (w, w0) = (worst(&run), worst(&unchanged));
+    let (w, w0) = (worst(&run), worst(unchanged));
     println!(
         "grasp change to μ {mu} at {at_ms} ms: worst margin at {mu} from then on {w:+.4} (without the change {w0:+.4}); \
          {} corrections, {:.1} ms added, ends {:.1e} rad off; rapier from the change on at {mu}: {:.2} mm",
@@ -294,7 +301,7 @@ fn a_bad_grasp_message_is_refused_naming_the_field_and_the_old_grasp_stays() {
         friction: false,
     };
     let run = play_task1(Some((400, refusal)));
-    let plain = play_task1(None);
+    let plain = unchanged_task1();
     assert_eq!(run.grasp_revision, 0, "the grasp file's grasp stays");
     assert_eq!(
         run.executed.positions(),
@@ -381,6 +388,13 @@ fn a_friction_estimate_lowers_the_grasp_in_force_and_the_run_is_clean_at_its_bot
     );
     assert_eq!(
         lowered(&file, &estimate(0, n, 0.27, -0.01), 0),
+        Err(GraspFault::Negative {
+            field: Field::Sigma(0),
+            value: -0.01
+        })
+    );
+    assert_eq!(
+        lowered(&file, &estimate(0, n, 0.27, f64::INFINITY), 0),
         Err(GraspFault::NotFinite {
             field: Field::Sigma(0)
         })

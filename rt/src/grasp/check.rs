@@ -70,6 +70,14 @@ pub enum GraspFault {
         /// Its top.
         hi: f64,
     },
+    /// A value that must be ≥ 0 is negative.
+    #[error("{field} is {value}, expected a value ≥ 0")]
+    Negative {
+        /// e.g. a friction estimate's `sigma[k]`.
+        field: Field,
+        /// Its value.
+        value: f64,
+    },
     /// A normal force is not > 0 (or `+∞`).
     #[error("{field} is {value}, expected a force > 0 N (inf: a resting contact)")]
     NormalForce {
@@ -376,7 +384,7 @@ pub fn grasp_message(spec: &GraspSpec, revision: u64) -> Result<Grasp, GraspFaul
 /// The grasp `current` (revision `in_force`) with what the friction estimate `est` learned:
 /// each contact's `mu` range bottom lowered to `mu − 2·sigma` where that is lower (never
 /// raised; the top stays). `Ok(None)`: nothing lower than in force. Refused: another layout
-/// version or grasp, another contact count, a value not finite or `sigma < 0`, a bottom that
+/// version or grasp, another contact count, a value not finite, `sigma < 0`, a bottom that
 /// would be ≤ 0.
 pub fn lowered(
     current: &Grasp,
@@ -420,9 +428,15 @@ pub fn lowered(
                 field: Field::Mu(k),
             });
         }
-        if !(sigma.is_finite() && sigma >= 0.0) {
+        if !sigma.is_finite() {
             return Err(GraspFault::NotFinite {
                 field: Field::Sigma(k),
+            });
+        }
+        if sigma < 0.0 {
+            return Err(GraspFault::Negative {
+                field: Field::Sigma(k),
+                value: sigma,
             });
         }
         let lo = mu - 2.0 * sigma;

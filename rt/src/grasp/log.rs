@@ -2,6 +2,7 @@
 //! sidecar's statistics).
 
 use super::check::GraspFault;
+use crate::kept::Kept;
 
 /// Grasp events a [`GraspLog`] keeps (the oldest are overwritten).
 pub const GRASP_EVENTS_KEPT: usize = 16;
@@ -40,25 +41,12 @@ pub enum GraspOutcome {
 /// The grasp changes a cycle has seen: the last [`GRASP_EVENTS_KEPT`], the build time of
 /// the grasp in force and the refusals (for `Status`). Fixed size: recording allocates
 /// nothing.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct GraspLog {
-    events: [Option<GraspEvent>; GRASP_EVENTS_KEPT],
-    n: usize,
+    events: Kept<GraspEvent, GRASP_EVENTS_KEPT>,
     build_ns: u64,
     refused: u64,
     estimates: u64,
-}
-
-impl Default for GraspLog {
-    fn default() -> Self {
-        Self {
-            events: [None; GRASP_EVENTS_KEPT],
-            n: 0,
-            build_ns: 0,
-            refused: 0,
-            estimates: 0,
-        }
-    }
 }
 
 impl GraspLog {
@@ -75,19 +63,12 @@ impl GraspLog {
             }
             GraspOutcome::Refused(_) => self.refused += 1,
         }
-        if let Some(slot) = self.events.get_mut(self.n % GRASP_EVENTS_KEPT) {
-            *slot = Some(event);
-        }
-        self.n += 1;
+        self.events.push(event);
     }
 
     /// The kept events, oldest first.
     pub fn events(&self) -> impl Iterator<Item = &GraspEvent> {
-        let start = self.n % GRASP_EVENTS_KEPT;
-        self.events[start..]
-            .iter()
-            .chain(&self.events[..start])
-            .flatten()
+        self.events.iter()
     }
 
     /// How long building the grasp in force took (ns; 0 for the grasp file).

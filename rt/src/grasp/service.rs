@@ -99,13 +99,11 @@ impl Builder {
         };
         let result = match result {
             Ok(None) => return None,
-            Ok(Some(m)) => build_swap(&m, &self.running, &self.opts).map(|s| (s, m)),
+            Ok(Some(m)) => {
+                build_swap(&m, &self.running, &self.opts).inspect(|_| self.current = Some(m))
+            }
             Err(e) => Err(e),
         };
-        let result = result.map(|(swap, m)| {
-            self.current = Some(m);
-            swap
-        });
         Some(built(result, self.in_force, est.seq, start, true))
     }
 }
