@@ -1,0 +1,88 @@
+//! What the Franka Control Interface does with setpoints it did not receive: the lost ticks
+//! it bridges and the extrapolation it checks the next setpoint against.
+
+use super::*;
+
+/// The most ticks in a row the control box extrapolates: at the 20th lost command in a row
+/// it stops the motion (`communication_constraints_violation`, libfranka's
+/// `docs/overview.rst`), so a longer gap ends no motion that goes on.
+pub const MAX_LOST_TICKS: u64 = 19;
+
+/// The commanded positions as a Franka control box differences them: the last command and
+/// its first and second backward differences over one tick (libfranka's FCI; franka-sim's
+/// `limits/differencing.py` does the same). A command is judged by the three differences it
+/// makes with this history (velocity, acceleration, jerk against the joint limits), and a
+/// lost one is replaced by extrapolating the history at frozen acceleration.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct FciHistory {
+    /// The last command (rad).
+    pub(super) q: Joints,
+    /// Its first backward difference (rad/s).
+    pub(super) v: Joints,
+    /// Its second backward difference (rad/s²).
+    pub(super) a: Joints,
+    /// Whether there is a history (a first command has been recorded).
+    pub(super) seeded: bool,
+}
+
+impl FciHistory {
+    /// Records the command `s[0]` executed one tick (`dt_ns`) after the last. The first
+    /// command seeds the differences from the state's own velocity and acceleration (zero
+    /// for a robot at rest, where a libfranka motion starts).
+    pub(super) fn advance(&mut self, s: &[Joints; 3], dt_ns: u64) {
+        let h = dt_ns as f64 * 1e-9;
+        let [q, dq, ddq] = s;
+        let seeded = self.seeded;
+        let hist = self.q.iter_mut().zip(&mut self.v).zip(&mut self.a);
+        for (((hq, hv), ha), ((q, dq), ddq)) in hist.zip(q.iter().zip(dq).zip(ddq)) {
+            if seeded {
+                let v = (q - *hq) / h;
+                *ha = (v - *hv) / h;
+                *hv = v;
+            } else {
+                // The backward difference of a smooth motion is its velocity half a tick ago.
+                *hv = dq - 0.5 * h * ddq;
+                *ha = *ddq;
+            }
+            *hq = *q;
+        }
+        self.seeded = true;
+    }
+
+    /// The command the control box substitutes for a lost one after `last` (the state one
+    /// tick of `h` s earlier): velocity advanced by the frozen acceleration, then position by
+    /// the velocity (`v += a·h; q += v·h`), recorded as the history. Returned as a state
+    /// (the quadratic's velocity at the sample, and its acceleration).
+    pub(super) fn extrapolate(&mut self, last: &[Joints; 3], h: f64) -> [Joints; 3] {
+        if !self.seeded {
+            self.advance(last, (h * 1e9) as u64);
+        }
+        let [mut q, mut dq, mut ddq] = [[0.0; DOF]; 3];
+        let hist = self.q.iter_mut().zip(&mut self.v).zip(&self.a);
+        for (((hq, hv), ha), ((q, dq), ddq)) in hist.zip(q.iter_mut().zip(&mut dq).zip(&mut ddq)) {
+            *hv += ha * h;
+            *hq += *hv * h;
+            *q = *hq;
+            *dq = *hv + 0.5 * h * ha;
+            *ddq = *ha;
+        }
+        [q, dq, ddq]
+    }
+
+    /// Whether the command `q` one tick after the history passes the control box's checks:
+    /// per joint, the first, second and third backward differences within `f`'s velocity,
+    /// acceleration and jerk limits (to rounding).
+    pub(super) fn accepts(&self, q: &Joints, f: &Follower) -> bool {
+        if !self.seeded {
+            return true;
+        }
+        let h = f.dt_ns as f64 * 1e-9;
+        let within = |x: f64, lim: f64| x.abs() <= lim * (1.0 + 1e-6) + 1e-9;
+        (0..DOF).all(|k| {
+            let v = (q[k] - self.q[k]) / h;
+            let a = (v - self.v[k]) / h;
+            let j = (a - self.a[k]) / h;
+            within(v, f.v[k]) && within(a, f.a[k]) && within(j, f.j[k])
+        })
+    }
+}
