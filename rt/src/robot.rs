@@ -36,6 +36,14 @@ use slipguard::robot::JointLimits;
 use crate::ipc::{self, IpcError, RobotPorts};
 use crate::messages::{Corrected, DOF, H, JointState, Lookahead, Status, VERSION};
 
+mod clock;
+mod error;
+mod node;
+
+use clock::PlanClock;
+pub use error::{CorrectedFault, RobotError};
+pub use node::{Inject, NoFaults, RobotNode};
+
 /// Samples the lookahead starts before the robot's plan position: the lag is read from the
 /// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes it grow.
 pub const LAG_SLACK: u64 = 10;
@@ -72,51 +80,6 @@ impl Default for RobotOptions {
             lookahead_slack: LAG_SLACK,
         }
     }
-}
-
-/// Why a `Corrected` was not taken.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum CorrectedFault {
-    /// Another layout version.
-    #[error("version is {0}, expected {VERSION}")]
-    Version(u32),
-    /// `len` is 0 or past the capacity.
-    #[error("len is {0}, expected 1 to {H}")]
-    Length(u32),
-    /// `seq` did not increase (the guard's publisher restarted when it is smaller: taken).
-    #[error("seq went from {last} to {found}")]
-    Sequence {
-        /// The last taken.
-        last: u64,
-        /// This one.
-        found: u64,
-    },
-    /// A value fails the checks (non-finite, past a joint limit, zero step).
-    #[error("{0}")]
-    Value(slipguard::online::InputFault),
-    /// It answers a lookahead this robot did not send (`source_seq` outside its own): a
-    /// robot before it, or garbage.
-    #[error("source_seq {source_seq} is not one of this robot's lookaheads (from {first})")]
-    NotOurs {
-        /// What the message says.
-        source_seq: u64,
-        /// This robot's first lookahead `seq`.
-        first: u64,
-    },
-    /// `lag_ns` is negative or past [`MAX_LAG_NS`].
-    #[error("lag_ns is {0}, expected 0 to {MAX_LAG_NS}")]
-    Lag(i64),
-}
-
-/// Why a robot side cannot be built.
-#[derive(Debug, thiserror::Error)]
-pub enum RobotError {
-    /// The plan or the options are unusable.
-    #[error("{0}")]
-    Plan(String),
-    /// Shared memory could not be set up.
-    #[error("shared memory: {0}")]
-    Ipc(#[from] IpcError),
 }
 
 /// What the robot side did so far (`#[repr(C)]`: `slipguard_robot_stats` in the C header).
@@ -158,46 +121,6 @@ pub struct RobotStats {
 /// Task 2), which is rest by any physical measure (one tick at 1e-4 rad/s² moves a joint
 /// 5e-11 rad) and must not make the lookahead shrink to the plan's end.
 pub const AT_REST: [f64; 2] = [1e-6, 1e-4];
-
-/// The plan on the plan clock.
-#[derive(Debug)]
-struct PlanClock {
-    q: Vec<Joints>,
-    dq: Vec<Joints>,
-    ddq: Vec<Joints>,
-    dt_ns: u64,
-    /// Wall time of the plan's t = 0 (ns).
-    t_plan_ns: u64,
-    /// The lag followed (ns).
-    lag_ns: u64,
-}
-
-impl PlanClock {
-    /// The plan sample index the robot is at at the robot's time `t_ns`.
-    fn index(&self, t_ns: u64) -> usize {
-        let k = t_ns
-            .saturating_sub(self.t_plan_ns)
-            .saturating_sub(self.lag_ns)
-            / self.dt_ns.max(1);
-        usize::try_from(k)
-            .unwrap_or(usize::MAX)
-            .min(self.q.len().saturating_sub(1))
-    }
-
-    /// The plan's state at the robot's time `t_ns` (its first pose, at rest, before it starts).
-    fn at(&self, t_ns: u64) -> [Joints; 3] {
-        let start = self.t_plan_ns.saturating_add(self.lag_ns);
-        let k = self.index(t_ns);
-        match (self.q.get(k), self.dq.get(k), self.ddq.get(k)) {
-            (Some(q), Some(dq), Some(ddq)) if t_ns >= start => [*q, *dq, *ddq],
-            _ => [
-                self.q.first().copied().unwrap_or([0.0; DOF]),
-                [0.0; DOF],
-                [0.0; DOF],
-            ],
-        }
-    }
-}
 
 use crate::cycle::corrected_view as view;
 
@@ -638,115 +561,3 @@ impl RobotSide {
         true
     }
 }
-
-/// A [`RobotSide`] on the guard's iceoryx2 services.
-pub struct RobotNode {
-    /// The robot side.
-    pub side: RobotSide,
-    ports: RobotPorts,
-    /// Received `Corrected` messages.
-    pub corrected_received: u64,
-    /// The guard's last status (state, corrections), if any.
-    pub last_status: Option<Status>,
-    /// Ticks run.
-    ticks: u64,
-}
-
-impl std::fmt::Debug for RobotNode {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RobotNode")
-            .field("side", &self.side)
-            .finish()
-    }
-}
-
-impl RobotNode {
-    /// Opens the services under `prefix` as node `node_name` for `side`.
-    pub fn open(side: RobotSide, prefix: &str, node_name: &str) -> Result<Self, RobotError> {
-        Ok(Self {
-            side,
-            ports: RobotPorts::open(prefix, node_name)?,
-            corrected_received: 0,
-            last_status: None,
-            ticks: 0,
-        })
-    }
-
-    /// Whether a guard status has arrived (without consuming anything else).
-    pub fn guard_seen(&mut self) -> bool {
-        if let Some(s) = ipc::newest(&self.ports.status) {
-            self.last_status = Some(*s.payload());
-            self.side.take_status(s.payload());
-        }
-        self.last_status.is_some()
-    }
-
-    /// One tick at the robot's time `t_ns`: takes the newest `Corrected` and `Status`, picks the
-    /// setpoint, publishes the joint state (the setpoint) and the lookahead. Returns the
-    /// setpoint.
-    pub fn tick(&mut self, t_ns: u64) -> Setpoint {
-        self.tick_with(t_ns, &mut NoFaults)
-    }
-
-    /// [`RobotNode::tick`] with faults injected by `inject` (commissioning and tests: what
-    /// the guard and this library do when a message is corrupted).
-    pub fn tick_with(&mut self, t_ns: u64, inject: &mut dyn Inject) -> Setpoint {
-        if let Some(c) = ipc::newest(&self.ports.corrected) {
-            self.corrected_received += 1;
-            if inject.corrupts_corrected(t_ns) {
-                let mut copy = Box::new(*c.payload());
-                inject.corrupt_corrected(&mut copy);
-                let _ = self.side.take_corrected(&copy, t_ns);
-            } else {
-                let _ = self.side.take_corrected(c.payload(), t_ns);
-            }
-        }
-        if let Some(s) = ipc::newest(&self.ports.status) {
-            self.last_status = Some(*s.payload());
-            self.side.take_status(s.payload());
-        }
-        let sp = self.side.tick(t_ns);
-        let side = &mut self.side;
-        let _ = ipc::publish(&self.ports.joint_state, |m: &mut JointState| {
-            side.write_joint_state(t_ns, &sp, m);
-            inject.joint_state(t_ns, m);
-        });
-        if inject.sends_lookahead(t_ns) {
-            let _ = ipc::publish(&self.ports.lookahead, |m: &mut Lookahead| {
-                side.write_lookahead(t_ns, m);
-                inject.lookahead(t_ns, m);
-            });
-        }
-        self.ticks += 1;
-        if self.ticks.is_multiple_of(EXECUTING_EVERY_TICKS)
-            && let Some(e) = self.side.executing()
-        {
-            let _ = ipc::publish_copy(&self.ports.executing, e);
-        }
-        sp
-    }
-}
-
-/// Faults a [`RobotNode`] injects into its messages (every method defaults to none).
-pub trait Inject {
-    /// Whether the `Corrected` received at `t_ns` is to be corrupted (it is then copied).
-    fn corrupts_corrected(&mut self, _t_ns: u64) -> bool {
-        false
-    }
-    /// Corrupts a copy of the received `Corrected`.
-    fn corrupt_corrected(&mut self, _c: &mut Corrected) {}
-    /// Edits the joint state about to be sent at `t_ns`.
-    fn joint_state(&mut self, _t_ns: u64, _m: &mut JointState) {}
-    /// Whether a lookahead is sent at `t_ns`.
-    fn sends_lookahead(&mut self, _t_ns: u64) -> bool {
-        true
-    }
-    /// Edits the lookahead about to be sent at `t_ns`.
-    fn lookahead(&mut self, _t_ns: u64, _m: &mut Lookahead) {}
-}
-
-/// No faults.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoFaults;
-
-impl Inject for NoFaults {}

@@ -12,6 +12,12 @@ use crate::robot::ik::{IkOptions, IkSolver};
 use crate::robot::{Chain, ChainError};
 use crate::trajectory::{JointTrajectory, TrajectoryError, first_derivative, hermite5};
 
+mod scaled;
+mod series;
+
+pub use scaled::{time_scaled, uniform_slowdown};
+use series::*;
+
 /// Settings of the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GuardOptions {
@@ -153,156 +159,6 @@ pub enum GuardError {
     /// The corrected samples do not make a trajectory.
     #[error("the corrected trajectory: {0}")]
     Trajectory(#[from] TrajectoryError),
-}
-
-/// The margin of every sample of `t`, predicted one at a time (no series kept: a long
-/// trajectory's predictions would cost far more memory than its margins).
-fn margin_series(
-    p: &mut Predictor,
-    gsfs: &Gsfs,
-    t: &JointTrajectory,
-) -> Result<MarginSeries, GuardError> {
-    let mut margins = Vec::with_capacity(t.len());
-    for s in t.samples() {
-        let pr = p.predict(s.q, s.dq, s.ddq)?;
-        margins.push(gsfs.margin(&pr.wrench));
-    }
-    Ok(MarginSeries::from_margins(margins, t.t0(), t.dt()))
-}
-
-/// Predicts the samples `range` of `(q, dq, ddq)` again into `m`.
-fn predict_range(
-    p: &mut Predictor,
-    gsfs: &Gsfs,
-    (q, dq, ddq): (&[f64], &[f64], &[f64]),
-    m: &mut [f64],
-    range: std::ops::RangeInclusive<usize>,
-) -> Result<(), GuardError> {
-    let dof = p.chain().dof();
-    for i in range {
-        let row = i * dof..(i + 1) * dof;
-        let (Some(a), Some(b), Some(c), Some(out)) = (
-            q.get(row.clone()),
-            dq.get(row.clone()),
-            ddq.get(row),
-            m.get_mut(i),
-        ) else {
-            return Err(GuardError::SampleOutside {
-                index: i,
-                len: m.len(),
-            });
-        };
-        let pr = p.predict(a, b, c)?;
-        *out = gsfs.margin(&pr.wrench);
-    }
-    Ok(())
-}
-
-/// A copy of `x` with 1 % spare capacity: room for the samples local slow-downs add, so that
-/// a long trajectory's buffers are not reallocated (which doubles them) when they grow.
-fn with_slack(x: &[f64]) -> Vec<f64> {
-    let mut v = Vec::with_capacity(x.len() + x.len() / 100 + 64);
-    v.extend_from_slice(x);
-    v
-}
-
-/// Replaces `range` of `v` by `new`, growing the capacity by what is needed plus 1 %
-/// (not doubling) when it must grow.
-fn splice(v: &mut Vec<f64>, range: std::ops::Range<usize>, new: &[f64]) {
-    let grow = new.len().saturating_sub(range.len());
-    if v.len() + grow > v.capacity() {
-        v.reserve_exact(grow + v.len() / 100);
-    }
-    v.splice(range, new.iter().copied());
-}
-
-/// Samples `lo..lo + len` of the trajectory as they were before a violation's first
-/// correction, grown as its corrections reach further (every sample outside is unchanged
-/// since, so it can be copied when the range grows).
-#[derive(Debug, Default)]
-struct Snapshot {
-    lo: usize,
-    q: Vec<f64>,
-    dq: Vec<f64>,
-    ddq: Vec<f64>,
-    m: Vec<f64>,
-    /// Corrections made before the violation.
-    corrections: usize,
-    /// Joints per sample.
-    dof: usize,
-    /// False once something that shifts samples (a slow-down) happened since.
-    valid: bool,
-}
-
-impl Snapshot {
-    /// Starts empty for a new violation, after `corrections` earlier corrections.
-    fn start(&mut self, corrections: usize, dof: usize) {
-        self.dof = dof;
-        self.m.clear();
-        self.q.clear();
-        self.dq.clear();
-        self.ddq.clear();
-        self.corrections = corrections;
-        self.valid = true;
-    }
-
-    fn invalidate(&mut self) {
-        self.valid = false;
-    }
-
-    /// True when it can be restored and there is something to undo.
-    fn holds(&self) -> bool {
-        self.valid && !self.m.is_empty()
-    }
-
-    /// Grows the saved range to cover samples `lo..=hi` of the current state.
-    fn cover(&mut self, (q, dq, ddq, m): (&[f64], &[f64], &[f64], &[f64]), lo: usize, hi: usize) {
-        if !self.valid || hi >= m.len() || lo > hi {
-            return;
-        }
-        if self.m.is_empty() {
-            self.lo = lo;
-            self.q
-                .extend_from_slice(&q[lo * self.dof..(hi + 1) * self.dof]);
-            self.dq
-                .extend_from_slice(&dq[lo * self.dof..(hi + 1) * self.dof]);
-            self.ddq
-                .extend_from_slice(&ddq[lo * self.dof..(hi + 1) * self.dof]);
-            self.m.extend_from_slice(&m[lo..=hi]);
-            return;
-        }
-        let end = self.lo + self.m.len(); // one past the saved range
-        if lo < self.lo {
-            let (a, b) = (lo, self.lo);
-            self.q
-                .splice(0..0, q[a * self.dof..b * self.dof].iter().copied());
-            self.dq
-                .splice(0..0, dq[a * self.dof..b * self.dof].iter().copied());
-            self.ddq
-                .splice(0..0, ddq[a * self.dof..b * self.dof].iter().copied());
-            self.m.splice(0..0, m[a..b].iter().copied());
-            self.lo = lo;
-        }
-        if hi >= end {
-            self.q
-                .extend_from_slice(&q[end * self.dof..(hi + 1) * self.dof]);
-            self.dq
-                .extend_from_slice(&dq[end * self.dof..(hi + 1) * self.dof]);
-            self.ddq
-                .extend_from_slice(&ddq[end * self.dof..(hi + 1) * self.dof]);
-            self.m.extend_from_slice(&m[end..=hi]);
-        }
-    }
-
-    /// Writes the saved samples back; returns the first of them.
-    fn restore(&self, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64], m: &mut [f64]) -> usize {
-        let (lo, n, d) = (self.lo, self.m.len(), self.dof);
-        q[lo * d..(lo + n) * d].copy_from_slice(&self.q);
-        dq[lo * d..(lo + n) * d].copy_from_slice(&self.dq);
-        ddq[lo * d..(lo + n) * d].copy_from_slice(&self.ddq);
-        m[lo..lo + n].copy_from_slice(&self.m);
-        lo
-    }
 }
 
 /// What one reorientation step needs besides the trajectory.
@@ -667,52 +523,4 @@ pub fn optimize(
         margins,
         margins_before,
     })
-}
-
-/// The paper's fallback: `traj` slowed down uniformly by the smallest factor in steps of
-/// 0.05 from 1.05 up to 4 ([`time_scaled`]) that makes every sample safe by `safety`, with
-/// that factor; `None` when none does.
-pub fn uniform_slowdown(
-    predictor: &mut Predictor,
-    gsfs: &Gsfs,
-    traj: &JointTrajectory,
-    safety: f64,
-) -> Result<Option<(f64, JointTrajectory)>, GuardError> {
-    for step in 1..=60 {
-        let factor = 1.0 + 0.05 * step as f64;
-        let slowed = time_scaled(traj, factor)?;
-        let ms = margin_series(predictor, gsfs, &slowed)?;
-        if ms.margins.iter().all(|&x| x <= -safety) {
-            return Ok(Some((factor, slowed)));
-        }
-    }
-    Ok(None)
-}
-
-/// `traj` slowed down by `factor`: `q_s(t) = q(t / factor)`, resampled at the same step by
-/// quintic Hermite interpolation of each joint's position, velocity and acceleration (exact
-/// for quintics, C2 across samples). An error, not the unscaled input, when the samples do
-/// not make a trajectory (a `factor` that is not finite and ≥ 1 can leave too few).
-pub fn time_scaled(
-    traj: &JointTrajectory,
-    factor: f64,
-) -> Result<JointTrajectory, TrajectoryError> {
-    let dt = traj.dt();
-    let n = ((traj.duration() * factor) / dt).round() as usize + 1;
-    let dof = traj.dof();
-    let (q, dq, ddq) = (traj.positions(), traj.velocities(), traj.accelerations());
-    let last = traj.len() - 1;
-    let mut out = Vec::with_capacity(n * dof);
-    for i in 0..n {
-        let u = (i as f64 * dt / factor) / dt; // original sample coordinate
-        let k = (u.floor() as usize).min(last.saturating_sub(1));
-        let s = (u - k as f64).clamp(0.0, 1.0);
-        for j in 0..dof {
-            let at = |i: usize| (q[i * dof + j], dq[i * dof + j], ddq[i * dof + j]);
-            out.push(hermite5(at(k), at(k + 1), dt, s).0);
-        }
-    }
-    let dqs = first_derivative(&out, dof, dt);
-    let ddqs = first_derivative(&dqs, dof, dt);
-    JointTrajectory::new(traj.t0(), dt, dof, out, Some(dqs), Some(ddqs))
 }

@@ -12,6 +12,14 @@ use rsruckig::prelude::*;
 
 use crate::robot::JointLimits;
 
+mod error;
+mod limits;
+mod options;
+
+pub use error::{Infeasibility, QuietErrors, RetimeError, RuckigFailure};
+use limits::*;
+pub use options::{HoldWindow, RetimeOptions, Window};
+
 /// Joints of the re-timed chain, [`crate::robot::DOF`] (the Panda; 7-joint URDF chains
 /// alike); a 6-joint chain is carried in these 7 slots with a phantom seventh joint that
 /// never moves.
@@ -19,162 +27,6 @@ pub use crate::robot::DOF;
 
 /// The fewest joints a re-timed chain may have (a 6-joint arm, e.g. a UR5e).
 pub const MIN_DOF: usize = 6;
-
-/// Settings, with the defaults of [`RetimeOptions::default`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RetimeOptions {
-    /// Fraction of the velocity, acceleration and jerk limits the segments may use
-    /// (default 0.9).
-    pub limit_factor: f64,
-    /// Half-width of the first window tried around a violation (s, default 0.25).
-    pub half_window: f64,
-    /// Largest half-width tried before giving up (s, default 2.0).
-    pub max_half_window: f64,
-}
-
-impl Default for RetimeOptions {
-    fn default() -> Self {
-        Self {
-            limit_factor: 0.9,
-            half_window: 0.25,
-            max_half_window: 2.0,
-        }
-    }
-}
-
-/// A window of samples: `start < slip < end`; samples `start` and `end` keep their state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Window {
-    /// First sample of the window (unchanged).
-    pub start: usize,
-    /// The corrected sample.
-    pub slip: usize,
-    /// Last sample of the window (unchanged).
-    pub end: usize,
-}
-
-/// A window whose middle holds a constant offset: `start < hold_start ≤ hold_end < end`;
-/// samples `start` and `end` keep their state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct HoldWindow {
-    /// First sample of the window (unchanged).
-    pub start: usize,
-    /// First sample at the full offset.
-    pub hold_start: usize,
-    /// Last sample at the full offset.
-    pub hold_end: usize,
-    /// Last sample of the window (unchanged).
-    pub end: usize,
-}
-
-/// Why a window could not be re-timed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum RetimeError {
-    /// Not a seven-joint trajectory, or a window outside it.
-    #[error("re-timing needs a {DOF}-joint trajectory and a window inside it")]
-    Shape,
-    /// Ruckig found no profile (or only a longer one) within the limits.
-    #[error(
-        "no jerk-limited segment of {duration:.3} s reaches the target within the limits ({reason})"
-    )]
-    Infeasible {
-        /// Requested duration (s).
-        duration: f64,
-        /// Why.
-        reason: Infeasibility,
-    },
-}
-
-/// Why a segment is infeasible. `Copy`, so that the real-time cycle can carry it without
-/// allocating.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Infeasibility {
-    /// The original motion leaves no velocity, acceleration or jerk headroom on this joint
-    /// (1-based).
-    NoHeadroom(usize),
-    /// The correction would take this joint (1-based) past a position limit.
-    PositionLimit(usize),
-    /// The fastest profile within the limits takes this long (s).
-    Slower(f64),
-    /// Ruckig found no profile; what it said.
-    NoProfile(RuckigFailure),
-}
-
-/// What Ruckig said when it found no profile. `Copy` (no message: the real-time path's
-/// [`QuietErrors`] formats none), so that a cycle carries it without allocating.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RuckigFailure {
-    /// A result code other than `Working` and `Finished`: rsruckig's `RuckigResult` as its
-    /// integer, Ruckig's own codes (−1 unclassified, −100 invalid input, −101 trajectory
-    /// duration, −102 positional limits, −104 zero limits, −110 extreme-time calculation,
-    /// −111 synchronisation calculation).
-    Code(i32),
-    /// Ruckig's input validation rejected the input.
-    Validation,
-    /// Ruckig's calculator failed.
-    Calculator,
-}
-
-impl RuckigFailure {
-    /// The failure of one `calculate` call's result; `None` when it found a profile.
-    pub fn of(r: Result<RuckigResult, RuckigError>) -> Option<Self> {
-        match r {
-            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => None,
-            Ok(code) => Some(Self::Code(code as i32)),
-            Err(RuckigError::ValidationError(_)) => Some(Self::Validation),
-            Err(RuckigError::CalculatorError(_)) => Some(Self::Calculator),
-        }
-    }
-}
-
-impl std::fmt::Display for RuckigFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Code(c) => {
-                let what = match c {
-                    -1 => "unclassified error",
-                    -100 => "invalid input",
-                    -101 => "the duration exceeds its numerical limits",
-                    -102 => "no profile within the position limits",
-                    -104 => "a conflict with zero limits",
-                    -110 => "the extreme-time calculation failed",
-                    -111 => "the synchronisation calculation failed",
-                    _ => "an unknown code",
-                };
-                write!(f, "Ruckig result {c}: {what}")
-            }
-            Self::Validation => write!(f, "Ruckig rejected the input"),
-            Self::Calculator => write!(f, "Ruckig's calculation failed"),
-        }
-    }
-}
-
-impl std::fmt::Display for Infeasibility {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::NoHeadroom(j) => write!(f, "the original motion leaves no headroom on joint {j}"),
-            Self::PositionLimit(j) => write!(f, "joint {j} would pass a position limit"),
-            Self::Slower(t) => write!(f, "the fastest profile takes {t:.3} s"),
-            Self::NoProfile(why) => write!(f, "Ruckig found no profile: {why}"),
-        }
-    }
-}
-
-/// Ruckig's error handler for the real-time path: reports the failure kind with an empty
-/// message, so that a failing call allocates nothing (with the vendored rsruckig, which
-/// formats a message only when a handler asks; `vendor/rsruckig/README.slipguard.md`).
-#[derive(Debug, Default, Clone, Copy)]
-pub struct QuietErrors;
-
-impl RuckigErrorHandler for QuietErrors {
-    fn handle_validation_error(_message: std::fmt::Arguments<'_>) -> Result<(), RuckigError> {
-        Err(RuckigError::ValidationError(String::new()))
-    }
-
-    fn handle_calculator_error(_message: std::fmt::Arguments<'_>) -> Result<(), RuckigError> {
-        Err(RuckigError::CalculatorError(String::new()))
-    }
-}
 
 /// The Ruckig generator and its buffers.
 pub struct Retimer {
@@ -210,85 +62,6 @@ type Room = (
 );
 
 type State<'a> = (&'a [f64; DOF], &'a [f64; DOF], &'a [f64; DOF]);
-
-/// The joint limits as fixed arrays, packed once when the re-timer is made.
-#[derive(Debug, Clone, Copy)]
-struct LimitArrays {
-    q_min: [f64; DOF],
-    q_max: [f64; DOF],
-    dq_max: [f64; DOF],
-    ddq_max: [f64; DOF],
-    dddq_max: [f64; DOF],
-}
-
-/// The headroom the motion of the flat arrays leaves over samples `from..=to`:
-/// `factor·limit − max |x|` per joint for velocity, acceleration and (finite-difference)
-/// jerk; an error naming the joint when one has none.
-fn room_over(
-    lim: &LimitArrays,
-    factor: f64,
-    dt: f64,
-    dq: &[f64],
-    ddq: &[f64],
-    from: usize,
-    to: usize,
-) -> Result<Room, RetimeError> {
-    let (mut vmax, mut amax, mut jmax) = ([0.0f64; DOF], [0.0f64; DOF], [0.0f64; DOF]);
-    for i in from..=to {
-        for k in 0..DOF {
-            vmax[k] = vmax[k].max(dq[i * DOF + k].abs());
-            amax[k] = amax[k].max(ddq[i * DOF + k].abs());
-            if i > from {
-                jmax[k] = jmax[k].max((ddq[i * DOF + k] - ddq[(i - 1) * DOF + k]).abs() / dt);
-            }
-        }
-    }
-    let mut room = (
-        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-        DataArrayOrVec::<f64, DOF>::new(None, 0.0),
-    );
-    for k in 0..DOF {
-        let r = [
-            factor * lim.dq_max[k] - vmax[k],
-            factor * lim.ddq_max[k] - amax[k],
-            factor * lim.dddq_max[k] - jmax[k],
-        ];
-        if r.iter().any(|x| *x <= 0.0) {
-            return Err(RetimeError::Infeasible {
-                duration: (to - from) as f64 * dt,
-                reason: Infeasibility::NoHeadroom(k + 1),
-            });
-        }
-        room.0[k] = r[0];
-        room.1[k] = r[1];
-        room.2[k] = r[2];
-    }
-    Ok(room)
-}
-
-/// `limits` in 7 slots: the slots past a 6-joint chain's joints get limits of ±1 (their
-/// motion is zero, and finite limits keep Ruckig's input valid); a missing value is
-/// unlimited.
-fn pack_limits(limits: &JointLimits) -> LimitArrays {
-    let d = limits.len();
-    let pick = |v: &[f64], missing: f64| -> [f64; DOF] {
-        std::array::from_fn(|k| {
-            if k >= d {
-                missing.signum()
-            } else {
-                v.get(k).copied().unwrap_or(missing)
-            }
-        })
-    };
-    LimitArrays {
-        q_min: pick(&limits.q_min, f64::NEG_INFINITY),
-        q_max: pick(&limits.q_max, f64::INFINITY),
-        dq_max: pick(&limits.dq_max, f64::INFINITY),
-        ddq_max: pick(&limits.ddq_max, f64::INFINITY),
-        dddq_max: pick(&limits.dddq_max, f64::INFINITY),
-    }
-}
 
 impl Retimer {
     /// A re-timer for `limits` (of 7 joints, or of 6: see [`Retimer::retime`]) at time step
