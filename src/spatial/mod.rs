@@ -11,6 +11,9 @@
 //! The types mirror Pinocchio's `Motion`, `Force`, `Inertia` and `SE3` so that code
 //! reads like the equations: `inertia.apply(&a) + v.cross_force(&inertia.apply(&v))`.
 
+#[macro_use]
+mod six;
+
 mod force;
 mod inertia;
 mod motion;

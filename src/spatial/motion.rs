@@ -16,51 +16,9 @@ pub struct Motion {
     pub linear: Vector3<f64>,
 }
 
+six_vector!(Motion);
+
 impl Motion {
-    /// The zero motion.
-    pub const ZERO: Motion = Motion {
-        angular: Vector3::new(0.0, 0.0, 0.0),
-        linear: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    /// Builds a motion from its angular and linear parts.
-    #[inline]
-    pub fn new(angular: Vector3<f64>, linear: Vector3<f64>) -> Self {
-        Self { angular, linear }
-    }
-
-    /// Builds a motion from `[ωx, ωy, ωz, vx, vy, vz]`.
-    #[inline]
-    pub fn from_vector(v: &Vector6<f64>) -> Self {
-        Self::new(v.fixed_rows::<3>(0).into(), v.fixed_rows::<3>(3).into())
-    }
-
-    /// The 6-vector `[ω; v_O]`.
-    #[inline]
-    pub fn to_vector(&self) -> Vector6<f64> {
-        Vector6::new(
-            self.angular.x,
-            self.angular.y,
-            self.angular.z,
-            self.linear.x,
-            self.linear.y,
-            self.linear.z,
-        )
-    }
-
-    /// The 6 components `[ωx, ωy, ωz, vx, vy, vz]` as an array.
-    #[inline]
-    pub fn to_array(&self) -> [f64; 6] {
-        [
-            self.angular.x,
-            self.angular.y,
-            self.angular.z,
-            self.linear.x,
-            self.linear.y,
-            self.linear.z,
-        ]
-    }
-
     /// Spatial cross product for motions, `self × m` (Featherstone `crm(self) m`):
     /// `[ω × ω_m; ω × v_m + v × ω_m]`.
     #[inline]
@@ -85,45 +43,5 @@ impl Motion {
     #[inline]
     pub fn dot(&self, f: &Force) -> f64 {
         self.angular.dot(&f.angular) + self.linear.dot(&f.linear)
-    }
-}
-
-impl Add for Motion {
-    type Output = Motion;
-    #[inline]
-    fn add(self, o: Motion) -> Motion {
-        Motion::new(self.angular + o.angular, self.linear + o.linear)
-    }
-}
-
-impl AddAssign for Motion {
-    #[inline]
-    fn add_assign(&mut self, o: Motion) {
-        self.angular += o.angular;
-        self.linear += o.linear;
-    }
-}
-
-impl Sub for Motion {
-    type Output = Motion;
-    #[inline]
-    fn sub(self, o: Motion) -> Motion {
-        Motion::new(self.angular - o.angular, self.linear - o.linear)
-    }
-}
-
-impl Neg for Motion {
-    type Output = Motion;
-    #[inline]
-    fn neg(self) -> Motion {
-        Motion::new(-self.angular, -self.linear)
-    }
-}
-
-impl Mul<f64> for Motion {
-    type Output = Motion;
-    #[inline]
-    fn mul(self, s: f64) -> Motion {
-        Motion::new(self.angular * s, self.linear * s)
     }
 }
