@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the README performance table rows from criterion's saved samples.
+"""Prints the performance table rows (README, docs/performance.md) from criterion's saved samples.
 
 Criterion measures each of its (typically 100) samples as one batch of many iterations;
 per sample the time per iteration is times[i] / iters[i]. The table gives the median, the

@@ -1,4 +1,4 @@
-//! Object inverse dynamics: the required wrench (README, "Conventions").
+//! Object inverse dynamics: the required wrench (docs/conventions.md).
 //!
 //! The object `B` is mounted rigidly on the flange `F` at `F_T_B`; `B`'s origin is its
 //! centre of mass. From the flange's spatial velocity and acceleration (flange

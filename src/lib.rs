@@ -3,7 +3,7 @@
 //! Predicts the inertial wrench on an object held by a robot along the robot's trajectory
 //! and tests it against the set of wrenches the grasp can resist (the method of Martucci,
 //! Bimbo, Prattichizzo, Malvezzi, "Maintaining stable grasps during highly dynamic robot
-//! trajectories"; the README's sections follow it and say where slipguard departs from it).
+//! trajectories"; the docs in `docs/` follow it and say where slipguard departs from it).
 //!
 //! The data flow is one way: joint samples ([`trajectory`]) → object motion ([`robot`]) →
 //! required wrench ([`dynamics`]) → margin → correction → setpoints. This crate is the

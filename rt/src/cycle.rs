@@ -4,28 +4,14 @@
 //! the corrected stream carries. The 1 kHz loop ([`crate::sidecar`]) feeds it from shared
 //! memory; tests feed it from plain memory. Allocation-free, lock-free, panic-free.
 //!
-//! Failure behaviour (the state written to `Status` and `Corrected`, worst first). Whatever
-//! the input, the guard keeps its word: the horizon it holds — the last accepted plan with
-//! its corrections — goes on being checked, corrected and published on the robot's clock,
-//! as long as any of it is ahead; nothing inside the commit window ever changes, so a robot
-//! that executes the newest `Corrected` never sees a step from a fault.
-//! - `BAD_INPUT`: a message of this cycle was rejected (wrong version, `len` past capacity,
-//!   a moving one-sample lookahead, `seq` or time going backwards or jumping forward on the
-//!   followed publisher, a second publisher while the first is alive, a non-finite value or
-//!   one past a joint limit). The guard's state is untouched; `Corrected` carries the held
-//!   horizon, every sample flagged `HELD`.
-//! - `STALE_INPUT`: no accepted joint state or no accepted lookahead for `stale_cycles`
-//!   cycles, or the held lookahead no longer reaches past the commit window. `Corrected`
-//!   carries what is left of the held horizon, flagged `HELD`, until none of it is ahead;
-//!   then none is written (the robot side returns to its plan with a jerk-limited blend).
-//!   Also a starting guard that finds the robot off its plan (executing an earlier guard's
-//!   correction) and waits, at most [`ADOPT_WAIT_CYCLES`], for the horizon the robot
-//!   executes (`PREFIX/executing`) to take it over: none is written meanwhile. None is
-//!   written either by a starting guard before a cycle brings it both a lookahead and a
-//!   joint state (until then it cannot tell whether the robot is on its plan).
-//! - `UNRESOLVED`: a sample stays unsafe (inside the commit window, or no correction found);
-//!   such samples are flagged `UNSAFE` and otherwise passed as the guard has them.
-//! - `CORRECTED` / `OK`: the horizon holds corrections / is clean.
+//! Failure behaviour: whatever the input, the horizon the guard holds — the last accepted
+//! plan with its corrections — goes on being checked, corrected and published on the robot's
+//! clock as long as any of it is ahead, and nothing inside the commit window changes, so a
+//! robot that executes the newest `Corrected` never sees a step from a fault. What each fault
+//! writes to `Status` and `Corrected` (`BAD_INPUT`, `STALE_INPUT`, `UNRESOLVED`, `CORRECTED`,
+//! `OK`) is the failure table of `docs/online.md` ("Failure behaviour"), the one source of
+//! it; a starting guard that finds the robot off its plan waits at most
+//! [`ADOPT_WAIT_CYCLES`] for the horizon the robot executes.
 //!
 //! Sequence and time: per service, one publisher is followed (by its iceoryx2 id). A second
 //! one is rejected until the followed one has been silent for `stale_cycles` cycles; then it

@@ -645,7 +645,7 @@ fn followable_cartesian_files_are_accepted_and_the_slipping_ones_made_safe() {
     }
     println!("{slipping} of 10 slip");
     // A mix, so that both verdicts are exercised: 6 of the 10 slip (4 reoriented with the
-    // duration kept, 2 slowed down locally), the README's status row.
+    // duration kept, 2 slowed down locally), docs/verification.md.
     assert_eq!(slipping, 6, "{slipping} of 10 slip");
     assert!(fail.is_empty(), "{fail:#?}");
 }

@@ -43,7 +43,7 @@ impl Contact {
 pub type ScaledWrench = [f64; 6];
 
 impl Contact {
-    /// The tangent basis `(t1, t2)` of the pyramid (README, "File formats"): `t1` is the unit
+    /// The tangent basis `(t1, t2)` of the pyramid (docs/formats.md): `t1` is the unit
     /// projection of `x_B` onto the plane ⟂ `n` (of `y_B` when `|n·x_B| > 0.9`), `t2 = n × t1`.
     pub fn tangents(&self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.normal.into_inner();

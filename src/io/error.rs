@@ -89,7 +89,7 @@ impl fmt::Display for InputError {
 }
 
 /// An output that could not be written: the path and the operating system's reason. The
-/// command line exits with code 2 on it, as on bad input (the README's exit codes have no
+/// command line exits with code 2 on it, as on bad input (docs/usage.md's exit codes have no
 /// other for it).
 #[derive(Debug, thiserror::Error)]
 #[error("{}: cannot write: {source}", path.display())]

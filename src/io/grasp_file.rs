@@ -1,4 +1,4 @@
-//! The grasp file (TOML) of the README's "File formats": robot, object, mount, GSFS options, contacts.
+//! The grasp file (TOML) of docs/formats.md: robot, object, mount, GSFS options, contacts.
 //!
 //! Every key is checked: an unknown key is an error that names it, and every value is
 //! validated with the file's line in the message.

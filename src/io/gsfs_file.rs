@@ -1,4 +1,4 @@
-//! The stored GSFS (JSON) of the README's "File formats":
+//! The stored GSFS (JSON) of docs/formats.md:
 //! `{"version": 1, "torque_scale": s, "a": [[6 floats], ...], "b": [...],
 //!   "equalities": {"a": [...], "b": [...]}, "vertices": n}` — unit rows acting on the scaled
 //! wrench `[n/s; f]`. A cone (resting contacts) is the GSFS whose offsets are all exactly 0.

@@ -1,4 +1,4 @@
-//! File formats of the README's "File formats": the grasp file (TOML), trajectory files (CSV) and the
+//! File formats (docs/formats.md): the grasp file (TOML), trajectory files (CSV) and the
 //! analysis report (JSON), with errors that name the file, line and field.
 //!
 //! The submodules (one per format) are private; what they hold is used from here

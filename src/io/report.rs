@@ -1,4 +1,4 @@
-//! The analysis report (JSON) of the README's "File formats".
+//! The analysis report (JSON) of docs/formats.md.
 
 use serde::Serialize;
 
@@ -43,7 +43,7 @@ pub struct AnalysisReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub facets: Option<usize>,
     /// The margin of the least safe sample, `max_t margin(t)` (negative: every sample inside).
-    /// The report's key stays `min_margin` (README, "File formats"), a name from when it was read as
+    /// The report's key stays `min_margin` (docs/formats.md), a name from when it was read as
     /// "the smallest safety margin".
     #[serde(rename = "min_margin", skip_serializing_if = "Option::is_none")]
     pub worst_margin: Option<f64>,

@@ -1,4 +1,4 @@
-//! Trajectory files (CSV, header required, uniform time step) of the README's "File formats".
+//! Trajectory files (CSV, header required, uniform time step) of docs/formats.md.
 
 use std::fmt::Write as _;
 use std::path::Path;

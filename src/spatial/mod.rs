@@ -1,6 +1,6 @@
 //! Featherstone spatial algebra on fixed-size nalgebra types (no heap).
 //!
-//! Conventions (README, "Conventions"), used everywhere in slipguard:
+//! Conventions (docs/conventions.md), used everywhere in slipguard:
 //! - Spatial vectors are Plücker coordinates with the **angular part first**: a motion
 //!   vector is `[ω; v_O]` (rad/s; m/s of the body-fixed point at the frame origin `O`),
 //!   a force vector is `[n_O; f]` (N·m about `O`; N).
