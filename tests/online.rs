@@ -369,8 +369,8 @@ fn nothing_inside_the_commit_window_is_modified() {
 }
 
 /// (reaches, releases, executed worst margin, continuity ratios, end state kept, slow-downs,
-/// samples added to the duration) of one play.
-type Receding = (u64, u64, f64, [f64; 3], bool, u64, usize);
+/// samples added to the duration, the plan's own worst margin) of one play.
+type Receding = (u64, u64, f64, [f64; 3], bool, u64, usize, f64);
 
 fn receding(task: Task, step: usize, horizon: usize) -> Receding {
     let r = play_task(task, step, horizon);
@@ -382,25 +382,120 @@ fn receding(task: Task, step: usize, horizon: usize) -> Receding {
         r.exec.q.last() == r.plan.q.last(),
         r.g.total_slowdowns(),
         r.exec.q.len() - r.plan.q.len(),
+        r.before.worst_margin,
     )
 }
 
-/// The reach table (`docs/online.md`, "The lookahead's reach"): every case is continuous within the Panda's limits and ends
-/// where the plan ends, whether or not its slip could be corrected in time.
+/// One row of the reach table as `docs/online.md` prints it.
+#[derive(Debug)]
+struct ReachRow {
+    task: Task,
+    plan_margin: Option<f64>,
+    horizon: usize,
+    step: usize,
+    reaches: u64,
+    releases: u64,
+    slowdowns: u64,
+    added_ms: usize,
+    margin: f64,
+    steps: [f64; 3],
+}
+
+/// The reach table of `docs/online.md` ("The lookahead's reach"), parsed: the page is the one
+/// source of these numbers, and this test holds it to them.
+fn documented_reach_table() -> Vec<ReachRow> {
+    let page = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/online.md"))
+        .expect("docs/online.md");
+    let num = |s: &str| -> f64 {
+        let t = s.replace('\u{2212}', "-").replace("**", "");
+        let t: String = t
+            .trim()
+            .chars()
+            .take_while(|c| c.is_ascii_digit() || "+-.".contains(*c))
+            .collect();
+        t.parse()
+            .unwrap_or_else(|_| panic!("not a number in the reach table: {s:?}"))
+    };
+    let start = page
+        .find("| task | lookahead | reaches | releases | slow-downs |")
+        .expect("the reach table's header in docs/online.md");
+    page[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let c: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
+            assert_eq!(c.len(), 8, "a reach table row of 8 cells: {l}");
+            let task = if c[0].starts_with("Task 1") {
+                Task::Task1
+            } else {
+                Task::Task2
+            };
+            let plan_margin = c[0].find("(plan ").map(|i| num(&c[0][i + 6..]));
+            let la = c[1].replace("**", "");
+            let la: Vec<&str> = la.split_whitespace().collect();
+            let steps: Vec<f64> = c[7].split(',').map(num).collect();
+            ReachRow {
+                task,
+                plan_margin,
+                horizon: la[0].parse().expect("samples"),
+                step: la[2].parse().expect("ms"),
+                reaches: c[2].parse().expect("reaches"),
+                releases: c[3].parse().expect("releases"),
+                slowdowns: c[4].parse().expect("slow-downs"),
+                added_ms: num(&c[5].replace(" ms", "")) as usize,
+                margin: num(c[6]),
+                steps: [steps[0], steps[1], steps[2]],
+            }
+        })
+        .collect()
+}
+
+/// The reach table (`docs/online.md`, "The lookahead's reach"): every case is continuous
+/// within the Panda's limits and ends where the plan ends, whether or not its slip could be
+/// corrected in time; and every row of the page is what the play gives. The plays are
+/// deterministic (in process, no clock), so the only tolerance is the table's rounding: half
+/// a unit of its last digit (4 decimals for margins, 2 or 3 for the step ratios); counts and
+/// the duration added (ms, one sample a millisecond at 1 ms) are exact.
 #[test]
 fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
-    for task in [Task::Task1, Task::Task2] {
-        for (step, horizon) in [(1, 256), (1, 512), (1, 1024), (2, 1024)] {
-            let (c, r, m, cont, end, slow, lag) = receding(task, step, horizon);
-            println!(
-                "| {task:?} | {horizon} × {step} ms | {c} | {r} | {slow} | +{lag} ms | {m:+.4} | {:.2}, {:.2}, {:.3} | end kept {end}",
-                cont[0], cont[1], cont[2]
-            );
+    let table = documented_reach_table();
+    assert_eq!(table.len(), 8, "two tasks x four lookaheads");
+    for row in &table {
+        let (task, step, horizon) = (row.task, row.step, row.horizon);
+        let (c, r, m, cont, end, slow, lag, plan) = receding(task, step, horizon);
+        let lag_ms = lag; // the robot executes at 1 kHz whatever the lookahead's spacing
+        println!(
+            "| {task:?} | {horizon} × {step} ms | {c} | {r} | {slow} | +{lag_ms} ms | {m:+.4} | {:.2}, {:.2}, {:.3} | end kept {end}",
+            cont[0], cont[1], cont[2]
+        );
+        assert!(
+            cont.iter().all(|&x| x <= 1.0),
+            "{task:?} {step} {horizon}: {cont:?}"
+        );
+        assert!(end, "{task:?} {step} {horizon}: the end state moved");
+        let what = format!("{task:?} {horizon} x {step} ms: docs/online.md says {row:?}");
+        assert_eq!(
+            (c, r, slow, lag_ms),
+            (row.reaches, row.releases, row.slowdowns, row.added_ms),
+            "{what}"
+        );
+        assert!(
+            (m - row.margin).abs() <= 0.5e-4 + 1e-12,
+            "{what}, the play {m:+.5}"
+        );
+        if let Some(pm) = row.plan_margin {
             assert!(
-                cont.iter().all(|&x| x <= 1.0),
-                "{task:?} {step} {horizon}: {cont:?}"
+                (plan - pm).abs() <= 0.5e-4 + 1e-12,
+                "{what}, the plan {plan:+.5}"
             );
-            assert!(end, "{task:?} {step} {horizon}: the end state moved");
+        }
+        for (k, (x, d)) in cont.iter().zip(row.steps).enumerate() {
+            let half = if k == 2 { 0.5e-3 } else { 0.5e-2 };
+            assert!(
+                (x - d).abs() <= half + 1e-12,
+                "{what}, step ratio {k}: {x:.4}"
+            );
         }
     }
 }
