@@ -1,4 +1,4 @@
-//! The core's modules depend one way (README, "Layout"): spatial → robot → grasp → dynamics →
+//! The core's modules depend one way (docs/architecture.md): spatial → robot → grasp → dynamics →
 //! predict → margin → guard → online, with io and scenario at the edge, which no layer
 //! imports. Read from the sources, so a new upward `use` fails here.
 

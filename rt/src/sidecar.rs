@@ -35,7 +35,7 @@ pub enum Wake {
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SidecarArgs {
-    /// Grasp file (TOML, README "File formats").
+    /// Grasp file (TOML, docs/formats.md).
     #[cfg_attr(feature = "cli", arg(long))]
     pub grasp: PathBuf,
     /// Service prefix: services are PREFIX/joint_state, /lookahead, /corrected, /status.

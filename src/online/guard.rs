@@ -226,41 +226,19 @@ pub struct OnlineGuard {
     revision: Option<u64>,
     /// Runs where a correction failed (not retried until their input changes).
     failed: Spans,
-    total_corrections: u64,
-    total_releases: u64,
-    total_slowdowns: u64,
     phase: Phase,
-    /// A release starts no earlier than this absolute sample (after the unsafe sample that
-    /// reverted the last one).
-    release_after: i64,
-    /// A reorientation made from the plan itself (nothing else modified): its first changed
-    /// sample and the sample it targeted (absolute), checked once its re-prediction is done (do no harm: undone when
-    /// it leaves the samples it changed less safe than the plan, and unsafe).
-    reach_check: Option<(i64, i64)>,
-    /// Runs that start at or before this absolute sample are not reoriented again (a
-    /// reorientation there was undone as harmful): they are slowed down, or left as planned.
-    reach_blocked_to: i64,
-    /// Where the hold of the last reorientation of the plan will be released (absolute,
-    /// [`OnlineGuard::release_start`]): the hold is judged up to there (the release is judged
-    /// as any release is, and made slower or later when it does harm). `None`: no release
-    /// can be made there, and the hold is judged to the horizon's end.
-    release_from: Option<i64>,
-    /// The shortest release tried next (samples): grown when a release is reverted or
-    /// Ruckig finds none that short.
-    release_min: usize,
+    /// Reorientations of the plan being judged against it (do no harm).
+    plan_reach: PlanReach,
+    /// Where the next release of a held offset may go.
+    releasing: Releasing,
+    /// Slow-downs: the runs they take care of and the limits on the next.
+    slow: Slowing,
+    /// What was done since start (kept by [`OnlineGuard::reset`]).
+    totals: Totals,
     /// The speed profile (the lag behind the plan clock).
     speed: SpeedProfile,
     /// The time of the last cycle (ns, wall time; 0 before the first).
     now_ns: u64,
-    /// Runs a slow-down takes care of (their unscaled margins stay above `−safety`).
-    slowed: Spans,
-    /// The largest speed factor the next slow-down may use (lowered when a check fails).
-    slow_cap: f64,
-    /// Worst margin of the last slow-down check (`−∞` when none).
-    slow_worst: f64,
-    /// Cycles until the next release attempt (one Ruckig call per attempt, so that a
-    /// release that cannot be placed yet costs little).
-    release_wait: u32,
     /// The pieces of correction work, as the cycles' budgets measured them.
     costs: Costs,
     /// The reorientation in progress ([`Phase::Reorienting`]).
@@ -269,8 +247,6 @@ pub struct OnlineGuard {
     reaching: Option<(i64, ReachSearch)>,
     /// The last cycle deferred its work for want of budget (the next one does it anyway).
     deferred: bool,
-    /// Cycles that deferred work ([`Work::Deferred`]).
-    total_deferred: u64,
     /// The last ingest took a replan in part ([`IngestReport::postponed`]): the horizon ends
     /// early, and nothing is written to it (a correction written now would stop at its end)
     /// until the rest is in.
@@ -323,26 +299,17 @@ impl OnlineGuard {
             base: 0,
             len: 0,
             failed: Spans::new(),
-            total_corrections: 0,
-            total_releases: 0,
-            total_slowdowns: 0,
             phase: Phase::Idle,
-            release_after: i64::MIN,
-            reach_check: None,
-            reach_blocked_to: i64::MIN,
-            release_from: None,
-            release_min: 0,
-            release_wait: 0,
+            plan_reach: PlanReach::new(),
+            releasing: Releasing::new(),
+            slow: Slowing::new(),
+            totals: Totals::default(),
             speed: SpeedProfile::default(),
             now_ns: 0,
-            slowed: Spans::new(),
-            slow_cap: 1.0,
-            slow_worst: f64::NEG_INFINITY,
             costs: Costs::default(),
             reorienting: None,
             reaching: None,
             deferred: false,
-            total_deferred: 0,
             partial: false,
             partial_keep: None,
             grasp_revision: 0,
@@ -372,23 +339,23 @@ impl OnlineGuard {
 
     /// Corrections (reaches) made since start.
     pub fn total_corrections(&self) -> u64 {
-        self.total_corrections
+        self.totals.corrections
     }
 
     /// Releases of held offsets made since start (reverted ones included).
     pub fn total_releases(&self) -> u64 {
-        self.total_releases
+        self.totals.releases
     }
 
     /// Slow-downs planned since start (replanned slower ones included).
     pub fn total_slowdowns(&self) -> u64 {
-        self.total_slowdowns
+        self.totals.slowdowns
     }
 
     /// Cycles whose budget deferred their correction work to the next cycle
     /// ([`Work::Deferred`]; 0 with [`OnlineGuard::step`]).
     pub fn total_deferred(&self) -> u64 {
-        self.total_deferred
+        self.totals.deferred
     }
 
     /// The current horizon: time of sample 0 (ns), spacing (ns), samples. `None` before the
@@ -473,27 +440,30 @@ impl OnlineGuard {
     /// robot (a restarted robot process), which executes none of what an earlier one was
     /// given. Allocation-free.
     pub fn reset(&mut self) {
-        self.ring.abs.fill(-1);
-        self.ring.modified.fill(false);
-        self.failed.clear();
-        self.slowed.clear();
-        self.phase = Phase::Idle;
-        self.release_after = i64::MIN;
-        self.reach_check = None;
-        self.reach_blocked_to = i64::MIN;
-        self.release_from = None;
-        self.release_min = 0;
-        self.release_wait = 0;
+        self.forget_horizon();
+        self.slow = Slowing::new();
+        self.releasing.wait = 0;
         self.deferred = false;
         self.partial = false;
         self.partial_keep = None;
         self.speed = SpeedProfile::default();
-        self.slow_cap = 1.0;
-        self.slow_worst = f64::NEG_INFINITY;
         self.base = 0;
         self.len = 0;
         self.revision = None;
         self.now_ns = 0;
+    }
+
+    /// Forgets what is tied to the horizon's samples: the ring's samples, failed runs, the
+    /// scheduler's phase, the judged reaches and where releases go. For a new time grid (an
+    /// off-grid lookahead keeps the slow-down, its lag and the release timer) and by
+    /// [`OnlineGuard::reset`] (which forgets those too).
+    pub(super) fn forget_horizon(&mut self) {
+        self.ring.abs.fill(-1);
+        self.ring.modified.fill(false);
+        self.failed.clear();
+        self.phase = Phase::Idle;
+        self.plan_reach = PlanReach::new();
+        self.releasing.forget_placement();
     }
 
     /// The slow-down in progress or planned, if any.

@@ -1,4 +1,4 @@
-//! Command-line parsing and dispatch. Exit codes (README, "Using it"): 0 success, 1 the guard
+//! Command-line parsing and dispatch. Exit codes (docs/usage.md): 0 success, 1 the guard
 //! could not make the trajectory safe, 2 bad input; 3 shared memory could not be set up
 //! (sidecar, sim).
 
@@ -61,9 +61,9 @@ enum Command {
 /// Arguments of `slipguard gsfs`.
 #[derive(clap::Args, Debug)]
 pub struct GsfsArgs {
-    /// Grasp file (TOML, README "File formats").
+    /// Grasp file (TOML, docs/formats.md).
     pub grasp: PathBuf,
-    /// Write the H-representation (JSON, README "File formats") here.
+    /// Write the H-representation (JSON, docs/formats.md) here.
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
 }
@@ -71,7 +71,7 @@ pub struct GsfsArgs {
 /// Arguments of `slipguard analyze`.
 #[derive(clap::Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Grasp file (TOML, README "File formats").
+    /// Grasp file (TOML, docs/formats.md).
     #[arg(long)]
     pub grasp: PathBuf,
     /// Joint (`t,q1..q7[,dq..,ddq..]`) or Cartesian (`t,x,y,z,qw,qx,qy,qz`) trajectory CSV.
@@ -104,7 +104,7 @@ pub struct AnalyzeArgs {
     pub dt: Option<f64>,
 }
 
-/// Why a command failed, with the exit code it ends with (README, "Using it": 2 bad input, 3
+/// Why a command failed, with the exit code it ends with (docs/usage.md: 2 bad input, 3
 /// shared memory; 1, "not made safe", is an outcome, not an error).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {

@@ -17,7 +17,7 @@ use slipguard::trajectory::{CartesianTrajectory, JointTrajectory, Trajectory};
 /// Arguments of `slipguard optimize`.
 #[derive(clap::Args, Debug)]
 pub struct OptimizeArgs {
-    /// Grasp file (TOML, README "File formats").
+    /// Grasp file (TOML, docs/formats.md).
     #[arg(long)]
     pub grasp: PathBuf,
     /// Joint or Cartesian trajectory CSV.

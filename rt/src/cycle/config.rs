@@ -40,7 +40,7 @@ pub struct CycleConfig {
 /// The work budget of a cycle the benches measure (µs, `--budget-us 250`): what a 1 kHz
 /// cycle can spend on correction work and still answer in time on the 2-core VMs this is
 /// measured on, with room for the input, the output and the virtual machine's own tail
-/// (README, Performance). Not the default (see [`CycleConfig::budget_ns`]).
+/// (docs/performance.md). Not the default (see [`CycleConfig::budget_ns`]).
 pub const MEASURED_BUDGET_US: u64 = 250;
 
 /// A cycle's budget on `CLOCK_MONOTONIC` from the cycle's start.

@@ -221,15 +221,7 @@ impl OnlineGuard {
         // Pass 2: take it.
         self.now_ns = now_ns;
         if !on_grid {
-            self.ring.abs.fill(-1);
-            self.ring.modified.fill(false);
-            self.failed.clear();
-            self.phase = Phase::Idle;
-            self.release_after = i64::MIN;
-            self.reach_check = None;
-            self.reach_blocked_to = i64::MIN;
-            self.release_from = None;
-            self.release_min = 0;
+            self.forget_horizon();
             self.epoch_ns = la.t0_ns;
             self.dt_ns = la.dt_ns;
             self.retimer.set_dt(la.dt_ns as f64 * 1e-9);
@@ -470,7 +462,7 @@ impl OnlineGuard {
             // A run is known by its start: its end and worst sample move while it grows
             // at the horizon's end.
             let start = self.base + run_start as i64;
-            if self.slowed.covers(start) {
+            if self.slow.slowed.covers(start) {
                 from = run_end + 1; // a slow-down takes care of it
                 continue;
             }

@@ -119,7 +119,7 @@ impl OnlineGuard {
             (&r.in_q, &r.in_dq, &r.in_ddq)
         };
         let safety = self.model.opts.guard.reorient.safety;
-        let any_slowed = !self.slowed.is_empty();
+        let any_slowed = !self.slow.slowed.is_empty();
         // Sample `i` of the output's plan samples is absolute `first + i`, `count` in all.
         let first = self.out_first();
         let count = (self.base + self.len as i64 - first).max(0) as usize;
@@ -134,7 +134,7 @@ impl OnlineGuard {
             }) | if output
                 && self.ring.margin[k] > -safety
                 && !self.is_dirty(abs)
-                && !(any_slowed && self.slowed.covers(abs))
+                && !(any_slowed && self.slow.slowed.covers(abs))
             {
                 flags::UNSAFE
             } else {

@@ -335,7 +335,7 @@ impl OnlineGuard {
         // A reorientation of the plan itself (nothing else changed; under a slow-down too,
         // whose samples it may move inside) is checked against the plan once re-predicted.
         let from_plan = (0..self.len).all(|i| !self.ring.modified[self.k(i)]);
-        self.reach_check = from_plan.then_some((self.base + start as i64, target.k_abs));
+        self.plan_reach.check = from_plan.then_some((self.base + start as i64, target.k_abs));
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
         }
@@ -344,7 +344,7 @@ impl OnlineGuard {
         // end when no release can be made there (the plan leaves no room for one): so that
         // what is judged is the correction as it will be executed, not only its own run.
         if from_plan {
-            self.release_from = self.release_start(free);
+            self.releasing.from = self.release_start(free);
         }
         self.phase = Phase::Repredict {
             lo: self.base + start as i64 + 1,
@@ -376,7 +376,7 @@ impl OnlineGuard {
                 )
                 .is_some()
             {
-                self.reach_check = None;
+                self.plan_reach.check = None;
                 return Reached::None;
             }
         }
@@ -436,7 +436,7 @@ impl OnlineGuard {
             let plan_in_view = (from..self.len)
                 .map(|i| self.ring.in_margin[self.k(i)])
                 .fold(f64::NEG_INFINITY, f64::max);
-            let induced_to = match self.release_from {
+            let induced_to = match self.releasing.from {
                 Some(r) => usize::try_from(r - self.base).unwrap_or(0).min(upto + 1),
                 None => upto + 1,
             };
@@ -456,7 +456,7 @@ impl OnlineGuard {
             self.ring.revert(k);
             self.ring.margin[k] = self.ring.in_margin[k];
         }
-        self.reach_blocked_to = self.base + self.len as i64 - 1;
+        self.plan_reach.blocked_to = self.base + self.len as i64 - 1;
         self.phase = Phase::Idle;
         Some(OnlineCorrection {
             kind: CorrectionKind::Revert,

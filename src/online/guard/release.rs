@@ -22,13 +22,13 @@ impl OnlineGuard {
     /// horizon holds (at least `min_release_s`). `None` when there is nothing to release or
     /// it cannot be placed yet.
     pub(super) fn release(&mut self, free: usize) -> Option<OnlineCorrection> {
-        if self.release_wait > 0 {
-            self.release_wait -= 1;
+        if self.releasing.wait > 0 {
+            self.releasing.wait -= 1;
             return None;
         }
         let placed = self.try_release(free);
         if placed.is_none() {
-            self.release_wait = RELEASE_RETRY_CYCLES;
+            self.releasing.wait = RELEASE_RETRY_CYCLES;
         }
         placed
     }
@@ -57,7 +57,7 @@ impl OnlineGuard {
             .div_ceil(self.model.opts.repredict_per_cycle.max(1)) as u64
             + 2;
         let lead = (cycles * self.model.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
-        let after = usize::try_from(self.release_after.saturating_sub(self.base)).unwrap_or(0);
+        let after = usize::try_from(self.releasing.after.saturating_sub(self.base)).unwrap_or(0);
         // Not before the end of the first run the hold protects (where the plan itself is
         // unsafe).
         let safety = self.model.opts.guard.reorient.safety;
@@ -76,7 +76,7 @@ impl OnlineGuard {
         }
         let r = from.max(free + lead).max(after);
         let dt = self.dt_ns as f64 * 1e-9;
-        let want = ((self.model.opts.release_s / dt).round() as usize).max(self.release_min);
+        let want = ((self.model.opts.release_s / dt).round() as usize).max(self.releasing.min);
         let min = ((self.model.opts.min_release_s / dt).round() as usize).max(1);
         Some(Placement {
             d,
@@ -132,7 +132,7 @@ impl OnlineGuard {
             .samples(self.model.opts.guard.retime.max_half_window)
             .max(w);
         if self.move_window(n, 0, w, &minus).is_err() {
-            self.release_min = (w + w / 2).min(wmax);
+            self.releasing.min = (w + w / 2).min(wmax);
             return None;
         }
         for j in 1..w {
@@ -143,7 +143,7 @@ impl OnlineGuard {
             let k = self.k(i);
             self.ring.revert(k);
         }
-        self.total_releases += 1;
+        self.totals.releases += 1;
         let start = self.base + r as i64;
         self.phase = Phase::Repredict {
             lo: start + 1,
@@ -193,10 +193,10 @@ impl OnlineGuard {
         // one that starts after the sample this one made unsafe.
         let wmax = self.samples(self.model.opts.guard.retime.max_half_window);
         if rel.len_move < wmax {
-            self.release_min = (rel.len_move + rel.len_move / 2).min(wmax);
+            self.releasing.min = (rel.len_move + rel.len_move / 2).min(wmax);
         } else {
-            self.release_min = 0;
-            self.release_after = self.base + u as i64 + 1;
+            self.releasing.min = 0;
+            self.releasing.after = self.base + u as i64 + 1;
         }
         self.phase = Phase::Repredict {
             lo: rel.start + 1,

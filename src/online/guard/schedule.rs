@@ -36,8 +36,8 @@ impl OnlineGuard {
         self.now_ns = now_ns;
         if self.speed.event.is_some_and(|e| e.end_ns() < now_ns) {
             self.speed.settle(now_ns);
-            self.slow_worst = f64::NEG_INFINITY;
-            self.slow_cap = 1.0;
+            self.slow.worst = f64::NEG_INFINITY;
+            self.slow.cap = 1.0;
         }
         let free = self.first_free(now_ns);
         let mut unresolved = false;
@@ -53,7 +53,7 @@ impl OnlineGuard {
             ($cost:expr) => {
                 if may_defer && !$cost.fits(budget) {
                     self.deferred = true;
-                    self.total_deferred += 1;
+                    self.totals.deferred += 1;
                     report.work = Work::Deferred;
                     return self.summarise(report, free, unresolved);
                 }
@@ -130,7 +130,7 @@ impl OnlineGuard {
                     };
                 } else {
                     self.phase = Phase::Idle;
-                    self.slow_worst = worst;
+                    self.slow.worst = worst;
                     let limit = now_ns.saturating_add(self.model.opts.commit_ns);
                     if worst > -safety
                         && let Some(e) = self.speed.event
@@ -138,9 +138,9 @@ impl OnlineGuard {
                     {
                         // Not slow enough, and not yet begun: planned again, slower.
                         self.speed.event = None;
-                        self.slow_cap = e.s_min;
-                        self.slowed.clear();
-                        self.slow_worst = f64::NEG_INFINITY;
+                        self.slow.cap = e.s_min;
+                        self.slow.slowed.clear();
+                        self.slow.worst = f64::NEG_INFINITY;
                     }
                 }
             }
@@ -171,12 +171,12 @@ impl OnlineGuard {
                 // A reorientation from the plan is judged on each chunk as it is re-predicted
                 // (its move is in the first), so that it can still be undone when it starts
                 // near the commit window.
-                if let Some(start) = self.reach_check {
+                if let Some(start) = self.plan_reach.check {
                     if let Some(c) = self.check_reach(start, free, end) {
-                        self.reach_check = None;
+                        self.plan_reach.check = None;
                         report.last_correction = Some(c);
                     } else if self.phase == Phase::Idle {
-                        self.reach_check = None;
+                        self.plan_reach.check = None;
                     }
                 }
             }
@@ -207,7 +207,7 @@ impl OnlineGuard {
                         }
                         Reached::Done(window_ns) => {
                             report.corrections = 1;
-                            self.total_corrections += 1;
+                            self.totals.corrections += 1;
                             report.last_correction = Some(OnlineCorrection {
                                 kind: CorrectionKind::Reach,
                                 t_ns: self.t_abs(target.k_abs),
@@ -264,7 +264,7 @@ impl OnlineGuard {
                     // its start is more than `wait_s` past the commit window.
                     defer_unless_fits!(Cost(self.costs.begin.0.saturating_add(self.costs.start.0)));
                     report.work = Work::Reorient;
-                    let blocked = self.base + run_start as i64 <= self.reach_blocked_to;
+                    let blocked = self.base + run_start as i64 <= self.plan_reach.blocked_to;
                     let l0 = budget.left_ns();
                     let begun = if blocked {
                         None
@@ -335,12 +335,12 @@ impl OnlineGuard {
         let safety = self.model.opts.guard.reorient.safety;
         let mut unresolved = unresolved;
         let mut modified = self.speed.event.is_some();
-        let any_slowed = !self.slowed.is_empty();
+        let any_slowed = !self.slow.slowed.is_empty();
         for i in 0..self.len {
             let k = self.k(i);
             modified |= self.ring.modified[k];
             let abs = self.base + i as i64;
-            if self.is_dirty(abs) || (any_slowed && self.slowed.covers(abs)) {
+            if self.is_dirty(abs) || (any_slowed && self.slow.slowed.covers(abs)) {
                 continue; // not known until re-predicted; or checked as slowed down
             }
             let m = self.ring.margin[k];
@@ -355,8 +355,8 @@ impl OnlineGuard {
             }
         }
         if self.speed.event.is_some() {
-            report.worst_margin = report.worst_margin.max(self.slow_worst);
-            unresolved |= self.slow_worst > -safety;
+            report.worst_margin = report.worst_margin.max(self.slow.worst);
+            unresolved |= self.slow.worst > -safety;
         }
         report.state = if unresolved {
             HorizonState::Unresolved

@@ -58,7 +58,7 @@ impl OnlineGuard {
         );
         let mut chosen = None;
         for c in self.model.opts.slow_factors {
-            if !(c > 0.0 && c < self.slow_cap - 1e-9) {
+            if !(c > 0.0 && c < self.slow.cap - 1e-9) {
                 continue;
             }
             let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
@@ -97,8 +97,8 @@ impl OnlineGuard {
         let hold = ((tau_re - tau_down_end) * 1e-9 / c).max(0.0);
         let ev = SlowDown::quantized(w_s, c, t_down, hold, t_up, self.dt_ns);
         self.speed.event = Some(ev);
-        self.total_slowdowns += 1;
-        self.slowed.push(Span {
+        self.totals.slowdowns += 1;
+        self.slow.slowed.push(Span {
             start: self.base + run_start as i64,
             end: self.base + run_end as i64,
         });
@@ -132,6 +132,7 @@ impl OnlineGuard {
         };
         let base = self.base;
         let Some(span) = self
+            .slow
             .slowed
             .first_overlapping(base, base + self.len as i64 - 1)
         else {
@@ -153,13 +154,13 @@ impl OnlineGuard {
         let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
         let ev = e.held_longer(grow, self.dt_ns);
         self.speed.event = Some(ev);
-        self.slowed.set_end(span.start, new_end);
+        self.slow.slowed.set_end(span.start, new_end);
         let tau_end = self.speed.plan_time(ev.end_ns());
         let last = base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
         self.phase = Phase::SlowCheck {
             next: span.end.max(base),
             end: last.min(base + self.len as i64 - 1),
-            worst: self.slow_worst,
+            worst: self.slow.worst,
         };
         true
     }
@@ -205,7 +206,7 @@ impl OnlineGuard {
             e
         };
         self.speed.event = Some(ev);
-        self.slowed.push(Span {
+        self.slow.slowed.push(Span {
             start: self.base + run_start as i64,
             end: self.base + run_end as i64,
         });
@@ -217,7 +218,7 @@ impl OnlineGuard {
         self.phase = Phase::SlowCheck {
             next: first.max(self.base),
             end: last.min(self.base + self.len as i64 - 1),
-            worst: self.slow_worst,
+            worst: self.slow.worst,
         };
         true
     }
@@ -324,9 +325,9 @@ impl OnlineGuard {
         {
             let grow = (tau - tau_up + self.dt_ns as f64) * 1e-9 / e.s_min;
             self.speed.event = Some(e.held_longer(grow, self.dt_ns));
-            self.slow_worst = self.slow_worst.max(self.scaled_margin(abs));
+            self.slow.worst = self.slow.worst.max(self.scaled_margin(abs));
         } else {
-            self.slow_worst = self.slow_worst.max(m);
+            self.slow.worst = self.slow.worst.max(m);
         }
     }
 

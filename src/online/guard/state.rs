@@ -233,3 +233,96 @@ pub(super) enum Phase {
     /// predicted as the robot will execute them (time-scaled), `repredict_per_cycle` a cycle.
     SlowCheck { next: i64, end: i64, worst: f64 },
 }
+
+/// What the guard has done since it started (kept by [`OnlineGuard::reset`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Totals {
+    /// Reaches made.
+    pub(super) corrections: u64,
+    /// Releases of held offsets made (reverted ones included).
+    pub(super) releases: u64,
+    /// Slow-downs planned (replanned slower ones included).
+    pub(super) slowdowns: u64,
+    /// Cycles that deferred work ([`Work::Deferred`]).
+    pub(super) deferred: u64,
+}
+
+/// The reorientations of the plan itself being judged against it (do no harm).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct PlanReach {
+    /// A reorientation made from the plan itself (nothing else modified): its first changed
+    /// sample and the sample it targeted (absolute), checked once its re-prediction is done:
+    /// undone when it leaves the samples it changed less safe than the plan, and unsafe.
+    pub(super) check: Option<(i64, i64)>,
+    /// Runs that start at or before this absolute sample are not reoriented again (a
+    /// reorientation there was undone as harmful): they are slowed down, or left as planned.
+    pub(super) blocked_to: i64,
+}
+
+impl PlanReach {
+    pub(super) fn new() -> Self {
+        Self {
+            check: None,
+            blocked_to: i64::MIN,
+        }
+    }
+}
+
+/// Where the next release of a held offset may go, and when it is tried.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Releasing {
+    /// A release starts no earlier than this absolute sample (after the unsafe sample that
+    /// reverted the last one).
+    pub(super) after: i64,
+    /// Where the hold of the last reorientation of the plan will be released (absolute,
+    /// [`OnlineGuard::release_start`]): the hold is judged up to there (the release is judged
+    /// as any release is, and made slower or later when it does harm). `None`: no release
+    /// can be made there, and the hold is judged to the horizon's end.
+    pub(super) from: Option<i64>,
+    /// The shortest release tried next (samples): grown when a release is reverted or
+    /// Ruckig finds none that short.
+    pub(super) min: usize,
+    /// Cycles until the next release attempt (one Ruckig call per attempt, so that a
+    /// release that cannot be placed yet costs little).
+    pub(super) wait: u32,
+}
+
+impl Releasing {
+    pub(super) fn new() -> Self {
+        Self {
+            after: i64::MIN,
+            from: None,
+            min: 0,
+            wait: 0,
+        }
+    }
+
+    /// Forgets where releases go on the horizon, keeping when the next one is tried.
+    pub(super) fn forget_placement(&mut self) {
+        *self = Self {
+            wait: self.wait,
+            ..Self::new()
+        };
+    }
+}
+
+/// Slow-downs: the runs they take care of and the limits of the next.
+#[derive(Debug, Clone)]
+pub(super) struct Slowing {
+    /// Runs a slow-down takes care of (their unscaled margins stay above `−safety`).
+    pub(super) slowed: Spans,
+    /// The largest speed factor the next slow-down may use (lowered when a check fails).
+    pub(super) cap: f64,
+    /// Worst margin of the last slow-down check (`−∞` when none).
+    pub(super) worst: f64,
+}
+
+impl Slowing {
+    pub(super) fn new() -> Self {
+        Self {
+            slowed: Spans::new(),
+            cap: 1.0,
+            worst: f64::NEG_INFINITY,
+        }
+    }
+}

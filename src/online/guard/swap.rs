@@ -108,18 +108,18 @@ impl OnlineGuard {
                 self.ring.revert(k);
             }
             self.phase = Phase::Idle;
-            self.reach_check = None;
-            self.release_from = None;
-            self.release_after = i64::MIN;
+            self.plan_reach.check = None;
+            self.releasing.from = None;
+            self.releasing.after = i64::MIN;
         } else if matches!(self.phase, Phase::Reorienting | Phase::Targeted(_)) {
             self.phase = Phase::Idle;
         }
         self.reorienting = None;
         self.reaching = None;
         self.failed.clear();
-        self.reach_blocked_to = i64::MIN;
-        self.release_min = 0;
-        self.release_wait = 0;
+        self.plan_reach.blocked_to = i64::MIN;
+        self.releasing.min = 0;
+        self.releasing.wait = 0;
         let mut repredicted = 0;
         let mut worst = f64::NEG_INFINITY;
         for i in 0..self.len {
