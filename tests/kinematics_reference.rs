@@ -290,11 +290,18 @@ fn builtin_limits_match_the_reference_urdf_and_datasheet() {
 fn checked_in_reference_is_the_shared_one() {
     let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/reference/panda_kinematics.json");
-    if let Ok(s) = std::fs::read(&shared) {
-        let ours = std::fs::read(common::data("reference/panda_kinematics.json")).unwrap();
-        assert!(
+    let ours = std::fs::read(common::data("reference/panda_kinematics.json"))
+        .expect("tests/data/reference/panda_kinematics.json is checked in");
+    match std::fs::read(&shared) {
+        Ok(s) => assert!(
             s == ours,
             "tests/data/reference/panda_kinematics.json differs from ../shared/reference: copy it again"
-        );
+        ),
+        // A clone outside the project's workspace has no ../shared: the checked-in copy is
+        // then the reference, and the comparison cannot be made (said, not passed silently).
+        Err(e) => eprintln!(
+            "not compared with {}: {e} (a clone outside the workspace); the checked-in copy is used",
+            shared.display()
+        ),
     }
 }

@@ -15,8 +15,9 @@
 
 mod common;
 
+use slipguard_test_support::Proc;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 
 use std::time::{Duration, Instant};
 
@@ -59,29 +60,6 @@ fn files(tag: &str, task: Task) -> Files {
     write_text(&f.grasp, s.grasp_toml).unwrap();
     write_text(&f.plan, &joint_csv(&s.trajectory, true)).unwrap();
     f
-}
-
-/// A child process killed when dropped (a failing test leaves no process behind).
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-impl std::ops::Deref for Proc {
-    type Target = Child;
-    fn deref(&self) -> &Child {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for Proc {
-    fn deref_mut(&mut self) -> &mut Child {
-        &mut self.0
-    }
 }
 
 fn sidecar(prefix: &str, grasp: &Path, stats: &Path) -> Proc {

@@ -14,14 +14,9 @@ use slipguard::scenario::{Task, scenario};
 use slipguard_rt::cycle::{CycleConfig, CycleInput, CycleOutcome, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status, VERSION, flags, state};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::rows;
 
 const DT_NS: u64 = 1_000_000;
-
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
-}
 
 /// The robot side, as `slipguard sim` (plan clock `lag` behind, lookahead from a few samples
 /// before the robot's plan position, never going back).

@@ -17,7 +17,7 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
-use slipguard_test_support::Rng;
+use slipguard_test_support::{Rng, rows};
 
 const DT: u64 = 1_000_000;
 
@@ -90,12 +90,6 @@ fn corrupt_corrected(r: &mut Rng, m: &mut Corrected) {
         4 => m.q[i][j] = r.f64(m.q[i][j]),
         _ => m.ddq[i][j] = r.f64(m.ddq[i][j]),
     }
-}
-
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
 }
 
 #[test]

@@ -20,15 +20,9 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle, MEASURED_BUDGET_U
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::rows_of;
 
 const DT_NS: u64 = 1_000_000;
-
-/// The flat `n × dof` values in the payloads' 7 slots.
-fn rows(v: &[f64], dof: usize) -> Vec<Joints> {
-    v.chunks_exact(dof)
-        .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
-        .collect()
-}
 
 /// A paper task on the Panda, or the UR5e swing (6 joints in 7 slots).
 #[derive(Debug, Clone, Copy)]
@@ -177,9 +171,9 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         };
         let mut cycle = GuardCycle::new(guard, cfg);
         let (pq, pdq, pddq) = (
-            rows(t.positions(), d),
-            rows(t.velocities(), d),
-            rows(t.accelerations(), d),
+            rows_of(t.positions(), d),
+            rows_of(t.velocities(), d),
+            rows_of(t.accelerations(), d),
         );
         let n = pq.len();
         let object = g.object();
@@ -352,9 +346,9 @@ fn grasp_changes_while_correcting_allocate_nothing() {
     let d = chain.dof();
     let t = &s.trajectory;
     let mut robot = RobotSide::new(
-        rows(t.positions(), d),
-        rows(t.velocities(), d),
-        rows(t.accelerations(), d),
+        rows_of(t.positions(), d),
+        rows_of(t.velocities(), d),
+        rows_of(t.accelerations(), d),
         DT_NS,
         chain.limits(),
         RobotOptions::default(),

@@ -24,14 +24,9 @@ use slipguard_rt::cycle::{Adoption, CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, Lookahead, Status};
 use slipguard_rt::robot::{EXECUTING_EVERY_TICKS, RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
+use slipguard_test_support::rows;
 
 const DT_NS: u64 = 1_000_000;
-
-fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
-}
 
 #[test]
 fn a_restarted_guard_that_sees_a_lookahead_before_a_joint_state_waits_and_takes_the_correction_over()

@@ -1,18 +1,21 @@
 //! Test machinery shared by slipguard's tests (a dev-dependency only): [`Rng`], the one
 //! deterministic generator, [`CountingAlloc`], the one counting global allocator,
 //! [`worst_backward_differences`], a command stream judged as a Franka control box judges it,
-//! and [`plate_slide`], the cube-on-a-plate judge in an independent physics engine.
+//! [`plate_slide`], the cube-on-a-plate judge in an independent physics engine, and the
+//! helpers every process test needs ([`Proc`], [`rows`]).
 
 #![warn(missing_docs)]
 
 mod alloc;
 mod differences;
 mod plate;
+mod process;
 mod rng;
 
 pub use alloc::{CountingAlloc, counted, live_bytes, peak_bytes, reset_peak};
 pub use differences::worst_backward_differences;
 pub use plate::{PLATE_HALF_T, Pose, plate_slide, plate_slide_series, rapier_pose};
+pub use process::{Proc, rows, rows_of};
 pub use rng::Rng;
 
 use std::path::{Path, PathBuf};

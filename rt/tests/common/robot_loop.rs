@@ -17,6 +17,8 @@ use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status, state};
 use slipguard_rt::robot::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::worst_backward_differences;
+#[allow(unused_imports)] // not every test binary that includes this module uses both
+pub use slipguard_test_support::{rows, rows_of};
 
 /// A paper task's robot, object, GSFS and plan, on the FR3 (`fr3`, named so in its grasp
 /// file) or the Panda.
@@ -43,20 +45,6 @@ pub fn task_parts(
 
 /// The robot's tick (ns).
 pub const DT_NS: u64 = 1_000_000;
-
-/// Rows of 7 joints from a flat slice.
-pub fn rows(v: &[f64]) -> Vec<Joints> {
-    v.chunks_exact(7)
-        .map(|c| std::array::from_fn(|k| c[k]))
-        .collect()
-}
-
-/// Rows of the payloads' 7 slots from a flat slice of `dof` joints a row (unused slots 0).
-pub fn rows_of(v: &[f64], dof: usize) -> Vec<Joints> {
-    v.chunks_exact(dof.max(1))
-        .map(|c| std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0)))
-        .collect()
-}
 
 /// A trajectory of `dof` joints 1 ms apart from rows of 7 slots.
 pub fn trajectory_of(rows: &[[Joints; 3]], dof: usize) -> JointTrajectory {

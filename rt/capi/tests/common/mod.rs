@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 
 /// The workspace's target folder for this profile (`target/release`).
 pub fn target_dir() -> PathBuf {
@@ -48,14 +48,7 @@ pub fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-pub struct Proc(pub Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+pub use slipguard_test_support::Proc;
 
 pub fn sidecar(prefix: &str, grasp: &Path) -> Proc {
     Proc(
