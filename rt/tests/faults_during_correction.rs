@@ -165,7 +165,8 @@ fn worst_margin(t: &JointTrajectory) -> (f64, bool) {
     (m.worst_margin, m.first_violation.is_none())
 }
 
-/// One run of Task 1 with `fault` injected at [`FAULT_AT_MS`] for `ticks` ticks.
+/// One run of Task 1 with `fault` injected at [`FAULT_AT_MS`] for `ticks` ticks (`"none"`:
+/// the same run without a fault).
 fn run_fault(fault: &str, ticks: u64) -> (JointTrajectory, serde_json::Value, serde_json::Value) {
     let tag = format!("fault-{fault}");
     let f = files(&tag, Task::Task1);
@@ -177,13 +178,12 @@ fn run_fault(fault: &str, ticks: u64) -> (JointTrajectory, serde_json::Value, se
     let car = sidecar(&prefix, &f.grasp, &f.stats);
     let at = FAULT_AT_MS.to_string();
     let n = ticks.to_string();
-    let st = sim(
-        &prefix,
-        &f,
-        &["--fault", fault, "--fault-at-ms", &at, "--fault-ticks", &n],
-    )
-    .status()
-    .unwrap();
+    let args: Vec<&str> = if fault == "none" {
+        vec![]
+    } else {
+        vec!["--fault", fault, "--fault-at-ms", &at, "--fault-ticks", &n]
+    };
+    let st = sim(&prefix, &f, &args).status().unwrap();
     assert!(st.success(), "{fault}: sim exit {st}");
     stop(car);
     (executed(&f.log), json(&f.stats), json(&f.summary))
@@ -209,6 +209,14 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
         // Corrupted on the robot's side: the guard sees nothing wrong.
         ("corrupt-corrected", 30, None, (0, true)),
     ];
+    // The fault-free run the table compares every fault with.
+    let (exec0, _, _) = run_fault("none", 0);
+    let (w0, (m0, clean0)) = (steps(&exec0), worst_margin(&exec0));
+    println!(
+        "{:>18}     : steps/limit·dt q {:.3} dq {:.3} ddq {:.3}; worst margin {m0:+.4}",
+        "none", w0[0], w0[1], w0[2]
+    );
+    assert!(clean0, "the fault-free run slips ({m0:+.4})");
     for (fault, ticks, st, (rejected, exact)) in cases {
         let (exec, stats, sum) = run_fault(fault, ticks);
         let w = steps(&exec);
@@ -230,6 +238,22 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
             sum["faults_injected"].as_u64().unwrap() >= 1,
             "{fault}: injected"
         );
+        // "As fault-free" (docs/online.md's fault table): the fault changes nothing the robot
+        // executes beyond what two fault-free runs differ by. As processes the scheduling
+        // moves a correction by a cycle or so from run to run: measured 0.813-0.837 for the
+        // velocity step's share of its limit and -0.0284 to -0.0293 for the worst margin, so
+        // within 0.002 of margin and 0.05 of each share. A fault that cost the correction
+        // (+0.08) or made the robot blend (a share near 1) is far outside.
+        assert!(
+            (m - m0).abs() <= 2e-3,
+            "{fault}: worst margin {m:+.4}, fault-free {m0:+.4}"
+        );
+        for (k, (x, x0)) in w.iter().zip(w0).enumerate() {
+            assert!(
+                (x - x0).abs() <= 0.05,
+                "{fault}: step ratio {k} {x:.3}, fault-free {x0:.3}"
+            );
+        }
         assert!(w.iter().all(|&x| x <= 1.0), "{fault}: a step {w:?}");
         let u = limits_used(&exec);
         assert!(u.iter().all(|&x| x <= 1.0), "{fault}: past a limit {u:?}");
