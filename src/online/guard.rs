@@ -453,6 +453,14 @@ impl OnlineGuard {
         self.now_ns = 0;
     }
 
+    /// Cancels the scheduler's work in progress: the phase back to `Idle`, for a replan that
+    /// changed what that work depends on, a grasp swap, a new time grid. Every transition of
+    /// the scheduler's own is made in one place, [`OnlineGuard::step_within`], from what its
+    /// phase's handler returns.
+    pub(super) fn cancel_work(&mut self) {
+        self.phase = Phase::Idle;
+    }
+
     /// Forgets what is tied to the horizon's samples: the ring's samples, failed runs, the
     /// scheduler's phase, the judged reaches and where releases go. For a new time grid (an
     /// off-grid lookahead keeps the slow-down, its lag and the release timer) and by
@@ -461,7 +469,7 @@ impl OnlineGuard {
         self.ring.abs.fill(-1);
         self.ring.modified.fill(false);
         self.failed.clear();
-        self.phase = Phase::Idle;
+        self.cancel_work();
         self.plan_reach = PlanReach::new();
         self.releasing.forget_placement();
     }

@@ -322,7 +322,7 @@ impl OnlineGuard {
                 _ => true,
             };
             if !keep {
-                self.phase = Phase::Idle;
+                self.cancel_work();
                 self.reaching = None;
                 self.reorienting = None;
             }

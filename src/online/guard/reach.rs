@@ -346,11 +346,7 @@ impl OnlineGuard {
         if from_plan {
             self.releasing.from = self.release_start(free);
         }
-        self.phase = Phase::Repredict {
-            lo: self.base + start as i64 + 1,
-            hi: self.base + last as i64,
-            release: None,
-        };
+        let changed = (self.base + start as i64 + 1, self.base + last as i64);
         // Judged at once — all of it when it starts before its re-prediction, a chunk a
         // cycle, would be done (it could not be undone by then: a reorientation that starts
         // at the commit window is executed from the next cycle on), else its first chunk.
@@ -380,7 +376,10 @@ impl OnlineGuard {
                 return Reached::None;
             }
         }
-        Reached::Done((self.t_ns(start), self.t_ns(hs)))
+        Reached::Done {
+            window_ns: (self.t_ns(start), self.t_ns(hs)),
+            changed,
+        }
     }
 
     /// Do no harm: while a reorientation made from the plan (its first sample and the
@@ -396,7 +395,9 @@ impl OnlineGuard {
     ///   still cure it; one worse, only a release could — and none comes in time.
     ///
     /// Then it is undone (if it is still outside the commit window, `free`), and the runs it
-    /// was made for are slowed down or left as planned rather than reoriented again.
+    /// was made for are slowed down or left as planned rather than reoriented again: the
+    /// revert is returned, and nothing is left to re-predict (the caller's next phase is
+    /// `Idle`, or the slow-down of the run).
     pub(super) fn check_reach(
         &mut self,
         (start, target): (i64, i64),
@@ -457,7 +458,6 @@ impl OnlineGuard {
             self.ring.margin[k] = self.ring.in_margin[k];
         }
         self.plan_reach.blocked_to = self.base + self.len as i64 - 1;
-        self.phase = Phase::Idle;
         Some(OnlineCorrection {
             kind: CorrectionKind::Revert,
             t_ns: self.t_ns(from),

@@ -20,8 +20,8 @@ impl OnlineGuard {
     /// correct: from the first sample of the hold (no earlier than the commit window plus
     /// the cycles its check takes, nor than `release_after`), over `release_s` or what the
     /// horizon holds (at least `min_release_s`). `None` when there is nothing to release or
-    /// it cannot be placed yet.
-    pub(super) fn release(&mut self, free: usize) -> Option<OnlineCorrection> {
+    /// it cannot be placed yet; else the release and the phase that re-predicts and checks it.
+    pub(super) fn release(&mut self, free: usize) -> Option<(OnlineCorrection, Phase)> {
         if self.releasing.wait > 0 {
             self.releasing.wait -= 1;
             return None;
@@ -106,7 +106,7 @@ impl OnlineGuard {
     }
 
     /// One release attempt (see [`OnlineGuard::release`]).
-    pub(super) fn try_release(&mut self, free: usize) -> Option<OnlineCorrection> {
+    pub(super) fn try_release(&mut self, free: usize) -> Option<(OnlineCorrection, Phase)> {
         let Placement {
             d,
             r,
@@ -145,7 +145,7 @@ impl OnlineGuard {
         }
         self.totals.releases += 1;
         let start = self.base + r as i64;
-        self.phase = Phase::Repredict {
+        let check = Phase::Repredict {
             lo: start + 1,
             hi: self.base + last as i64,
             release: Some(Release {
@@ -157,25 +157,27 @@ impl OnlineGuard {
             }),
         };
         let m = self.margin_at(r);
-        Some(OnlineCorrection {
+        let made = OnlineCorrection {
             kind: CorrectionKind::Release,
             t_ns: self.t_ns(r),
             angle_deg: 0.0,
             margin_before: m,
             margin_after: m,
             window_ns: (self.t_ns(r), self.t_ns(r + w)),
-        })
+        };
+        Some((made, check))
     }
 
     /// After a release's re-prediction: when the release made the worst of the samples it
     /// changed unsafe and worse than the hold had it, the hold is restored (if the release is
-    /// still outside the commit window) and the next release starts after that sample.
+    /// still outside the commit window) and the next release starts after that sample: the
+    /// revert, and the phase that re-predicts the restored hold. `None`: the release stays.
     pub(super) fn check_release(
         &mut self,
         rel: &Release,
         free: usize,
         safety: f64,
-    ) -> Option<OnlineCorrection> {
+    ) -> Option<(OnlineCorrection, Phase)> {
         let from = usize::try_from(rel.start - self.base).ok()?;
         let end = (from + rel.len).min(self.len);
         let u = (from..end).max_by(|&a, &b| self.margin_at(a).total_cmp(&self.margin_at(b)))?;
@@ -198,19 +200,20 @@ impl OnlineGuard {
             self.releasing.min = 0;
             self.releasing.after = self.base + u as i64 + 1;
         }
-        self.phase = Phase::Repredict {
+        let check = Phase::Repredict {
             lo: rel.start + 1,
             hi: self.base + self.len as i64 - 1,
             release: None,
         };
-        Some(OnlineCorrection {
+        let reverted = OnlineCorrection {
             kind: CorrectionKind::Revert,
             t_ns: self.t_ns(u),
             angle_deg: 0.0,
             margin_before: rel.worst_before,
             margin_after: m,
             window_ns: (self.t_ns(from), self.t_ns(u)),
-        })
+        };
+        Some((reverted, check))
     }
 }
 

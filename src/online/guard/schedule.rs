@@ -59,19 +59,22 @@ impl OnlineGuard {
                 }
             };
         }
-        match self.phase {
+        // Each phase's handler returns the phase that follows; this is the one place the
+        // scheduler assigns it (a replan, a grasp swap and `reset` only cancel it to `Idle`).
+        let next = match self.phase {
             Phase::Reorienting => {
                 defer_unless_fits!(self.costs.start);
-                self.phase = Phase::Idle;
-                let Some(r) = self.reorienting.take() else {
-                    return self.summarise(report, free, unresolved);
-                };
-                report.work = Work::Reorient;
-                if r.k_abs - self.base <= free as i64 {
-                    // Too late for a reach now: as when none is found.
-                    self.reorientation_failed(&r);
-                } else {
-                    self.go_on_reorienting(r, budget);
+                match self.reorienting.take() {
+                    None => Phase::Idle,
+                    Some(r) => {
+                        report.work = Work::Reorient;
+                        if r.k_abs - self.base <= free as i64 {
+                            // Too late for a reach now: as when none is found.
+                            self.reorientation_failed(&r)
+                        } else {
+                            self.go_on_reorienting(r, budget)
+                        }
+                    }
                 }
             }
             Phase::SlowPlan {
@@ -81,7 +84,6 @@ impl OnlineGuard {
             } => {
                 defer_unless_fits!(self.costs.apply);
                 let l0 = budget.left_ns();
-                self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
                 let rel = |abs: i64| usize::try_from(abs - base).ok();
@@ -91,14 +93,16 @@ impl OnlineGuard {
                     {
                         self.try_slow(now_ns, run_start, k, run_end, &mut report)
                     }
-                    _ => false,
+                    _ => None,
                 };
-                if !planned && let (Some(run_start), Some(run_end)) = (rel(run_start), rel(run_end))
+                if planned.is_none()
+                    && let (Some(run_start), Some(run_end)) = (rel(run_start), rel(run_end))
                 {
                     self.fail(run_start, run_end);
                     unresolved = true;
                 }
                 self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
+                planned.unwrap_or(Phase::Idle)
             }
             Phase::SlowCheck { next, end, worst } => {
                 report.work = Work::Repredict;
@@ -123,13 +127,12 @@ impl OnlineGuard {
                     }
                 }
                 if stop < end {
-                    self.phase = Phase::SlowCheck {
+                    Phase::SlowCheck {
                         next: stop + 1,
                         end,
                         worst,
-                    };
+                    }
                 } else {
-                    self.phase = Phase::Idle;
                     self.slow.worst = worst;
                     let limit = now_ns.saturating_add(self.model.opts.commit_ns);
                     if worst > -safety
@@ -142,6 +145,7 @@ impl OnlineGuard {
                         self.slow.slowed.clear();
                         self.slow.worst = f64::NEG_INFINITY;
                     }
+                    Phase::Idle
                 }
             }
             Phase::Repredict { lo, hi, release } => {
@@ -154,7 +158,7 @@ impl OnlineGuard {
                     }
                 }
                 self.flush_predictions();
-                self.phase = if end < hi {
+                let mut next = if end < hi {
                     Phase::Repredict {
                         lo: end + 1,
                         hi,
@@ -163,22 +167,27 @@ impl OnlineGuard {
                 } else {
                     Phase::Idle
                 };
-                if self.phase == Phase::Idle
+                if next == Phase::Idle
                     && let Some(rel) = release
+                    && let Some((c, then)) = self.check_release(&rel, free, safety)
                 {
-                    report.last_correction = self.check_release(&rel, free, safety);
+                    report.last_correction = Some(c);
+                    next = then;
                 }
                 // A reorientation from the plan is judged on each chunk as it is re-predicted
                 // (its move is in the first), so that it can still be undone when it starts
                 // near the commit window.
                 if let Some(start) = self.plan_reach.check {
                     if let Some(c) = self.check_reach(start, free, end) {
+                        // Undone: back to the plan, nothing left to re-predict.
                         self.plan_reach.check = None;
                         report.last_correction = Some(c);
-                    } else if self.phase == Phase::Idle {
+                        next = Phase::Idle;
+                    } else if next == Phase::Idle {
                         self.plan_reach.check = None;
                     }
                 }
+                next
             }
             Phase::Targeted(target) => {
                 // (Its first piece: one Ruckig move, or what follows the one found.)
@@ -187,7 +196,6 @@ impl OnlineGuard {
                 } else {
                     self.costs.ruckig
                 });
-                self.phase = Phase::Idle;
                 report.work = Work::Apply;
                 let base = self.base;
                 let search = self
@@ -203,9 +211,12 @@ impl OnlineGuard {
                     match self.reach_within(free, run_start, &target, search, budget) {
                         Reached::Later(search) => {
                             self.reaching = Some((target.k_abs, search));
-                            self.phase = Phase::Targeted(target);
+                            Phase::Targeted(target)
                         }
-                        Reached::Done(window_ns) => {
+                        Reached::Done {
+                            window_ns,
+                            changed: (lo, hi),
+                        } => {
                             report.corrections = 1;
                             self.totals.corrections += 1;
                             report.last_correction = Some(OnlineCorrection {
@@ -216,18 +227,23 @@ impl OnlineGuard {
                                 margin_after: target.margin_after,
                                 window_ns,
                             });
+                            Phase::Repredict {
+                                lo,
+                                hi,
+                                release: None,
+                            }
                         }
-                        Reached::None => {
-                            self.slow_next(run_start, target.k_abs - base, run_end);
-                        }
+                        Reached::None => self.slow_next(run_start, target.k_abs - base, run_end),
                     }
+                } else {
+                    // The run moved since it was targeted: targeted afresh next cycle.
+                    Phase::Idle
                 }
-                // Otherwise the run moved since it was targeted: targeted afresh next cycle.
             }
-            Phase::Idle => {
-                if self.extend_slow(now_ns, safety) {
+            Phase::Idle => 'idle: {
+                if let Some(check) = self.extend_slow(now_ns, safety) {
                     report.work = Work::Repredict;
-                    return self.summarise(report, free, unresolved);
+                    break 'idle check;
                 }
                 let run = self.first_open_run(free, safety, &mut unresolved);
                 // A run where the plan is safe and the output is not is the held offset's
@@ -252,10 +268,7 @@ impl OnlineGuard {
                     // Released when it can be; else waits for the horizon to make room
                     // (until the run becomes urgent and is corrected like any other).
                     defer_unless_fits!(self.costs.release);
-                    if let Some(c) = self.measured_release(free, budget) {
-                        report.work = Work::Release;
-                        report.last_correction = Some(c);
-                    }
+                    self.measured_release(free, budget, &mut report)
                 } else if let Some((run_start, k, run_end)) = run
                     && (run_end + 1 < self.len
                         || run_start <= free + self.samples(self.model.opts.wait_s))
@@ -278,51 +291,62 @@ impl OnlineGuard {
                     }
                 } else if run.is_none() {
                     defer_unless_fits!(self.costs.release);
-                    if let Some(c) = self.measured_release(free, budget) {
-                        report.work = Work::Release;
-                        report.last_correction = Some(c);
-                    }
+                    self.measured_release(free, budget, &mut report)
+                } else {
+                    Phase::Idle
                 }
             }
-        }
+        };
+        self.phase = next;
         self.summarise(report, free, unresolved)
     }
 
     /// Goes on with reorientation `r` within `budget`: its target found (the reach comes
     /// next cycle), none (slowed down or failed, as a run no reorientation reaches), or more
     /// to do next cycle.
-    pub(super) fn go_on_reorienting(&mut self, mut r: Reorienting, budget: &dyn Budget) {
+    pub(super) fn go_on_reorienting(&mut self, mut r: Reorienting, budget: &dyn Budget) -> Phase {
         match self.continue_target(&mut r, budget) {
-            Some(Some(t)) => self.phase = Phase::Targeted(t),
+            Some(Some(t)) => Phase::Targeted(t),
             Some(None) => self.reorientation_failed(&r),
             None => {
                 self.reorienting = Some(r);
-                self.phase = Phase::Reorienting;
+                Phase::Reorienting
             }
         }
     }
 
     /// No reorientation for `r`'s run: it is slowed down, or failed.
-    pub(super) fn reorientation_failed(&mut self, r: &Reorienting) {
+    pub(super) fn reorientation_failed(&mut self, r: &Reorienting) -> Phase {
         let rel = |abs: i64| usize::try_from(abs - self.base).unwrap_or(0);
         let (run_start, run_end) = (rel(r.run_start), rel(r.run_end));
         if run_end < self.len {
-            self.slow_next(run_start, r.k_abs - self.base, run_end);
+            self.slow_next(run_start, r.k_abs - self.base, run_end)
+        } else {
+            Phase::Idle
         }
     }
 
-    /// [`OnlineGuard::release`], its cost measured against `budget`.
+    /// [`OnlineGuard::release`], its cost measured against `budget` and the release it made
+    /// in `report`; the phase that checks it (`Idle` when none was made).
     pub(super) fn measured_release(
         &mut self,
         free: usize,
         budget: &dyn Budget,
-    ) -> Option<OnlineCorrection> {
+        report: &mut CycleReport,
+    ) -> Phase {
         let l0 = budget.left_ns();
-        let c = self.release(free);
+        let made = self.release(free);
         self.costs
             .release
             .record(l0.saturating_sub(budget.left_ns()));
-        c
+        match made {
+            Some((c, then)) => {
+                report.work = Work::Release;
+                report.last_correction = Some(c);
+                then
+            }
+            None => Phase::Idle,
+        }
     }
 
     /// The horizon's state after a cycle's work: margins, first violation, state.

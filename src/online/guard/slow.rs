@@ -37,7 +37,8 @@ impl OnlineGuard {
     /// can be in place in time: slows the plan down from the commit window on — the largest speed
     /// factor (of `slow_factors`, below any that failed its check) at which the worst sample is
     /// safe, reached before the run starts, held until it ends, then back to full speed — and
-    /// checks it over the next cycles. `false` when none fits (or one is already planned).
+    /// checks it over the next cycles: the phase that checks it, `None` when none fits (or
+    /// one is already planned).
     pub(super) fn try_slow(
         &mut self,
         now_ns: u64,
@@ -45,9 +46,9 @@ impl OnlineGuard {
         k: usize,
         run_end: usize,
         report: &mut CycleReport,
-    ) -> bool {
+    ) -> Option<Phase> {
         if !self.model.opts.slow_down || self.speed.event.is_some() || k >= self.len {
-            return false;
+            return None;
         }
         let safety = self.model.opts.guard.reorient.safety;
         let kk = self.k(k);
@@ -68,7 +69,7 @@ impl OnlineGuard {
                 break;
             }
         }
-        let Some(c) = chosen else { return false };
+        let c = chosen?;
         let w_s = now_ns.saturating_add(self.model.opts.commit_ns);
         let tau_s = self.speed.plan_time(w_s);
         let tau_rs = self.t_ns(run_start) as f64;
@@ -80,7 +81,7 @@ impl OnlineGuard {
             self.ramp_floor(free, run_start, c),
             self.ramp_floor(run_end, self.len.saturating_sub(1), c),
         ) else {
-            return false;
+            return None;
         };
         let t_down = self
             .model
@@ -89,7 +90,7 @@ impl OnlineGuard {
             .max(t_down_min)
             .min(2.0 * avail / (1.0 + c));
         if t_down < MIN_SLOW_RAMP_S.max(t_down_min) {
-            return false;
+            return None;
         }
         let t_up = self.model.opts.slow_ramp_s.max(t_up_min);
         let tau_down_end = tau_s + t_down * (1.0 + c) / 2.0 * 1e9;
@@ -106,7 +107,7 @@ impl OnlineGuard {
         let first = self.base + ((tau_s - self.t_ns(0) as f64) / self.dt_ns as f64).floor() as i64;
         let tau_end = self.speed.plan_time(ev.end_ns());
         let last = self.base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
-        self.phase = Phase::SlowCheck {
+        let check = Phase::SlowCheck {
             next: first.max(self.base),
             end: last.min(self.base + self.len as i64 - 1),
             worst: f64::NEG_INFINITY,
@@ -119,27 +120,22 @@ impl OnlineGuard {
             margin_after: self.ring.margin[kk],
             window_ns: (ev.start_ns, ev.end_ns()),
         });
-        true
+        Some(check)
     }
 
     /// A slowed run that was still growing at the horizon's end when its slow-down was
     /// planned, and has grown since: the slow-down's hold is lengthened to cover it (while
-    /// its ramp back up is still outside the commit window) and the new part is checked.
-    /// Whether it did so.
-    pub(super) fn extend_slow(&mut self, now_ns: u64, safety: f64) -> bool {
-        let Some(e) = self.speed.event else {
-            return false;
-        };
+    /// its ramp back up is still outside the commit window) and the new part is checked: the
+    /// phase that checks it, `None` when it did not.
+    pub(super) fn extend_slow(&mut self, now_ns: u64, safety: f64) -> Option<Phase> {
+        let e = self.speed.event?;
         let base = self.base;
-        let Some(span) = self
+        let span = self
             .slow
             .slowed
-            .first_overlapping(base, base + self.len as i64 - 1)
-        else {
-            return false;
-        };
+            .first_overlapping(base, base + self.len as i64 - 1)?;
         let Ok(mut i) = usize::try_from(span.end - base) else {
-            return false;
+            return None;
         };
         while i + 1 < self.len && self.margin_at(i + 1) > -safety {
             i += 1;
@@ -149,7 +145,7 @@ impl OnlineGuard {
             .start_ns
             .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
         if new_end <= span.end || up_ns <= now_ns.saturating_add(self.model.opts.commit_ns) {
-            return false;
+            return None;
         }
         let grow = (new_end - span.end) as f64 * self.dt_ns as f64 * 1e-9 / e.s_min;
         let ev = e.held_longer(grow, self.dt_ns);
@@ -157,47 +153,52 @@ impl OnlineGuard {
         self.slow.slowed.set_end(span.start, new_end);
         let tau_end = self.speed.plan_time(ev.end_ns());
         let last = base + ((tau_end - self.t_ns(0) as f64) / self.dt_ns as f64).ceil() as i64;
-        self.phase = Phase::SlowCheck {
+        Some(Phase::SlowCheck {
             next: span.end.max(base),
             end: last.min(base + self.len as i64 - 1),
             worst: self.slow.worst,
-        };
-        true
+        })
     }
 
     /// No reorientation for the run `run_start..=run_end` (horizon indices, worst `k`): its
-    /// slow-down is planned next cycle (one heavy step per cycle), or it fails now when slowing
-    /// down is off or one is already planned.
-    pub(super) fn slow_next(&mut self, run_start: usize, k: i64, run_end: usize) {
+    /// slow-down is planned next cycle (one heavy step per cycle), or it joins the slow-down
+    /// planned, or it fails now when slowing down is off or the slow-down cannot take it. The
+    /// phase that follows (`Idle` when it failed).
+    pub(super) fn slow_next(&mut self, run_start: usize, k: i64, run_end: usize) -> Phase {
         if self.model.opts.slow_down && self.speed.event.is_none() {
-            self.phase = Phase::SlowPlan {
+            return Phase::SlowPlan {
                 run_start: self.base + run_start as i64,
                 k: self.base + k.max(run_start as i64),
                 run_end: self.base + run_end as i64,
             };
-        } else if !(self.model.opts.slow_down && self.join_slow(run_start, run_end)) {
-            self.fail(run_start, run_end);
         }
+        let joined = if self.model.opts.slow_down {
+            self.join_slow(run_start, run_end)
+        } else {
+            None
+        };
+        joined.unwrap_or_else(|| {
+            self.fail(run_start, run_end);
+            Phase::Idle
+        })
     }
 
     /// A run no reorientation reaches in time, found while a slow-down is planned (a replan
     /// moved a run under it, or a new one came into view): the slow-down's hold is lengthened
     /// to the run's end, while its ramp back up is still outside the commit window, and checked
     /// from there as the robot will execute it (planned again slower when that is not slow
-    /// enough and it has not begun). Whether it did so.
-    pub(super) fn join_slow(&mut self, run_start: usize, run_end: usize) -> bool {
-        let Some(e) = self.speed.event else {
-            return false;
-        };
+    /// enough and it has not begun): the phase that checks it, `None` when it did not.
+    pub(super) fn join_slow(&mut self, run_start: usize, run_end: usize) -> Option<Phase> {
+        let e = self.speed.event?;
         let up_ns = e
             .start_ns
             .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
         if up_ns <= self.now_ns.saturating_add(self.model.opts.commit_ns) || run_end >= self.len {
-            return false;
+            return None;
         }
         let tau_up = self.speed.plan_time(up_ns);
         if (self.t_ns(run_start) as f64) < self.speed.plan_time(e.start_ns) {
-            return false; // before the slow-down begins: not this one's to cover
+            return None; // before the slow-down begins: not this one's to cover
         }
         let tau_re = self.t_ns(run_end) as f64 + self.dt_ns as f64;
         let ev = if tau_re > tau_up {
@@ -215,12 +216,11 @@ impl OnlineGuard {
             + ((tau_up.min(self.t_ns(run_start) as f64) - t0) / self.dt_ns as f64).floor() as i64;
         let tau_end = self.speed.plan_time(ev.end_ns());
         let last = self.base + ((tau_end - t0) / self.dt_ns as f64).ceil() as i64;
-        self.phase = Phase::SlowCheck {
+        Some(Phase::SlowCheck {
             next: first.max(self.base),
             end: last.min(self.base + self.len as i64 - 1),
             worst: self.slow.worst,
-        };
-        true
+        })
     }
 
     /// The margins of the first `n` (at most four) absolute plan samples of `abs` as the robot

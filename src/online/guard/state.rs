@@ -146,8 +146,12 @@ impl ReachSearch {
 /// What a reach's search came to.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Reached {
-    /// Made: its first and last sample times (ns).
-    Done((u64, u64)),
+    /// Made: its first and last sample times (ns), and the absolute samples it changed,
+    /// which are re-predicted next.
+    Done {
+        window_ns: (u64, u64),
+        changed: (i64, i64),
+    },
     /// No window fits (or the reach was undone as harmful).
     None,
     /// The budget ran out: goes on next cycle from there.
@@ -205,7 +209,9 @@ pub(super) struct Release {
     pub(super) len_move: usize,
 }
 
-/// What the scheduler is doing: one heavy step per cycle.
+/// What the scheduler is doing: one heavy step per cycle. [`OnlineGuard::step_within`]
+/// assigns it from what the phase's handler returns; [`OnlineGuard::cancel_work`] sets it back
+/// to `Idle` from outside the scheduler.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Phase {
     /// Nothing in progress: look for the first unsafe run, else for a hold to release.

@@ -107,12 +107,12 @@ impl OnlineGuard {
                 let k = self.k(i);
                 self.ring.revert(k);
             }
-            self.phase = Phase::Idle;
+            self.cancel_work();
             self.plan_reach.check = None;
             self.releasing.from = None;
             self.releasing.after = i64::MIN;
         } else if matches!(self.phase, Phase::Reorienting | Phase::Targeted(_)) {
-            self.phase = Phase::Idle;
+            self.cancel_work();
         }
         self.reorienting = None;
         self.reaching = None;
