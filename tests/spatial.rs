@@ -172,7 +172,12 @@ fn solid_box_has_the_textbook_moments() {
         Vector3::zeros(),
         nalgebra::Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0)),
     );
-    assert!(bad.validate().unwrap_err().contains("triangle"));
+    let e = bad.validate().unwrap_err();
+    assert!(
+        matches!(e, slipguard::spatial::InertiaError::Triangle(_)),
+        "{e}"
+    );
+    assert!(e.to_string().contains("triangle"));
 }
 
 #[test]

@@ -8,7 +8,7 @@ use crate::guard::slowdown::{LocalSlowdown, Samples, SlowdownOptions};
 use crate::guard::step::{TargetError, first_unsafe, reorientation_target, window_halves};
 use crate::margin::MarginSeries;
 use crate::predict::Predictor;
-use crate::robot::ik::{IkOptions, IkSolver};
+use crate::robot::ik::{IkError, IkOptions, IkSolver};
 use crate::robot::{Chain, ChainError};
 use crate::trajectory::{JointTrajectory, TrajectoryError, first_derivative, hermite5};
 
@@ -175,17 +175,60 @@ struct Step<'a, 'm> {
 
 /// Reorients the worst sample `k` of the unsafe run `run_start..=run_end` and re-times a
 /// window around the run in place: the window and the target, or why not (in words).
+/// Why a run was not corrected by reorientation (what `Unresolved::reason` and
+/// `LocalSlowdownDone::why` say).
+#[derive(Debug, Clone, thiserror::Error)]
+enum NotReoriented {
+    /// Corrections there were undone because they did not make it safe.
+    #[error("{0} reorientations there did not make it safe (undone)")]
+    Undone(usize),
+    /// The run's budget of corrections is spent.
+    #[error("still unsafe after {0} corrections")]
+    Budget(usize),
+    /// `--strategy slow-only`.
+    #[error("local slow-down only (no reorientation asked for)")]
+    SlowOnly,
+    /// A sample could not be predicted.
+    #[error("prediction failed: {0}")]
+    Prediction(ChainError),
+    /// No rotation within the largest angle reaches the margin.
+    #[error(
+        "no reorientation within {max_deg:.0}° reaches margin −{safety} (best {margin:.4} at {angle_deg:.1}°)"
+    )]
+    NoRotation {
+        /// The largest angle tried (degrees).
+        max_deg: f64,
+        /// The margin asked for.
+        safety: f64,
+        /// The best margin found.
+        margin: f64,
+        /// At this angle (degrees).
+        angle_deg: f64,
+    },
+    /// IK found no configuration for the reoriented pose.
+    #[error("the reoriented pose is unreachable: {0}")]
+    Unreachable(IkError),
+    /// No window up to the largest half-width could be re-timed.
+    #[error("no jerk-limited window up to ±{max_half_s} s: {last}")]
+    NoWindow {
+        /// The largest half-width tried (s).
+        max_half_s: f64,
+        /// Ruckig's (or the window's) last refusal.
+        last: RetimeError,
+    },
+}
+
 fn reorient_and_retime(
     st: &mut Step<'_, '_>,
     (q, dq, ddq): (&mut [f64], &mut [f64], &mut [f64]),
     (run_start, k, run_end): (usize, usize, usize),
-) -> Result<(Window, crate::guard::step::Target), String> {
+) -> Result<(Window, crate::guard::step::Target), NotReoriented> {
     let d = st.chain.dof();
     let n = q.len() / d;
     let row = |i: usize| i * d..(i + 1) * d;
     let predict = |p: &mut Predictor, i: usize| {
         p.predict(&q[row(i)], &dq[row(i)], &ddq[row(i)])
-            .map_err(|e| format!("prediction failed: {e}"))
+            .map_err(NotReoriented::Prediction)
     };
     let (prev, cur) = (predict(st.predictor, k - 1)?, predict(st.predictor, k)?);
     let safety = st.opts.reorient.safety;
@@ -202,19 +245,17 @@ fn reorient_and_retime(
     ) {
         Ok(t) => t,
         Err(TargetError::NoRotation { margin, angle }) => {
-            return Err(format!(
-                "no reorientation within {:.0}° reaches margin −{safety} (best {:.4} at {:.1}°)",
-                st.opts.reorient.max_angle.to_degrees(),
+            return Err(NotReoriented::NoRotation {
+                max_deg: st.opts.reorient.max_angle.to_degrees(),
+                safety,
                 margin,
-                angle.to_degrees()
-            ));
+                angle_deg: angle.to_degrees(),
+            });
         }
-        Err(TargetError::Unreachable(e)) => {
-            return Err(format!("the reoriented pose is unreachable: {e}"));
-        }
+        Err(TargetError::Unreachable(e)) => return Err(NotReoriented::Unreachable(e)),
     };
     let dt = st.dt;
-    let mut last: Result<Window, RetimeError> = Err(RetimeError::Shape);
+    let mut last = RetimeError::Shape;
     for half in window_halves(&st.opts.retime) {
         let w = (half / dt).round() as usize;
         let window = Window {
@@ -225,16 +266,13 @@ fn reorient_and_retime(
         if window.start < window.slip && window.slip < window.end && window.end < n {
             match st.retimer.retime(q, dq, ddq, window, &target.q[..d]) {
                 Ok(()) => return Ok((window, target)),
-                Err(e) => last = Err(e),
+                Err(e) => last = e,
             }
         }
     }
-    Err(match last {
-        Err(e) => format!(
-            "no jerk-limited window up to ±{} s: {e}",
-            st.opts.retime.max_half_window
-        ),
-        Ok(_) => "no window".into(),
+    Err(NotReoriented::NoWindow {
+        max_half_s: st.opts.retime.max_half_window,
+        last,
     })
 }
 
@@ -399,12 +437,12 @@ pub fn optimize(
         }
         let attempt = if spent > budget {
             Err(if undone > 0 {
-                format!("{undone} reorientations there did not make it safe (undone)")
+                NotReoriented::Undone(undone)
             } else {
-                format!("still unsafe after {budget} corrections")
+                NotReoriented::Budget(budget)
             })
         } else if opts.strategy == Strategy::SlowOnly {
-            Err("local slow-down only (no reorientation asked for)".into())
+            Err(NotReoriented::SlowOnly)
         } else {
             reorient_and_retime(
                 &mut Step {
@@ -442,7 +480,7 @@ pub fn optimize(
                 cluster_end = Some(cluster_end.map_or(w.end, |e| e.max(w.end)));
             }
             Err(why) if opts.strategy == Strategy::ReorientOnly => {
-                unresolved.push(fail(why));
+                unresolved.push(fail(why.to_string()));
                 from = run_end + 1;
                 cluster_end = None;
             }
@@ -474,7 +512,7 @@ pub fn optimize(
                             added,
                             ramp_in: st.ramp_in,
                             ramp_out: st.ramp_out,
-                            why: why.clone(),
+                            why: why.to_string(),
                         });
                         from = st.start;
                         cluster_end = Some(st.end + st.added);

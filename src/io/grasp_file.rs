@@ -415,7 +415,7 @@ pub fn parse_grasp(text: &str, path: &Path) -> Result<GraspSpec, InputError> {
             let inertia = Inertia::new(mass, Vector3::zeros(), rot);
             inertia
                 .validate()
-                .map_err(|msg| cx.err(i.span(), "object.inertia", msg))?;
+                .map_err(|e| cx.err(i.span(), "object.inertia", e.to_string()))?;
             inertia
         }
     };

@@ -20,7 +20,7 @@
 use rsruckig::prelude::*;
 
 use crate::robot::ik::{IkError, joint_trajectory_through};
-use crate::robot::{ChainData, panda};
+use crate::robot::{ChainData, ChainError, panda};
 use crate::spatial::Pose;
 use crate::trajectory::{JointTrajectory, TrajectoryError};
 use nalgebra::{Translation3, Vector3};
@@ -62,6 +62,9 @@ pub enum ScenarioError {
     /// The joint trajectory could not be formed.
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
+    /// The ready pose's forward kinematics failed (the chain and the ready pose disagree).
+    #[error("the ready pose: {0}")]
+    Ready(#[from] ChainError),
 }
 
 /// A built-in scenario: the grasp file text and the joint trajectory.
@@ -202,18 +205,17 @@ fn flange_path(
 
 /// The Panda's flange pose at the ready pose (flange pointing down), the orientation every
 /// built-in flange path holds.
-fn ready_pose(chain: &crate::robot::Chain) -> Pose {
+fn ready_pose(chain: &crate::robot::Chain) -> Result<Pose, ChainError> {
     let mut data = ChainData::new(chain);
     chain
         .forward_kinematics(&mut data, &panda::Q_READY)
         .copied()
-        .unwrap_or_else(|_| Pose::identity())
 }
 
 /// Generates a built-in scenario.
 pub fn scenario(task: Task) -> Result<Scenario, ScenarioError> {
     let chain = panda::chain();
-    let ready = ready_pose(&chain);
+    let ready = ready_pose(&chain)?;
     let (moves, start, duration, grasp_toml) = match task {
         Task::Task1 => (
             TASK1,
@@ -429,7 +431,7 @@ pub fn fast_start(case: usize) -> Result<Scenario, ScenarioError> {
 /// ready pose's orientation.
 fn generated(path: Vec<Vector3<f64>>) -> Result<Scenario, ScenarioError> {
     let chain = panda::chain();
-    let ready = ready_pose(&chain);
+    let ready = ready_pose(&chain)?;
     let poses: Vec<Pose> = path
         .into_iter()
         .map(|p| Pose::from_parts(Translation3::from(p), ready.rotation))

@@ -2,6 +2,28 @@ use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use super::{Force, Motion, skew};
 
+/// Why an [`Inertia`] is not a physical rigid body's ([`Inertia::validate`]).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum InertiaError {
+    /// The mass (kg) is not finite and positive.
+    #[error("mass must be a finite positive number (kg), found {0}")]
+    Mass(f64),
+    /// The centre of mass or the rotational inertia has a value that is not finite.
+    #[error("centre of mass and inertia must be finite")]
+    NotFinite,
+    /// The rotational inertia is not symmetric: the largest asymmetry (kg·m²).
+    #[error("rotational inertia must be symmetric, found asymmetry {0:e} kg·m²")]
+    Asymmetric(f64),
+    /// A principal moment (kg·m², ascending) is not positive.
+    #[error("rotational inertia must be positive definite, found principal moments {0:?} kg·m²")]
+    NotPositiveDefinite([f64; 3]),
+    /// The principal moments (kg·m², ascending) violate the triangle inequality.
+    #[error(
+        "principal moments {0:?} kg·m² violate the triangle inequality (no rigid body has them)"
+    )]
+    Triangle([f64; 3]),
+}
+
 /// A rigid body's spatial inertia expressed in some frame `O`: mass `m` (kg), centre of
 /// mass `c` (m, in `O` coordinates) and rotational inertia `Ī_c` about the centre of mass
 /// (kg·m², in `O` axes). As a 6×6 matrix (paper eq. 2):
@@ -42,36 +64,27 @@ impl Inertia {
 
     /// Checks that this is a physical rigid body: finite, positive mass, symmetric
     /// positive-definite rotational inertia whose principal moments satisfy the triangle
-    /// inequality. Returns a description of the first problem found.
-    pub fn validate(&self) -> Result<(), String> {
+    /// inequality. Returns the first problem found.
+    pub fn validate(&self) -> Result<(), InertiaError> {
         if !(self.mass.is_finite() && self.mass > 0.0) {
-            return Err(format!(
-                "mass must be a finite positive number (kg), found {}",
-                self.mass
-            ));
+            return Err(InertiaError::Mass(self.mass));
         }
         if !self.com.iter().all(|x| x.is_finite()) || !self.rot_com.iter().all(|x| x.is_finite()) {
-            return Err("centre of mass and inertia must be finite".into());
+            return Err(InertiaError::NotFinite);
         }
         let asym = (self.rot_com - self.rot_com.transpose()).abs().max();
         let scale = self.rot_com.abs().max().max(f64::MIN_POSITIVE);
         if asym > 1e-9 * scale {
-            return Err(format!(
-                "rotational inertia must be symmetric, found asymmetry {asym:e} kg·m²"
-            ));
+            return Err(InertiaError::Asymmetric(asym));
         }
         let eig = self.rot_com.symmetric_eigenvalues();
         let (mut p, tol) = ([eig[0], eig[1], eig[2]], 1e-9 * scale);
         p.sort_by(f64::total_cmp);
         if p[0] <= 0.0 {
-            return Err(format!(
-                "rotational inertia must be positive definite, found principal moments {p:?} kg·m²"
-            ));
+            return Err(InertiaError::NotPositiveDefinite(p));
         }
         if p[0] + p[1] < p[2] - tol {
-            return Err(format!(
-                "principal moments {p:?} kg·m² violate the triangle inequality (no rigid body has them)"
-            ));
+            return Err(InertiaError::Triangle(p));
         }
         Ok(())
     }

@@ -20,7 +20,7 @@ mod motion;
 mod transform;
 
 pub use force::Force;
-pub use inertia::Inertia;
+pub use inertia::{Inertia, InertiaError};
 pub use motion::Motion;
 pub use transform::{Transform, rotation_log, skew};
 
