@@ -6,11 +6,11 @@
 //! The steps the online guard shares with this loop (find the first unsafe sample, the
 //! reorientation target, the re-timing window) stay inside the crate.
 
+pub(crate) mod correction;
 pub(crate) mod plan;
 pub(crate) mod reorient;
 pub(crate) mod retime;
 pub(crate) mod slowdown;
-pub(crate) mod step;
 
 pub use plan::{
     Correction, DEFAULT_ITERATIONS_PER_VIOLATION, GuardError, GuardOptions, GuardResult,

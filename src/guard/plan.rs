@@ -2,10 +2,10 @@
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::Gsfs;
+use crate::guard::correction::{TargetError, first_unsafe, reorientation_target, window_halves};
 use crate::guard::reorient::ReorientOptions;
 use crate::guard::retime::{DOF, MIN_DOF, RetimeError, RetimeOptions, Retimer, Window};
 use crate::guard::slowdown::{LocalSlowdown, Samples, SlowdownOptions};
-use crate::guard::step::{TargetError, first_unsafe, reorientation_target, window_halves};
 use crate::margin::MarginSeries;
 use crate::predict::Predictor;
 use crate::robot::ik::{IkError, IkOptions, IkSolver};
@@ -222,7 +222,7 @@ fn reorient_and_retime(
     st: &mut Step<'_, '_>,
     (q, dq, ddq): (&mut [f64], &mut [f64], &mut [f64]),
     (run_start, k, run_end): (usize, usize, usize),
-) -> Result<(Window, crate::guard::step::Target), NotReoriented> {
+) -> Result<(Window, crate::guard::correction::Target), NotReoriented> {
     let d = st.chain.dof();
     let n = q.len() / d;
     let row = |i: usize| i * d..(i + 1) * d;

@@ -4,10 +4,10 @@
 
 use crate::dynamics::GraspedObject;
 use crate::grasp::{Gsfs, MarginScan};
+use crate::guard::correction::{first_unsafe, joint_target, window_halves};
 use crate::guard::plan::{GuardError, GuardOptions};
 use crate::guard::reorient::{ReorientSearch, Reorientation};
 use crate::guard::retime::{Infeasibility, RetimeError, Retimer};
-use crate::guard::step::{first_unsafe, joint_target, window_halves};
 use crate::online::budget::{Budget, Cost, Unbounded};
 use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
