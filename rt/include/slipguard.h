@@ -154,7 +154,7 @@ _Static_assert(offsetof(slipguard_corrected, flags) == 56 + 3 * SLIPGUARD_H * SL
  * The library owns the robot's plan, publishes JointState and Lookahead over iceoryx2,
  * reads Corrected and Status, and returns the setpoint to command every tick: the guard's
  * when it is live and valid, the plan's otherwise, and a jerk-limited blend between the
- * two -- never a step. The same code as `slipguard sim` (rt/src/robot.rs). None blocks.
+ * two -- never a step. The same code as `slipguard sim` (rt/src/robot_side.rs). None blocks.
  * Every 10 ticks it also copies the corrected horizon it is executing onto
  * PREFIX/executing (payload slipguard_corrected), from which a restarted sidecar takes the
  * correction in progress over; a robot loop written without this library should do the

@@ -106,7 +106,7 @@ pub const ADOPT_TOL: f64 = 1e-3;
 pub const ADOPT_TOL_DQ: f64 = 1e-2;
 
 /// Cycles a starting guard waits for the robot's executed horizon (`PREFIX/executing`,
-/// which the robot side publishes every [`crate::robot::EXECUTING_EVERY_TICKS`] ticks)
+/// which the robot side publishes every [`crate::robot_side::EXECUTING_EVERY_TICKS`] ticks)
 /// before it settles the robot's offset from its joint state alone.
 pub const ADOPT_WAIT_CYCLES: u64 = 30;
 

@@ -9,7 +9,7 @@ pub mod ipc;
 pub mod kept;
 pub mod messages;
 pub mod realtime;
-pub mod robot;
+pub mod robot_side;
 pub mod sidecar;
 pub mod sim;
 pub mod stats;

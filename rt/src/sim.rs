@@ -1,5 +1,5 @@
 //! `slipguard sim`: a simulated robot on the guard's services, through the robot-side
-//! library ([`crate::robot`], the code the C library and the Python client run too). It
+//! library ([`crate::robot_side`], the code the C library and the Python client run too). It
 //! plays a joint trajectory at its own rate (absolute deadlines on `CLOCK_MONOTONIC`): every
 //! tick it executes the setpoint the library picks — the guard's sample when the guard is
 //! live and valid, its own plan otherwise, a jerk-limited blend between the two, never a
@@ -23,7 +23,7 @@ use slipguard::trajectory::{JointTrajectory, Trajectory};
 use crate::ipc::IpcError;
 use crate::messages::{Corrected, Grasp, H, JointState, Lookahead};
 use crate::realtime;
-use crate::robot::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
+use crate::robot_side::{Inject, MAX_LAG_NS, RobotError, RobotNode, RobotOptions, RobotSide};
 
 /// Arguments of `slipguard sim`.
 #[derive(Debug, Clone)]

@@ -20,7 +20,7 @@ use slipguard::predict::Predictor;
 use slipguard::robot::JointLimits;
 use slipguard::scenario::Task;
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::robot::RobotOptions;
+use slipguard_rt::robot_side::RobotOptions;
 use slipguard_test_support::Rng;
 
 const DT: f64 = 1e-3;

@@ -15,7 +15,7 @@ use slipguard::robot::panda;
 use slipguard::scenario::{Task, scenario};
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
-use slipguard_rt::robot::{RobotOptions, RobotSide};
+use slipguard_rt::robot_side::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::{Rng, rows};
 

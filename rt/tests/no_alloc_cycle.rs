@@ -2,7 +2,7 @@
 //! margins, corrections (reorientation, IK, Ruckig re-timing, re-prediction) and writing
 //! `Corrected` and `Status` — allocates nothing, over more than 10 000 cycles that include
 //! corrections and slow-downs. Counted by a global allocator, on the test's own thread only.
-//! The robot is the robot-side library (`slipguard_rt::robot::RobotSide`, what `slipguard
+//! The robot is the robot-side library (`slipguard_rt::robot_side::RobotSide`, what `slipguard
 //! sim` and the C library run) in the same thread, and its ticks are counted too.
 
 mod counting;
@@ -18,7 +18,7 @@ use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle, MEASURED_BUDGET_US};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
-use slipguard_rt::robot::{RobotOptions, RobotSide};
+use slipguard_rt::robot_side::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::rows_of;
 

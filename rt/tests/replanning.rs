@@ -25,7 +25,7 @@ use slipguard::predict::Predictor;
 use slipguard::robot::Chain;
 use slipguard::scenario::Task;
 use slipguard::trajectory::JointTrajectory;
-use slipguard_rt::robot::RobotSide;
+use slipguard_rt::robot_side::RobotSide;
 use slipguard_test_support::{Rng, plate_slide};
 
 /// What a planner does while the robot moves.

@@ -22,7 +22,7 @@ use slipguard::scenario::{Task, scenario};
 use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{Adoption, CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, Lookahead, Status};
-use slipguard_rt::robot::{EXECUTING_EVERY_TICKS, RobotOptions, RobotSide};
+use slipguard_rt::robot_side::{EXECUTING_EVERY_TICKS, RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::rows;
 

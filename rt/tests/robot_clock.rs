@@ -16,7 +16,7 @@ mod common;
 
 use common::robot_loop::{self, DT_NS, Run, Setup};
 use slipguard::scenario::Task;
-use slipguard_rt::robot::{LAG_SLACK, RobotOptions};
+use slipguard_rt::robot_side::{LAG_SLACK, RobotOptions};
 
 /// Plays the FR3's Task 1: the robot's tick `k` comes `wall_per_tick_ns` of the sidecar's
 /// clock after the last and is `gap(k)` robot ticks long; the sidecar runs a cycle every
@@ -148,7 +148,7 @@ fn a_lookahead_from_the_robots_next_sample_on_is_covered_on_every_tick() {
 #[test]
 fn a_plan_that_ends_at_rest_to_rounding_gets_a_full_lookahead_past_its_end() {
     use slipguard_rt::messages::Lookahead;
-    use slipguard_rt::robot::{AT_REST, RobotSide};
+    use slipguard_rt::robot_side::{AT_REST, RobotSide};
     let (chain, _, _, t) = robot_loop::task_parts(Task::Task1, false);
     let n = t.len();
     let last_ddq = &t.accelerations()[(n - 1) * 7..];

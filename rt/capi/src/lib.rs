@@ -1,6 +1,6 @@
 //! `libslipguard_robot`: the robot side of slipguard's shared-memory services for C and C++
 //! robot loops (and Python, through ctypes), declared in `rt/include/slipguard.h`. It is
-//! `slipguard_rt::robot` — the same code `slipguard sim` runs — behind a C ABI: the
+//! `slipguard_rt::robot_side` — the same code `slipguard sim` runs — behind a C ABI: the
 //! library owns the robot's plan, publishes the joint state and the lookahead over
 //! iceoryx2, reads the guard's `Corrected` and `Status`, and returns the setpoint to
 //! command every tick: the guard's when it is live and valid, the plan's otherwise, and a
@@ -17,7 +17,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use slipguard::online::{FollowOptions, Joints, SetpointSource};
 use slipguard_rt::messages::{DOF, H, Status};
-use slipguard_rt::robot::{RobotNode, RobotOptions, RobotSide, RobotStats};
+use slipguard_rt::robot_side::{RobotNode, RobotOptions, RobotSide, RobotStats};
 
 /// Success.
 pub const SLIPGUARD_ROBOT_OK: i32 = 0;

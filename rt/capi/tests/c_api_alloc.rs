@@ -20,7 +20,7 @@ use slipguard_robot::{
     slipguard_robot_set_plan_start, slipguard_robot_tick, slipguard_sleep_until,
 };
 use slipguard_rt::messages::Status;
-use slipguard_rt::robot::EXECUTING_EVERY_TICKS;
+use slipguard_rt::robot_side::EXECUTING_EVERY_TICKS;
 use slipguard_test_support::{CountingAlloc, counted};
 
 #[global_allocator]

@@ -28,7 +28,7 @@ use slipguard::online::{CommandedCycles, Joints};
 use slipguard::trajectory::{JointTrajectory, Trajectory, hermite5_joints};
 use slipguard_rt::messages::state;
 use slipguard_rt::realtime::{self, RtRequest};
-use slipguard_rt::robot::{RobotNode, RobotOptions, RobotSide};
+use slipguard_rt::robot_side::{RobotNode, RobotOptions, RobotSide};
 
 const DT_NS: u64 = 1_000_000;
 /// A `read_once` that returned sooner than this had its state waiting (the loop is behind).

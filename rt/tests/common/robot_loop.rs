@@ -14,7 +14,7 @@ use slipguard::trajectory::JointTrajectory;
 use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::grasp::Built;
 use slipguard_rt::messages::{Corrected, JointState, Lookahead, Status, state};
-use slipguard_rt::robot::{RobotOptions, RobotSide};
+use slipguard_rt::robot_side::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
 use slipguard_test_support::worst_backward_differences;
 #[allow(unused_imports)] // not every test binary that includes this module uses both
