@@ -20,6 +20,30 @@ pub use error::{Infeasibility, QuietErrors, RetimeError, RuckigFailure};
 use limits::*;
 pub use options::{HoldWindow, RetimeOptions, Window};
 
+/// The lowest and highest position (rad) of each of the 7 slots over samples `samples` of
+/// the flat (`n × 7`) positions (`+∞` and `−∞` for none).
+fn position_range(q: &[f64], samples: std::ops::Range<usize>) -> ([f64; DOF], [f64; DOF]) {
+    let (mut lo, mut hi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
+    for i in samples {
+        for k in 0..DOF {
+            let x = q[i * DOF + k];
+            lo[k] = lo[k].min(x);
+            hi[k] = hi[k].max(x);
+        }
+    }
+    (lo, hi)
+}
+
+/// Adds the constant offset `d` (rad) to the positions of samples `samples` of the flat
+/// (`n × 7`) positions.
+fn add_position(q: &mut [f64], samples: std::ops::Range<usize>, d: &[f64; DOF]) {
+    for i in samples {
+        for k in 0..DOF {
+            q[i * DOF + k] += d[k];
+        }
+    }
+}
+
 /// Joints of the re-timed chain, [`crate::robot::DOF`] (the Panda; 7-joint URDF chains
 /// alike); a 6-joint chain is carried in these 7 slots with a phantom seventh joint that
 /// never moves.
@@ -257,44 +281,20 @@ impl Retimer {
             return Err(RetimeError::Shape);
         }
         let lim = self.limits;
-        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
-        for i in start..n {
-            for k in 0..DOF {
-                let x = q[i * DOF + k];
-                qlo[k] = qlo[k].min(x);
-                qhi[k] = qhi[k].max(x);
-            }
-        }
+        let (qlo, qhi) = position_range(q, start..n);
         let room = room_over(&lim, self.opts.limit_factor, dt, dq, ddq, start, reach)?;
-        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        for k in 0..DOF {
-            // The move starts at 0: when the arrays' own motion is past a limit, that is
-            // not the move's to fix (and Ruckig must not be handed a start it rejects).
-            lo[k] = (lim.q_min[k] - qlo[k]).min(0.0);
-            hi[k] = (lim.q_max[k] - qhi[k]).max(0.0);
-        }
-        self.input.min_position = Some(lo);
-        self.input.max_position = Some(hi);
+        // The move starts at 0: when the arrays' own motion is past a limit, that is not the
+        // move's to fix (and Ruckig must not be handed a start it rejects).
+        self.bound_positions(
+            std::array::from_fn(|k| (lim.q_min[k] - qlo[k]).min(0.0)),
+            std::array::from_fn(|k| (lim.q_max[k] - qhi[k]).max(0.0)),
+        );
         let duration = (reach - start) as f64 * dt;
         self.gentle(&room, delta, duration);
         let zero = [0.0; DOF];
         self.segment((&zero, &zero, &zero), (delta, &zero, &zero), duration)?;
-        let mut s = [[0.0; DOF]; 3];
-        for i in start + 1..=reach {
-            let [sp, sv, sa] = &mut s;
-            self.write((i - start) as f64 * dt, sp, sv, sa);
-            for k in 0..DOF {
-                q[i * DOF + k] += s[0][k];
-                dq[i * DOF + k] += s[1][k];
-                ddq[i * DOF + k] += s[2][k];
-            }
-        }
-        for i in reach + 1..n {
-            for k in 0..DOF {
-                q[i * DOF + k] += delta[k];
-            }
-        }
+        self.add_segment((q, dq, ddq), start + 1..=reach, |i| (i - start) as f64 * dt);
+        add_position(q, reach + 1..n, delta);
         Ok(())
     }
 
@@ -341,25 +341,14 @@ impl Retimer {
             return Err(RetimeError::Shape);
         }
         let lim = self.limits;
-        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
-        for i in start..n {
-            for k in 0..DOF {
-                let x = q[i * DOF + k];
-                qlo[k] = qlo[k].min(x);
-                qhi[k] = qhi[k].max(x);
-            }
-        }
+        let (qlo, qhi) = position_range(q, start..n);
         let room = room_over(&lim, self.opts.limit_factor, dt, dq, ddq, start, reach)?;
-        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        for k in 0..DOF {
-            // The offset's own start is where the robot is: allowed, even where the arrays'
-            // motion plus it is at a limit (not the settle's to fix).
-            lo[k] = (lim.q_min[k] - qlo[k]).min(from[0][k]).min(to[k]);
-            hi[k] = (lim.q_max[k] - qhi[k]).max(from[0][k]).max(to[k]);
-        }
-        self.input.min_position = Some(lo);
-        self.input.max_position = Some(hi);
+        // The offset's own start is where the robot is: allowed, even where the arrays'
+        // motion plus it is at a limit (not the settle's to fix).
+        self.bound_positions(
+            std::array::from_fn(|k| (lim.q_min[k] - qlo[k]).min(from[0][k]).min(to[k])),
+            std::array::from_fn(|k| (lim.q_max[k] - qhi[k]).max(from[0][k]).max(to[k])),
+        );
         let duration = t0 + (reach - start) as f64 * dt;
         // Gentle for the largest of the move, the distance the velocity carries over the
         // move and the acceleration's; never below the start state's own velocity and
@@ -385,21 +374,10 @@ impl Retimer {
         }
         let zero = [0.0; DOF];
         self.segment((&from[0], &from[1], &from[2]), (to, &zero, &zero), duration)?;
-        let mut s = [[0.0; DOF]; 3];
-        for i in start..=reach {
-            let [sp, sv, sa] = &mut s;
-            self.write(t0 + (i - start) as f64 * dt, sp, sv, sa);
-            for k in 0..DOF {
-                q[i * DOF + k] += s[0][k];
-                dq[i * DOF + k] += s[1][k];
-                ddq[i * DOF + k] += s[2][k];
-            }
-        }
-        for i in reach + 1..n {
-            for k in 0..DOF {
-                q[i * DOF + k] += to[k];
-            }
-        }
+        self.add_segment((q, dq, ddq), start..=reach, |i| {
+            t0 + (i - start) as f64 * dt
+        });
+        add_position(q, reach + 1..n, to);
         Ok(())
     }
 
@@ -470,6 +448,38 @@ impl Retimer {
         self.hold_in_slots(q, dq, ddq, window, delta)
     }
 
+    /// Bounds the move's positions (rad, relative to where it starts) for the next segment.
+    fn bound_positions(&mut self, lo: [f64; DOF], hi: [f64; DOF]) {
+        let mut l = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        let mut h = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
+        for k in 0..DOF {
+            l[k] = lo[k];
+            h[k] = hi[k];
+        }
+        self.input.min_position = Some(l);
+        self.input.max_position = Some(h);
+    }
+
+    /// Adds the segment planned last, sampled at `t_of(i)` (s), to samples `samples` of the
+    /// flat (`n × 7`) arrays: position, velocity and acceleration.
+    fn add_segment(
+        &self,
+        (q, dq, ddq): (&mut [f64], &mut [f64], &mut [f64]),
+        samples: std::ops::RangeInclusive<usize>,
+        t_of: impl Fn(usize) -> f64,
+    ) {
+        let mut s = [[0.0; DOF]; 3];
+        for i in samples {
+            let [sp, sv, sa] = &mut s;
+            self.write(t_of(i), sp, sv, sa);
+            for k in 0..DOF {
+                q[i * DOF + k] += s[0][k];
+                dq[i * DOF + k] += s[1][k];
+                ddq[i * DOF + k] += s[2][k];
+            }
+        }
+    }
+
     /// True when the slots of `v` past the chain's joints (the seventh, on a 6-joint chain)
     /// are 0: the 7-slot methods move the chain's joints only.
     fn unused_clear(&self, v: &[f64; DOF]) -> bool {
@@ -502,24 +512,13 @@ impl Retimer {
             return Err(RetimeError::Shape);
         }
         let f = self.opts.limit_factor;
-        let (mut qlo, mut qhi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
-        for i in start..=end {
-            for k in 0..DOF {
-                let x = q[i * DOF + k];
-                qlo[k] = qlo[k].min(x);
-                qhi[k] = qhi[k].max(x);
-            }
-        }
+        let (qlo, qhi) = position_range(q, start..end + 1);
         let room_a = room_over(&lim, f, dt, dq, ddq, start, hs)?;
         let room_b = room_over(&lim, f, dt, dq, ddq, he, end)?;
-        let mut lo = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        let mut hi = DataArrayOrVec::<f64, DOF>::new(None, 0.0);
-        for k in 0..DOF {
-            lo[k] = lim.q_min[k] - qlo[k];
-            hi[k] = lim.q_max[k] - qhi[k];
-        }
-        self.input.min_position = Some(lo);
-        self.input.max_position = Some(hi);
+        self.bound_positions(
+            std::array::from_fn(|k| lim.q_min[k] - qlo[k]),
+            std::array::from_fn(|k| lim.q_max[k] - qhi[k]),
+        );
         let zero = [0.0; DOF];
         let delta = *delta;
         // Segment A (start → hold start) into scratch; segment B (hold end → end) after it,
@@ -550,20 +549,9 @@ impl Retimer {
             self.scratch = a_part;
             return Err(e);
         }
-        for i in hs + 1..=he {
-            for k in 0..DOF {
-                q[i * DOF + k] += delta[k];
-            }
-        }
-        let mut d = [[0.0; DOF]; 3];
-        for i in he + 1..end {
-            let [dp, dv, da] = &mut d;
-            self.write((i - he) as f64 * dt, dp, dv, da);
-            for k in 0..DOF {
-                q[i * DOF + k] += d[0][k];
-                dq[i * DOF + k] += d[1][k];
-                ddq[i * DOF + k] += d[2][k];
-            }
+        add_position(q, hs + 1..he + 1, &delta);
+        if he + 1 < end {
+            self.add_segment((q, dq, ddq), he + 1..=end - 1, |i| (i - he) as f64 * dt);
         }
         for (j, i) in (start + 1..=hs).enumerate() {
             let chunk = &a_part[3 * DOF * j..3 * DOF * (j + 1)];
