@@ -11,5 +11,6 @@ pub mod messages;
 pub mod realtime;
 pub mod robot_side;
 pub mod sidecar;
+#[cfg(feature = "testing")]
 pub mod sim;
 pub mod stats;

@@ -42,7 +42,9 @@ mod node;
 
 use clock::PlanClock;
 pub use error::{CorrectedFault, RobotError};
-pub use node::{Inject, NoFaults, RobotNode};
+pub use node::RobotNode;
+#[cfg(feature = "testing")]
+pub use node::{Inject, NoFaults};
 
 /// Samples the lookahead starts before the robot's plan position: the lag is read from the
 /// newest `Corrected` or `Status`, which may be a cycle old while a slow-down makes it grow.

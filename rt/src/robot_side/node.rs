@@ -49,12 +49,18 @@ impl RobotNode {
     /// setpoint, publishes the joint state (the setpoint) and the lookahead. Returns the
     /// setpoint.
     pub fn tick(&mut self, t_ns: u64) -> Setpoint {
-        self.tick_with(t_ns, &mut NoFaults)
+        self.tick_injected(t_ns, &mut NoFaults)
     }
 
     /// [`RobotNode::tick`] with faults injected by `inject` (commissioning and tests: what
-    /// the guard and this library do when a message is corrupted).
+    /// the guard and this library do when a message is corrupted). With the `testing`
+    /// feature only.
+    #[cfg(feature = "testing")]
     pub fn tick_with(&mut self, t_ns: u64, inject: &mut dyn Inject) -> Setpoint {
+        self.tick_injected(t_ns, inject)
+    }
+
+    fn tick_injected(&mut self, t_ns: u64, inject: &mut dyn Inject) -> Setpoint {
         if let Some(c) = ipc::newest(&self.ports.corrected) {
             self.corrected_received += 1;
             if inject.corrupts_corrected(t_ns) {
