@@ -85,12 +85,7 @@ pub(super) fn samples_to_trajectory(
             values = v;
         } else {
             let w = dof * (derivs + 1);
-            let take = |g: usize| -> Vec<f64> {
-                values
-                    .chunks_exact(w)
-                    .flat_map(|r| r[g * dof..(g + 1) * dof].iter().copied())
-                    .collect()
-            };
+            let take = |g: usize| column_group(&values, w, dof, g);
             let (q, dq, ddq) = (
                 take(0),
                 (derivs >= 1).then(|| take(1)),
@@ -184,12 +179,7 @@ pub(super) fn samples_to_trajectory(
         }
         Kind::Joint { derivs } => {
             let w = dof * (derivs + 1);
-            let take = |g: usize| -> Vec<f64> {
-                values
-                    .chunks_exact(w)
-                    .flat_map(|r| r[g * dof..(g + 1) * dof].iter().copied())
-                    .collect()
-            };
+            let take = |g: usize| column_group(&values, w, dof, g);
             let q = take(0);
             let dq = (derivs >= 1).then(|| take(1));
             let ddq = (derivs >= 2).then(|| take(2));
@@ -369,4 +359,13 @@ pub(super) fn fd_note(source: DerivativeSource, what: &str) -> &'static str {
         (_, "velocity") => " (finite-difference velocity)",
         _ => " (finite-difference acceleration)",
     }
+}
+
+/// Group `g` (0: positions, 1: velocities, 2: accelerations) of rows `w` values wide, `dof`
+/// values a group, as one flat series.
+fn column_group(values: &[f64], w: usize, dof: usize, g: usize) -> Vec<f64> {
+    values
+        .chunks_exact(w)
+        .flat_map(|r| r[g * dof..(g + 1) * dof].iter().copied())
+        .collect()
 }
