@@ -195,17 +195,19 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
     // (fault, ticks, the state the guard reports, rejections recorded: exact or at least)
     type Case = (&'static str, u64, Option<u32>, (u64, bool));
     let cases: [Case; 9] = [
-        // The guard reads the newest message each cycle, so it may miss one of the four.
-        ("nan-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
-        ("limit-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
-        ("len-lookahead", 4, Some(state::BAD_INPUT), (1, false)),
-        ("seq-back", 4, Some(state::BAD_INPUT), (1, false)),
+        // The guard reads the newest message each cycle, so it may miss some of them: a
+        // sidecar descheduled for a few ms on a loaded machine missed all of 4 (CI, once), so
+        // each lasts 10 ticks.
+        ("nan-lookahead", 10, Some(state::BAD_INPUT), (1, false)),
+        ("limit-lookahead", 10, Some(state::BAD_INPUT), (1, false)),
+        ("len-lookahead", 10, Some(state::BAD_INPUT), (1, false)),
+        ("seq-back", 10, Some(state::BAD_INPUT), (1, false)),
         // Reported once, then followed.
         ("seq-forward", 4, Some(state::BAD_INPUT), (1, true)),
         // A glitch of 4 ticks: reported once, never followed.
         ("time-jump", 4, Some(state::BAD_INPUT), (1, true)),
         ("stale-lookahead", 60, Some(state::STALE_INPUT), (0, true)),
-        ("nan-joint-state", 4, Some(state::BAD_INPUT), (1, false)),
+        ("nan-joint-state", 10, Some(state::BAD_INPUT), (1, false)),
         // Corrupted on the robot's side: the guard sees nothing wrong.
         ("corrupt-corrected", 30, None, (0, true)),
     ];
