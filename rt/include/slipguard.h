@@ -226,7 +226,10 @@ slipguard_robot *slipguard_robot_open_on(const char *robot, const char *prefix,
                                          uint64_t dt_ns, const slipguard_robot_options *opts,
                                          char *err, size_t err_len);
 void slipguard_robot_close(slipguard_robot *robot);
-/* When the plan's first row is due (ns, CLOCK_MONOTONIC). */
+/* When the plan's first row is due (ns, CLOCK_MONOTONIC). Set it before the first tick:
+ * until then the plan is due at 0, long past, so a tick commands the plan's last pose, and a
+ * start set afterwards makes the robot blend back across the whole plan (wait for the guard
+ * with slipguard_robot_guard_seen without ticking, as rt/examples/c/robot_loop.c does). */
 int slipguard_robot_set_plan_start(slipguard_robot *robot, uint64_t t_plan_ns);
 /* 1 once a guard status has arrived, 0 before. */
 int slipguard_robot_guard_seen(slipguard_robot *robot);

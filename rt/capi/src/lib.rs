@@ -252,7 +252,10 @@ pub unsafe extern "C" fn slipguard_robot_close(robot: *mut SlipguardRobot) {
     }
 }
 
-/// Sets when the plan's first sample is due (ns, CLOCK_MONOTONIC).
+/// Sets when the plan's first sample is due (ns, CLOCK_MONOTONIC). Set it before the first
+/// [`slipguard_robot_tick`]: until then the plan is due at 0, long past, so a tick commands
+/// the plan's last pose, and a start set afterwards makes the robot blend back across the
+/// whole plan.
 ///
 /// # Safety
 /// `robot` is a handle from [`slipguard_robot_open`].

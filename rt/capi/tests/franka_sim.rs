@@ -322,7 +322,14 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
             continue;
         }
         if !r.summary["reflex"].is_null() || !r.log.exists() {
-            println!("{name}: {}", r.summary);
+            // What the box would have commanded, judged as it judges it: a ratio past 1 is
+            // the robot side's step, within 1 a reflex of the simulator's that its starvation
+            // notes did not catch.
+            let w = r.log.exists().then(|| worst(&read_log(&r.log)));
+            println!(
+                "{name}: {} (the box's commands within {w:.3?} of the limits)",
+                r.summary
+            );
             failures.push(format!("{name}: reflex {}", r.summary["reflex"]));
             continue;
         }
