@@ -461,14 +461,24 @@ fn documented_reach_table() -> Vec<ReachRow> {
 fn reach_table_every_case_is_continuous_and_ends_on_the_plan() {
     let table = documented_reach_table();
     assert_eq!(table.len(), 8, "two tasks x four lookaheads");
-    for row in &table {
+    // Every row is played and printed before any is judged, so that a change shows the
+    // whole table to update.
+    let played: Vec<_> = table
+        .iter()
+        .map(|row| {
+            let (task, step, horizon) = (row.task, row.step, row.horizon);
+            let p = receding(task, step, horizon);
+            let (c, r, m, cont, end, slow, lag, _) = p;
+            println!(
+                "| {task:?} | {horizon} × {step} ms | {c} | {r} | {slow} | +{lag} ms | {m:+.4} | {:.2}, {:.2}, {:.3} | end kept {end}",
+                cont[0], cont[1], cont[2]
+            );
+            p
+        })
+        .collect();
+    for (row, &(c, r, m, cont, end, slow, lag, plan)) in table.iter().zip(&played) {
         let (task, step, horizon) = (row.task, row.step, row.horizon);
-        let (c, r, m, cont, end, slow, lag, plan) = receding(task, step, horizon);
         let lag_ms = lag; // the robot executes at 1 kHz whatever the lookahead's spacing
-        println!(
-            "| {task:?} | {horizon} × {step} ms | {c} | {r} | {slow} | +{lag_ms} ms | {m:+.4} | {:.2}, {:.2}, {:.3} | end kept {end}",
-            cont[0], cont[1], cont[2]
-        );
         assert!(
             cont.iter().all(|&x| x <= 1.0),
             "{task:?} {step} {horizon}: {cont:?}"

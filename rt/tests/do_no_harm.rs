@@ -295,33 +295,30 @@ fn campaign(seed: u64, count: usize, fr3: bool, strict: bool) -> (Vec<String>, u
     (fail, slipping)
 }
 
+/// Do no harm, on 100 plans on the Panda: never less safe than the plan, clean unless the
+/// guard said `UNRESOLVED`, within the limits, ending on the plan at rest. A reorientation of
+/// the plan is undone and the run slowed down instead when it makes its own run (and the
+/// time a release needs after it) less safe than the plan, or when its hold makes the object
+/// slip where the plan does not, worse than the plan's worst in view, before the hold can be
+/// released (to the horizon's end when the plan leaves the joints no room for a release:
+/// FR3 #77 at 0.9 of its acceleration limits, +0.314 against +0.137 before this check); a
+/// reach made on top of earlier corrections is undone when it leaves what it answers for
+/// worse than before it (FR3 #16: +0.099 against the plan's +0.072 before, now −0.035,
+/// slowed down); and a run no correction reaches that earlier corrections made worse than
+/// planned has them undone (FR3 #17 and #70: +0.288 against +0.283 and +0.101 against
+/// +0.090 before). Without these checks 15 of the 200 were less safe.
 #[test]
-fn generated_plans_on_the_panda_stay_within_the_limits_and_end_on_the_plan_at_rest() {
-    let (fail, slipping) = campaign(26, 100, false, false);
+fn generated_plans_on_the_panda_are_never_made_less_safe_and_end_on_the_plan_at_rest() {
+    let (fail, slipping) = campaign(26, 100, false, true);
     println!("Panda: {slipping} of 100 plans slip");
     assert!(fail.is_empty(), "{} failures: {fail:#?}", fail.len());
 }
 
+/// [`generated_plans_on_the_panda_are_never_made_less_safe_and_end_on_the_plan_at_rest`]
+/// on the FR3.
 #[test]
-fn generated_plans_on_the_fr3_stay_within_the_limits_and_end_on_the_plan_at_rest() {
-    let (fail, slipping) = campaign(2026, 100, true, false);
+fn generated_plans_on_the_fr3_are_never_made_less_safe_and_end_on_the_plan_at_rest() {
+    let (fail, slipping) = campaign(2026, 100, true, true);
     println!("FR3: {slipping} of 100 plans slip");
-    assert!(fail.is_empty(), "{} failures: {fail:#?}", fail.len());
-}
-
-/// Open (issue 26, "do no harm"): the same 200 plans, each also never less safe than the
-/// plan. 3 of the 200 are, all on the FR3, by a little (+0.099 against the plan's +0.072,
-/// +0.288 against +0.283, +0.101 against +0.090). A reorientation of the plan is undone
-/// and the run slowed down instead when it makes its own run (and the time a release needs
-/// after it) less safe than the plan, or when its hold makes the object slip where the plan
-/// does not, worse than the plan's worst in view, before the hold can be released (to the
-/// horizon's end when the plan leaves the joints no room for a release: FR3 #77 at 0.9 of its
-/// acceleration limits, +0.314 against +0.137 before this check). Without the first check 15
-/// of 200 were less safe, without the second 5. Run with `--ignored`.
-#[test]
-#[ignore = "open: 3 of 200 generated plans are made less safe (issue 26)"]
-fn generated_plans_are_never_made_less_safe_than_the_plan() {
-    let (mut fail, _) = campaign(26, 100, false, true);
-    fail.extend(campaign(2026, 100, true, true).0);
     assert!(fail.is_empty(), "{} failures: {fail:#?}", fail.len());
 }

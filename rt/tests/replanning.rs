@@ -171,6 +171,11 @@ fn rows(c: &TaskCase) -> Vec<Row> {
     let mut out = Vec::new();
     for w in [Workload::Bump, Workload::Goal, Workload::Teleop] {
         for lead_ms in LEADS_MS {
+            // For a diagnosis: `SLIPGUARD_ROW=Bump,200` plays only that workload and lead (with
+            // `SLIPGUARD_TRACE`, see `common::robot_loop`).
+            if std::env::var("SLIPGUARD_ROW").is_ok_and(|v| v != format!("{w:?},{lead_ms}")) {
+                continue;
+            }
             // The robot loop's plan starts 300 ticks after its clock's start.
             let t_plan = 10_000_000_000 + 300 * robot_loop::DT_NS;
             let mut p = planner(w, lead_ms, t_plan, n, dof);

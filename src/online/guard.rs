@@ -22,6 +22,7 @@ use crate::trajectory::hermite5_joints;
 use std::sync::Arc;
 
 mod adopt;
+mod harm;
 mod ingest;
 mod options;
 mod output;
@@ -33,6 +34,7 @@ mod slow;
 mod state;
 mod swap;
 
+use harm::Stacked;
 pub use options::{ONLINE_LM_STARTS, OnlineOptions};
 pub use report::{CorrectionKind, CycleReport, HorizonState, IngestReport, OnlineCorrection, Work};
 use state::*;
@@ -229,6 +231,12 @@ pub struct OnlineGuard {
     phase: Phase,
     /// Reorientations of the plan being judged against it (do no harm).
     plan_reach: PlanReach,
+    /// A reach made on top of earlier corrections being judged against the outputs it
+    /// changed (do no harm).
+    stacked: Stacked,
+    /// Corrections undone this cycle because a run no correction reaches was made worse by
+    /// them than the plan ([`OnlineGuard::undo_harm_to`]), for the cycle's report.
+    undone: Option<OnlineCorrection>,
     /// Where the next release of a held offset may go.
     releasing: Releasing,
     /// Slow-downs: the runs they take care of and the limits on the next.
@@ -301,6 +309,8 @@ impl OnlineGuard {
             failed: Spans::new(),
             phase: Phase::Idle,
             plan_reach: PlanReach::new(),
+            stacked: Stacked::new(),
+            undone: None,
             releasing: Releasing::new(),
             slow: Slowing::new(),
             totals: Totals::default(),
@@ -459,6 +469,7 @@ impl OnlineGuard {
     /// phase's handler returns.
     pub(super) fn cancel_work(&mut self) {
         self.phase = Phase::Idle;
+        self.stacked.active = false;
     }
 
     /// Forgets what is tied to the horizon's samples: the ring's samples, failed runs, the

@@ -311,6 +311,8 @@ impl OnlineGuard {
         self.revision = la.revision.map(|r| r.number);
         self.failed.expire(base);
         if let Some(from) = replan_from {
+            // A stacked reach's saved outputs and margins are of the old plan.
+            self.stacked.active = false;
             // A reorientation in progress or found is of two samples: searched afresh when a
             // replan changed them (and, as before the work budget, when the one found is not
             // yet being reached: its reach would be tried next cycle anyway).

@@ -336,6 +336,11 @@ impl OnlineGuard {
         // whose samples it may move inside) is checked against the plan once re-predicted.
         let from_plan = (0..self.len).all(|i| !self.ring.modified[self.k(i)]);
         self.plan_reach.check = from_plan.then_some((self.base + start as i64, target.k_abs));
+        // One made on top of earlier corrections is judged against the outputs it changes.
+        self.stacked.active = false;
+        if !from_plan {
+            self.save_stacked(start + 1, target.k_abs);
+        }
         for i in start + 1..=last {
             self.write_back(lo, i - lo);
         }
@@ -350,7 +355,7 @@ impl OnlineGuard {
         // Judged at once — all of it when it starts before its re-prediction, a chunk a
         // cycle, would be done (it could not be undone by then: a reorientation that starts
         // at the commit window is executed from the next cycle on), else its first chunk.
-        if from_plan {
+        {
             let per = self.model.opts.repredict_per_cycle.max(1);
             let cycles = (last + 1 - start).div_ceil(per) as u64 + 2;
             let lead = (cycles * self.model.opts.cycle_ns).div_ceil(self.dt_ns.max(1)) as usize;
@@ -364,14 +369,13 @@ impl OnlineGuard {
                 self.queue_prediction(k, false);
             }
             self.flush_predictions();
-            if self
-                .check_reach(
-                    (self.base + start as i64, target.k_abs),
-                    free,
-                    self.base + end as i64,
-                )
-                .is_some()
-            {
+            let upto = self.base + end as i64;
+            let undone = if from_plan {
+                self.check_reach((self.base + start as i64, target.k_abs), free, upto)
+            } else {
+                self.check_stacked(free, upto)
+            };
+            if undone.is_some() {
                 self.plan_reach.check = None;
                 return Reached::None;
             }
@@ -380,6 +384,14 @@ impl OnlineGuard {
             window_ns: (self.t_ns(start), self.t_ns(hs)),
             changed,
         }
+    }
+
+    /// The samples a release needs after a run: its shortest move and its check.
+    pub(super) fn cure(&self) -> usize {
+        let opts = &self.model.opts;
+        let check_cycles = self.len.div_ceil(opts.repredict_per_cycle.max(1)) as u64 + 2;
+        let cure_ns = (opts.min_release_s * 1e9) as u64 + check_cycles * opts.cycle_ns;
+        usize::try_from(cure_ns / self.dt_ns.max(1)).unwrap_or(usize::MAX)
     }
 
     /// Do no harm: while a reorientation made from the plan (its first sample and the
@@ -416,11 +428,7 @@ impl OnlineGuard {
         let run_end = (k..self.len)
             .find(|&i| self.ring.in_margin[self.k(i)] <= -safety)
             .unwrap_or(self.len - 1);
-        let opts = &self.model.opts;
-        let check_cycles = self.len.div_ceil(opts.repredict_per_cycle.max(1)) as u64 + 2;
-        let cure_ns = (opts.min_release_s * 1e9) as u64 + check_cycles * opts.cycle_ns;
-        let cure = usize::try_from(cure_ns / self.dt_ns.max(1)).unwrap_or(usize::MAX);
-        let run_end = run_end.saturating_add(cure).min(self.len - 1);
+        let run_end = run_end.saturating_add(self.cure()).min(self.len - 1);
         let upto = usize::try_from(upto - self.base).ok()?.min(self.len - 1);
         let seen = upto.min(run_end);
         let worst = (from..=seen)

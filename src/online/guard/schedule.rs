@@ -187,6 +187,13 @@ impl OnlineGuard {
                         self.plan_reach.check = None;
                     }
                 }
+                // So is one made on top of earlier corrections, against what it changed.
+                if let Some(c) = self.check_stacked(free, end) {
+                    report.last_correction = Some(c);
+                    next = Phase::Idle;
+                } else if next == Phase::Idle {
+                    self.stacked.active = false;
+                }
                 next
             }
             Phase::Targeted(target) => {
@@ -298,6 +305,9 @@ impl OnlineGuard {
             }
         };
         self.phase = next;
+        if let Some(c) = self.undone.take() {
+            report.last_correction = Some(c);
+        }
         self.summarise(report, free, unresolved)
     }
 
@@ -392,8 +402,14 @@ impl OnlineGuard {
         report
     }
 
-    /// Remembers that the run `run_start..=run_end` could not be corrected.
+    /// Remembers that the run `run_start..=run_end` could not be corrected, and undoes the
+    /// corrections that made it worse than the plan ([`OnlineGuard::undo_harm_to`]; the
+    /// revert is reported by the cycle).
     pub(super) fn fail(&mut self, run_start: usize, run_end: usize) {
+        let free = self.first_free(self.now_ns);
+        if let Some(c) = self.undo_harm_to(free, run_start, run_end) {
+            self.undone = Some(c);
+        }
         self.failed.push(Span {
             start: self.base + run_start as i64,
             end: self.base + run_end as i64,

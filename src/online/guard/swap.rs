@@ -118,6 +118,8 @@ impl OnlineGuard {
         self.reaching = None;
         self.failed.clear();
         self.plan_reach.blocked_to = i64::MIN;
+        // Its saved margins are of the old grasp.
+        self.stacked.active = false;
         self.releasing.min = 0;
         self.releasing.wait = 0;
         let mut repredicted = 0;
