@@ -18,7 +18,9 @@ use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::messages::{Corrected, JointState, Lookahead, Status};
@@ -159,19 +161,40 @@ pub fn service<T: ZeroCopySend + Debug + 'static>(
             });
         }
     };
-    node.service_builder(&sname)
-        .publish_subscribe::<T>()
-        .max_publishers(MAX_PUBLISHERS)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .subscriber_max_buffer_size(buffer(name))
-        .history_size(0)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|source| IpcError::Service {
-            service: full,
-            source,
-        })
+    let open = || {
+        node.service_builder(&sname)
+            .publish_subscribe::<T>()
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .subscriber_max_buffer_size(buffer(name))
+            .history_size(0)
+            .enable_safe_overflow(true)
+            .open_or_create()
+    };
+    // A service a killed process was creating stays "in creation": each attempt waits for
+    // it up to iceoryx2's creation timeout (1 s), and the patched static storage
+    // (`vendor/iceoryx2-cal`) removes it once it is 2 s old, so that a later attempt
+    // creates the service afresh.
+    let mut result = open();
+    for _ in 1..OPEN_ATTEMPTS {
+        match result {
+            Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                PublishSubscribeOpenError::HangsInCreation,
+            )) => {
+                cleanup_dead_nodes();
+                result = open();
+            }
+            _ => break,
+        }
+    }
+    result.map_err(|source| IpcError::Service {
+        service: full,
+        source,
+    })
 }
+
+/// Attempts to open a service that hangs in creation ([`service`]).
+const OPEN_ATTEMPTS: usize = 5;
 
 /// A publisher on `prefix/name`.
 pub fn publisher<T: ZeroCopySend + Debug + 'static>(
