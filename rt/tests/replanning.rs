@@ -149,6 +149,22 @@ fn slide_mm(c: &TaskCase, t: &JointTrajectory) -> Option<f64> {
     Some(plate_slide(&poses, 0.35, 1e-3) as f64 * 1e3)
 }
 
+/// For a diagnosis (`SLIPGUARD_MARGINS=1`): the margins of the guarded and the unguarded
+/// executed runs every 10 ms, and where they differ.
+fn print_margins(c: &TaskCase, run: &Run, unguarded: &Run) {
+    let mut p = Predictor::new(&c.chain, &c.object);
+    let mut m = |t: &JointTrajectory| {
+        slipguard::margin::evaluate(&c.gsfs, &p.predict_joint_trajectory(t).unwrap()).margins
+    };
+    let g = m(&run.executed);
+    let u = m(&unguarded.executed);
+    for i in (0..g.len().max(u.len())).step_by(10) {
+        let at = |v: &Vec<f64>| v.get(i).map_or(f64::NAN, |x| *x);
+        println!("{i} ms: guarded {:+.3} unguarded {:+.3}", at(&g), at(&u));
+    }
+    println!("sources {:?}", run.sources);
+}
+
 /// One row: the unguarded and the guarded run of a task, workload and lead.
 struct Row {
     w: Workload,
@@ -182,6 +198,9 @@ fn rows(c: &TaskCase) -> Vec<Row> {
             let run = robot_loop::play_with(&setup, &Loop::on_time(), &mut p);
             let mut p = planner(w, lead_ms, t_plan, n, dof);
             let unguarded = robot_loop::play_with(&setup, &Loop::unguarded(), &mut p);
+            if std::env::var("SLIPGUARD_MARGINS").is_ok() {
+                print_margins(c, &run, &unguarded);
+            }
             let slide_plan = slide_mm(c, &unguarded.executed);
             let slide_guarded = slide_mm(c, &run.executed);
             out.push(Row {

@@ -200,7 +200,11 @@ pub fn play_with(
         chain.clone(),
         object.clone(),
         gsfs.clone(),
-        OnlineOptions::default(),
+        // (`SLIPGUARD_NO_SLOW=1` plays them without slow-downs, for a diagnosis.)
+        OnlineOptions {
+            slow_down: std::env::var("SLIPGUARD_NO_SLOW").is_err(),
+            ..OnlineOptions::default()
+        },
     )
     .unwrap();
     // No work budget: the campaigns judge the guard's decisions, which a wall-clock budget
@@ -249,8 +253,10 @@ pub fn play_with(
     let mut replans = 0u64;
     let mut sources = Vec::new();
     let mut grasp_swapped_at = None;
-    // For a diagnosis: `SLIPGUARD_TRACE=a,b` prints every cycle of the guard and tick of the
-    // robot from `a` to `b` ms of the plan's time (the robot's clock starts 300 ms before).
+    // For a diagnosis: `SLIPGUARD_TRACE=a,b` prints every cycle of the guard (with its
+    // summary's worst margin and first violation, and the slow-down event's start, end and
+    // lag in ms) and tick of the robot from `a` to `b` ms of the plan's time (the robot's
+    // clock starts 300 ms before).
     let window = std::env::var("SLIPGUARD_TRACE").ok().and_then(|v| {
         let (a, b) = v.split_once(',')?;
         Some((a.trim().parse::<i64>().ok()?, b.trim().parse::<i64>().ok()?))
@@ -293,11 +299,19 @@ pub fn play_with(
             if traced(robot_t) {
                 let r = out.report;
                 eprintln!(
-                    "guard at {} ms: state {}, horizon from {} ms, {} samples, {:?}, {:?}",
+                    "guard at {} ms: state {}, horizon from {} ms, {} samples, worst {:?} from {:?} ms, event {:?}, {:?}, {:?}",
                     (robot_t as i64 - t_plan as i64) / DT_NS as i64,
                     out.state,
                     (corrected.t0_ns as i64 - t_plan as i64) / DT_NS as i64,
                     corrected.len,
+                    r.map(|r| (r.worst_margin * 1e3).round() / 1e3),
+                    r.and_then(|r| r.first_violation_ns)
+                        .map(|t| (t as i64 - t_plan as i64) / DT_NS as i64),
+                    cycle.guard().slow_down_event().map(|e| (
+                        (e.start_ns as i64 - t_plan as i64) / DT_NS as i64,
+                        (e.end_ns() as i64 - t_plan as i64) / DT_NS as i64,
+                        e.lag_ns() / DT_NS
+                    )),
                     r.map(|r| r.work),
                     r.and_then(|r| r.last_correction)
                 );
