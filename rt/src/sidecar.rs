@@ -446,6 +446,7 @@ pub fn run(args: &SidecarArgs) -> Result<SidecarStats, SidecarError> {
                     slipguard::online::CorrectionKind::Release => "release",
                     slipguard::online::CorrectionKind::Revert => "revert",
                     slipguard::online::CorrectionKind::SlowDown => "slow_down",
+                    slipguard::online::CorrectionKind::Deepen => "deepen",
                 }
                 .to_string(),
                 t_ns: c.t_ns,

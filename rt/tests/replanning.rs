@@ -222,8 +222,8 @@ fn mm(x: Option<f64>) -> String {
 
 /// Plays every row of a task, prints its table and asserts what holds for every row: the
 /// planner changed the plan, every commanded step within the limits, the run ends on the
-/// last plan's last pose at rest. Returns the rows that were less safe than unguarded, or
-/// not clean though the change came at least 200 ms ahead.
+/// last plan's last pose at rest, and it is never less safe than unguarded. Returns the
+/// rows that were not clean though the change came at least 200 ms ahead.
 fn campaign(name: &'static str) -> Vec<String> {
     let c = task(name);
     let rows = rows(&c);
@@ -262,12 +262,12 @@ fn campaign(name: &'static str) -> Vec<String> {
             r.unguarded.replans > 0,
             "{what}: the planner changed nothing unguarded"
         );
-        if run.worst_margin > r.unguarded.worst_margin + 1e-9 {
-            open.push(format!(
-                "{what}: less safe than unguarded ({:+.4} against {:+.4})",
-                run.worst_margin, r.unguarded.worst_margin
-            ));
-        }
+        assert!(
+            run.worst_margin <= r.unguarded.worst_margin + 1e-9,
+            "{what}: less safe than unguarded ({:+.4} against {:+.4})",
+            run.worst_margin,
+            r.unguarded.worst_margin
+        );
         if r.lead_ms >= 200 && run.worst_margin > 0.0 {
             open.push(format!(
                 "{what}: not clean at a lead of {} ms ({:+.4})",
@@ -299,12 +299,11 @@ fn ur5e_swing_replanned_stays_within_the_limits_and_ends_on_the_last_plan() {
     campaign("UR5e swing");
 }
 
-/// Open (issue 26): every guarded row at least as safe as its unguarded row, and clean when
-/// the change comes 200 ms ahead or more. 1 of the 60 rows is less safe and 23 not clean
-/// (`docs/online.md`, "Replanning"). Run with `--ignored`.
+/// Open (issue 26): every guarded row clean when the change comes 200 ms ahead or more; 13
+/// of the 36 are not (`docs/online.md`, "Replanning"). Run with `--ignored`.
 #[test]
-#[ignore = "open: 1 of 60 replanned rows less safe than unguarded, 23 of 36 with a lead of 200 ms or more not clean (issue 26)"]
-fn every_replanned_row_is_never_less_safe_than_unguarded_and_clean_from_200_ms_ahead() {
+#[ignore = "open: 13 of the 36 replanned rows with a lead of 200 ms or more not clean (issue 26)"]
+fn every_replanned_row_is_clean_from_200_ms_ahead() {
     let open: Vec<String> = ["Task 1", "Task 2", "FR3 Task 1", "UR5e swing"]
         .into_iter()
         .flat_map(campaign)

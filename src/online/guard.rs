@@ -13,7 +13,7 @@ use crate::online::follow::CorrectedRef;
 use crate::online::input::{DOF, InputFault, Joints, LookaheadRef, check_joints, check_shape};
 use crate::online::model::GuardModel;
 use crate::online::ring::{CAPACITY, Ring, SLOTS, copy_ring, idx, same_bits};
-use crate::online::speed::{SlowDown, SpeedProfile};
+use crate::online::speed::{Deeper, SlowDown, SpeedProfile};
 use crate::predict::LANES;
 use crate::robot::ik::IkSolver;
 use crate::robot::{Chain, ChainData};
@@ -76,6 +76,16 @@ const SLOW_MARGIN: f64 = 0.002;
 
 /// Shortest ramp of the speed factor (s): a slip nearer than that is not slowed down.
 const MIN_SLOW_RAMP_S: f64 = 0.05;
+
+/// How far either side of its worst sample a run a deeper slow-down level takes on is
+/// followed (samples).
+const DEEPEN_SCAN: i64 = 300;
+
+/// How long before its ramp must begin a deeper slow-down level is decided (ns): before,
+/// the slipping samples noted wait for later replans. (In the replanning campaign 10 and
+/// 50 ms left 2 runs less safe than unguarded, 100 ms 1, 150–500 ms none; 200 ms left the
+/// fewest unclean.)
+const DEEPEN_LEAD_NS: f64 = 200e6;
 
 /// A reorientation's pose, at rest, keeps at least this share of the margin the plan's pose
 /// has at rest there (margins at rest are negative: the room gravity leaves). A hold that

@@ -10,6 +10,11 @@
 //! (by lengthening `hold`), so that after the event the plan's samples fall on the executed
 //! grid again and are copied, not interpolated. Times are ns (u64, CLOCK_MONOTONIC) for
 //! instants and seconds (f64) for durations.
+//!
+//! An event under way can be *deepened* ([`Deeper`]): a second level `s₂ < s_min` inside its
+//! hold, reached and left along the same smoothsteps, so that `s` stays C2 and the lag the
+//! integral of `1 − s` (the deeper level adds `(s_min − s₂)·(ramp_down/2 + hold + ramp_up/2)`
+//! of its own durations).
 
 /// The integral of the quintic smoothstep `σ(x) = 6x⁵ − 15x⁴ + 10x³` from 0 to `x`.
 fn smooth_integral(x: f64) -> f64 {
@@ -22,6 +27,60 @@ fn smooth(x: f64) -> f64 {
 
 fn smooth_rate(x: f64) -> f64 {
     30.0 * x * x * (x - 1.0) * (x - 1.0)
+}
+
+/// A deeper level inside a slow-down's hold: from `at` seconds after the event's start, `s`
+/// ramps from the event's `s_min` down to `s_min` here over `ramp_down`, holds it for
+/// `hold`, and ramps back over `ramp_up` (seconds), all before the event's ramp back up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deeper {
+    /// Its start, seconds after the event's start (within the event's hold).
+    pub at: f64,
+    /// The speed factor held (0 < s_min < the event's).
+    pub s_min: f64,
+    /// Ramp from the event's level down to `s_min` (s).
+    pub ramp_down: f64,
+    /// Time at `s_min` (s).
+    pub hold: f64,
+    /// Ramp back to the event's level (s).
+    pub ramp_up: f64,
+}
+
+impl Deeper {
+    /// Its whole duration (s).
+    pub fn duration(&self) -> f64 {
+        self.ramp_down + self.hold + self.ramp_up
+    }
+
+    /// `(−Δs, −Δṡ, extra lag)` `t` seconds after the event's start, below the event's level
+    /// `s1`: what it takes from the speed factor, from its rate (1/s), and the lag it has
+    /// added so far (s).
+    fn at(&self, t: f64, s1: f64) -> (f64, f64, f64) {
+        let d = s1 - self.s_min;
+        let t = t - self.at;
+        let (td, th, tu) = (self.ramp_down, self.hold, self.ramp_up);
+        if t <= 0.0 {
+            (0.0, 0.0, 0.0)
+        } else if t < td {
+            let x = t / td;
+            (
+                d * smooth(x),
+                d * smooth_rate(x) / td,
+                d * td * smooth_integral(x),
+            )
+        } else if t < td + th {
+            (d, 0.0, d * (0.5 * td + (t - td)))
+        } else if t < td + th + tu {
+            let x = (t - td - th) / tu;
+            (
+                d * (1.0 - smooth(x)),
+                -d * smooth_rate(x) / tu,
+                d * (0.5 * td + th + tu * (x - smooth_integral(x))),
+            )
+        } else {
+            (0.0, 0.0, d * (0.5 * td + th + 0.5 * tu))
+        }
+    }
 }
 
 /// One slow-down.
@@ -37,6 +96,8 @@ pub struct SlowDown {
     pub hold: f64,
     /// Ramp from `s_min` back to 1 (s).
     pub ramp_up: f64,
+    /// A deeper level inside the hold, if any.
+    pub deeper: Option<Deeper>,
 }
 
 impl SlowDown {
@@ -50,35 +111,82 @@ impl SlowDown {
         ramp_up: f64,
         dt_ns: u64,
     ) -> Self {
-        let mut e = Self {
+        Self {
             start_ns,
             s_min,
             ramp_down,
             hold,
             ramp_up,
-        };
+            deeper: None,
+        }
+        .quantize(dt_ns)
+    }
+
+    /// This event with its hold lengthened (by less than one step) so that its lag is a
+    /// whole number of steps of `dt_ns`.
+    fn quantize(mut self, dt_ns: u64) -> Self {
         let dt = dt_ns.max(1) as f64 * 1e-9;
-        let steps = (e.lag_s() / dt).ceil();
-        let extra = steps * dt - e.lag_s();
-        e.hold += extra / (1.0 - s_min).max(1e-9);
-        e
+        let steps = (self.lag_s() / dt).ceil();
+        let extra = steps * dt - self.lag_s();
+        self.hold += extra / (1.0 - self.s_min).max(1e-9);
+        self
     }
 
     /// The same event with its hold lengthened by `more` seconds (and quantized again).
     pub fn held_longer(&self, more: f64, dt_ns: u64) -> Self {
-        Self::quantized(
-            self.start_ns,
-            self.s_min,
-            self.ramp_down,
-            self.hold + more,
-            self.ramp_up,
-            dt_ns,
+        Self {
+            hold: self.hold + more,
+            ..*self
+        }
+        .quantize(dt_ns)
+    }
+
+    /// The same event deepened by `d` (replacing a deeper level it had), its hold lengthened
+    /// to hold `d` when `d` would end after it (and quantized again). `None` when `d` does
+    /// not start within the hold or is not slower than the event.
+    pub fn deepened(&self, d: Deeper, dt_ns: u64) -> Option<Self> {
+        let ok = d.at >= self.ramp_down
+            && d.at <= self.ramp_down + self.hold
+            && d.s_min > 0.0
+            && d.s_min < self.s_min
+            && d.ramp_down > 0.0
+            && d.ramp_up > 0.0
+            && d.hold >= 0.0;
+        if !ok {
+            return None;
+        }
+        let hold = self.hold.max(d.at + d.duration() - self.ramp_down);
+        Some(
+            Self {
+                hold,
+                deeper: Some(d),
+                ..*self
+            }
+            .quantize(dt_ns),
         )
+    }
+
+    /// The same event without its deeper level (its hold kept, quantized again).
+    pub fn shallower(&self, dt_ns: u64) -> Self {
+        Self {
+            deeper: None,
+            ..*self
+        }
+        .quantize(dt_ns)
+    }
+
+    /// Wall time where its ramp back up to full speed begins (ns).
+    pub fn up_ns(&self) -> u64 {
+        self.start_ns
+            .saturating_add(((self.ramp_down + self.hold) * 1e9) as u64)
     }
 
     /// The lag the whole event adds (s).
     pub fn lag_s(&self) -> f64 {
-        (1.0 - self.s_min) * (0.5 * self.ramp_down + self.hold + 0.5 * self.ramp_up)
+        let deeper = self
+            .deeper
+            .map_or(0.0, |d| d.at(f64::INFINITY, self.s_min).2);
+        (1.0 - self.s_min) * (0.5 * self.ramp_down + self.hold + 0.5 * self.ramp_up) + deeper
     }
 
     /// The lag it adds, rounded to ns.
@@ -99,6 +207,18 @@ impl SlowDown {
             return (1.0, 0.0, 0.0);
         }
         let t = (w_ns - self.start_ns) as f64 * 1e-9;
+        let (s, ds, lag) = self.outer_at(t);
+        match self.deeper {
+            Some(d) => {
+                let (ms, mds, mlag) = d.at(t, self.s_min);
+                (s - ms, ds - mds, lag + mlag)
+            }
+            None => (s, ds, lag),
+        }
+    }
+
+    /// [`SlowDown::at`] of the event without its deeper level, `t` seconds after its start.
+    fn outer_at(&self, t: f64) -> (f64, f64, f64) {
         let d = 1.0 - self.s_min;
         let (td, th, tu) = (self.ramp_down, self.hold, self.ramp_up);
         if t < td {
@@ -118,7 +238,7 @@ impl SlowDown {
                 d * (0.5 * td + th + tu * (x - smooth_integral(x))),
             )
         } else {
-            (1.0, 0.0, self.lag_s())
+            (1.0, 0.0, (1.0 - self.s_min) * (0.5 * td + th + 0.5 * tu))
         }
     }
 }
@@ -231,6 +351,56 @@ mod tests {
             let (s0, ds, _) = e.at(w);
             let (s1, _, _) = e.at(w + 1000);
             assert!(((s1 - s0) / 1e-6 - ds).abs() < 1e-3, "at {k} ms");
+        }
+    }
+
+    #[test]
+    fn a_deepened_event_keeps_its_lag_the_integral_of_one_minus_s_and_s_continuous() {
+        let e = SlowDown::quantized(1_000_000_000, 0.9, 0.25, 0.3, 0.25, 1_000_000);
+        let d = Deeper {
+            at: 0.3,
+            s_min: 0.6,
+            ramp_down: 0.1,
+            hold: 0.2,
+            ramp_up: 0.15,
+        };
+        // Outside the hold, or not slower: refused.
+        assert!(e.deepened(Deeper { at: 0.1, ..d }, 1_000_000).is_none());
+        assert!(e.deepened(Deeper { s_min: 0.95, ..d }, 1_000_000).is_none());
+        let e = e.deepened(d, 1_000_000).unwrap();
+        assert_eq!(e.lag_ns() % 1_000_000, 0);
+        // The hold was lengthened to hold the deeper level, which ends before the ramp up.
+        assert!(e.ramp_down + e.hold >= d.at + d.duration() - 1e-12);
+        let mut sum = 0.0;
+        let mut w = e.start_ns;
+        let mut prev = e.at(w).0;
+        let mut lowest: f64 = 1.0;
+        while w < e.end_ns() + 10_000 {
+            let (s, _, _) = e.at(w);
+            sum += (1.0 - s) * 10e-6;
+            assert!((s - prev).abs() < 1e-3, "a step in s at {w}: {prev} → {s}");
+            lowest = lowest.min(s);
+            prev = s;
+            w += 10_000;
+        }
+        assert!((lowest - 0.6).abs() < 1e-12, "{lowest}");
+        assert!((sum - e.lag_s()).abs() < 1e-5, "{sum} vs {}", e.lag_s());
+        // The lag each instant reports is the integral so far, and ṡ the derivative of s.
+        let mut integral = 0.0;
+        let mut w = e.start_ns;
+        for k in 1..1500u64 {
+            let w1 = e.start_ns + k * 1_000_000;
+            let (s0, ds, lag) = e.at(w);
+            let (s1, _, _) = e.at(w + 1000);
+            assert!(((s1 - s0) / 1e-6 - ds).abs() < 1e-3, "ṡ at {k} ms");
+            assert!(
+                (lag - integral).abs() < 1e-6,
+                "lag at {k} ms: {lag} vs {integral}"
+            );
+            // Simpson's rule over the next millisecond.
+            let mid = (w + w1) / 2;
+            integral += (6.0 - e.at(w).0 - 4.0 * e.at(mid).0 - e.at(w1).0) / 6.0 * 1e-3;
+            w = w1;
         }
     }
 

@@ -48,6 +48,10 @@ pub enum CorrectionKind {
     /// Planned a slow-down of the plan: `angle_deg` holds the speed factor (0–1), the
     /// window the event's start and end (wall time).
     SlowDown,
+    /// Deepened the slow-down under way (a second, slower level in its hold): `angle_deg`
+    /// holds the deeper speed factor (0–1), the window the deeper level's start and end
+    /// (wall time).
+    Deepen,
 }
 
 /// One correction made.

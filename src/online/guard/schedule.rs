@@ -38,6 +38,9 @@ impl OnlineGuard {
             self.speed.settle(now_ns);
             self.slow.worst = f64::NEG_INFINITY;
             self.slow.cap = 1.0;
+            self.slow.bad = None;
+            self.slow.deep_judge = None;
+            self.slow.deep_refused = false;
         }
         let free = self.first_free(now_ns);
         let mut unresolved = false;
@@ -122,7 +125,10 @@ impl OnlineGuard {
                     }
                     if n == LANES || (abs == stop && n > 0) {
                         let m = self.scaled_margins4(&batch, n);
-                        worst = m.iter().take(n).fold(worst, |w, &m| w.max(m));
+                        for (&a, &m) in batch.iter().zip(&m).take(n) {
+                            worst = worst.max(m);
+                            self.slow.note(a, m);
+                        }
                         n = 0;
                     }
                 }
@@ -144,6 +150,12 @@ impl OnlineGuard {
                         self.slow.cap = e.s_min;
                         self.slow.slowed.clear();
                         self.slow.worst = f64::NEG_INFINITY;
+                        self.slow.bad = None;
+                    }
+                    if let Some(before) = self.slow.deep_judge.take()
+                        && let Some(c) = self.undo_deeper(worst, before, limit, safety)
+                    {
+                        report.last_correction = Some(c);
                     }
                     Phase::Idle
                 }
@@ -251,6 +263,17 @@ impl OnlineGuard {
                 if let Some(check) = self.extend_slow(now_ns, safety) {
                     report.work = Work::Repredict;
                     break 'idle check;
+                }
+                if self.slow.bad.is_some() {
+                    defer_unless_fits!(self.costs.apply);
+                    let l0 = budget.left_ns();
+                    let deepened = self.deepen_slow(now_ns, safety);
+                    self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
+                    if let Some((check, c)) = deepened {
+                        report.work = Work::Apply;
+                        report.last_correction = Some(c);
+                        break 'idle check;
+                    }
                 }
                 let run = self.first_open_run(free, safety, &mut unresolved);
                 // A run where the plan is safe and the output is not is the held offset's

@@ -321,6 +321,24 @@ pub(super) struct Slowing {
     pub(super) cap: f64,
     /// Worst margin of the last slow-down check (`−∞` when none).
     pub(super) worst: f64,
+    /// The samples the slow-down under way leaves slipping, as checked or as they arrived,
+    /// since it was last deepened (or tried to be).
+    pub(super) bad: Option<Unsafe>,
+    /// The worst executed margin the deeper level was made for, while its check runs.
+    pub(super) deep_judge: Option<f64>,
+    /// The event's deeper level was undone: it is not deepened again.
+    pub(super) deep_refused: bool,
+}
+
+/// Samples a slow-down leaves unsafe (their executed margins above `−safety`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Unsafe {
+    /// The first and the last of them, and the worst (absolute).
+    pub(super) first: i64,
+    pub(super) last: i64,
+    pub(super) worst_at: i64,
+    /// The worst one's executed margin.
+    pub(super) worst: f64,
 }
 
 impl Slowing {
@@ -329,6 +347,31 @@ impl Slowing {
             slowed: Spans::new(),
             cap: 1.0,
             worst: f64::NEG_INFINITY,
+            bad: None,
+            deep_judge: None,
+            deep_refused: false,
         }
+    }
+
+    /// Notes absolute plan sample `abs`, executed at margin `m` under the slow-down, when
+    /// it slips there (`m > 0`).
+    pub(super) fn note(&mut self, abs: i64, m: f64) {
+        if m <= 0.0 {
+            return;
+        }
+        self.bad = Some(match self.bad {
+            None => Unsafe {
+                first: abs,
+                last: abs,
+                worst_at: abs,
+                worst: m,
+            },
+            Some(b) => Unsafe {
+                first: b.first.min(abs),
+                last: b.last.max(abs),
+                worst_at: if m > b.worst { abs } else { b.worst_at },
+                worst: b.worst.max(m),
+            },
+        });
     }
 }
