@@ -22,6 +22,30 @@ impl OnlineGuard {
         self.scaled_predict(&q, &dq, &ddq)
     }
 
+    /// The speed factors of `slow_factors` below `below` for the output in ring slot `k`,
+    /// held (`q̇·c`, `q̈·c²`): the largest at which it is safe by [`SLOW_MARGIN`], and the
+    /// slowest tried.
+    fn slow_factor(&mut self, k: usize, below: f64, safety: f64) -> (Option<f64>, Option<f64>) {
+        let (q, dq, ddq) = (
+            self.ring.out_q[k],
+            self.ring.out_dq[k],
+            self.ring.out_ddq[k],
+        );
+        let mut slowest = None;
+        for c in self.model.opts.slow_factors {
+            if !(c > 0.0 && c < below - 1e-9) {
+                continue;
+            }
+            slowest = Some(c);
+            let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
+            let ddqs: Joints = std::array::from_fn(|j| ddq[j] * c * c);
+            if self.scaled_predict(&q, &dqs, &ddqs) <= -safety - SLOW_MARGIN {
+                return (Some(c), slowest);
+            }
+        }
+        (None, slowest)
+    }
+
     pub(super) fn scaled_predict(&mut self, q: &Joints, dq: &Joints, ddq: &Joints) -> f64 {
         let d = self.model.dof;
         match self
@@ -52,24 +76,7 @@ impl OnlineGuard {
         }
         let safety = self.model.opts.guard.reorient.safety;
         let kk = self.k(k);
-        let (q, dq, ddq) = (
-            self.ring.out_q[kk],
-            self.ring.out_dq[kk],
-            self.ring.out_ddq[kk],
-        );
-        let mut chosen = None;
-        for c in self.model.opts.slow_factors {
-            if !(c > 0.0 && c < self.slow.cap - 1e-9) {
-                continue;
-            }
-            let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
-            let ddqs: Joints = std::array::from_fn(|j| ddq[j] * c * c);
-            if self.scaled_predict(&q, &dqs, &ddqs) <= -safety - SLOW_MARGIN {
-                chosen = Some(c);
-                break;
-            }
-        }
-        let c = chosen?;
+        let c = self.slow_factor(kk, self.slow.cap, safety).0?;
         let w_s = now_ns.saturating_add(self.model.opts.commit_ns);
         let tau_s = self.speed.plan_time(w_s);
         let tau_rs = self.t_ns(run_start) as f64;
@@ -382,24 +389,8 @@ impl OnlineGuard {
         if !self.ring.holds(kw, bad.worst_at) {
             return None;
         }
-        let (q, dq, ddq) = (
-            self.ring.out_q[kw],
-            self.ring.out_dq[kw],
-            self.ring.out_ddq[kw],
-        );
-        let mut chosen = None;
-        for c in self.model.opts.slow_factors {
-            if !(c > 0.0 && c < s1 - 1e-9) {
-                continue;
-            }
-            chosen = Some(c);
-            let dqs: Joints = std::array::from_fn(|j| dq[j] * c);
-            let ddqs: Joints = std::array::from_fn(|j| ddq[j] * c * c);
-            if self.scaled_predict(&q, &dqs, &ddqs) <= -safety - SLOW_MARGIN {
-                break;
-            }
-        }
-        let c = chosen?;
+        let (safe, slowest) = self.slow_factor(kw, s1, safety);
+        let c = safe.or(slowest)?;
         // The run of the worst sample as executed now (bounded): the deeper level holds
         // over it, not over every sample noted.
         let (run_first, run_last) = self.scaled_run(bad.worst_at, safety);
