@@ -22,6 +22,7 @@ use crate::trajectory::hermite5_joints;
 use std::sync::Arc;
 
 mod adopt;
+mod deepen;
 mod harm;
 mod ingest;
 mod options;

@@ -55,7 +55,7 @@ impl Deeper {
     /// `(−Δs, −Δṡ, extra lag)` `t` seconds after the event's start, below the event's level
     /// `s1`: what it takes from the speed factor, from its rate (1/s), and the lag it has
     /// added so far (s).
-    fn at(&self, t: f64, s1: f64) -> (f64, f64, f64) {
+    fn below(&self, t: f64, s1: f64) -> (f64, f64, f64) {
         let d = s1 - self.s_min;
         let t = t - self.at;
         let (td, th, tu) = (self.ramp_down, self.hold, self.ramp_up);
@@ -185,7 +185,7 @@ impl SlowDown {
     pub fn lag_s(&self) -> f64 {
         let deeper = self
             .deeper
-            .map_or(0.0, |d| d.at(f64::INFINITY, self.s_min).2);
+            .map_or(0.0, |d| d.below(f64::INFINITY, self.s_min).2);
         (1.0 - self.s_min) * (0.5 * self.ramp_down + self.hold + 0.5 * self.ramp_up) + deeper
     }
 
@@ -210,7 +210,7 @@ impl SlowDown {
         let (s, ds, lag) = self.outer_at(t);
         match self.deeper {
             Some(d) => {
-                let (ms, mds, mlag) = d.at(t, self.s_min);
+                let (ms, mds, mlag) = d.below(t, self.s_min);
                 (s - ms, ds - mds, lag + mlag)
             }
             None => (s, ds, lag),

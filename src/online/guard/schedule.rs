@@ -264,11 +264,13 @@ impl OnlineGuard {
                     report.work = Work::Repredict;
                     break 'idle check;
                 }
-                if self.slow.bad.is_some() {
-                    defer_unless_fits!(self.costs.apply);
+                if self.deepen_due(now_ns) {
+                    defer_unless_fits!(self.costs.deepen);
                     let l0 = budget.left_ns();
                     let deepened = self.deepen_slow(now_ns, safety);
-                    self.costs.apply.record(l0.saturating_sub(budget.left_ns()));
+                    self.costs
+                        .deepen
+                        .record(l0.saturating_sub(budget.left_ns()));
                     if let Some((check, c)) = deepened {
                         report.work = Work::Apply;
                         report.last_correction = Some(c);

@@ -25,7 +25,12 @@ impl OnlineGuard {
     /// The speed factors of `slow_factors` below `below` for the output in ring slot `k`,
     /// held (`q̇·c`, `q̈·c²`): the largest at which it is safe by [`SLOW_MARGIN`], and the
     /// slowest tried.
-    fn slow_factor(&mut self, k: usize, below: f64, safety: f64) -> (Option<f64>, Option<f64>) {
+    pub(super) fn slow_factor(
+        &mut self,
+        k: usize,
+        below: f64,
+        safety: f64,
+    ) -> (Option<f64>, Option<f64>) {
         let (q, dq, ddq) = (
             self.ring.out_q[k],
             self.ring.out_dq[k],
@@ -148,9 +153,7 @@ impl OnlineGuard {
             i += 1;
         }
         let new_end = base + i as i64;
-        let up_ns = e
-            .start_ns
-            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
+        let up_ns = e.up_ns();
         if new_end <= span.end || up_ns <= now_ns.saturating_add(self.model.opts.commit_ns) {
             return None;
         }
@@ -197,9 +200,7 @@ impl OnlineGuard {
     /// enough and it has not begun): the phase that checks it, `None` when it did not.
     pub(super) fn join_slow(&mut self, run_start: usize, run_end: usize) -> Option<Phase> {
         let e = self.speed.event?;
-        let up_ns = e
-            .start_ns
-            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
+        let up_ns = e.up_ns();
         if up_ns <= self.now_ns.saturating_add(self.model.opts.commit_ns) || run_end >= self.len {
             return None;
         }
@@ -324,9 +325,7 @@ impl OnlineGuard {
         let Some(e) = self.speed.event else { return };
         let tau = self.t_abs(abs) as f64;
         let safety = self.model.opts.guard.reorient.safety;
-        let up_ns = e
-            .start_ns
-            .saturating_add(((e.ramp_down + e.hold) * 1e9) as u64);
+        let up_ns = e.up_ns();
         let tau_up = self.speed.plan_time(up_ns);
         if m > -safety && tau >= tau_up && up_ns > now_ns.saturating_add(self.model.opts.commit_ns)
         {
@@ -338,233 +337,6 @@ impl OnlineGuard {
         } else {
             self.slow.worst = self.slow.worst.max(m);
             self.slow.note(abs, m);
-        }
-    }
-
-    /// The slow-down under way leaves samples slipping ([`Slowing::bad`]: a later replan's
-    /// arrivals, or its check): once its ramp must begin within [`DEEPEN_LEAD_NS`] (what
-    /// was noted waits until then), and if the worst of them still slips as executed, it is
-    /// deepened ([`SlowDown::deepened`]) to the largest speed factor below its own (of
-    /// `slow_factors`) at which that sample is safe — the slowest when none is — inside its
-    /// hold, reached as late as lets the ramp end before the worst sample's run (followed
-    /// [`DEEPEN_SCAN`] samples either way), held until the plan has passed the run, then back
-    /// to its level before its ramp up (its hold lengthened when needed), and only when
-    /// that leaves no sample less safe ([`OnlineGuard::deeper_does_no_harm`]); then checked
-    /// from the deeper level's start as the robot will execute it. Once an event, not
-    /// before it has begun (its own check plans it again slower) nor once its ramp back up
-    /// is under way. The phase that checks it and the report, `None` when it was not
-    /// deepened (the samples noted are forgotten, unless it waits).
-    pub(super) fn deepen_slow(
-        &mut self,
-        now_ns: u64,
-        safety: f64,
-    ) -> Option<(Phase, OnlineCorrection)> {
-        let noted = self.slow.bad?;
-        let limit = now_ns.saturating_add(self.model.opts.commit_ns);
-        let Some(e) = self
-            .speed
-            .event
-            .filter(|e| e.start_ns <= limit && e.up_ns() > limit && e.deeper.is_none())
-            .filter(|_| !self.slow.deep_refused)
-        else {
-            self.slow.bad = None; // one deeper level an event, while it is held
-            return None;
-        };
-        // It waits (what was noted kept) until its ramp must begin within `DEEPEN_LEAD_NS`:
-        // a later replan may still make the slip go away, or move it.
-        let w_first = self.speed.wall_time(self.t_abs(noted.first) as f64);
-        let ramp_ns = self.model.opts.slow_ramp_s * 1e9;
-        if w_first - ramp_ns > limit as f64 + DEEPEN_LEAD_NS {
-            return None;
-        }
-        self.slow.bad = None;
-        let w_d = (limit as f64).max(e.start_ns as f64 + e.ramp_down * 1e9);
-        let s1 = e.s_min;
-        // Still slipping as it is executed now?
-        if self.scaled_margin(noted.worst_at) <= 0.0 {
-            return None;
-        }
-        let bad = noted;
-        let kw = idx(bad.worst_at);
-        if !self.ring.holds(kw, bad.worst_at) {
-            return None;
-        }
-        let (safe, slowest) = self.slow_factor(kw, s1, safety);
-        let c = safe.or(slowest)?;
-        // The run of the worst sample as executed now (bounded): the deeper level holds
-        // over it, not over every sample noted.
-        let (run_first, run_last) = self.scaled_run(bad.worst_at, safety);
-        let bad = Unsafe {
-            first: run_first,
-            last: run_last,
-            ..bad
-        };
-        let free = self.first_free(now_ns);
-        let rel = |abs: i64| usize::try_from(abs - self.base).unwrap_or(0).max(free);
-        let last = rel(bad.last);
-        let t_up_min = self.ramp_floor_at(last, self.len.saturating_sub(1), s1, s1 - c)?;
-        // Before the first unsafe sample; when there is no room for that, before the worst.
-        // It starts as late as lets its ramp end there (a step early), so that it holds
-        // over the run and not before it.
-        let ramp_before = |g: &Self, abs: i64| -> Option<(f64, f64)> {
-            let t_min = g.ramp_floor_at(free, rel(abs), s1, s1 - c)?;
-            let w_abs = g.speed.wall_time(g.t_abs(abs) as f64) - g.dt_ns as f64;
-            let t = g
-                .model
-                .opts
-                .slow_ramp_s
-                .max(t_min)
-                .min((w_abs - w_d) * 1e-9);
-            (t >= MIN_SLOW_RAMP_S.max(t_min)).then_some((t, w_d.max(w_abs - t * 1e9)))
-        };
-        let (t_down, w_d) =
-            ramp_before(self, bad.first).or_else(|| ramp_before(self, bad.worst_at))?;
-        let t_up = self.model.opts.slow_ramp_s.max(t_up_min);
-        let tau_hold = self.speed.plan_time(w_d as u64) + t_down * (s1 + c) / 2.0 * 1e9;
-        let tau_last = self.t_abs(bad.last) as f64 + self.dt_ns as f64;
-        let hold = ((tau_last - tau_hold) * 1e-9 / c).max(0.0);
-        let d = Deeper {
-            at: (w_d - e.start_ns as f64) * 1e-9,
-            s_min: c,
-            ramp_down: t_down,
-            hold,
-            ramp_up: t_up,
-        };
-        let ev = e.deepened(d, self.dt_ns)?;
-        if !self.deeper_does_no_harm(e, ev, w_d, safety) {
-            return None;
-        }
-        self.speed.event = Some(ev);
-        self.slow.deep_judge = Some(bad.worst);
-        self.totals.slowdowns += 1;
-        let tau_end = self.speed.plan_time(ev.end_ns());
-        let t0 = self.t_ns(0) as f64;
-        let from = self.base
-            + ((self.speed.plan_time(w_d as u64) - t0) / self.dt_ns as f64).floor() as i64;
-        let end = self.base + ((tau_end - t0) / self.dt_ns as f64).ceil() as i64;
-        let check = Phase::SlowCheck {
-            next: from.max(self.base),
-            end: end.min(self.base + self.len as i64 - 1),
-            worst: f64::NEG_INFINITY,
-        };
-        let report = OnlineCorrection {
-            kind: CorrectionKind::Deepen,
-            t_ns: self.t_abs(bad.worst_at),
-            angle_deg: c,
-            margin_before: bad.worst,
-            margin_after: bad.worst,
-            window_ns: (w_d as u64, (w_d + d.duration() * 1e9) as u64),
-        };
-        Some((check, report))
-    }
-
-    /// Whether the event deepened, `ev`, leaves every plan sample it executes differently
-    /// from `e` (from wall time `w_d` to the end of either event) no less safe than `e`
-    /// does: at or below `e`'s executed margin there, or below `−safety`. Both profiles are
-    /// evaluated here, four samples a pass; the profile in force is `e` again on return.
-    fn deeper_does_no_harm(&mut self, e: SlowDown, ev: SlowDown, w_d: f64, safety: f64) -> bool {
-        let t0 = self.t_ns(0) as f64;
-        let dt = self.dt_ns.max(1) as f64;
-        let rel = |tau: f64| ((tau - t0) / dt).floor() as i64;
-        let from = self.base + rel(self.speed.plan_time(w_d as u64)).max(0);
-        let tau_e = self.speed.plan_time(e.end_ns());
-        self.speed.event = Some(ev);
-        let tau_ev = self.speed.plan_time(ev.end_ns());
-        let to = (self.base + rel(tau_e.max(tau_ev)) + 1).min(self.base + self.len as i64 - 1);
-        let mut ok = true;
-        let mut abs = from;
-        while ok && abs <= to {
-            let mut batch = [0i64; LANES];
-            let mut n = 0;
-            for slot in batch.iter_mut() {
-                if abs > to {
-                    break;
-                }
-                *slot = abs;
-                n += 1;
-                abs += 1;
-            }
-            self.speed.event = Some(e);
-            let before = self.scaled_margins4(&batch, n);
-            self.speed.event = Some(ev);
-            let after = self.scaled_margins4(&batch, n);
-            ok = before
-                .iter()
-                .zip(&after)
-                .take(n)
-                .all(|(b, a)| *a <= b.max(-safety) + 1e-9);
-        }
-        self.speed.event = Some(e);
-        ok
-    }
-
-    /// Do no harm for a deeper level: when its check found the event, deepened, worse
-    /// (`worst`) than the worst it was made for (`before`) and than `−safety`, the deeper
-    /// level is undone while it has not begun (at `limit`, the commit window's end), and the
-    /// event is not deepened again. The revert, or `None`.
-    pub(super) fn undo_deeper(
-        &mut self,
-        worst: f64,
-        before: f64,
-        limit: u64,
-        safety: f64,
-    ) -> Option<OnlineCorrection> {
-        let e = self.speed.event?;
-        let d = e.deeper?;
-        let start = e.start_ns as f64 + d.at * 1e9;
-        if worst <= before.max(-safety) || start <= limit as f64 {
-            return None;
-        }
-        self.speed.event = Some(e.shallower(self.dt_ns));
-        self.slow.bad = None;
-        self.slow.deep_refused = true;
-        Some(OnlineCorrection {
-            kind: CorrectionKind::Revert,
-            t_ns: start as u64,
-            angle_deg: d.s_min,
-            margin_before: before,
-            margin_after: worst,
-            window_ns: (start as u64, (start + d.duration() * 1e9) as u64),
-        })
-    }
-
-    /// The first and last absolute plan samples of the run of `abs` as executed under the
-    /// speed profile: the samples either side of it whose executed margins stay above
-    /// `−safety`, at most [`DEEPEN_SCAN`] each way, within the horizon.
-    fn scaled_run(&mut self, abs: i64, safety: f64) -> (i64, i64) {
-        let (lo, hi) = (self.base, self.base + self.len as i64 - 1);
-        let (first, last) = (
-            self.scaled_run_end(abs, -1, lo.max(abs - DEEPEN_SCAN), safety),
-            self.scaled_run_end(abs, 1, hi.min(abs + DEEPEN_SCAN), safety),
-        );
-        (first, last)
-    }
-
-    /// The last sample from `abs` in direction `step` (±1), up to `bound`, before the first
-    /// whose executed margin is at or below `−safety` (four per batched pass).
-    fn scaled_run_end(&mut self, abs: i64, step: i64, bound: i64, safety: f64) -> i64 {
-        let mut end = abs;
-        loop {
-            let mut batch = [0i64; LANES];
-            let mut n = 0;
-            for (j, slot) in batch.iter_mut().enumerate() {
-                let a = end + step * (j as i64 + 1);
-                if (a - bound) * step > 0 {
-                    break;
-                }
-                *slot = a;
-                n += 1;
-            }
-            if n == 0 {
-                return end;
-            }
-            let m = self.scaled_margins4(&batch, n);
-            for (&a, &m) in batch.iter().zip(&m).take(n) {
-                if m <= -safety {
-                    return end;
-                }
-                end = a;
-            }
         }
     }
 

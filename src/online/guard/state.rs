@@ -178,6 +178,8 @@ pub(super) struct Costs {
     pub(super) begin: Cost,
     /// Taking one new or changed sample of a lookahead (its predictions and checks).
     pub(super) sample: Cost,
+    /// Deepening a slow-down under way (its run's scan, its check that it does no harm).
+    pub(super) deepen: Cost,
 }
 
 /// A reorientation found for a violation, applied the next cycle.
@@ -330,7 +332,7 @@ pub(super) struct Slowing {
     pub(super) deep_refused: bool,
 }
 
-/// Samples a slow-down leaves unsafe (their executed margins above `−safety`).
+/// Samples a slow-down leaves slipping (their executed margins above 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Unsafe {
     /// The first and the last of them, and the worst (absolute).
