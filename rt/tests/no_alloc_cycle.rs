@@ -11,7 +11,7 @@ use counting::counted;
 use slipguard::grasp::Gsfs;
 use slipguard::io::{GraspSpec, parse_grasp};
 use slipguard::margin::evaluate;
-use slipguard::online::{Joints, OnlineGuard, OnlineOptions};
+use slipguard::online::{CorrectionKind, Joints, OnlineGuard, OnlineOptions};
 use slipguard::predict::Predictor;
 use slipguard::robot::{Chain, panda};
 use slipguard::scenario::{Task, scenario};
@@ -139,6 +139,7 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
     let mut status: Status = zeroed();
     let mut replans = 0u64;
     let (mut deferred, mut partial) = (0u64, 0u64);
+    let mut deepened = 0u64;
     // Every play three times: without a work budget, judged for slip too (deterministic);
     // with the default budget on this machine's clock, and with it taking large replans in
     // parts (`CycleConfig::split_replans`), for allocations, the limits and the end — what
@@ -235,6 +236,11 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
             have_corrected = o.corrected;
             cycles += 1;
             corrections_seen += o.report.map_or(0, |r| r.corrections as u64);
+            deepened += u64::from(
+                o.report
+                    .and_then(|r| r.last_correction)
+                    .is_some_and(|c| c.kind == CorrectionKind::Deepen),
+            );
         }
         replans += play_replans;
         slowdowns += cycle.guard().total_slowdowns();
@@ -273,13 +279,14 @@ fn ten_thousand_cycles_with_corrections_and_slow_downs_allocate_nothing() {
         );
     }
     println!(
-        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {replans} replans, {deferred} deferred, {partial} partial ingests, {allocs} allocations ({bytes} bytes)"
+        "{cycles} cycles, {corrections_seen} corrections, {slowdowns} slow-downs, {deepened} deepened, {replans} replans, {deferred} deferred, {partial} partial ingests, {allocs} allocations ({bytes} bytes)"
     );
     assert!(cycles >= 30_000);
     assert!(deferred > 0 && partial > 0, "the budget's paths were run");
     assert!(replans >= 150, "{replans} replans");
     assert!(corrections_seen >= 5, "{corrections_seen} corrections");
     assert!(slowdowns >= 3, "{slowdowns} slow-downs");
+    assert!(deepened >= 1, "a slow-down under way was deepened");
     assert_eq!(allocs, 0, "{bytes} bytes allocated in the cycle");
     assert_eq!(
         robot_allocs, 0,
