@@ -1,7 +1,7 @@
 //! The guard's own per-cycle work — `GuardCycle::run`: validation, incremental prediction,
 //! margins, corrections (reorientation, IK, Ruckig re-timing, re-prediction) and writing
 //! `Corrected` and `Status` — allocates nothing, over more than 10 000 cycles that include
-//! corrections and slow-downs. Counted by a global allocator, on the test's own thread only.
+//! corrections and slow-downs, some deepened. Counted by a global allocator, on the test's own thread only.
 //! The robot is the robot-side library (`slipguard_rt::robot_side::RobotSide`, what `slipguard
 //! sim` and the C library run) in the same thread, and its ticks are counted too.
 
