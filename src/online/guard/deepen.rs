@@ -1,7 +1,7 @@
 //! Deepening a slow-down under way: samples still slipping under it (noted by its check and
 //! by replans arriving under it) lower its speed factor once more, inside its hold
-//! ([`crate::online::speed::Deeper`]), when that leaves no sample less safe; and undoing
-//! that level when its check finds it worse.
+//! ([`crate::online::speed::Deeper`]), or hold that lower level longer, when that leaves no
+//! sample less safe; and undoing either when its check finds it worse.
 
 use super::*;
 
@@ -15,10 +15,12 @@ impl OnlineGuard {
     /// [`DEEPEN_SCAN`] samples either way), held until the plan has passed the run, then back
     /// to its level before its ramp up (its hold lengthened when needed), and only when
     /// that leaves no sample less safe ([`OnlineGuard::deeper_does_no_harm`]); then checked
-    /// from the deeper level's start as the robot will execute it. Once an event, not
-    /// before it has begun (its own check plans it again slower) nor once its ramp back up
-    /// is under way. The phase that checks it and the report, `None` when it was not
-    /// deepened; the samples noted are forgotten either way.
+    /// from the deeper level's start as the robot will execute it. One deeper level an
+    /// event, not before it has begun (its own check plans it again slower) nor once its
+    /// ramp back up is under way; later slipping samples past its hold lengthen that hold
+    /// ([`OnlineGuard::hold_deeper_longer`]) until its own ramp back up begins. The phase
+    /// that checks it and the report, `None` when it was not deepened; the samples noted
+    /// are forgotten either way.
     /// Whether the slipping samples noted ([`Slowing::bad`]) are to be taken on now: the
     /// event can still be deepened ([`OnlineGuard::deepenable`]; when it cannot they are
     /// forgotten) and a ramp before the first of them must begin within
@@ -34,16 +36,24 @@ impl OnlineGuard {
             return false;
         }
         let w_first = self.speed.wall_time(self.t_abs(noted.first) as f64);
-        w_first - self.model.opts.slow_ramp_s * 1e9 <= limit as f64 + DEEPEN_LEAD_NS
+        // A deeper level in force is held longer before its ramp back up begins.
+        let up = self
+            .speed
+            .event
+            .and_then(|e| e.deeper.map(|d| deeper_up_ns(&e, &d)))
+            .unwrap_or(f64::INFINITY);
+        (w_first - self.model.opts.slow_ramp_s * 1e9).min(up) <= limit as f64 + DEEPEN_LEAD_NS
     }
 
-    /// The event in force when a deeper level may still be added to it (the commit window
-    /// ending at `limit`): begun (until then its own check plans it again slower), its ramp
-    /// back up not yet within the window, no deeper level yet, none undone.
+    /// The event in force when a deeper level may still be added to it or its deeper level
+    /// held longer (the commit window ending at `limit`): begun (until then its own check
+    /// plans it again slower), its ramp back up not yet within the window, nor its deeper
+    /// level's, none undone.
     fn deepenable(&self, limit: u64) -> Option<SlowDown> {
         self.speed
             .event
-            .filter(|e| e.start_ns <= limit && e.up_ns() > limit && e.deeper.is_none())
+            .filter(|e| e.start_ns <= limit && e.up_ns() > limit)
+            .filter(|e| e.deeper.is_none_or(|d| deeper_up_ns(e, &d) > limit as f64))
             .filter(|_| !self.slow.deep_refused)
     }
 
@@ -55,6 +65,9 @@ impl OnlineGuard {
         let noted = self.slow.bad.take()?;
         let limit = now_ns.saturating_add(self.model.opts.commit_ns);
         let e = self.deepenable(limit)?;
+        if let Some(d) = e.deeper {
+            return self.hold_deeper_longer(e, d, noted, safety);
+        }
         let w_d = (limit as f64).max(e.start_ns as f64 + e.ramp_down * 1e9);
         let s1 = e.s_min;
         // Still slipping as it is executed now?
@@ -109,7 +122,7 @@ impl OnlineGuard {
             return None;
         }
         self.speed.event = Some(ev);
-        self.slow.deep_judge = Some(bad.worst);
+        self.slow.deep_judge = Some((bad.worst, None));
         self.totals.slowdowns += 1;
         let tau_end = self.speed.plan_time(ev.end_ns());
         let t0 = self.t_ns(0) as f64;
@@ -180,16 +193,24 @@ impl OnlineGuard {
         &mut self,
         worst: f64,
         before: f64,
+        hold: Option<f64>,
         limit: u64,
         safety: f64,
     ) -> Option<OnlineCorrection> {
         let e = self.speed.event?;
         let d = e.deeper?;
-        let start = e.start_ns as f64 + d.at * 1e9;
+        // A lengthening is undone back to the hold it had, from where that hold ended.
+        let (start, undone) = match hold {
+            Some(h) => {
+                let was = Deeper { hold: h, ..d };
+                (deeper_up_ns(&e, &was), e.deepened(was, self.dt_ns)?)
+            }
+            None => (e.start_ns as f64 + d.at * 1e9, e.shallower(self.dt_ns)),
+        };
         if worst <= before.max(-safety) || start <= limit as f64 {
             return None;
         }
-        self.speed.event = Some(e.shallower(self.dt_ns));
+        self.speed.event = Some(undone);
         self.slow.bad = None;
         self.slow.deep_refused = true;
         Some(OnlineCorrection {
@@ -200,6 +221,69 @@ impl OnlineGuard {
             margin_after: worst,
             window_ns: (start as u64, (start + d.duration() * 1e9) as u64),
         })
+    }
+
+    /// The deeper level `d` of event `e` in force, when the worst sample noted (`bad`) still
+    /// slips as executed and its run ends after the deeper level's hold: that hold is
+    /// lengthened, its level and start kept, until the plan has passed the run, when that
+    /// makes the worst sample safer and leaves no sample less safe
+    /// ([`OnlineGuard::deeper_does_no_harm`]); then checked from where the hold ended, and
+    /// undone while that is not yet executed if its check finds it worse.
+    fn hold_deeper_longer(
+        &mut self,
+        e: SlowDown,
+        d: Deeper,
+        bad: Unsafe,
+        safety: f64,
+    ) -> Option<(Phase, OnlineCorrection)> {
+        let kw = idx(bad.worst_at);
+        if !self.ring.holds(kw, bad.worst_at) {
+            return None;
+        }
+        let before = self.scaled_margin(bad.worst_at);
+        if before <= 0.0 {
+            return None;
+        }
+        let (_, run_last) = self.scaled_run(bad.worst_at, safety);
+        let up = deeper_up_ns(&e, &d);
+        let tau_up = self.speed.plan_time(up as u64);
+        let tau_last = self.t_abs(run_last) as f64 + self.dt_ns as f64;
+        let more = (tau_last - tau_up) * 1e-9 / d.s_min;
+        if more <= 0.0 {
+            return None;
+        }
+        let longer = Deeper {
+            hold: d.hold + more,
+            ..d
+        };
+        let ev = e.deepened(longer, self.dt_ns)?;
+        if !self.deeper_does_no_harm(e, ev, up, safety) {
+            return None;
+        }
+        self.speed.event = Some(ev);
+        if self.scaled_margin(bad.worst_at) >= before {
+            self.speed.event = Some(e);
+            return None;
+        }
+        self.slow.deep_judge = Some((before, Some(d.hold)));
+        let t0 = self.t_ns(0) as f64;
+        let dt = self.dt_ns.max(1) as f64;
+        let from = self.base + ((self.speed.plan_time(up as u64) - t0) / dt).floor() as i64;
+        let end = self.base + ((self.speed.plan_time(ev.end_ns()) - t0) / dt).ceil() as i64;
+        let check = Phase::SlowCheck {
+            next: from.max(self.base),
+            end: end.min(self.base + self.len as i64 - 1),
+            worst: f64::NEG_INFINITY,
+        };
+        let report = OnlineCorrection {
+            kind: CorrectionKind::Deepen,
+            t_ns: self.t_abs(bad.worst_at),
+            angle_deg: d.s_min,
+            margin_before: before,
+            margin_after: before,
+            window_ns: (up as u64, (up + more * 1e9) as u64),
+        };
+        Some((check, report))
     }
 
     /// The first and last absolute plan samples of the run of `abs` as executed under the
@@ -241,4 +325,9 @@ impl OnlineGuard {
             }
         }
     }
+}
+
+/// Wall time where deeper level `d` of event `e` begins its ramp back up (ns).
+fn deeper_up_ns(e: &SlowDown, d: &Deeper) -> f64 {
+    e.start_ns as f64 + (d.at + d.ramp_down + d.hold) * 1e9
 }

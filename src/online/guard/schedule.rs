@@ -152,8 +152,8 @@ impl OnlineGuard {
                         self.slow.worst = f64::NEG_INFINITY;
                         self.slow.bad = None;
                     }
-                    if let Some(before) = self.slow.deep_judge.take()
-                        && let Some(c) = self.undo_deeper(worst, before, limit, safety)
+                    if let Some((before, hold)) = self.slow.deep_judge.take()
+                        && let Some(c) = self.undo_deeper(worst, before, hold, limit, safety)
                     {
                         report.last_correction = Some(c);
                     }

@@ -326,8 +326,10 @@ pub(super) struct Slowing {
     /// The samples the slow-down under way leaves slipping, as checked or as they arrived,
     /// since it was last deepened (or tried to be).
     pub(super) bad: Option<Unsafe>,
-    /// The worst executed margin the deeper level was made for, while its check runs.
-    pub(super) deep_judge: Option<f64>,
+    /// The worst executed margin the deeper level (or its lengthening) was made for, while
+    /// its check runs, and the deeper level's hold before a lengthening (s; `None` for the
+    /// level itself).
+    pub(super) deep_judge: Option<(f64, Option<f64>)>,
     /// The event's deeper level was undone: it is not deepened again.
     pub(super) deep_refused: bool,
 }
