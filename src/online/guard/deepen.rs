@@ -77,7 +77,7 @@ impl OnlineGuard {
             return None;
         }
         let (safe, slowest) = self.slow_factor(kw, s1, safety);
-        let c = safe.or(slowest)?;
+        let c0 = safe.or(slowest)?;
         // The run of the worst sample as executed now (bounded): the deeper level holds
         // over it, not over every sample noted.
         let (run_first, run_last) = self.scaled_run(bad.worst_at, safety);
@@ -89,11 +89,10 @@ impl OnlineGuard {
         let free = self.first_free(now_ns);
         let rel = |abs: i64| usize::try_from(abs - self.base).unwrap_or(0).max(free);
         let last = rel(bad.last);
-        let t_up_min = self.ramp_floor_at(last, self.len.saturating_sub(1), s1, s1 - c)?;
         // Before the first unsafe sample; when there is no room for that, before the worst.
         // It starts as late as lets its ramp end there (a step early), so that it holds
         // over the run and not before it.
-        let ramp_before = |g: &Self, abs: i64| -> Option<(f64, f64)> {
+        let ramp_before = |g: &Self, abs: i64, c: f64| -> Option<(f64, f64)> {
             let t_min = g.ramp_floor_at(free, rel(abs), s1, s1 - c)?;
             let w_abs = g.speed.wall_time(g.t_abs(abs) as f64) - g.dt_ns as f64;
             let t = g
@@ -104,8 +103,24 @@ impl OnlineGuard {
                 .min((w_abs - w_d) * 1e-9);
             (t >= MIN_SLOW_RAMP_S.max(t_min)).then_some((t, w_d.max(w_abs - t * 1e9)))
         };
-        let (t_down, w_d) =
-            ramp_before(self, bad.first).or_else(|| ramp_before(self, bad.worst_at))?;
+        // Its ramps for level `c` (down, its start, and the shortest up), if they fit.
+        let ramps = |g: &Self, c: f64| -> Option<(f64, f64, f64)> {
+            let t_up_min = g.ramp_floor_at(last, g.len.saturating_sub(1), s1, s1 - c)?;
+            let (t_down, w_d) =
+                ramp_before(g, bad.first, c).or_else(|| ramp_before(g, bad.worst_at, c))?;
+            Some((t_down, w_d, t_up_min))
+        };
+        // The level chosen; when its ramps do not fit before the run (a robot with little
+        // acceleration headroom, the FR3), the deepest of `slow_factors` above it that fit.
+        let factors = self.model.opts.slow_factors;
+        let shallower = factors
+            .iter()
+            .rev()
+            .copied()
+            .filter(|&f| f > c0 + 1e-9 && f < s1 - 1e-9);
+        let (c, (t_down, w_d, t_up_min)) = std::iter::once(c0)
+            .chain(shallower)
+            .find_map(|c| ramps(self, c).map(|r| (c, r)))?;
         let t_up = self.model.opts.slow_ramp_s.max(t_up_min);
         let tau_hold = self.speed.plan_time(w_d as u64) + t_down * (s1 + c) / 2.0 * 1e9;
         let tau_last = self.t_abs(bad.last) as f64 + self.dt_ns as f64;
