@@ -372,9 +372,42 @@ impl OnlineGuard {
             let room =
                 f * lim.ddq_max.get(j).copied().unwrap_or(f64::INFINITY) - amax[j] * level * level;
             if room <= 0.0 {
-                return None;
+                return self.ramp_floor_per_sample(from, to, level, drop);
             }
             t = t.max(1.875 * drop * vmax[j] / room);
+        }
+        Some(t)
+    }
+
+    /// [`OnlineGuard::ramp_floor_at`] for a span where some joint's largest acceleration
+    /// leaves no headroom within `limit_factor` of its limit for the largest velocity (a plan
+    /// that itself uses its acceleration up to that factor, as the UR5e swing does): each
+    /// sample's velocity weighed against its own headroom, which is up to the limit itself
+    /// where the plan's acceleration there is already past the factor; `None` when a moving
+    /// joint has none at a sample.
+    fn ramp_floor_per_sample(&self, from: usize, to: usize, level: f64, drop: f64) -> Option<f64> {
+        let lim = self.model.chain.limits();
+        let f = self.model.opts.guard.retime.limit_factor;
+        let mut t: f64 = 0.0;
+        for i in from..=to.min(self.len.saturating_sub(1)) {
+            let k = self.k(i);
+            for j in 0..DOF {
+                let v = self.ring.out_dq[k][j].abs();
+                if v == 0.0 {
+                    continue;
+                }
+                let a_max = lim.ddq_max.get(j).copied().unwrap_or(f64::INFINITY);
+                let a = self.ring.out_ddq[k][j].abs() * level * level;
+                let room = if f * a_max > a {
+                    f * a_max - a
+                } else {
+                    a_max - a
+                };
+                if room <= 0.0 {
+                    return None;
+                }
+                t = t.max(1.875 * drop * v / room);
+            }
         }
         Some(t)
     }
