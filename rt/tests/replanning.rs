@@ -302,7 +302,7 @@ fn ur5e_swing_replanned_stays_within_the_limits_and_ends_on_the_last_plan() {
 /// Open (issue 26): every guarded row clean when the change comes 200 ms ahead or more; 13
 /// of the 36 are not (`docs/online.md`, "Replanning"). Run with `--ignored`.
 #[test]
-#[ignore = "open: 13 of the 36 replanned rows with a lead of 200 ms or more not clean (issue 26)"]
+#[ignore = "open: 9 of the 36 replanned rows with a lead of 200 ms or more not clean (issue 26)"]
 fn every_replanned_row_is_clean_from_200_ms_ahead() {
     let open: Vec<String> = ["Task 1", "Task 2", "FR3 Task 1", "UR5e swing"]
         .into_iter()
