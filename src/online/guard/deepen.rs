@@ -139,16 +139,7 @@ impl OnlineGuard {
         self.speed.event = Some(ev);
         self.slow.deep_judge = Some((bad.worst, None));
         self.totals.slowdowns += 1;
-        let tau_end = self.speed.plan_time(ev.end_ns());
-        let t0 = self.t_ns(0) as f64;
-        let from = self.base
-            + ((self.speed.plan_time(w_d as u64) - t0) / self.dt_ns as f64).floor() as i64;
-        let end = self.base + ((tau_end - t0) / self.dt_ns as f64).ceil() as i64;
-        let check = Phase::SlowCheck {
-            next: from.max(self.base),
-            end: end.min(self.base + self.len as i64 - 1),
-            worst: f64::NEG_INFINITY,
-        };
+        let check = self.check_from(w_d, ev);
         let report = OnlineCorrection {
             kind: CorrectionKind::Deepen,
             t_ns: self.t_abs(bad.worst_at),
@@ -281,15 +272,7 @@ impl OnlineGuard {
             return None;
         }
         self.slow.deep_judge = Some((before, Some(d.hold)));
-        let t0 = self.t_ns(0) as f64;
-        let dt = self.dt_ns.max(1) as f64;
-        let from = self.base + ((self.speed.plan_time(up as u64) - t0) / dt).floor() as i64;
-        let end = self.base + ((self.speed.plan_time(ev.end_ns()) - t0) / dt).ceil() as i64;
-        let check = Phase::SlowCheck {
-            next: from.max(self.base),
-            end: end.min(self.base + self.len as i64 - 1),
-            worst: f64::NEG_INFINITY,
-        };
+        let check = self.check_from(up, ev);
         let report = OnlineCorrection {
             kind: CorrectionKind::Deepen,
             t_ns: self.t_abs(bad.worst_at),
@@ -299,6 +282,20 @@ impl OnlineGuard {
             window_ns: (up as u64, (up + more * 1e9) as u64),
         };
         Some((check, report))
+    }
+
+    /// The check of event `ev` (in force) from wall time `w_ns` (ns) to its end: every plan
+    /// sample the horizon holds from the one executed at `w_ns` on.
+    fn check_from(&self, w_ns: f64, ev: SlowDown) -> Phase {
+        let t0 = self.t_ns(0) as f64;
+        let dt = self.dt_ns.max(1) as f64;
+        let from = self.base + ((self.speed.plan_time(w_ns as u64) - t0) / dt).floor() as i64;
+        let end = self.base + ((self.speed.plan_time(ev.end_ns()) - t0) / dt).ceil() as i64;
+        Phase::SlowCheck {
+            next: from.max(self.base),
+            end: end.min(self.base + self.len as i64 - 1),
+            worst: f64::NEG_INFINITY,
+        }
     }
 
     /// The first and last absolute plan samples of the run of `abs` as executed under the
