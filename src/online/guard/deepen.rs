@@ -65,17 +65,21 @@ impl OnlineGuard {
         let noted = self.slow.bad.take()?;
         let limit = now_ns.saturating_add(self.model.opts.commit_ns);
         let e = self.deepenable(limit)?;
-        if let Some(d) = e.deeper {
-            return self.hold_deeper_longer(e, d, noted, safety);
-        }
-        let w_d = (limit as f64).max(e.start_ns as f64 + e.ramp_down * 1e9);
-        let s1 = e.s_min;
         // Still slipping as it is executed now?
         let bad = noted;
         let kw = idx(bad.worst_at);
-        if !self.ring.holds(kw, bad.worst_at) || self.scaled_margin(bad.worst_at) <= 0.0 {
+        if !self.ring.holds(kw, bad.worst_at) {
             return None;
         }
+        let now_m = self.scaled_margin(bad.worst_at);
+        if now_m <= 0.0 {
+            return None;
+        }
+        if let Some(d) = e.deeper {
+            return self.hold_deeper_longer(e, d, bad, now_m, safety);
+        }
+        let w_d = (limit as f64).max(e.start_ns as f64 + e.ramp_down * 1e9);
+        let s1 = e.s_min;
         let (safe, slowest) = self.slow_factor(kw, s1, safety);
         let c0 = safe.or(slowest)?;
         // The run of the worst sample as executed now (bounded): the deeper level holds
@@ -230,7 +234,7 @@ impl OnlineGuard {
     }
 
     /// The deeper level `d` of event `e` in force, when the worst sample noted (`bad`) still
-    /// slips as executed and its run ends after the deeper level's hold: that hold is
+    /// slips as executed (at margin `before`) and its run ends after the deeper level's hold: that hold is
     /// lengthened, its level and start kept, until the plan has passed the run, when that
     /// makes the worst sample safer and leaves no sample less safe
     /// ([`OnlineGuard::deeper_does_no_harm`]); then checked from where the hold ended, and
@@ -240,16 +244,9 @@ impl OnlineGuard {
         e: SlowDown,
         d: Deeper,
         bad: Unsafe,
+        before: f64,
         safety: f64,
     ) -> Option<(Phase, OnlineCorrection)> {
-        let kw = idx(bad.worst_at);
-        if !self.ring.holds(kw, bad.worst_at) {
-            return None;
-        }
-        let before = self.scaled_margin(bad.worst_at);
-        if before <= 0.0 {
-            return None;
-        }
         let (_, run_last) = self.scaled_run(bad.worst_at, safety);
         let up = deeper_up_ns(&e, &d);
         let tau_up = self.speed.plan_time(up as u64);

@@ -36,11 +36,7 @@ impl OnlineGuard {
         self.now_ns = now_ns;
         if self.speed.event.is_some_and(|e| e.end_ns() < now_ns) {
             self.speed.settle(now_ns);
-            self.slow.worst = f64::NEG_INFINITY;
-            self.slow.cap = 1.0;
-            self.slow.bad = None;
-            self.slow.deep_judge = None;
-            self.slow.deep_refused = false;
+            self.slow.event_over();
         }
         let free = self.first_free(now_ns);
         let mut unresolved = false;

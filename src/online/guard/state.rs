@@ -357,6 +357,16 @@ impl Slowing {
         }
     }
 
+    /// Forgets what belongs to the event that ended: its check's worst margin, the cap on
+    /// the next one's factor, the samples it left slipping and its deeper level's state (the
+    /// runs it slowed are kept).
+    pub(super) fn event_over(&mut self) {
+        *self = Self {
+            slowed: std::mem::replace(&mut self.slowed, Spans::new()),
+            ..Self::new()
+        };
+    }
+
     /// Notes absolute plan sample `abs`, executed at margin `m` under the slow-down, when
     /// it slips there (`m > 0`).
     pub(super) fn note(&mut self, abs: i64, m: f64) {
