@@ -396,16 +396,25 @@ impl Follower {
             f.continuous_over(&last, &now, h_ns) && (!f.on_grid(h_ns) || f.fci.accepts(&now[0], f))
         };
         self.target = target;
+        let mut from = last;
         if self.blend.is_none() && !steps(self) {
             self.blend = Some(self.opts.blend_s);
             self.stats.blends += 1;
+            // The move starts from the state the box's history is a path of, not from the
+            // state the last setpoint claimed: the two part whenever a setpoint was taken
+            // that the box's differences accept but its derivatives do not continue (the
+            // first after lost ticks, which the box extrapolated), and a jerk-limited move
+            // from the claimed state then steps past the jerk limit in the box's differences.
+            if self.fci.seeded && self.on_grid(h_ns) {
+                from = self.fci.state(self.dt_ns as f64 * 1e-9);
+            }
         }
         let Some(tau) = self.blend else {
             self.executed(t_ns, now, h_ns);
             return out(now, false);
         };
         self.stats.blend_ticks += 1;
-        let next = self.blend_step(&last, t_ns, h_ns, tau, live, plan, &now);
+        let next = self.blend_step(&from, t_ns, h_ns, tau, live, plan, &now);
         self.executed(t_ns, next, h_ns);
         out(next, self.blend.is_some())
     }

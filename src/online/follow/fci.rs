@@ -69,6 +69,19 @@ impl FciHistory {
         [q, dq, ddq]
     }
 
+    /// The state of the quadratic through the last three commands, at the last (ticks of
+    /// `h` s): position, the velocity `v + a·h/2` and the acceleration `a` of the
+    /// differences. A jerk-limited move from it samples to commands whose third differences
+    /// (with these three) stay within its jerk limit: the path is that quadratic over the
+    /// last two ticks, then the move.
+    pub(super) fn state(&self, h: f64) -> [Joints; 3] {
+        [
+            self.q,
+            std::array::from_fn(|k| self.v[k] + 0.5 * h * self.a[k]),
+            self.a,
+        ]
+    }
+
     /// Whether the command `q` one tick after the history passes the control box's checks:
     /// per joint, the first, second and third backward differences within `f`'s velocity,
     /// acceleration and jerk limits (to rounding).

@@ -252,3 +252,77 @@ fn a_silent_guards_horizon_that_ends_off_the_plan_is_left_by_a_blend_before_its_
     );
     assert!(stats.blends >= 1 && *src.last().unwrap() == SetpointSource::Plan);
 }
+
+#[test]
+fn a_late_answer_then_a_three_ms_tick_never_steps_in_the_boxs_differences() {
+    // franka-sim on CI: an answer too late to send (the box extrapolates its cycle), the
+    // next state 3 ms later (two more extrapolated), and often that answer late too. The
+    // first setpoint after them is one the box's differences accept but that its own
+    // derivatives do not continue; the blend that the next one needs then started from the
+    // setpoint's claimed state, and its first commands stepped up to 1.4 × the jerk limit
+    // in the box's differences (the reflex `joint_motion_generator_acceleration_
+    // discontinuity`). Every offset through the swing, both gaps, with and without the
+    // second late answer.
+    let end = swing(2_000_000_000)[0];
+    let mut worst = [0.0f64; 3];
+    let mut blends = 0;
+    for k0 in (100..1400).step_by(7) {
+        for (gap, second) in [(2, false), (2, true), (3, false), (3, true)] {
+            let gaps = move |k: u64| if k == k0 { gap } else { 1 };
+            let unsent = move |k: u64| k == k0 || (second && k == k0 + 1);
+            let (cycles, st) = play_with_unsent(&gaps, &unsent, true);
+            let w = worst_differences(&cycles);
+            assert!(
+                w.iter().all(|x| *x <= 1.0),
+                "at tick {k0}, {gap} ms, second late {second}: {w:?} {st:?}"
+            );
+            let last = cycles.last().unwrap();
+            assert!(last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9));
+            blends += st.blends;
+            for (w, x) in worst.iter_mut().zip(w) {
+                *w = w.max(x);
+            }
+        }
+    }
+    println!("worst v/a/j {worst:.3?}, {blends} blends");
+    assert!(blends > 0, "no case needed a blend: the test tests nothing");
+}
+
+#[test]
+fn random_late_ticks_and_unsent_answers_never_step_in_the_boxs_differences() {
+    // 200 seeded patterns over the swing: 2 % of ticks 2 ms, 1 % 3 ms, 0.2 % 5 ms, and 4 %
+    // of the answers too late to send. Before blends started from the box's own history,
+    // 103 of 300 such patterns stepped past the limits (up to 1.1 × acceleration and 1.6 ×
+    // jerk).
+    let mut worst = [0.0f64; 3];
+    let mut blends = 0;
+    for seed in 0..200u64 {
+        // splitmix64 of the tick, the seed and what is drawn: a pattern that repeats.
+        let draw = move |k: u64, what: u64| {
+            let mut x = (k ^ (seed << 20) ^ (what << 40)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            x ^= x >> 29;
+            x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            x ^= x >> 32;
+            x % 1000
+        };
+        let gaps = move |k: u64| match draw(k, 1) {
+            0..20 => 2,
+            20..30 => 3,
+            30..32 => 5,
+            _ => 1,
+        };
+        let unsent = move |k: u64| draw(k, 2) < 40;
+        let (cycles, st) = play_with_unsent(&gaps, &unsent, true);
+        let w = worst_differences(&cycles);
+        assert!(w.iter().all(|x| *x <= 1.0), "seed {seed}: {w:?} {st:?}");
+        blends += st.blends;
+        for (a, b) in worst.iter_mut().zip(w) {
+            *a = a.max(b);
+        }
+    }
+    println!("worst v/a/j {worst:.3?}, {blends} blends");
+    assert!(
+        blends > 0,
+        "no pattern needed a blend: the test tests nothing"
+    );
+}
