@@ -280,6 +280,12 @@ impl RobotSide {
         }
     }
 
+    /// What its setpoint selector did so far (more than [`RobotSide::stats`]: blends
+    /// rebased on the control box's history, blend failures, repeated ticks).
+    pub fn follow_stats(&self) -> FollowStats {
+        self.follower.stats()
+    }
+
     /// Plan samples.
     pub fn len(&self) -> usize {
         self.plan.q.len()

@@ -4,7 +4,12 @@
 //! `seq`, `t0_ns`, `dt_ns`, values: NaN, infinities, any bit pattern, plausible but wrong),
 //! of the joint state, and of the `Corrected` the robot receives. Nothing panics, every
 //! cycle writes a valid state, the guard keeps correcting, and every executed step stays
-//! within v·dt, a·dt and j·dt of the Panda's limits.
+//! within the Panda's limits: the commanded positions' first, second and third backward
+//! differences over 1 ms (what a Franka control box checks) within v, a and j, and each
+//! setpoint's `q`, `dq`, `ddq` within v·dt, a·dt and j·dt of the last — except, for `dq`
+//! and `ddq`, where a blend was rebased on the box's history (the last setpoint claimed
+//! derivatives its commands do not continue: a `Corrected` whose `ddq` was fuzzed to a
+//! plausible wrong value and taken; counted and printed).
 //!
 //! 100 000 messages by default (CI); `SLIPGUARD_FUZZ_MESSAGES=10000000` for the long run.
 
@@ -17,7 +22,7 @@ use slipguard_rt::cycle::{CycleConfig, CycleInput, GuardCycle};
 use slipguard_rt::messages::{Corrected, H, JointState, Lookahead, Status};
 use slipguard_rt::robot_side::{RobotOptions, RobotSide};
 use slipguard_rt::sidecar::zeroed;
-use slipguard_test_support::{Rng, rows};
+use slipguard_test_support::{Rng, rows, worst_backward_differences};
 
 const DT: u64 = 1_000_000;
 
@@ -114,6 +119,8 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
     let mut now = 10_000_000_000u64;
     let (mut sent, mut plays, mut faults) = (0u64, 0u64, 0u64);
     let mut worst = [0.0f64; 3];
+    let mut worst_box = [0.0f64; 3];
+    let mut rebased = 0u64;
     let mut states = [0u64; 5];
     while sent < messages {
         plays += 1;
@@ -130,6 +137,7 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
         robot.set_plan_start(t_plan);
         let mut have = false;
         let mut prev: Option<[Joints; 3]> = None;
+        let mut commanded: Vec<Joints> = vec![];
         while !robot.done(now) && sent < messages {
             now += DT;
             if have {
@@ -142,9 +150,13 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
                     let _ = robot.take_corrected(&corrected, now);
                 }
             }
+            let before = robot.follow_stats().rebased_blends;
             let sp = robot.tick(now);
+            let is_rebased = robot.follow_stats().rebased_blends > before;
+            rebased += u64::from(is_rebased);
             let cur = [sp.q, sp.dq, sp.ddq];
-            if let Some(p) = prev {
+            commanded.push(sp.q);
+            if let Some(p) = prev.filter(|_| !is_rebased) {
                 for j in 0..7 {
                     worst[0] = worst[0].max((cur[0][j] - p[0][j]).abs() / (l.dq_max[j] * 1e-3));
                     worst[1] = worst[1].max((cur[1][j] - p[1][j]).abs() / (l.ddq_max[j] * 1e-3));
@@ -186,9 +198,13 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
             states[o.state as usize] += 1;
             have = o.corrected;
         }
+        let w = worst_backward_differences(&commanded, 1e-3, &l.dq_max, &l.ddq_max, &l.dddq_max);
+        for (a, b) in worst_box.iter_mut().zip(w) {
+            *a = a.max(b);
+        }
     }
     println!(
-        "{sent} messages over {plays} plays of Task 1, {faults} faults injected; states {states:?}; {} rejected; {} corrections; worst steps/limit·dt {worst:?}",
+        "{sent} messages over {plays} plays of Task 1, {faults} faults injected; states {states:?}; {} rejected; {} corrections; worst steps/limit·dt {worst:?} ({rebased} blends rebased), box differences/limits {worst_box:?}",
         cycle.rejected(),
         cycle.guard().total_corrections()
     );
@@ -201,4 +217,10 @@ fn fuzzed_messages_while_correcting_never_panic_or_make_a_step() {
         "the guard kept correcting"
     );
     assert!(worst.iter().all(|&x| x <= 1.0), "a step: {worst:?}");
+    // Before blends were rebased (they started from the claimed state), the box's third
+    // differences reached 1.68 × the jerk limit in 5 of these 23 plays.
+    assert!(
+        worst_box.iter().all(|&x| x <= 1.0),
+        "a step in the box's differences: {worst_box:?}"
+    );
 }

@@ -83,6 +83,11 @@ pub struct FollowStats {
     pub blend_ticks: u64,
     /// Times the guard went silent.
     pub guard_lost: u64,
+    /// Blends started from the state the control box's last three commands are a path of
+    /// (the quadratic through them) because the last setpoint's claimed velocity and
+    /// acceleration were not a jerk-limited continuation of them: the setpoint's `dq` and
+    /// `ddq` change by more than a tick's worth there, its positions do not.
+    pub rebased_blends: u64,
     /// Blend ticks on which Ruckig found no move (the state then coasts within the limits).
     pub blend_failures: u64,
     /// Ticks that came more than one tick after the last (a libfranka `Duration` of 2 ms or
@@ -400,13 +405,16 @@ impl Follower {
         if self.blend.is_none() && !steps(self) {
             self.blend = Some(self.opts.blend_s);
             self.stats.blends += 1;
-            // The move starts from the state the box's history is a path of, not from the
-            // state the last setpoint claimed: the two part whenever a setpoint was taken
-            // that the box's differences accept but its derivatives do not continue (the
-            // first after lost ticks, which the box extrapolated), and a jerk-limited move
-            // from the claimed state then steps past the jerk limit in the box's differences.
-            if self.fci.seeded && self.on_grid(h_ns) {
+            // The move starts from the last setpoint's state where the box's last three
+            // commands are a jerk-limited path to it, else from the state of the quadratic
+            // through them. The two part when a setpoint was taken that the box's
+            // differences accept but whose derivatives its history does not continue (the
+            // first after lost ticks, which the box extrapolated, or a horizon whose `ddq`
+            // its `q` does not follow); a jerk-limited move from the claimed state then
+            // steps past the jerk limit in the box's differences.
+            if self.fci.seeded && self.on_grid(h_ns) && !self.fci.leads_to(&last, self) {
                 from = self.fci.state(self.dt_ns as f64 * 1e-9);
+                self.stats.rebased_blends += 1;
             }
         }
         let Some(tau) = self.blend else {

@@ -82,6 +82,24 @@ impl FciHistory {
         ]
     }
 
+    /// Whether the last three commands are a path to the state `s` (at the last command)
+    /// whose jerk stays within `f`'s limits: per joint, the constant jerks `j₂` over the
+    /// last tick and `j₁` over the one before it that make the path through the three
+    /// commands end in `s` (`j₂ = 6(v − ṡ + s̈·h/2)/h²`, `j₁ = 6(s̈ − a)/h − 5·j₂`, with the
+    /// differences `v`, `a`) are within the jerk limit. A move from `s` whose jerk is
+    /// within the limit then keeps the box's third differences within it too (each is a
+    /// weighted mean of the path's jerk). Sufficient, not necessary: other jerk profiles
+    /// may reach `s`.
+    pub(super) fn leads_to(&self, s: &[Joints; 3], f: &Follower) -> bool {
+        let h = f.dt_ns as f64 * 1e-9;
+        (0..DOF).all(|k| {
+            let j2 = 6.0 * (self.v[k] - s[1][k] + 0.5 * h * s[2][k]) / (h * h);
+            let j1 = 6.0 * (s[2][k] - self.a[k]) / h - 5.0 * j2;
+            let lim = f.j[k] * (1.0 + 1e-6) + 1e-6;
+            j1.abs() <= lim && j2.abs() <= lim
+        })
+    }
+
     /// Whether the command `q` one tick after the history passes the control box's checks:
     /// per joint, the first, second and third backward differences within `f`'s velocity,
     /// acceleration and jerk limits (to rounding).
