@@ -265,7 +265,7 @@ fn a_late_answer_then_a_three_ms_tick_never_steps_in_the_boxs_differences() {
     // second late answer.
     let end = swing(2_000_000_000)[0];
     let mut worst = [0.0f64; 3];
-    let mut blends = 0;
+    let mut rebased = 0;
     for k0 in (100..1400).step_by(7) {
         for (gap, second) in [(2, false), (2, true), (3, false), (3, true)] {
             let gaps = move |k: u64| if k == k0 { gap } else { 1 };
@@ -278,24 +278,26 @@ fn a_late_answer_then_a_three_ms_tick_never_steps_in_the_boxs_differences() {
             );
             let last = cycles.last().unwrap();
             assert!(last.iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-9));
-            blends += st.blends;
+            rebased += st.rebased_blends;
             for (w, x) in worst.iter_mut().zip(w) {
                 *w = w.max(x);
             }
         }
     }
-    println!("worst v/a/j {worst:.3?}, {blends} blends");
-    assert!(blends > 0, "no case needed a blend: the test tests nothing");
+    println!("worst v/a/j {worst:.3?}, {rebased} blends rebased");
+    assert!(rebased > 0, "no blend was rebased: the test tests nothing");
 }
 
 #[test]
 fn random_late_ticks_and_unsent_answers_never_step_in_the_boxs_differences() {
-    // 200 seeded patterns over the swing: 2 % of ticks 2 ms, 1 % 3 ms, 0.2 % 5 ms, and 4 %
-    // of the answers too late to send. Before blends started from the box's own history,
-    // 103 of 300 such patterns stepped past the limits (up to 1.1 × acceleration and 1.6 ×
-    // jerk).
+    // 200 seeded patterns over the swing: 2 % of ticks 2 ms, 1 % 3 ms, 0.2 % 5 ms, 0.1 %
+    // 9 ms (CI's other franka-sim stop: 8 commands extrapolated, the first after them
+    // accepted, the blend after it at 1.36 × the jerk limit), and 4 % of the answers too
+    // late to send. Before blends were rebased on the box's history, 103 of 300 such
+    // patterns (without the 9 ms ticks) stepped past the limits, up to 1.1 × the
+    // acceleration and 1.6 × the jerk limit.
     let mut worst = [0.0f64; 3];
-    let mut blends = 0;
+    let (mut blends, mut rebased) = (0, 0);
     for seed in 0..200u64 {
         // splitmix64 of the tick, the seed and what is drawn: a pattern that repeats.
         let draw = move |k: u64, what: u64| {
@@ -309,6 +311,7 @@ fn random_late_ticks_and_unsent_answers_never_step_in_the_boxs_differences() {
             0..20 => 2,
             20..30 => 3,
             30..32 => 5,
+            32..33 => 9,
             _ => 1,
         };
         let unsent = move |k: u64| draw(k, 2) < 40;
@@ -316,13 +319,11 @@ fn random_late_ticks_and_unsent_answers_never_step_in_the_boxs_differences() {
         let w = worst_differences(&cycles);
         assert!(w.iter().all(|x| *x <= 1.0), "seed {seed}: {w:?} {st:?}");
         blends += st.blends;
+        rebased += st.rebased_blends;
         for (a, b) in worst.iter_mut().zip(w) {
             *a = a.max(b);
         }
     }
-    println!("worst v/a/j {worst:.3?}, {blends} blends");
-    assert!(
-        blends > 0,
-        "no pattern needed a blend: the test tests nothing"
-    );
+    println!("worst v/a/j {worst:.3?}, {blends} blends, {rebased} rebased");
+    assert!(rebased > 0, "no blend was rebased: the test tests nothing");
 }
