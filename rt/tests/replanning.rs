@@ -229,12 +229,12 @@ fn campaign(name: &'static str) -> Vec<String> {
     let rows = rows(&c);
     let mut open = Vec::new();
     println!(
-        "| task | workload | lead (ms) | replans | unguarded: margin, slide (mm) | guarded: margin, slide (mm) | added (ms) | end error (rad) |"
+        "| task | workload | lead (ms) | replans | unguarded: margin, slide (mm) | guarded: margin, slide (mm) | added (ms): slowed + past the end | end error (rad) |"
     );
     for r in &rows {
         let run = &r.run;
         println!(
-            "| {name} | {:?} | {} | {} | {:+.3}, {} | {:+.3}, {} | {:.0} | {:.1e} |",
+            "| {name} | {:?} | {} | {} | {:+.3}, {} | {:+.3}, {} | {:.0}: {:.0} + {:.0} | {:.1e} |",
             r.w,
             r.lead_ms,
             run.replans,
@@ -242,6 +242,8 @@ fn campaign(name: &'static str) -> Vec<String> {
             mm(r.slide_plan),
             run.worst_margin,
             mm(r.slide_guarded),
+            run.lag_ms + run.overtime_ms,
+            run.lag_ms,
             run.overtime_ms,
             run.end_error
         );
