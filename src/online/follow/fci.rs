@@ -57,16 +57,12 @@ impl FciHistory {
         if !self.seeded {
             self.advance(last, (h * 1e9) as u64);
         }
-        let [mut q, mut dq, mut ddq] = [[0.0; DOF]; 3];
         let hist = self.q.iter_mut().zip(&mut self.v).zip(&self.a);
-        for (((hq, hv), ha), ((q, dq), ddq)) in hist.zip(q.iter_mut().zip(&mut dq).zip(&mut ddq)) {
+        for ((hq, hv), ha) in hist {
             *hv += ha * h;
             *hq += *hv * h;
-            *q = *hq;
-            *dq = *hv + 0.5 * h * ha;
-            *ddq = *ha;
         }
-        [q, dq, ddq]
+        self.state(h)
     }
 
     /// The state of the quadratic through the last three commands, at the last (ticks of
