@@ -206,7 +206,11 @@ impl SlowDown {
         if w_ns <= self.start_ns {
             return (1.0, 0.0, 0.0);
         }
-        let t = (w_ns - self.start_ns) as f64 * 1e-9;
+        self.at_s((w_ns - self.start_ns) as f64 * 1e-9)
+    }
+
+    /// [`SlowDown::at`] `t` seconds after its start (`t > 0`), not rounded to whole ns.
+    fn at_s(&self, t: f64) -> (f64, f64, f64) {
         let (s, ds, lag) = self.outer_at(t);
         match self.deeper {
             Some(d) => {
@@ -312,20 +316,53 @@ impl SpeedProfile {
         w_ns as f64 - self.lag_at(w_ns)
     }
 
-    /// The wall time (ns) at which the plan reaches plan time `tau_ns`.
+    /// The wall time (ns) at which the plan reaches plan time `tau_ns`: the root of
+    /// `w − lag(w) = τ`, exact to a thousandth of a ns within the event (the lag read at
+    /// fractional ns), whole-ns lags outside it as [`SpeedProfile::plan_time`] adds them.
     pub fn wall_time(&self, tau_ns: f64) -> f64 {
-        // w = τ + lag(w): a contraction (lag′ = 1 − s < 1), so the iteration converges.
-        // (Newton on w − lag(w) − τ, tried, oscillated for ever around the root: lag is read
-        // at whole ns, so its residual jumps by up to 1 − s there.)
-        let mut w = tau_ns + self.lag_done_ns as f64;
-        for _ in 0..60 {
-            let next = tau_ns + self.lag_at(w.max(0.0) as u64);
-            if (next - w).abs() < 0.5 {
-                return next;
-            }
-            w = next;
+        let free = tau_ns + self.lag_done_ns as f64;
+        let Some(e) = self.event else {
+            return free;
+        };
+        let start = e.start_ns as f64;
+        let end = e.end_ns();
+        let after = free + e.lag_ns() as f64;
+        if free <= start {
+            return free;
         }
-        w
+        if after >= end as f64 {
+            return after;
+        }
+        // Newton on h(t) = start + t − lag(t) − τ − lag_done over the event's time t (s),
+        // h′ = s ∈ (0, 1]; kept inside the bracket [lo, hi] where h changes sign (a step
+        // that would leave it bisects instead). From the lag-free guess h ≤ 0, and h is
+        // smooth within each ramp and hold, so it takes a few steps; at most 64.
+        // (A fixed-point iteration w = τ + lag(w) converges like (1 − s)ⁿ: 50 or more
+        // evaluations a call at s ≈ 0.3, most of a slowed cycle.)
+        let h = |t: f64| {
+            let (s, _, lag) = e.at_s(t);
+            ((start - free) + (t - lag) * 1e9, s * 1e9)
+        };
+        let (mut lo, mut hi) = (0.0_f64, (end - e.start_ns) as f64 * 1e-9);
+        let mut t = (free - start) * 1e-9;
+        for _ in 0..64 {
+            let (v, dv) = h(t);
+            if v.abs() < 1e-3 {
+                break;
+            }
+            if v < 0.0 {
+                lo = t;
+            } else {
+                hi = t;
+            }
+            let newton = t - v / dv;
+            t = if dv > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+        }
+        start + t * 1e9
     }
 }
 
@@ -406,25 +443,37 @@ mod tests {
 
     #[test]
     fn wall_time_inverts_plan_time() {
-        let p = SpeedProfile {
-            lag_done_ns: 3_000_000,
-            event: Some(SlowDown::quantized(
-                2_000_000_000,
-                0.6,
-                0.2,
-                0.4,
-                0.2,
+        let plain = SlowDown::quantized(2_000_000_000, 0.6, 0.2, 0.4, 0.2, 1_000_000);
+        // Slow and deepened: s down to 0.12, where a fixed-point iteration needs 100 steps.
+        let deep = SlowDown::quantized(2_000_000_000, 0.3, 0.15, 0.6, 0.2, 1_000_000)
+            .deepened(
+                Deeper {
+                    at: 0.25,
+                    s_min: 0.12,
+                    ramp_down: 0.1,
+                    hold: 0.2,
+                    ramp_up: 0.1,
+                },
                 1_000_000,
-            )),
-        };
-        for k in 0..4000u64 {
-            let w = 1_500_000_000 + k * 500_000;
-            let tau = p.plan_time(w);
-            assert!(
-                (p.wall_time(tau) - w as f64).abs() < 1.0,
-                "at {w}: {}",
-                p.wall_time(tau)
-            );
+            )
+            .unwrap();
+        for e in [plain, deep] {
+            let p = SpeedProfile {
+                lag_done_ns: 3_000_000,
+                event: Some(e),
+            };
+            // Every 0.5 ms from before the event to after it, and a fractional ns off it.
+            for k in 0..8000u64 {
+                let w = 1_500_000_000 + k * 500_000;
+                let tau = p.plan_time(w);
+                let back = p.wall_time(tau);
+                assert!((back - w as f64).abs() < 1.0, "at {w}: {back}");
+                let shifted = p.wall_time(tau + 0.25);
+                assert!(
+                    shifted > back && shifted - back < 0.25 / 0.12 + 1.0,
+                    "at {w}"
+                );
+            }
         }
     }
 }
