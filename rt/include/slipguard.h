@@ -205,6 +205,16 @@ typedef struct slipguard_robot_stats {
     uint64_t unsent_ticks;
 } slipguard_robot_stats;
 
+/* What the setpoint selector did so far (slipguard_robot_get_follow_stats): ticks, blends
+ * and ticks blending, times the guard went silent; blends rebased on the control box's own
+ * history (the last setpoint's claimed dq/ddq were not a jerk-limited continuation of the
+ * commands the box had, after lost or unsent ticks); blend ticks without a Ruckig move; late
+ * ticks and the ticks lost in them; the longest tick (ns); repeated ticks; unsent setpoints. */
+typedef struct slipguard_follow_stats {
+    uint64_t ticks, blends, blend_ticks, guard_lost, rebased_blends, blend_failures;
+    uint64_t late_ticks, lost_ticks, longest_tick_ns, repeated_ticks, unsent_ticks;
+} slipguard_follow_stats;
+
 /* The plan: n rows of 7 doubles each (row-major), one row per tick of dt_ns, on a Panda.
  * opts may be NULL. Returns NULL with a message in err (err_len bytes) on failure. */
 slipguard_robot *slipguard_robot_open(const char *prefix, const char *node_name,
@@ -246,6 +256,7 @@ int slipguard_robot_not_sent(slipguard_robot *robot);
 /* 1 when the plan's last row has been executed by t_ns. */
 int slipguard_robot_done(const slipguard_robot *robot, uint64_t t_ns);
 int slipguard_robot_get_stats(const slipguard_robot *robot, slipguard_robot_stats *out);
+int slipguard_robot_get_follow_stats(const slipguard_robot *robot, slipguard_follow_stats *out);
 /* 1 and the guard's last status in out, or 0 when none has arrived. */
 int slipguard_robot_last_status(const slipguard_robot *robot, slipguard_status *out);
 uint64_t slipguard_now_ns(void);

@@ -59,6 +59,13 @@ class RobotStats(ctypes.Structure):
         "unsent_ticks")]
 
 
+class FollowStats(ctypes.Structure):
+    """slipguard_follow_stats (rt/include/slipguard.h)."""
+    _fields_ = [(f, ctypes.c_uint64) for f in (
+        "ticks", "blends", "blend_ticks", "guard_lost", "rebased_blends", "blend_failures",
+        "late_ticks", "lost_ticks", "longest_tick_ns", "repeated_ticks", "unsent_ticks")]
+
+
 def load(path):
     lib = ctypes.CDLL(path)
     lib.slipguard_robot_open.restype = ctypes.c_void_p
@@ -73,6 +80,7 @@ def load(path):
                        ("tick", [ctypes.c_uint64, ctypes.POINTER(Setpoint)]),
                        ("done", [ctypes.c_uint64]), ("not_sent", []),
                        ("get_stats", [ctypes.POINTER(RobotStats)]),
+                       ("get_follow_stats", [ctypes.POINTER(FollowStats)]),
                        ("last_status", [ctypes.POINTER(Status)])]:
         f = getattr(lib, "slipguard_robot_" + name)
         f.restype = ctypes.c_int

@@ -37,7 +37,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from client import RobotStats, Setpoint, STATE_NAMES, SOURCES, load  # noqa: E402
+from client import FollowStats, RobotStats, Setpoint, STATE_NAMES, SOURCES, load  # noqa: E402
 from slipguard_msgs import DOF, Status  # noqa: E402
 
 DT_NS = 1_000_000
@@ -308,6 +308,8 @@ def main():
         reflex = str(e)
     stats = RobotStats()
     lib.slipguard_robot_get_stats(robot_side, ctypes.byref(stats))
+    follow = FollowStats()
+    lib.slipguard_robot_get_follow_stats(robot_side, ctypes.byref(follow))
     status = Status()
     have_status = lib.slipguard_robot_last_status(robot_side, ctypes.byref(status)) == 1
     lib.slipguard_robot_close(robot_side)
@@ -323,6 +325,7 @@ def main():
         "control_command_success_rate_min": lowest_rate,
         "control_command_success_rate_last": rate,
         "setpoints": {f: getattr(stats, f) for f, _ in RobotStats._fields_},
+        "follower": {f: getattr(follow, f) for f, _ in FollowStats._fields_},
         "commanded_cycles": len(log.q),
         "extrapolated_cycles": log.extrapolated,
         "guard_last_state": STATE_NAMES.get(status.state, status.state) if have_status else None,

@@ -344,7 +344,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
             .fold(0.0, f64::max);
         let s = &r.summary;
         println!(
-            "{}: reflex {}, SCHED_FIFO {}, ticks {}, late {}, not sent (late) {}, longest {} ms, robot/wall time {}/{} s, success rate ≥ {}, setpoints {}, guard's last state {} ({} corrections); commanded: worst v/a/j {:.3?} of the limits, worst margin {:+.4} (plan {:+.4}), end {:.1e} rad",
+            "{}: reflex {}, SCHED_FIFO {}, ticks {}, late {}, not sent (late) {}, longest {} ms, robot/wall time {}/{} s, success rate ≥ {}, setpoints {}, follower {}, guard's last state {} ({} corrections); commanded: worst v/a/j {:.3?} of the limits, worst margin {:+.4} (plan {:+.4}), end {:.1e} rad",
             r.name,
             s["reflex"],
             s["sched_fifo_priority"],
@@ -356,6 +356,7 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
             s["wall_time_s"],
             s["control_command_success_rate_min"],
             s["setpoints"],
+            s["follower"],
             s["guard_last_state"],
             s["guard_corrections"],
             w,
@@ -375,6 +376,17 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
                 || s["setpoints"]["unsent_ticks"] != s["unsent_commands"])
         {
             fail("the late ticks were not lost as late commands".into());
+        }
+        // Both loops report the follower's own counts (`slipguard_robot_get_follow_stats`
+        // for the Python one): they must agree with the setpoint counts and the loop's own.
+        let (f, sp) = (&s["follower"], &s["setpoints"]);
+        if f["blends"] != sp["blends"]
+            || f["late_ticks"] != sp["late_ticks"]
+            || f["unsent_ticks"] != s["unsent_commands"]
+            || f["rebased_blends"].as_u64() > f["blends"].as_u64()
+            || f["ticks"].as_u64().is_none_or(|t| t == 0)
+        {
+            fail(format!("follower {f} against setpoints {sp}"));
         }
         if w.iter().any(|x| *x > 1.0) {
             fail(format!("a commanded cycle past the limits: {w:?}"));

@@ -348,6 +348,7 @@ pub fn run(args: &FrankaArgs) -> Result<u8, FrankaRunError> {
         Err(e) => reflex = Some(e.to_string()),
     }
     let stats = node.side.stats();
+    let follow = node.side.follow_stats();
     let status = node.last_status;
     let summary = serde_json::json!({
         "loop": "franka-rs",
@@ -373,6 +374,13 @@ pub fn run(args: &FrankaArgs) -> Result<u8, FrankaRunError> {
             "blends": stats.blends, "guard_lost": stats.guard_lost, "lag_ns": stats.lag_ns,
             "late_ticks": stats.late_ticks, "lost_ticks": stats.lost_ticks,
             "unsent_ticks": stats.unsent_ticks,
+        },
+        "follower": {
+            "ticks": follow.ticks, "blends": follow.blends, "blend_ticks": follow.blend_ticks,
+            "guard_lost": follow.guard_lost, "rebased_blends": follow.rebased_blends,
+            "blend_failures": follow.blend_failures, "late_ticks": follow.late_ticks,
+            "lost_ticks": follow.lost_ticks, "longest_tick_ns": follow.longest_tick_ns,
+            "repeated_ticks": follow.repeated_ticks, "unsent_ticks": follow.unsent_ticks,
         },
         "commanded_cycles": log.positions().len(),
         "extrapolated_cycles": log.extrapolated(),
