@@ -275,6 +275,8 @@ pub struct OnlineGuard {
     partial_keep: Option<bool>,
     /// The grasp revision in force ([`OnlineGuard::swap_grasp`]; 0: the model it was built with).
     grasp_revision: u64,
+    /// The time-scaled output samples of the last cycles ([`output::MappedMemo`]).
+    mapped: std::cell::RefCell<output::MappedMemo>,
 }
 
 impl OnlineGuard {
@@ -334,6 +336,7 @@ impl OnlineGuard {
             partial: false,
             partial_keep: None,
             grasp_revision: 0,
+            mapped: std::cell::RefCell::new(output::MappedMemo::new()),
             model,
         })
     }

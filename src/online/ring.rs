@@ -45,6 +45,11 @@ pub(crate) struct Ring {
     /// Margin of the input, the plan without the guard's offset (`+∞` likewise): where the
     /// plan is safe and the output is not, the offset is what makes it unsafe.
     pub in_margin: Vec<f64>,
+    /// When each slot's output was last written ([`Ring::touch`]: a count of writes, never
+    /// reused), so that what was computed from it can tell whether it still holds.
+    pub touched: Vec<u64>,
+    /// The next write's count.
+    writes: u64,
 }
 
 impl Ring {
@@ -62,7 +67,32 @@ impl Ring {
             modified: vec![false; SLOTS],
             margin: vec![f64::INFINITY; SLOTS],
             in_margin: vec![f64::INFINITY; SLOTS],
+            touched: vec![0; SLOTS],
+            writes: 1,
         }
+    }
+
+    /// Marks slot `k`'s output as written: every write of `out_q`, `out_dq` or `out_ddq`
+    /// goes through this (or [`Ring::set_out`], [`Ring::revert`], [`Ring::hold`]).
+    #[inline]
+    pub fn touch(&mut self, k: usize) {
+        if let Some(t) = self.touched.get_mut(k) {
+            *t = self.writes;
+        }
+        self.writes += 1;
+    }
+
+    /// Slot `k`'s output set to `q`, `dq`, `ddq` (rad, rad/s, rad/s²).
+    #[inline]
+    pub fn set_out(&mut self, k: usize, q: Joints, dq: Joints, ddq: Joints) {
+        if let (Some(a), Some(b), Some(c)) = (
+            self.out_q.get_mut(k),
+            self.out_dq.get_mut(k),
+            self.out_ddq.get_mut(k),
+        ) {
+            (*a, *b, *c) = (q, dq, ddq);
+        }
+        self.touch(k);
     }
 
     /// Whether slot `k` holds absolute sample `abs`.
@@ -77,6 +107,7 @@ impl Ring {
         self.out_dq[k] = self.in_dq[k];
         self.out_ddq[k] = self.in_ddq[k];
         self.modified[k] = false;
+        self.touch(k);
     }
 
     /// Slot `k`'s output set to its input plus the constant joint offset `d` (rad), at rest.
@@ -85,6 +116,7 @@ impl Ring {
         self.out_dq[k] = self.in_dq[k];
         self.out_ddq[k] = self.in_ddq[k];
         self.modified[k] = d.iter().any(|&x| x != 0.0);
+        self.touch(k);
     }
 
     /// The joint offset of slot `k`'s output: (position, velocity, acceleration).

@@ -180,12 +180,50 @@ pub fn play_within(
             }
             states.push(r);
             out_len = g.write_output(&mut oq, &mut odq, &mut oddq, &mut of);
+            // What the guard reuses from earlier cycles' time-scaled output is what it would
+            // compute again, bit for bit.
+            assert_fresh(g, out_len, (&oq, &odq, &oddq, &of));
             out_t0 = g.output_t0_ns();
             fresh = out_len > 0;
             lag = u64::try_from(g.lag_ns(now)).unwrap_or(0);
         }
     }
     (exec, states)
+}
+
+/// Asserts that `g`'s output `(q, dq, ddq, flags)` of `n` samples, as `write_output` wrote it,
+/// is the same bit for bit as `write_output_fresh` computes it without the memo of
+/// time-scaled samples. Every play of this module checks every cycle's output so.
+pub fn assert_fresh(
+    g: &OnlineGuard,
+    n: usize,
+    (q, dq, ddq, flags): (&[Joints], &[Joints], &[Joints], &[u8]),
+) {
+    let z = [0.0; 7];
+    let (mut fq, mut fdq, mut fddq, mut ff) = (
+        vec![z; q.len()],
+        vec![z; dq.len()],
+        vec![z; ddq.len()],
+        vec![0u8; flags.len()],
+    );
+    let m = g.write_output_fresh(&mut fq, &mut fdq, &mut fddq, &mut ff);
+    assert_eq!(m, n, "the fresh output has {m} samples, the memo's {n}");
+    let bits = |v: &[Joints]| -> Vec<u64> {
+        v[..n]
+            .iter()
+            .flat_map(|r| r.iter().map(|x| x.to_bits()))
+            .collect()
+    };
+    for (what, a, b) in [("q", q, &fq), ("dq", dq, &fdq), ("ddq", ddq, &fddq)] {
+        if let Some(i) = bits(a).iter().zip(bits(b)).position(|(x, y)| *x != y) {
+            panic!("output {what} sample {} differs from the fresh one", i / 7);
+        }
+    }
+    assert_eq!(
+        &flags[..n],
+        &ff[..n],
+        "output flags differ from the fresh ones"
+    );
 }
 
 /// The rows as a 1 kHz joint trajectory of 7 joints.

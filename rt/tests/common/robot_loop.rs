@@ -296,6 +296,7 @@ pub fn play_with(
                 executing: None,
             };
             let out = cycle.run(input, &mut corrected, &mut status);
+            assert_output_fresh(&cycle, &corrected);
             if traced(robot_t) {
                 let r = out.report;
                 eprintln!(
@@ -417,4 +418,43 @@ pub fn play_with(
         grasp_changed_at: grasp_swapped_at,
         grasp_revision: cycle.guard().grasp_revision(),
     }
+}
+
+/// Asserts that what the cycle published is what its guard computes afresh, without the
+/// memo of time-scaled samples it reuses from earlier cycles (bit for bit; flags but
+/// `HELD`, which the cycle adds): every cycle of every play of this module.
+fn assert_output_fresh(cycle: &GuardCycle, c: &Corrected) {
+    let n = c.len as usize;
+    if n == 0 || cycle.guard().horizon().is_none() {
+        return;
+    }
+    let z = [0.0; 7];
+    let (mut q, mut dq, mut ddq, mut f) = (
+        vec![z; c.q.len()],
+        vec![z; c.q.len()],
+        vec![z; c.q.len()],
+        vec![0u8; c.q.len()],
+    );
+    let m = cycle
+        .guard()
+        .write_output_fresh(&mut q, &mut dq, &mut ddq, &mut f);
+    assert_eq!(m, n, "published {n} samples, fresh {m}");
+    let same = |a: &[Joints], b: &[Joints]| {
+        a[..n]
+            .iter()
+            .zip(&b[..n])
+            .all(|(x, y)| x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()))
+    };
+    assert!(
+        same(&c.q, &q) && same(&c.dq, &dq) && same(&c.ddq, &ddq),
+        "the published output differs from the fresh one"
+    );
+    let held = slipguard::online::flags::HELD;
+    assert!(
+        c.flags[..n]
+            .iter()
+            .zip(&f[..n])
+            .all(|(a, b)| (a & !held) == *b),
+        "the published flags differ from the fresh ones"
+    );
 }

@@ -90,9 +90,7 @@ impl OnlineGuard {
             let k = self.k(i);
             if let Some((s, _)) = executing.at(self.t_ns(i)) {
                 let r = &mut self.ring;
-                r.out_q[k] = s[0];
-                r.out_dq[k] = s[1];
-                r.out_ddq[k] = s[2];
+                r.set_out(k, s[0], s[1], s[2]);
                 r.modified[k] = (0..DOF).any(|j| {
                     s[0][j] != r.in_q[k][j] || s[1][j] != r.in_dq[k][j] || s[2][j] != r.in_ddq[k][j]
                 });

@@ -142,9 +142,7 @@ impl OnlineGuard {
                 break;
             };
             let r = &mut self.ring;
-            r.out_q[k] = x.q;
-            r.out_dq[k] = x.dq;
-            r.out_ddq[k] = x.ddq;
+            r.set_out(k, x.q, x.dq, x.ddq);
             r.modified[k] = x.modified;
             r.margin[k] = x.margin;
         }

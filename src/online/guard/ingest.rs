@@ -280,9 +280,7 @@ impl OnlineGuard {
                 Some([d, dd, ddd]) => {
                     let add =
                         |x: &Joints, o: &Joints| -> Joints { std::array::from_fn(|j| x[j] + o[j]) };
-                    r.out_q[k] = add(q, &d);
-                    r.out_dq[k] = add(dq, &dd);
-                    r.out_ddq[k] = add(ddq, &ddd);
+                    r.set_out(k, add(q, &d), add(dq, &dd), add(ddq, &ddd));
                     r.modified[k] = true;
                 }
                 None => r.revert(k),

@@ -52,7 +52,22 @@ impl OnlineGuard {
         ddq: &mut [Joints],
         flags: &mut [u8],
     ) -> usize {
-        self.write_mapped(true, q, dq, ddq, Some(flags))
+        match self.mapped.try_borrow_mut() {
+            Ok(mut memo) => self.write_mapped(true, q, dq, ddq, Some(flags), Some(&mut memo)),
+            Err(_) => self.write_mapped(true, q, dq, ddq, Some(flags), None),
+        }
+    }
+
+    /// [`OnlineGuard::write_output`] computed afresh, without the memo of time-scaled
+    /// samples it reuses from earlier cycles: the same bit for bit (for checking that).
+    pub fn write_output_fresh(
+        &self,
+        q: &mut [Joints],
+        dq: &mut [Joints],
+        ddq: &mut [Joints],
+        flags: &mut [u8],
+    ) -> usize {
+        self.write_mapped(true, q, dq, ddq, Some(flags), None)
     }
 
     /// The plan's positions (rad) at wall time `t_ns` (ns), interpolated between the
@@ -98,7 +113,7 @@ impl OnlineGuard {
     /// `ddq` (rad, rad/s, rad/s²); returns how many samples were written. For passing the
     /// plan through when the guard cannot vouch for it.
     pub fn write_input(&self, q: &mut [Joints], dq: &mut [Joints], ddq: &mut [Joints]) -> usize {
-        self.write_mapped(false, q, dq, ddq, None)
+        self.write_mapped(false, q, dq, ddq, None, None)
     }
 
     pub(super) fn write_mapped(
@@ -108,6 +123,7 @@ impl OnlineGuard {
         dq: &mut [Joints],
         ddq: &mut [Joints],
         mut flags: Option<&mut [u8]>,
+        mut memo: Option<&mut MappedMemo>,
     ) -> usize {
         if self.len == 0 || self.dt_ns == 0 {
             return 0;
@@ -183,29 +199,57 @@ impl OnlineGuard {
             }
             f
         };
+        if let Some(m) = memo.as_deref_mut() {
+            m.keep_if_made_with(&self.speed, self.epoch_ns, self.dt_ns);
+        }
+        let end = first + count as i64;
         for j in 0..cap {
             let w = w0.saturating_add((j as u64).saturating_mul(self.dt_ns));
-            let (sp, ds, tau) = self.speed.state(w);
-            let x = ((tau - t0p as f64) / self.dt_ns as f64).max(0.0);
-            let i = x.floor() as usize;
-            if i >= count {
-                break;
-            }
-            let f = x - i as f64;
-            let (ka, kb) = (slot(i), slot((i + 1).min(count - 1)));
-            let a = [sq[ka], sdq[ka], sddq[ka]];
-            let [pq, pdq, pddq] = if f < 1e-9 || i + 1 >= count {
-                a
-            } else {
-                hermite5_joints(&a, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
-            };
             let (Some(oq), Some(odq), Some(oddq)) = (q.get_mut(j), dq.get_mut(j), ddq.get_mut(j))
             else {
                 break;
             };
-            *oq = pq;
-            *odq = std::array::from_fn(|m| pdq[m] * sp);
-            *oddq = std::array::from_fn(|m| pddq[m] * sp * sp + pdq[m] * ds);
+            let hit = memo
+                .as_deref()
+                .and_then(|m| m.get(w, &self.ring, first, end));
+            let (a, sp) = if let Some((a, sp, v)) = hit {
+                [*oq, *odq, *oddq] = *v;
+                (a, sp)
+            } else {
+                let (sp, ds, tau) = self.speed.state(w);
+                // The plan sample on the time grid, from the grid's epoch (not from the
+                // output's first sample, which moves every cycle), so that what the memo
+                // kept is what this computes again.
+                let x = (tau - self.epoch_ns as f64) / self.dt_ns as f64;
+                let clamped = x.is_nan() || x < first as f64;
+                let x = if clamped { first as f64 } else { x };
+                let a = x.floor() as i64;
+                if a >= end {
+                    break;
+                }
+                let f = x - a as f64;
+                let interp = f >= 1e-9 && a + 1 < end;
+                let (ka, kb) = (idx(a), idx(a + 1));
+                let pa = [sq[ka], sdq[ka], sddq[ka]];
+                let [pq, pdq, pddq] = if interp {
+                    hermite5_joints(&pa, &[sq[kb], sdq[kb], sddq[kb]], dt, f)
+                } else {
+                    pa
+                };
+                *oq = pq;
+                *odq = std::array::from_fn(|m| pdq[m] * sp);
+                *oddq = std::array::from_fn(|m| pddq[m] * sp * sp + pdq[m] * ds);
+                // Kept unless it depends on where the output starts or ends: before the
+                // first sample, or past the last one it would interpolate to.
+                if let Some(m) = memo.as_deref_mut()
+                    && !clamped
+                    && (interp || f < 1e-9)
+                {
+                    m.put(w, &self.ring, a, interp, sp, [*oq, *odq, *oddq]);
+                }
+                (a, sp)
+            };
+            let i = (a - first) as usize;
             if let Some(fl) = flags.as_deref_mut().and_then(|fl| fl.get_mut(j)) {
                 let slowed = if sp < 1.0 && output {
                     flags::MODIFIED
@@ -218,5 +262,91 @@ impl OnlineGuard {
             n += 1;
         }
         n
+    }
+}
+
+/// The time-scaled output samples the last cycles wrote, by wall time (during a slow-down
+/// every output sample is an interpolation and a scaling: about half of a replanning
+/// cycle). Entry `e` is wall tick `w / dt mod SLOTS`: its wall time (`u64::MAX`: empty), the
+/// plan sample `a` it starts from and whether it interpolates to `a + 1`, those samples'
+/// write counts ([`Ring::touched`]) and its speed factor and values. It is reused only
+/// while the speed profile, the time grid and both samples' outputs are what it was made
+/// from, so it is the same bit for bit as computing it again
+/// ([`OnlineGuard::write_output_fresh`]).
+#[derive(Debug)]
+pub(super) struct MappedMemo {
+    speed: SpeedProfile,
+    epoch_ns: u64,
+    dt_ns: u64,
+    w: Vec<u64>,
+    a: Vec<i64>,
+    interp: Vec<bool>,
+    touched: Vec<[u64; 2]>,
+    sp: Vec<f64>,
+    out: Vec<[Joints; 3]>,
+}
+
+impl MappedMemo {
+    /// An empty memo; every buffer is allocated here.
+    pub(super) fn new() -> Self {
+        Self {
+            speed: SpeedProfile::default(),
+            epoch_ns: 0,
+            dt_ns: 0,
+            w: vec![u64::MAX; SLOTS],
+            a: vec![0; SLOTS],
+            interp: vec![false; SLOTS],
+            touched: vec![[0; 2]; SLOTS],
+            sp: vec![1.0; SLOTS],
+            out: vec![[[0.0; DOF]; 3]; SLOTS],
+        }
+    }
+
+    /// Forgets every entry unless it was made with this speed profile and time grid.
+    fn keep_if_made_with(&mut self, speed: &SpeedProfile, epoch_ns: u64, dt_ns: u64) {
+        if self.speed != *speed || self.epoch_ns != epoch_ns || self.dt_ns != dt_ns {
+            self.w.fill(u64::MAX);
+            (self.speed, self.epoch_ns, self.dt_ns) = (*speed, epoch_ns, dt_ns);
+        }
+    }
+
+    fn entry(&self, w: u64) -> usize {
+        ((w / self.dt_ns.max(1)) % SLOTS as u64) as usize
+    }
+
+    /// The entry for wall time `w` if the ring still holds what it was made from, with
+    /// plan samples `first..end` (absolute) in the output: `(a, sp, values)`.
+    fn get(&self, w: u64, ring: &Ring, first: i64, end: i64) -> Option<(i64, f64, &[Joints; 3])> {
+        let e = self.entry(w);
+        if self.w.get(e) != Some(&w) {
+            return None;
+        }
+        let (a, interp, t) = (*self.a.get(e)?, *self.interp.get(e)?, *self.touched.get(e)?);
+        let same = |abs: i64, t: u64| {
+            let k = idx(abs);
+            ring.holds(k, abs) && ring.touched.get(k) == Some(&t)
+        };
+        let ok = a >= first
+            && a < end
+            && same(a, t[0])
+            && (!interp || (a + 1 < end && same(a + 1, t[1])));
+        ok.then(|| Some((a, *self.sp.get(e)?, self.out.get(e)?)))?
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn put(&mut self, w: u64, ring: &Ring, a: i64, interp: bool, sp: f64, v: [Joints; 3]) {
+        let e = self.entry(w);
+        let t = |abs: i64| ring.touched.get(idx(abs)).copied().unwrap_or(0);
+        let touched = [t(a), if interp { t(a + 1) } else { 0 }];
+        if let (Some(ew), Some(ea), Some(ei), Some(et), Some(es), Some(eo)) = (
+            self.w.get_mut(e),
+            self.a.get_mut(e),
+            self.interp.get_mut(e),
+            self.touched.get_mut(e),
+            self.sp.get_mut(e),
+            self.out.get_mut(e),
+        ) {
+            (*ew, *ea, *ei, *et, *es, *eo) = (w, a, interp, touched, sp, v);
+        }
     }
 }

@@ -168,6 +168,7 @@ impl OnlineGuard {
             ring.out_dq[k].copy_from_slice(b);
             ring.out_ddq[k].copy_from_slice(c);
             ring.modified[k] = true;
+            ring.touch(k);
         }
     }
 
