@@ -278,34 +278,43 @@ pub(super) struct MappedMemo {
     speed: SpeedProfile,
     epoch_ns: u64,
     dt_ns: u64,
-    w: Vec<u64>,
-    a: Vec<i64>,
-    interp: Vec<bool>,
-    touched: Vec<[u64; 2]>,
-    sp: Vec<f64>,
-    out: Vec<[Joints; 3]>,
+    entries: Vec<Mapped>,
+}
+
+/// One output sample of [`MappedMemo`] (one struct, so that checking it reads one place).
+#[derive(Debug, Clone, Copy)]
+struct Mapped {
+    w: u64,
+    a: i64,
+    interp: bool,
+    touched: [u64; 2],
+    sp: f64,
+    out: [Joints; 3],
 }
 
 impl MappedMemo {
     /// An empty memo; every buffer is allocated here.
     pub(super) fn new() -> Self {
+        let empty = Mapped {
+            w: u64::MAX,
+            a: 0,
+            interp: false,
+            touched: [0; 2],
+            sp: 1.0,
+            out: [[0.0; DOF]; 3],
+        };
         Self {
             speed: SpeedProfile::default(),
             epoch_ns: 0,
             dt_ns: 0,
-            w: vec![u64::MAX; SLOTS],
-            a: vec![0; SLOTS],
-            interp: vec![false; SLOTS],
-            touched: vec![[0; 2]; SLOTS],
-            sp: vec![1.0; SLOTS],
-            out: vec![[[0.0; DOF]; 3]; SLOTS],
+            entries: vec![empty; SLOTS],
         }
     }
 
     /// Forgets every entry unless it was made with this speed profile and time grid.
     fn keep_if_made_with(&mut self, speed: &SpeedProfile, epoch_ns: u64, dt_ns: u64) {
         if self.speed != *speed || self.epoch_ns != epoch_ns || self.dt_ns != dt_ns {
-            self.w.fill(u64::MAX);
+            self.entries.iter_mut().for_each(|e| e.w = u64::MAX);
             (self.speed, self.epoch_ns, self.dt_ns) = (*speed, epoch_ns, dt_ns);
         }
     }
@@ -317,36 +326,35 @@ impl MappedMemo {
     /// The entry for wall time `w` if the ring still holds what it was made from, with
     /// plan samples `first..end` (absolute) in the output: `(a, sp, values)`.
     fn get(&self, w: u64, ring: &Ring, first: i64, end: i64) -> Option<(i64, f64, &[Joints; 3])> {
-        let e = self.entry(w);
-        if self.w.get(e) != Some(&w) {
+        let e = self.entries.get(self.entry(w))?;
+        if e.w != w {
             return None;
         }
-        let (a, interp, t) = (*self.a.get(e)?, *self.interp.get(e)?, *self.touched.get(e)?);
         let same = |abs: i64, t: u64| {
             let k = idx(abs);
             ring.holds(k, abs) && ring.touched.get(k) == Some(&t)
         };
+        let a = e.a;
         let ok = a >= first
             && a < end
-            && same(a, t[0])
-            && (!interp || (a + 1 < end && same(a + 1, t[1])));
-        ok.then(|| Some((a, *self.sp.get(e)?, self.out.get(e)?)))?
+            && same(a, e.touched[0])
+            && (!e.interp || (a + 1 < end && same(a + 1, e.touched[1])));
+        ok.then_some((a, e.sp, &e.out))
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn put(&mut self, w: u64, ring: &Ring, a: i64, interp: bool, sp: f64, v: [Joints; 3]) {
-        let e = self.entry(w);
+    fn put(&mut self, w: u64, ring: &Ring, a: i64, interp: bool, sp: f64, out: [Joints; 3]) {
         let t = |abs: i64| ring.touched.get(idx(abs)).copied().unwrap_or(0);
         let touched = [t(a), if interp { t(a + 1) } else { 0 }];
-        if let (Some(ew), Some(ea), Some(ei), Some(et), Some(es), Some(eo)) = (
-            self.w.get_mut(e),
-            self.a.get_mut(e),
-            self.interp.get_mut(e),
-            self.touched.get_mut(e),
-            self.sp.get_mut(e),
-            self.out.get_mut(e),
-        ) {
-            (*ew, *ea, *ei, *et, *es, *eo) = (w, a, interp, touched, sp, v);
+        let k = self.entry(w);
+        if let Some(e) = self.entries.get_mut(k) {
+            *e = Mapped {
+                w,
+                a,
+                interp,
+                touched,
+                sp,
+                out,
+            };
         }
     }
 }
