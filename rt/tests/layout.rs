@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::Command;
 
 use slipguard_rt::messages::layouts;
+use slipguard_test_support::compile_and_run;
 
 type Layout = BTreeMap<String, (usize, BTreeMap<String, usize>)>;
 
@@ -68,33 +69,6 @@ fn c_header_matches_the_rust_layout() {
     let exe = dir.join("layout");
     let run = compile_and_run(&include, &src, &exe);
     assert_eq!(parse(&String::from_utf8_lossy(&run.stdout)), rust());
-}
-
-/// Compiles `src` against the header folder `include` with the system C compiler (C11,
-/// every warning an error) into `exe`, runs it, and returns what it printed.
-fn compile_and_run(include: &Path, src: &Path, exe: &Path) -> std::process::Output {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let out = Command::new(&cc)
-        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(include)
-        .arg(src)
-        .arg("-o")
-        .arg(exe)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let run = Command::new(exe).output().unwrap();
-    assert!(
-        run.status.success(),
-        "{} failed: {}",
-        src.display(),
-        run.status
-    );
-    run
 }
 
 #[test]

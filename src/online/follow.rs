@@ -72,7 +72,9 @@ pub struct Setpoint {
     pub guard_silent: bool,
 }
 
-/// What the follower did so far.
+/// What the follower did so far (`#[repr(C)]`, eleven `u64`: `slipguard_follow_stats` in the
+/// robot library's C header).
+#[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct FollowStats {
     /// Ticks run.

@@ -2,17 +2,19 @@
 //! deterministic generator, [`CountingAlloc`], the one counting global allocator,
 //! [`worst_backward_differences`], a command stream judged as a Franka control box judges it,
 //! [`plate_slide`], the cube-on-a-plate judge in an independent physics engine, and the
-//! helpers every process test needs ([`Proc`], [`rows`]).
+//! helpers every process test needs ([`Proc`], [`rows`]), and [`compile_and_run`] for C.
 
 #![warn(missing_docs)]
 
 mod alloc;
+mod c;
 mod differences;
 mod plate;
 mod process;
 mod rng;
 
 pub use alloc::{CountingAlloc, counted, live_bytes, peak_bytes, reset_peak};
+pub use c::compile_and_run;
 pub use differences::worst_backward_differences;
 pub use plate::{PLATE_HALF_T, Pose, plate_slide, plate_slide_series, rapier_pose};
 pub use process::{Proc, rows, rows_of};

@@ -15,7 +15,7 @@
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use slipguard::online::{FollowOptions, Joints, SetpointSource};
+use slipguard::online::{FollowOptions, FollowStats, Joints, SetpointSource};
 use slipguard_rt::messages::{DOF, H, Status};
 use slipguard_rt::robot_side::{RobotNode, RobotOptions, RobotSide, RobotStats};
 
@@ -77,35 +77,9 @@ pub type SlipguardRobotStats = RobotStats;
 const _: () = assert!(std::mem::size_of::<RobotStats>() == 13 * 8);
 
 /// What the setpoint selector did so far (`slipguard_follow_stats` in C): how the robot
-/// side's setpoints were made, beyond [`SlipguardRobotStats`]. Counts of ticks unless said.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct SlipguardFollowStats {
-    /// Ticks run.
-    pub ticks: u64,
-    /// Blends started.
-    pub blends: u64,
-    /// Ticks spent blending.
-    pub blend_ticks: u64,
-    /// Times the guard went silent.
-    pub guard_lost: u64,
-    /// Blends started from the state the control box's last three commands are a path of,
-    /// because the last setpoint's claimed velocity and acceleration were not a
-    /// jerk-limited continuation of them (after lost or unsent ticks).
-    pub rebased_blends: u64,
-    /// Blend ticks on which Ruckig found no move (the state then coasts within the limits).
-    pub blend_failures: u64,
-    /// Ticks more than one tick after the last.
-    pub late_ticks: u64,
-    /// Ticks the control box extrapolated, summed over the late ticks.
-    pub lost_ticks: u64,
-    /// The longest time between two ticks (ns).
-    pub longest_tick_ns: u64,
-    /// Ticks at the time of the last one or before it (a repeat of the last setpoint).
-    pub repeated_ticks: u64,
-    /// Setpoints the robot did not send (`slipguard_robot_not_sent`).
-    pub unsent_ticks: u64,
-}
+/// side's setpoints were made, beyond [`SlipguardRobotStats`]; the core's `#[repr(C)]`
+/// follower statistics.
+pub type SlipguardFollowStats = FollowStats;
 
 // The header's `slipguard_follow_stats`: eleven `uint64_t`.
 const _: () = assert!(std::mem::size_of::<SlipguardFollowStats>() == 11 * 8);
@@ -428,20 +402,7 @@ pub unsafe extern "C" fn slipguard_robot_get_follow_stats(
         let (Some(r), Some(out)) = (unsafe { robot.as_ref() }, unsafe { out.as_mut() }) else {
             return SLIPGUARD_ROBOT_BAD_ARGUMENT;
         };
-        let f = r.node.side.follow_stats();
-        *out = SlipguardFollowStats {
-            ticks: f.ticks,
-            blends: f.blends,
-            blend_ticks: f.blend_ticks,
-            guard_lost: f.guard_lost,
-            rebased_blends: f.rebased_blends,
-            blend_failures: f.blend_failures,
-            late_ticks: f.late_ticks,
-            lost_ticks: f.lost_ticks,
-            longest_tick_ns: f.longest_tick_ns,
-            repeated_ticks: f.repeated_ticks,
-            unsent_ticks: f.unsent_ticks,
-        };
+        *out = r.node.side.follow_stats();
         SLIPGUARD_ROBOT_OK
     })
 }

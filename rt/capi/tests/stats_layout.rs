@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use slipguard_robot::{SlipguardFollowStats, SlipguardRobotStats};
+use slipguard_test_support::compile_and_run;
 
 type Layout = BTreeMap<String, (usize, Vec<(String, usize)>)>;
 
@@ -100,23 +101,7 @@ fn the_c_header_declares_the_stats_as_rust_lays_them_out() {
     prog += "  return 0;\n}\n";
     let src = dir.join("stats.c");
     std::fs::write(&src, prog).unwrap();
-    let exe = dir.join("stats");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let out = Command::new(&cc)
-        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&include)
-        .arg(&src)
-        .arg("-o")
-        .arg(&exe)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let run = Command::new(&exe).output().unwrap();
-    assert!(run.status.success());
+    let run = compile_and_run(&include, &src, &dir.join("stats"));
     assert_eq!(parse(&String::from_utf8_lossy(&run.stdout)), rust());
 }
 
