@@ -244,7 +244,7 @@ fn message_faults_during_a_correction_never_make_a_step_and_keep_the_correction(
         // executes beyond what two fault-free runs differ by. As processes the scheduling
         // moves a correction by a cycle or so from run to run: fault-free runs measured
         // -0.0284 to -0.0293 for the worst margin and 0.813-0.837 for the velocity step's
-        // share of its limit. On a noisier host (2026-12-22) 5 of 9 runs, of the code before
+        // share of its limit. On a noisier host (2026-12-22) 6 of 10 runs, of the code before
         // and after that day's changes, failed two-sided bounds: the faulted runs printed
         // had their correction moved by a few cycles and ended safer and steeper (-0.0313
         // to -0.0329, a share of 0.900). So the bounds are one-sided, as harm is: at most
