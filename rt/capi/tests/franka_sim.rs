@@ -378,9 +378,13 @@ fn the_fr3_task1_through_the_guard_on_franka_sim_finishes_without_a_reflex_and_h
             fail("the late ticks were not lost as late commands".into());
         }
         // Both loops report the follower's own counts (`slipguard_robot_get_follow_stats`
-        // for the Python one): they must agree with the setpoint counts and the loop's own.
+        // for the Python one): they must agree with the setpoint counts and with what the
+        // loop counted itself (one robot-side tick per `readOnce`, a late one when its
+        // `Duration` was 2 ms or more, an unsent one when it skipped the write).
         let (f, sp) = (&s["follower"], &s["setpoints"]);
-        if f["blends"] != sp["blends"]
+        if f["ticks"] != s["ticks"]
+            || f["late_ticks"] != s["late_ticks"]
+            || f["blends"] != sp["blends"]
             || f["late_ticks"] != sp["late_ticks"]
             || f["unsent_ticks"] != s["unsent_commands"]
             || f["rebased_blends"].as_u64() > f["blends"].as_u64()
